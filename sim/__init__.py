@@ -1,0 +1,25 @@
+"""vacfrac.sim: the jitted Hertzian relaxer.
+
+Conventions (written once, here, and used by every module of ``sim``):
+
+Units
+    Particle radius ``R`` (default 1), Young's modulus ``E`` (default 1). Lengths are in units of
+    R, energies in E R^2 (2D: energy per unit thickness times R), forces in E R, stresses in E.
+
+Array names carry their shape as a suffix
+    ``pos_n2``   particle centres, shape (N, 2), columns (x, y)
+    ``f_n2``     total force on each particle, (N, 2)
+    ``e_n``      per-particle energy, (N,) (a pair's energy split half and half; a wall's to its particle)
+    ``virial_n22`` per-particle virial, (N, 2, 2), tension-positive: stress times area (see forcefield)
+    ``i_p, j_p`` the two particle indices of each listed pair, (P,), with i < j
+    ``site_n2``  lattice address (row k, index j) of each particle, (N, 2) int
+    Degrees of freedom are ordered (x0, y0, x1, y1, ...): the Hessian is (2N, 2N).
+
+Geometry (``../shared/SCENE.md``)
+    Walls at x = 0, x = W = 2 R m, y = 0 (floor) and y = H (the piston). Row k sits at
+    y_k = R + k sqrt(3) R; a long row holds m particles at x = R + 2 R j, a short one m - 1 at
+    x = 2 R + 2 R j. H0 = 2 R + (n - 1) sqrt(3) R, the stress-free height.
+    Strain eps_y = (H0 - H) / H0, positive in compression.
+
+Stress sign: tension-positive throughout; a compressed packing has negative stresses.
+"""

@@ -1,0 +1,244 @@
+"""Relaxation to the nearest energy minimum: one entry point, three methods, one record.
+
+:func:`relax` runs the paper's steepest descent (``"sd"``), FIRE 2.0 (``"fire"``) or Newton on the
+exact Hessian (``"newton"``, the default), and returns a frozen :class:`Relaxation`. Every method
+takes a relative stop (the paper's tau: max force <= tol_rel times its value at the start of this
+relaxation) and an absolute one (max force <= tol_abs, units E R) and stops at whichever comes
+first; the record says which (``reason``). Non-convergence is never silent: ``converged`` is False
+and ``reason`` names why ("max_iter", "stalled", "non_finite").
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import descent
+from .contact import contact_prefactors
+from .forcefield import energy_forces
+from .neighbours import cell_list_pairs, needs_rebuild
+from .newton import Factor, _fmax, _max_disp, factorize
+
+METHODS = ("newton", "fire", "sd")
+
+#: FIRE 2.0 parameters of Guenole et al. (2020), Table 1 (also LAMMPS min_style fire defaults);
+#: dt0 = None picks 0.1 sqrt(m / k0), k0 = c_pp (the stiffness scale of the law at unit overlap).
+FIRE_DEFAULTS = dict(dt0=None, dtmax_factor=10.0, dtmin_factor=0.02, n_delay=20, f_inc=1.1,
+                     f_dec=0.5, alpha0=0.25, f_alpha=0.99, n_negative_max=2000, dmax=0.1,
+                     initial_delay=True)
+_REASONS = {descent.MAX_ITER: "max_iter", descent.STALLED: "stalled",
+            descent.NON_FINITE: "non_finite"}
+
+
+@dataclass(frozen=True)
+class Law:
+    """The contact law: radius R, exponent alpha, pair and wall prefactors (see sim.contact)."""
+
+    R: float = 1.0
+    alpha: float = 2.5
+    c_pp: float = 0.0
+    c_pw: float = 0.0
+
+    @classmethod
+    def hertz(cls, E=1.0, nu=1.0 / 3.0, R=1.0, alpha=2.5) -> "Law":
+        c_pp, c_pw = contact_prefactors(E, nu, R)
+        return cls(float(R), float(alpha), c_pp, c_pw)
+
+    @classmethod
+    def from_scene(cls, scene) -> "Law":
+        return cls.hertz(scene.E, scene.nu, scene.R, scene.alpha)
+
+    def args(self):
+        return (self.R, self.alpha, self.c_pp, self.c_pw)
+
+
+@dataclass(frozen=True, eq=False)
+class Relaxation:
+    """Result of one relaxation.
+
+    pos_n2 (N, 2) final positions; energy (E R^2); fmax final max force magnitude (E R);
+    fmax_initial at the start; n_iter iterations; n_force_evals force evaluations; converged;
+    reason: "tol_abs", "tol_rel" (converged) or "max_iter", "stalled", "non_finite";
+    method; residuals: max force after each Newton iteration (empty for other methods);
+    n_fallback: Newton iterations handed to FIRE because the Hessian was not positive definite.
+    """
+
+    pos_n2: np.ndarray
+    energy: float
+    fmax: float
+    fmax_initial: float
+    n_iter: int
+    n_force_evals: int
+    converged: bool
+    reason: str
+    method: str
+    residuals: tuple = ()
+    n_fallback: int = 0
+
+
+def _tolerance(fmax0, tol_abs, tol_rel):
+    t = 0.0
+    if tol_abs is not None:
+        t = max(t, tol_abs)
+    if tol_rel is not None:
+        t = max(t, tol_rel * fmax0)
+    return t
+
+
+def _reason(fmax, tol_abs, tol_rel, fmax0, code):
+    if code != descent.CONVERGED:
+        return _REASONS[code]
+    if tol_abs is not None and fmax <= tol_abs:
+        return "tol_abs"
+    return "tol_rel" if tol_rel is not None else "tol_abs"
+
+
+def check_tolerances(tol_abs, tol_rel, max_iter):
+    if tol_abs is None and tol_rel is None:
+        raise ValueError("tol_abs and tol_rel: at least one stopping tolerance must be set")
+    if tol_abs is not None and not (math.isfinite(tol_abs) and tol_abs > 0):
+        raise ValueError(f"tol_abs must be finite and > 0, got {tol_abs!r}")
+    if tol_rel is not None and not (math.isfinite(tol_rel) and 0 < tol_rel < 1):
+        raise ValueError(f"tol_rel must be in (0, 1), got {tol_rel!r}")
+    if int(max_iter) < 1:
+        raise ValueError(f"max_iter must be an integer >= 1, got {max_iter!r}")
+
+
+def relax(pos_n2, W, H, law: Law, *, method="newton", tol_abs=1e-9, tol_rel=None,
+          max_iter=200000, step_size=1e-3, skin=0.3, fire=None) -> Relaxation:
+    """Relax ``pos_n2`` (N, 2; not modified) in the box (W, H) to the nearest minimum.
+
+    method: "newton" (default), "fire" or "sd" (the paper's steepest descent with step
+    ``step_size`` in R). Tolerances as in the module docstring. ``fire``: overrides of
+    FIRE_DEFAULTS (also used by Newton's fallback). ``skin``: Verlet skin in R.
+    """
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    check_tolerances(tol_abs, tol_rel, max_iter)
+    pos = np.array(pos_n2, dtype=np.float64, copy=True)
+    if pos.ndim != 2 or pos.shape[1] != 2:
+        raise ValueError(f"pos_n2 must have shape (N, 2), got {pos.shape}")
+    if not np.all(np.isfinite(pos)):
+        raise ValueError("pos_n2 must be finite (found NaN or inf)")
+    fp = dict(FIRE_DEFAULTS)
+    if fire:
+        unknown = set(fire) - set(fp)
+        if unknown:
+            raise ValueError(f"fire: unknown parameter(s) {sorted(unknown)}; valid: {sorted(fp)}")
+        fp.update(fire)
+    if fp["dt0"] is None:
+        fp["dt0"] = 0.1 / math.sqrt(max(law.c_pp, 1e-300) / law.R ** 0.5)
+    f0 = np.zeros_like(pos)
+    i_p, j_p = cell_list_pairs(pos, W, H, 2.0 * law.R + skin)
+    energy_forces(pos, i_p, j_p, W, H, *law.args(), f0)
+    fmax0 = float(_fmax(f0))
+    tol = _tolerance(fmax0, tol_abs, tol_rel)
+    if method == "newton":
+        return _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp)
+    if method == "fire":
+        e, fm, it, nev, code = descent.fire2(pos, W, H, *law.args(), skin, tol, int(max_iter),
+                                             *_fire_args(fp))
+    else:
+        e, fm, it, nev, code = descent.steepest_descent(pos, W, H, *law.args(), skin, tol,
+                                                        int(max_iter), float(step_size))
+    return Relaxation(pos, float(e), float(fm), fmax0, int(it), int(nev) + 1,
+                      code == descent.CONVERGED, _reason(fm, tol_abs, tol_rel, fmax0, code), method)
+
+
+def _fire_args(fp):
+    return (float(fp["dt0"]), float(fp["dtmax_factor"]), float(fp["dtmin_factor"]),
+            int(fp["n_delay"]), float(fp["f_inc"]), float(fp["f_dec"]), float(fp["alpha0"]),
+            float(fp["f_alpha"]), int(fp["n_negative_max"]), float(fp["dmax"]),
+            bool(fp["initial_delay"]))
+
+
+def _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp,
+            max_step=0.1, fallback_iter=2000, stall_window=8):
+    """Newton with a backtracking line search; FIRE where the Hessian is not positive definite.
+
+    Each iteration solves H d = f (f = -grad U) by a symmetric factorization; the step is capped
+    at ``max_step`` R for any particle and halved until the energy falls (Armijo, c = 1e-4) or, once
+    energy differences are below round-off, until the max force falls. If the Hessian is not
+    positive definite (past an instability, on a saddle) FIRE runs for up to ``fallback_iter``
+    iterations and Newton resumes. Stalls (in ``stall_window`` iterations neither the max force
+    halved nor the energy fell beyond round-off: the tolerance is below round-off) stop with
+    reason "stalled".
+    """
+    args = law.args()
+    rcut = 2.0 * law.R + skin
+    i_p, j_p = cell_list_pairs(pos, W, H, rcut)
+    pos_ref = pos.copy()
+    f = np.zeros_like(pos)
+    f_t = np.zeros_like(pos)
+    e = energy_forces(pos, i_p, j_p, W, H, *args, f)
+    n_eval = 2
+    fm = float(_fmax(f))
+    residuals = [fm]
+    n_fallback = 0
+    best = fm
+    e_best = e
+    since_best = 0
+    it = 0
+    fire_args = _fire_args(fp)
+    code = descent.MAX_ITER
+    while it < max_iter:
+        if not (math.isfinite(e) and math.isfinite(fm)):
+            code = descent.NON_FINITE
+            break
+        if fm <= tol:
+            code = descent.CONVERGED
+            break
+        it += 1
+        fac = factorize(pos, i_p, j_p, W, H, *args)
+        step_ok = False
+        if fac.positive_definite:
+            d = fac.solve(f.ravel())
+            md = _max_disp(d)
+            t = 1.0 if md <= max_step else max_step / md
+            slope = float(f.ravel() @ d)
+            for _ in range(40):
+                trial = pos + t * d.reshape(-1, 2)
+                if needs_rebuild(trial, pos_ref, skin):
+                    i_p, j_p = cell_list_pairs(trial, W, H, rcut)
+                    pos_ref = trial.copy()
+                e_t = energy_forces(trial, i_p, j_p, W, H, *args, f_t)
+                n_eval += 1
+                fm_t = float(_fmax(f_t))
+                if e_t <= e - 1e-4 * t * slope or (fm_t < fm and e_t <= e + 1e-12 * abs(e)):
+                    pos, e, fm = trial, e_t, fm_t
+                    f, f_t = f_t, f
+                    step_ok = True
+                    break
+                t *= 0.5
+        if not step_ok:
+            n_fallback += 1
+            e, fm, _, nev, code_f = descent.fire2(pos, W, H, *args, skin, tol, fallback_iter,
+                                                  *fire_args)
+            n_eval += nev
+            i_p, j_p = cell_list_pairs(pos, W, H, rcut)
+            pos_ref = pos.copy()
+            e = energy_forces(pos, i_p, j_p, W, H, *args, f)
+            fm = float(_fmax(f))
+            if code_f == descent.NON_FINITE:
+                code = descent.NON_FINITE
+                break
+        residuals.append(fm)
+        if fm < 0.5 * best or e < e_best - 1e-13 * abs(e_best):
+            best = min(best, fm)
+            e_best = min(e_best, e)
+            since_best = 0
+        else:
+            since_best += 1
+            if since_best >= stall_window:
+                code = descent.STALLED
+                break
+    return Relaxation(pos, float(e), float(fm), fmax0, it, n_eval, code == descent.CONVERGED,
+                      _reason(fm, tol_abs, tol_rel, fmax0, code), "newton", tuple(residuals),
+                      n_fallback)
+
+
+def verify_minimum(pos_n2, W, H, law: Law, skin=0.3) -> Factor:
+    """Factorize the Hessian at ``pos_n2``: ``.positive_definite`` certifies a minimum."""
+    i_p, j_p = cell_list_pairs(pos_n2, W, H, 2.0 * law.R + skin)
+    return factorize(pos_n2, i_p, j_p, W, H, *law.args())

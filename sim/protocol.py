@@ -1,0 +1,204 @@
+"""The quasi-static compression protocol (paper, Model and Method; SCENE.md "Protocol").
+
+Each push lowers the piston by one strain step (H = H0 (1 - eps)), maps the positions to the new
+height (predictor, below), relaxes to the nearest minimum with the scene's minimizer, verifies that
+the state is a minimum (positive-definite Hessian; a saddle is left along its unstable mode, with a
+direction fixed by the scene's seed, and relaxed again) and records only what the scene asks for.
+
+Predictor: every y is rescaled affinely by H_new / H_old (the issue's protocol). Only the start
+of each relaxation depends on it; the minimum reached is the one of the basin it lands in.
+
+Stop rules: ``strain_max``; or ``after_drop``: ``stop_after`` steps after the last energy drop
+(energy falling while the piston goes down only happens at a rearrangement: the vacancy's
+vanishing), or at strain_max. A caller may add its own rule (``should_stop``).
+
+Interruptions lose nothing: :func:`run` takes a ``checkpoint`` object (see sim.store) that saves
+the complete state after every step, and resumes from the last complete step with bit-identical
+results.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, asdict
+
+import numpy as np
+
+from .forcefield import evaluate
+from .lattice import lattice_positions
+from .minimize import Law, Relaxation, relax
+from .neighbours import cell_list_pairs
+from .newton import factorize, lowest_mode
+
+STEP_FIELDS = ("step", "strain", "H", "energy", "piston_force", "fmax", "n_iter", "n_force_evals",
+               "converged", "reason", "is_minimum", "lowest_eigenvalue", "saddle_escapes",
+               "n_zero_modes", "wall_s")
+
+
+class ConvergenceError(RuntimeError):
+    """A relaxation did not converge and the scene does not allow it."""
+
+
+@dataclass(frozen=True)
+class Step:
+    """One recorded state of the sweep (units R = E = 1).
+
+    strain eps_y; H piston height; energy U; piston_force (E R); fmax max residual force;
+    n_iter, n_force_evals of the relaxation(s) of this step; converged, reason as in
+    :class:`sim.minimize.Relaxation`; is_minimum: Hessian positive definite (None if not checked);
+    lowest_eigenvalue of the Hessian (None unless the scene asks for "eigenvalues");
+    saddle_escapes: how many times a saddle was left along its unstable mode; n_zero_modes: dofs of
+    rattlers; wall_s: wall time of this step.
+    """
+
+    step: int
+    strain: float
+    H: float
+    energy: float
+    piston_force: float
+    fmax: float
+    n_iter: int
+    n_force_evals: int
+    converged: bool
+    reason: str
+    is_minimum: bool | None
+    lowest_eigenvalue: float | None
+    saddle_escapes: int
+    n_zero_modes: int
+    wall_s: float
+
+
+@dataclass(frozen=True)
+class Frame:
+    """Per-particle data of one step, only what the scene asked for (others None).
+
+    pos_n2 (N, 2); e_n (N,); virial_n22 (N, 2, 2) tension-positive, stress x area (E R^2)."""
+
+    step: int
+    pos_n2: np.ndarray | None = None
+    e_n: np.ndarray | None = None
+    virial_n22: np.ndarray | None = None
+
+
+@dataclass
+class SweepState:
+    """Everything needed to continue a sweep (what a checkpoint stores)."""
+
+    step: int
+    pos_n2: np.ndarray
+    steps: list = field(default_factory=list)
+    frames: list = field(default_factory=list)
+    mode_v: np.ndarray | None = None
+    last_drop: int | None = None
+    finished: bool = False
+    stop_reason: str = ""
+
+
+def initial_state(scene) -> SweepState:
+    """The jittered perfect lattice with the scene's vacancies at eps = 0 (step 0, not relaxed)."""
+    pos, _ = lattice_positions(scene.m, scene.n, scene.vacancies, scene.R, scene.first_row_long)
+    if scene.jitter > 0:
+        rng = np.random.default_rng(scene.seed)
+        pos = pos + scene.jitter * scene.R * rng.uniform(-1.0, 1.0, size=pos.shape)
+    return SweepState(step=0, pos_n2=pos)
+
+
+def _escape_direction(scene, step, v):
+    """Sign of the unstable-mode displacement, fixed by the scene's seed and the step."""
+    rng = np.random.default_rng([scene.seed, step, 7])
+    return v if rng.random() < 0.5 else -v
+
+
+def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8):
+    """Relax at height H, verify the minimum, leave saddles. Returns (Relaxation, info dict)."""
+    kw = dict(method=scene.minimizer, tol_abs=scene.tol_abs, tol_rel=scene.tol_rel,
+              max_iter=scene.max_iter, step_size=scene.step_size, skin=scene.skin)
+    rel = relax(pos_n2, scene.W, H, law, **kw)
+    n_iter, n_eval = rel.n_iter, rel.n_force_evals
+    escapes = 0
+    is_min = None
+    lam = None
+    n_zero = 0
+    fac = None
+    if scene.verify or scene.wants("eigenvalues"):
+        while True:
+            i_p, j_p = cell_list_pairs(rel.pos_n2, scene.W, H, 2 * scene.R + scene.skin)
+            fac = factorize(rel.pos_n2, i_p, j_p, scene.W, H, *law.args())
+            n_zero = fac.n_zero_modes
+            is_min = bool(fac.positive_definite)
+            if is_min or not rel.converged or escapes >= max_escapes:
+                break
+            lam_s, v = lowest_mode(fac)
+            v = _escape_direction(scene, step, v).reshape(-1, 2)
+            amp = 1e-3 * scene.R / max(np.max(np.hypot(v[:, 0], v[:, 1])), 1e-300)
+            rel = relax(rel.pos_n2 + amp * v, scene.W, H, law, **kw)
+            n_iter += rel.n_iter
+            n_eval += rel.n_force_evals
+            escapes += 1
+        if scene.wants("eigenvalues") and fac is not None:
+            lam, mode_v = lowest_mode(fac, v0=mode_v)
+    return rel, dict(n_iter=n_iter, n_eval=n_eval, escapes=escapes, is_min=is_min, lam=lam,
+                     n_zero=n_zero, mode_v=mode_v)
+
+
+def advance(scene, state: SweepState, law: Law | None = None) -> SweepState:
+    """Do one push and relaxation from ``state``; returns the new state (the input is unchanged)."""
+    law = law or Law.from_scene(scene)
+    t0 = time.perf_counter()
+    k = state.step + 1
+    eps = k * scene.strain_step
+    H_old = scene.height(state.step * scene.strain_step)
+    H = scene.height(eps)
+    pos = state.pos_n2.copy()
+    pos[:, 1] *= H / H_old
+    rel, info = relax_verified(scene, pos, H, law, k, state.mode_v)
+    if not rel.converged and not scene.allow_unconverged:
+        raise ConvergenceError(
+            f"step {k} (strain {eps:.6g}): {scene.minimizer} did not converge ({rel.reason}, "
+            f"max force {rel.fmax:.3g}, tolerance abs={scene.tol_abs} rel={scene.tol_rel}); "
+            f"set allow_unconverged = true to record and go on")
+    want_e = scene.wants("energy_per_particle")
+    want_v = scene.wants("virial")
+    i_p, j_p = cell_list_pairs(rel.pos_n2, scene.W, H, 2 * scene.R + scene.skin)
+    ev = evaluate(rel.pos_n2, i_p, j_p, scene.W, H, *law.args(), per_particle=want_e,
+                  virial=want_v)
+    rec = Step(k, eps, H, float(ev.energy), float(ev.piston_force), float(rel.fmax), info["n_iter"],
+               info["n_eval"], bool(rel.converged), rel.reason, info["is_min"], info["lam"],
+               info["escapes"], info["n_zero"], time.perf_counter() - t0)
+    frames = list(state.frames)
+    if want_e or want_v or scene.wants("positions"):
+        frames.append(Frame(k, rel.pos_n2.copy() if scene.wants("positions") else None,
+                            np.array(ev.e_n) if want_e else None,
+                            np.array(ev.virial_n22) if want_v else None))
+    steps = state.steps + [rec]
+    last_drop = state.last_drop
+    if len(steps) >= 2 and rec.energy < steps[-2].energy:
+        last_drop = k
+    new = SweepState(k, rel.pos_n2, steps, frames, info["mode_v"], last_drop)
+    if eps >= scene.strain_max - 1e-12:
+        new.finished, new.stop_reason = True, "strain_max"
+    elif scene.stop == "after_drop" and last_drop is not None and k - last_drop >= scene.stop_after:
+        new.finished, new.stop_reason = True, f"{scene.stop_after} steps after the energy drop"
+    return new
+
+
+def run(scene, *, checkpoint=None, progress=None, should_stop=None) -> SweepState:
+    """Run the whole quasi-static sweep of ``scene``.
+
+    checkpoint: an object with ``load() -> SweepState | None`` and ``save(state)`` (sim.store), or
+    None; progress: callable(state) after each step; should_stop: callable(state) -> bool, a
+    caller's extra stop rule (e.g. "some steps after the last topological event").
+    """
+    law = Law.from_scene(scene)
+    state = checkpoint.load() if checkpoint is not None else None
+    if state is None:
+        state = initial_state(scene)
+    while not state.finished:
+        state = advance(scene, state, law)
+        if should_stop is not None and not state.finished and should_stop(state):
+            state.finished, state.stop_reason = True, "caller's stop rule"
+        if checkpoint is not None:
+            checkpoint.save(state)
+        if progress is not None:
+            progress(state)
+    return state

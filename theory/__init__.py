@@ -1,0 +1,12 @@
+"""vacfrac.theory: the continuum and lattice theory of the paper, symbolic first.
+
+Every formula is one sympy expression built by one ``*_expr()`` function (cached); numbers come from
+one code-generation helper, :func:`theory.codegen.numeric`. Stresses are tension-positive; the load
+P > 0 is a compression. This package imports only sympy, numpy and the standard library.
+
+Modules: ``symbols`` (the shared sympy symbols), ``codegen`` (expr -> vectorized numpy),
+``checks`` (input validation), ``uniform`` (compressed box), ``kirsch`` (hole in a biaxially loaded
+plate), ``glide`` (glide frame and Peach-Koehler force), ``passing`` (resolved shear, passing stress
+and strain), ``lattice_moduli`` (elastic constants of the triangular contact lattice), ``summary``
+(the numbers the report quotes).
+"""
