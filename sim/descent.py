@@ -139,6 +139,8 @@ def steepest_descent(pos_n2, W, H, R, alpha, c_pp, c_pw, skin, tol, max_iter, st
       2. an individual sweep: particles in index order, each moved by mu F_i computed from the
          current positions of its neighbours (Gauss-Seidel), a move accepted only if that
          particle's energy (its pairs and walls) falls.
+    "Falls" is decided by the energy while energy differences exceed round-off (1e-14 relative),
+    and by the force magnitude below that, so tight absolute tolerances remain reachable.
     The alternative reading, fixed-length moves of s along each force, cannot reach the paper's
     tau = 1e-3: a move of length s changes a contact force by about k s (k the contact stiffness),
     far more than tau f_max0, so every move near the end is rejected and f_max stalls.
@@ -173,7 +175,7 @@ def steepest_descent(pos_n2, W, H, R, alpha, c_pp, c_pw, skin, tol, max_iter, st
             pos_ref[:, :] = trial
         e_trial = energy_forces(trial, i_p, j_p, W, H, R, alpha, c_pp, c_pw, f_trial)
         n_eval += 1
-        if e_trial < e:
+        if e_trial < e or (e_trial <= e + 1e-14 * abs(e) and _fmax(f_trial) < _fmax(f)):
             pos_n2[:, :] = trial
             e = e_trial
             f[:, :] = f_trial
@@ -189,8 +191,10 @@ def steepest_descent(pos_n2, W, H, R, alpha, c_pp, c_pw, skin, tol, max_iter, st
             oy = pos_n2[i, 1]
             pos_n2[i, 0] = ox + mu * fx
             pos_n2[i, 1] = oy + mu * fy
-            _, _, ei_new = _particle_force(i, pos_n2, starts, nbrs, W, H, R, alpha, c_pp, c_pw)
-            if not ei_new < ei:
+            gx, gy, ei_new = _particle_force(i, pos_n2, starts, nbrs, W, H, R, alpha, c_pp, c_pw)
+            better = ei_new < ei or (ei_new <= ei + 1e-14 * abs(ei)
+                                     and gx * gx + gy * gy < fx * fx + fy * fy)
+            if not better:
                 pos_n2[i, 0] = ox
                 pos_n2[i, 1] = oy
         n_eval += 1

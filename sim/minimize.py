@@ -18,7 +18,7 @@ from . import descent
 from .contact import contact_prefactors
 from .forcefield import energy_forces
 from .neighbours import cell_list_pairs, needs_rebuild
-from .newton import Factor, _fmax, _max_disp, factorize
+from .newton import Factor, _fmax, _max_disp, factorize, factorize_shifted
 
 METHODS = ("newton", "fire", "sd")
 
@@ -106,12 +106,15 @@ def check_tolerances(tol_abs, tol_rel, max_iter):
 
 
 def relax(pos_n2, W, H, law: Law, *, method="newton", tol_abs=1e-9, tol_rel=None,
-          max_iter=200000, step_size=1e-3, skin=0.3, fire=None) -> Relaxation:
+          max_iter=200000, step_size=1e-3, skin=0.3, fire=None, chord=None) -> Relaxation:
     """Relax ``pos_n2`` (N, 2; not modified) in the box (W, H) to the nearest minimum.
 
     method: "newton" (default), "fire" or "sd" (the paper's steepest descent with step
     ``step_size`` in R). Tolerances as in the module docstring. ``fire``: overrides of
     FIRE_DEFAULTS (also used by Newton's fallback). ``skin``: Verlet skin in R.
+    ``chord``: for Newton, a positive-definite :class:`sim.newton.Factor` of a nearby Hessian (the
+    previous step's minimum): iterations first reuse it (chord Newton, no new factorization) while
+    each one cuts the max force at least fourfold, then switch to full Newton.
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
@@ -135,7 +138,7 @@ def relax(pos_n2, W, H, law: Law, *, method="newton", tol_abs=1e-9, tol_rel=None
     fmax0 = float(_fmax(f0))
     tol = _tolerance(fmax0, tol_abs, tol_rel)
     if method == "newton":
-        return _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp)
+        return _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, chord)
     if method == "fire":
         e, fm, it, nev, code = descent.fire2(pos, W, H, *law.args(), skin, tol, int(max_iter),
                                              *_fire_args(fp))
@@ -153,15 +156,18 @@ def _fire_args(fp):
             bool(fp["initial_delay"]))
 
 
-def _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp,
+def _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, chord=None,
             max_step=0.1, fallback_iter=2000, stall_window=8):
-    """Newton with a backtracking line search; FIRE where the Hessian is not positive definite.
+    """Newton with a backtracking line search, a Levenberg shift where the Hessian is not
+    positive definite, and FIRE where even that makes no progress.
 
-    Each iteration solves H d = f (f = -grad U) by a symmetric factorization; the step is capped
+    Each iteration solves (H + sigma I) d = f (f = -grad U) by a symmetric factorization, sigma = 0
+    when H is positive definite, else the smallest of a geometric ladder that makes it so (so a
+    saddle is left along its unstable mode); the step is capped
     at ``max_step`` R for any particle and halved until the energy falls (Armijo, c = 1e-4) or, once
     energy differences are below round-off, until the max force falls. If the Hessian is not
-    positive definite (past an instability, on a saddle) FIRE runs for up to ``fallback_iter``
-    iterations and Newton resumes. Stalls (in ``stall_window`` iterations neither the max force
+    positive definite even shifted, or the line search fails, FIRE runs for up to
+    ``fallback_iter`` iterations and Newton resumes. Stalls (in ``stall_window`` iterations neither the max force
     halved nor the energy fell beyond round-off: the tolerance is below round-off) stop with
     reason "stalled".
     """
@@ -176,6 +182,8 @@ def _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp,
     fm = float(_fmax(f))
     residuals = [fm]
     n_fallback = 0
+    n_shifted = 0
+    last_sigma = 0.0
     best = fm
     e_best = e
     since_best = 0
@@ -190,9 +198,16 @@ def _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp,
             code = descent.CONVERGED
             break
         it += 1
-        fac = factorize(pos, i_p, j_p, W, H, *args)
+        if chord is not None:
+            fac, sigma = chord, 0.0
+        else:
+            fac, sigma = factorize_shifted(pos, i_p, j_p, W, H, *args,
+                                           sigma_start=0.25 * last_sigma)
+            last_sigma = sigma
         step_ok = False
-        if fac.positive_definite:
+        if sigma > 0.0:
+            n_shifted += 1
+        if fac is not None:
             d = fac.solve(f.ravel())
             md = _max_disp(d)
             t = 1.0 if md <= max_step else max_step / md
@@ -223,6 +238,8 @@ def _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp,
             if code_f == descent.NON_FINITE:
                 code = descent.NON_FINITE
                 break
+        if chord is not None and not (step_ok and fm < 0.25 * residuals[-1]):
+            chord = None  # the old factor no longer contracts fast: full Newton from here
         residuals.append(fm)
         if fm < 0.5 * best or e < e_best - 1e-13 * abs(e_best):
             best = min(best, fm)

@@ -124,35 +124,56 @@ def factorize(pos_n2, i_p, j_p, W, H, R, alpha, c_pp, c_pw) -> Factor:
     return Factor(rows, cols, vals, 2 * pos_n2.shape[0])
 
 
-def lowest_mode(factor: Factor, v0=None, n_iter=60, rtol=1e-10):
-    """Lowest eigenpair ``(lam, v)`` of the Hessian, v of shape (2N,), unit norm.
+def factorize_shifted(pos_n2, i_p, j_p, W, H, R, alpha, c_pp, c_pw, max_tries=12,
+                      sigma_start=None):
+    """Factorize H + sigma I with the smallest sigma in {0, s0, 4 s0, 16 s0, ...} that is
+    positive definite (s0 = 1e-6 of the largest entry, or ``sigma_start``, e.g. a quarter of the
+    shift that worked at the previous iteration). Returns (Factor, sigma); the
+    Factor is None when even the largest shift failed. sigma = 0 means H itself is positive
+    definite (the Levenberg shift of a trust-region Newton step)."""
+    rows, cols, vals = hessian_triplets(pos_n2, i_p, j_p, W, H, R, alpha, c_pp, c_pw)
+    n_dof = 2 * pos_n2.shape[0]
+    fac = Factor(rows, cols, vals, n_dof)
+    if fac.positive_definite:
+        return fac, 0.0
+    dmax = float(np.max(np.abs(vals))) if vals.size else 1.0
+    sigma = 1e-6 * dmax if not sigma_start else max(sigma_start, 1e-12 * dmax)
+    diag = np.arange(n_dof, dtype=np.int64)
+    for _ in range(max_tries):
+        fac = Factor(np.concatenate([rows, diag]), np.concatenate([cols, diag]),
+                     np.concatenate([vals, np.full(n_dof, sigma)]), n_dof)
+        if fac.positive_definite:
+            return fac, sigma
+        sigma *= 4.0
+    return None, sigma
 
-    Positive definite: inverse iteration with the factorization (warm start from ``v0``, the
-    previous step's mode, converges in a few solves). Otherwise: Lanczos on the matrix for the
-    smallest algebraic eigenvalue (scipy eigsh, which='SA'), dense eigh below 3000 dofs.
+
+def lowest_mode(factor: Factor, v0=None, shift=0.0, n_iter=200, rtol=1e-10):
+    """Lowest eigenpair ``(lam, v)`` of the Hessian H, v of shape (2N,), unit norm.
+
+    ``factor`` is a positive-definite factorization of H + shift I (shift = 0 at a minimum; at a
+    saddle, the shift from :func:`factorize_shifted`). Inverse iteration with it converges to the
+    eigenvalue of H nearest -shift, which is the lowest one since H + shift I is positive
+    definite; warm-started from ``v0`` (the previous step's mode) it takes a few solves.
+    Returns lam = Rayleigh quotient of H.
     """
+    if not factor.positive_definite:
+        raise ValueError("lowest_mode: factor must be positive definite (use factorize_shifted)")
     n = factor.n_dof
-    if factor.positive_definite:
-        rng = np.random.default_rng(12345)
-        v = rng.standard_normal(n) if v0 is None or v0.shape != (n,) else v0.copy()
-        v /= np.linalg.norm(v)
-        lam_old = math.inf
-        a = factor.matrix()
-        lam = lam_old
-        for _ in range(n_iter):
-            w = factor.solve(v)
-            v = w / np.linalg.norm(w)
-            lam = float(v @ (a @ v))
-            if abs(lam - lam_old) <= rtol * abs(lam):
-                break
-            lam_old = lam
-        return lam, v
+    rng = np.random.default_rng(12345)
+    v = rng.standard_normal(n) if v0 is None or np.shape(v0) != (n,) else np.array(v0, float)
+    v /= np.linalg.norm(v)
     a = factor.matrix()
-    if n <= 3000:
-        w, vec = np.linalg.eigh(a.toarray())
-        return float(w[0]), vec[:, 0]
-    w, vec = scipy.sparse.linalg.eigsh(a, k=1, which="SA", tol=1e-10)
-    return float(w[0]), vec[:, 0]
+    lam_old = math.inf
+    lam = lam_old
+    for _ in range(n_iter):
+        w = factor.solve(v)
+        v = w / np.linalg.norm(w)
+        lam = float(v @ (a @ v)) - shift
+        if abs(lam - lam_old) <= rtol * max(abs(lam), 1e-300):
+            break
+        lam_old = lam
+    return lam, v
 
 
 @njit(cache=True)

@@ -28,7 +28,7 @@ from .forcefield import evaluate
 from .lattice import lattice_positions
 from .minimize import Law, Relaxation, relax
 from .neighbours import cell_list_pairs
-from .newton import factorize, lowest_mode
+from .newton import factorize, factorize_shifted, lowest_mode
 
 STEP_FIELDS = ("step", "strain", "H", "energy", "piston_force", "fmax", "n_iter", "n_force_evals",
                "converged", "reason", "is_minimum", "lowest_eigenvalue", "saddle_escapes",
@@ -109,11 +109,12 @@ def _escape_direction(scene, step, v):
     return v if rng.random() < 0.5 else -v
 
 
-def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8):
-    """Relax at height H, verify the minimum, leave saddles. Returns (Relaxation, info dict)."""
+def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chord=None):
+    """Relax at height H, verify the minimum, leave saddles. Returns (Relaxation, info dict);
+    info["factor"] is the positive-definite Hessian factor of the minimum (or None)."""
     kw = dict(method=scene.minimizer, tol_abs=scene.tol_abs, tol_rel=scene.tol_rel,
               max_iter=scene.max_iter, step_size=scene.step_size, skin=scene.skin)
-    rel = relax(pos_n2, scene.W, H, law, **kw)
+    rel = relax(pos_n2, scene.W, H, law, chord=chord, **kw)
     n_iter, n_eval = rel.n_iter, rel.n_force_evals
     escapes = 0
     is_min = None
@@ -128,7 +129,10 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8):
             is_min = bool(fac.positive_definite)
             if is_min or not rel.converged or escapes >= max_escapes:
                 break
-            lam_s, v = lowest_mode(fac)
+            fac_s, shift = factorize_shifted(rel.pos_n2, i_p, j_p, scene.W, H, *law.args())
+            if fac_s is None:
+                break
+            _, v = lowest_mode(fac_s, shift=shift)
             v = _escape_direction(scene, step, v).reshape(-1, 2)
             amp = 1e-3 * scene.R / max(np.max(np.hypot(v[:, 0], v[:, 1])), 1e-300)
             rel = relax(rel.pos_n2 + amp * v, scene.W, H, law, **kw)
@@ -138,11 +142,26 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8):
         if scene.wants("eigenvalues") and fac is not None:
             lam, mode_v = lowest_mode(fac, v0=mode_v)
     return rel, dict(n_iter=n_iter, n_eval=n_eval, escapes=escapes, is_min=is_min, lam=lam,
-                     n_zero=n_zero, mode_v=mode_v)
+                     n_zero=n_zero, mode_v=mode_v, factor=fac if is_min else None)
 
 
-def advance(scene, state: SweepState, law: Law | None = None) -> SweepState:
-    """Do one push and relaxation from ``state``; returns the new state (the input is unchanged)."""
+def _chord_factor(scene, state, law, cache):
+    """The Hessian factor of the previous minimum, reused as the next step's chord-Newton
+    operator. Taken from ``cache`` when this process computed it, else recomputed from the stored
+    positions (same positions, same pair list, same numbers: a resumed run stays bit-identical)."""
+    if scene.minimizer != "newton" or state.step == 0 or not scene.verify:
+        return None
+    if cache is not None and cache.get("step") == state.step:
+        return cache.get("factor")
+    H = scene.height(state.step * scene.strain_step)
+    i_p, j_p = cell_list_pairs(state.pos_n2, scene.W, H, 2 * scene.R + scene.skin)
+    fac = factorize(state.pos_n2, i_p, j_p, scene.W, H, *law.args())
+    return fac if fac.positive_definite else None
+
+
+def advance(scene, state: SweepState, law: Law | None = None, cache: dict | None = None) -> SweepState:
+    """Do one push and relaxation from ``state``; returns the new state (the input is unchanged).
+    ``cache``: a dict kept between calls by :func:`run` (the last minimum's Hessian factor)."""
     law = law or Law.from_scene(scene)
     t0 = time.perf_counter()
     k = state.step + 1
@@ -151,7 +170,10 @@ def advance(scene, state: SweepState, law: Law | None = None) -> SweepState:
     H = scene.height(eps)
     pos = state.pos_n2.copy()
     pos[:, 1] *= H / H_old
-    rel, info = relax_verified(scene, pos, H, law, k, state.mode_v)
+    chord = _chord_factor(scene, state, law, cache)
+    rel, info = relax_verified(scene, pos, H, law, k, state.mode_v, chord=chord)
+    if cache is not None:
+        cache["step"], cache["factor"] = k, info["factor"]
     if not rel.converged and not scene.allow_unconverged:
         raise ConvergenceError(
             f"step {k} (strain {eps:.6g}): {scene.minimizer} did not converge ({rel.reason}, "
@@ -193,8 +215,9 @@ def run(scene, *, checkpoint=None, progress=None, should_stop=None) -> SweepStat
     state = checkpoint.load() if checkpoint is not None else None
     if state is None:
         state = initial_state(scene)
+    cache = {}
     while not state.finished:
-        state = advance(scene, state, law)
+        state = advance(scene, state, law, cache)
         if should_stop is not None and not state.finished and should_stop(state):
             state.finished, state.stop_reason = True, "caller's stop rule"
         if checkpoint is not None:

@@ -1,0 +1,145 @@
+"""The quasi-static protocol: verified minima, bit-identical reruns and resumes, stop rules,
+and scenes refused before any work."""
+import json
+
+import numpy as np
+import pytest
+
+from sim.protocol import ConvergenceError, run
+from sim.scene import Scene, load_scene_toml, named_scene, scene_from_dict
+from sim.store import Checkpoint, write_outputs
+
+SMALL = dict(m=8, strain_step=2e-3, strain_max=0.03, observables=("positions",))
+
+
+def _arrays(state):
+    return (np.array([s.energy for s in state.steps]), state.pos_n2.copy())
+
+
+@pytest.fixture(scope="module")
+def small_run():
+    s = named_scene("one-point", **SMALL)
+    return s, run(s)
+
+
+def test_every_recorded_state_is_a_verified_minimum(small_run):
+    s, st = small_run
+    assert len(st.steps) == 15
+    assert all(r.converged and r.is_minimum for r in st.steps)
+    assert all(r.fmax <= s.tol_abs for r in st.steps)
+    E = np.array([r.energy for r in st.steps])
+    assert np.all(np.diff(E) > 0), "no rearrangement expected below 3 % in an 8-wide box"
+    P = np.array([r.piston_force for r in st.steps])
+    assert np.all(np.diff(P) > 0)
+
+
+def test_same_scene_same_seed_bit_identical(small_run):
+    s, st = small_run
+    e1, p1 = _arrays(st)
+    e2, p2 = _arrays(run(s))
+    assert np.array_equal(e1, e2) and np.array_equal(p1, p2)
+
+
+def test_seed_changes_the_jitter_not_the_physics(small_run):
+    """Another seed starts from other jittered positions but reaches the same minima."""
+    from sim.protocol import initial_state
+    s, st = small_run
+    s7 = s.replace(seed=7)
+    assert not np.array_equal(initial_state(s).pos_n2, initial_state(s7).pos_n2)
+    e1, p1 = _arrays(st)
+    e2, p2 = _arrays(run(s7))
+    assert np.allclose(e1, e2, rtol=1e-10, atol=0)
+    assert np.max(np.abs(p1 - p2)) < 1e-6
+
+
+def test_interrupted_run_resumes_bit_identical(tmp_path, small_run):
+    s, st = small_run
+
+    def boom(state):
+        if state.step == 6:
+            raise KeyboardInterrupt
+
+    ck = Checkpoint(tmp_path, s)
+    with pytest.raises(KeyboardInterrupt):
+        run(s, checkpoint=ck, progress=boom)
+    assert ck.load().step == 6
+    resumed = run(s, checkpoint=ck)
+    e1, p1 = _arrays(st)
+    e2, p2 = _arrays(resumed)
+    assert np.array_equal(e1, e2) and np.array_equal(p1, p2)
+    assert [f.step for f in resumed.frames] == [f.step for f in st.frames]
+    summ = write_outputs(tmp_path, s, resumed)
+    data = json.loads((tmp_path / "summary.json").read_text())
+    assert data["n_steps"] == 15 and data["scene_key"] == s.key() == summ["scene_key"]
+    lines = (tmp_path / "steps.csv").read_text().splitlines()
+    assert len(lines) == 16 and lines[0].startswith("step,strain,H,energy")
+    xyz = (tmp_path / "trajectory.xyz").read_text().splitlines()
+    assert int(xyz[0]) == s.n_particles and "Lattice=" in xyz[1]
+
+
+def test_only_requested_observables_are_recorded(small_run):
+    s, st = small_run
+    assert all(f.e_n is None and f.virial_n22 is None for f in st.frames)
+    assert all(r.lowest_eigenvalue is None for r in st.steps)
+    s2 = named_scene("one-point", m=8, strain_step=5e-3, strain_max=0.01,
+                     observables=("eigenvalues", "virial"))
+    st2 = run(s2)
+    assert all(r.lowest_eigenvalue is not None and r.lowest_eigenvalue > 0 for r in st2.steps)
+    assert all(f.pos_n2 is None and f.virial_n22.shape == (s2.n_particles, 2, 2)
+               for f in st2.frames)
+
+
+def test_stop_after_energy_drop():
+    """m = 8 one-point vacancy: the vacancy vanishes (energy drops) below 10 %; the run stops
+    stop_after steps later instead of going on to strain_max."""
+    s = named_scene("one-point", m=8, strain_step=2e-3, strain_max=0.2, stop="after_drop",
+                    stop_after=3)
+    st = run(s)
+    E = np.array([r.energy for r in st.steps])
+    drops = np.where(np.diff(E) < 0)[0]
+    assert len(drops) >= 1
+    assert st.stop_reason.startswith("3 steps after")
+    assert st.steps[-1].strain < 0.2
+    assert all(r.is_minimum for r in st.steps)
+
+
+def test_unconverged_is_an_error_unless_allowed():
+    s = named_scene("one-point", m=4, strain_step=1e-2, strain_max=0.02, minimizer="sd",
+                    tol_abs=1e-14, max_iter=5)
+    with pytest.raises(ConvergenceError, match="allow_unconverged"):
+        run(s)
+    st = run(s.replace(allow_unconverged=True))
+    assert not st.steps[0].converged and st.steps[0].reason == "max_iter"
+
+
+@pytest.mark.parametrize("kw, field", [
+    (dict(m=1), "m"), (dict(n=0), "n"), (dict(alpha=2.0), "alpha"),
+    (dict(vacancies=[(30, 0)]), "vacancies"), (dict(vacancies=[(0, 0), (0, 0)]), "twice"),
+    (dict(strain_step=-1e-3), "strain_step"), (dict(strain_step=float("nan")), "strain_step"),
+    (dict(minimizer="lbfgs"), "minimizer"), (dict(observables=("colour",)), "observables"),
+    (dict(nu=1.0), "nu"), (dict(E=0.0), "E"), (dict(tol_abs=None, tol_rel=None), "tol"),
+])
+def test_bad_scenes_refused(kw, field):
+    with pytest.raises(ValueError, match=field):
+        Scene(**kw)
+
+
+def test_toml_scene(tmp_path):
+    p = tmp_path / "s.toml"
+    p.write_text('base = "two-point"\nm = 10\nn = 9\nstrain_max = 0.05\nvacancies = [[4, 4], [4, 5]]\n')
+    s = load_scene_toml(p)
+    assert (s.m, s.n, s.vacancies, s.strain_max) == (10, 9, ((4, 4), (4, 5)), 0.05)
+    p.write_text('m = 10\ncolour = "red"\n')
+    with pytest.raises(ValueError, match="unknown scene key"):
+        load_scene_toml(p)
+
+
+def test_named_cases_follow_scene_md():
+    assert named_scene("one-point").vacancies == ((9, 9),)
+    assert named_scene("two-point").vacancies == ((9, 9), (9, 10))
+    assert named_scene("three-point").vacancies == ((9, 9), (9, 10), (10, 10))
+    assert named_scene("two-vacancies").vacancies == ((9, 9), (9, 13))
+    assert named_scene("stiff-one-point").alpha == 3.5
+    s = named_scene("one-point", m=11)
+    assert (s.m, s.n) == (11, 10)
+    assert scene_from_dict(s.to_dict()) == s and scene_from_dict(s.to_dict()).key() == s.key()
