@@ -1,0 +1,127 @@
+"""One scene from sweep to verdict-ready numbers, cached.
+
+:func:`analyse_scene` runs the scene's sweep (recording positions and, for the instability,
+the lowest Hessian eigenvalue), reads every step topologically, separates and brackets the critical
+strains, fits the energy branches, and keeps the per-particle data of a few "story" steps for the
+figures. The result is one JSON-friendly dict, stored under ``cache_dir`` keyed by the scene's key
+and the code version; a second call with the same inputs reads it back instead of recomputing.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from sim.forcefield import evaluate
+from sim.minimize import Law
+from sim.neighbours import cell_list_pairs
+from sim.protocol import run
+from sim.store import atomic_write_text
+from sim.version import code_version
+
+from .critical import DEFAULT_RESOLUTION, EVENTS, critical_strains
+from .energetics import branch_fits
+from .sweep import describe_sweep
+
+DEFAULT_CACHE = Path(os.environ.get("VACFRAC_CACHE", ".cache/vacfrac"))
+
+
+def prepare(scene):
+    """The scene as the analysis runs it: positions and eigenvalues recorded, and (unless the
+    scene says otherwise) stopping 10 steps after the energy drop."""
+    obs = tuple(sorted(set(scene.observables) | {"positions", "eigenvalues"}))
+    kw = dict(observables=obs)
+    if scene.stop == "strain_max":
+        kw.update(stop="after_drop", stop_after=max(scene.stop_after, 10))
+    return scene.replace(**kw)
+
+
+def _story_steps(rows, events):
+    """Steps to draw (the paper's Fig. 2 panels): early bound pair, just before and after the
+    split, just before the vanishing, just after it, and the last step."""
+    picks = {"bound pair": min(len(rows) - 1, max(0, int(0.3 * len(rows))))}
+    strain = np.array([r["strain"] for r in rows])
+
+    def idx(eps):
+        return int(np.argmin(np.abs(strain - eps)))
+    sp = events.get("split")
+    va = events.get("vanish")
+    if sp:
+        picks["split"] = idx(sp["bracket"][1])
+    if va:
+        picks["before vanishing"] = max(0, idx(va["bracket"][0]))
+        picks["vanished"] = min(len(rows) - 1, idx(va["bracket"][1]))
+    picks["end"] = len(rows) - 1
+    return picks
+
+
+def analyse_scene(scene, *, resolution=DEFAULT_RESOLUTION, events=EVENTS, cache_dir=DEFAULT_CACHE,
+                  force=False, progress=None) -> dict:
+    """Analyse ``scene`` (see the module docstring); ``force`` recomputes even if cached."""
+    sc = prepare(scene)
+    tag = f"{sc.key()}-{code_version()}-r{resolution:g}-{'.'.join(events)}"
+    path = Path(cache_dir) / f"{sc.name}-{tag}.json" if cache_dir else None
+    if path is not None and path.exists() and not force:
+        return json.loads(path.read_text())
+    t0 = time.perf_counter()
+    state = run(sc, progress=progress)
+    t_run = time.perf_counter() - t0
+    rows = describe_sweep(sc, state)
+    t_desc = time.perf_counter() - t0 - t_run
+    crit = critical_strains(sc, state, rows, resolution=resolution, events=events)
+    t_crit = time.perf_counter() - t0 - t_run - t_desc
+    strain = [r["strain"] for r in rows]
+    energy = [r["energy"] for r in rows]
+    va = crit.get("vanish") or crit.get("instability")
+    fits = branch_fits(strain, energy, va["value"]) if va else None
+    drop = None
+    if va:
+        k = va["seen_at_step"]
+        by = {r["step"]: r for r in rows}
+        if k in by and k - 1 in by:
+            drop = by[k - 1]["energy"] - by[k]["energy"]
+    rows_before = rows[0].get("n_rows") if rows else None
+    rows_after = rows[-1].get("n_rows") if rows else None
+    law = Law.from_scene(sc)
+    frames = {f.step: f.pos_n2 for f in state.frames if f.pos_n2 is not None}
+    story = {}
+    for label, a in _story_steps(rows, crit).items():
+        r = rows[a]
+        pos = frames[r["step"]]
+        i_p, j_p = cell_list_pairs(pos, sc.W, r["H"], 2 * sc.R + sc.skin)
+        ev = evaluate(pos, i_p, j_p, sc.W, r["H"], *law.args(), per_particle=True)
+        story[label] = dict(step=r["step"], strain=r["strain"], H=r["H"], pos=pos.tolist(),
+                            e_n=np.asarray(ev.e_n).tolist())
+    result = dict(
+        scene=sc.to_dict(), scene_key=sc.key(), code_version=code_version(), resolution=resolution,
+        steps=rows, events=crit,
+        eps_symmetry_break=_ev(crit, "symmetry_break"), eps_split=_ev(crit, "split"),
+        eps_vanish=_ev(crit, "vanish"), eps_instability=_ev(crit, "instability"),
+        energy_drop=drop, rows_before=rows_before, rows_after=rows_after, fits=fits,
+        story=story, all_minima=all(r["is_minimum"] for r in rows),
+        timing=dict(run_s=t_run, describe_s=t_desc, critical_s=t_crit,
+                    total_s=time.perf_counter() - t0, n_steps=len(rows)),
+    )
+    if path is not None:
+        atomic_write_text(path, json.dumps(_finite(result)))
+    return result
+
+
+def _ev(crit, name):
+    e = crit.get(name)
+    return None if e is None else {"value": e["value"], "bracket": list(e["bracket"])}
+
+
+def _finite(obj):
+    """JSON has no NaN: replace non-finite floats by None, recursively."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    return obj
