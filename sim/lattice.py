@@ -32,7 +32,7 @@ def stress_free_height(n: int, R: float = 1.0) -> float:
     """H0 = 2 R + (n - 1) sqrt(3) R: every contact tangential, the packing stress free.
 
     >>> round(stress_free_height(19), 12)
-    33.176914536239
+    33.17691453624
     """
     return 2.0 * R + (n - 1) * SQRT3 * R
 

@@ -41,7 +41,14 @@ def mirror_asymmetry(pos_n2, W, sigma) -> float:
 
 
 def describe_state(scene, pos_n2, H, sigma=None) -> dict:
-    """Topological reading of one relaxed state (JSON-friendly)."""
+    """Topological reading of one relaxed state (JSON-friendly).
+
+    ``dislocations`` lists every matched 5-7 pair with its Burgers vector; ``n_dislocations``
+    counts those with b != 0 (the dislocations proper), ``n_pairs57`` all of them: the two pairs
+    of a compressed vacancy read b = 0 while the hole is open (the circuit crosses it), and the
+    cocircular cells of a square belt give b = 0 Delaunay artefacts.
+    ``max_dislocation_separation`` is over all 5-7 pairs (so the bound pair of the open vacancy
+    counts).
     d = find_defects(pos_n2, scene.W, H, scene.R)
     dis = [dict(position=[float(v) for v in x.position_2], burgers=[float(v) for v in x.burgers_2],
                 b=float(x.b_magnitude), angle_deg=float(math.degrees(x.angle)) if x.b_magnitude else None)
@@ -54,7 +61,8 @@ def describe_state(scene, pos_n2, H, sigma=None) -> dict:
         n_disclinations=int(len(d.disclination_i)),
         n_fivefold=int(np.sum(d.disclination_q == 1)),
         n_sevenfold=int(np.sum(d.disclination_q == -1)),
-        n_dislocations=len(dis),
+        n_pairs57=len(dis),
+        n_dislocations=int(sum(1 for x in dis if x["b"] > 0)),
         n_unpaired=int(len(d.unpaired_i)),
         n_boundary_defects=int(len(d.boundary_defect_i)),
         max_dislocation_separation=sep,

@@ -1,0 +1,173 @@
+"""The comparison table: each claim of the paper, the theory's value, this suite's value with
+its bracket or error, and a verdict with its reason.
+
+Input: a mapping of analysis results (:func:`validation.analysis.analyse_scene` dicts, any keys);
+each result is recognised by its scene (name, size, contact exponent, minimizer), so callers may
+name them as they like. Rows are plain dicts (CSV/JSON-ready) with the keys of ``COLUMNS``.
+Nothing is tuned to agree: a verdict is computed from the numbers by the rule stated in
+``reason``.
+
+Which simulated event is the paper's "critical strain"? The paper says the vacancy "fissions"
+at eps_c (Fig. 2b, "fractionalization ... occurs when eps_y reaches about 6 %") and the
+dislocations then glide and vanish "in response to a small change of the external strain". The
+suite separates them: ``eps_split`` (the two dislocations separate beyond a bound pair) is
+compared with the paper's fission strain; ``eps_vanish`` (rows drop, energy drops) is reported
+beside it.
+"""
+from __future__ import annotations
+
+import math
+
+from theory.summary import theory_numbers
+
+COLUMNS = ("claim", "paper", "theory", "suite", "bracket_or_error", "verdict", "reason")
+
+#: "about x %" read as x within 10 % of itself (the paper quotes one or two digits).
+ABOUT_RTOL = 0.10
+
+#: The paper's Table 1 (m = 20, n = 19): tau (at s = 0.001) and s (at tau = 0.001) against eps_c.
+PAPER_TABLE1_TAU = {0.001: 0.07, 0.005: 0.08, 0.01: 0.09, 0.05: 0.09, 0.1: 0.10}
+PAPER_TABLE1_S = {0.0005: 0.08, 0.001: 0.09, 0.005: 0.08}
+
+
+def _sc(r):
+    return r["scene"]
+
+
+def _is(r, name, m=None, alpha=None, default_min=True):
+    s = _sc(r)
+    if s["name"] != name:
+        return False
+    if m is not None and s["m"] != m:
+        return False
+    if alpha is not None and abs(s["alpha"] - alpha) > 1e-12:
+        return False
+    if default_min and s["minimizer"] == "sd":
+        return False
+    return True
+
+
+def _find(results, **kw):
+    for r in results.values():
+        if _is(r, **kw):
+            return r
+    return None
+
+
+def _ev(r, key):
+    return None if r is None else r.get(key)
+
+
+def _pct(v):
+    return None if v is None else 100.0 * v
+
+
+def _bracket_text(ev):
+    if ev is None:
+        return "event not seen"
+    lo, hi = ev["bracket"]
+    return f"[{100 * lo:.3f}, {100 * hi:.3f}] %"
+
+
+def _about(paper, value):
+    return value is not None and abs(value - paper) <= ABOUT_RTOL * paper
+
+
+def _row(claim, paper, theory, suite, err, verdict, reason):
+    return dict(claim=claim, paper=paper, theory=theory, suite=suite, bracket_or_error=err,
+                verdict=verdict, reason=reason)
+
+
+def _strain_claim(claim, paper, r, key="eps_split", theory=None, also="eps_vanish"):
+    ev = _ev(r, key)
+    if r is None:
+        return _row(claim, f"~{100 * paper:g} %", theory, None, None, "not computed",
+                    "scene not in this report")
+    val = None if ev is None else ev["value"]
+    verdict = "agrees" if _about(paper, val) else "differs"
+    other = _ev(r, also)
+    extra = (f"; {also} = {100 * other['value']:.3f} % {_bracket_text(other)}" if other else "")
+    reason = (f"{key} within {int(ABOUT_RTOL * 100)} % of the paper's value" if verdict == "agrees"
+              else f"{key} outside {int(ABOUT_RTOL * 100)} % of the paper's value") + extra
+    return _row(claim, f"~{100 * paper:g} %", theory,
+                None if val is None else f"{100 * val:.3f} %", _bracket_text(ev), verdict, reason)
+
+
+def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0) -> list[dict]:
+    """Rows of the comparison table (see the module docstring)."""
+    th = theory_numbers(nu)
+    rows = []
+    main = _find(results, name="one-point", m=main_m, alpha=2.5)
+    tp = f"{100 * th['passing_strain']:.2f} % (passing strain)"
+    r = _strain_claim("eps_c, one-point vacancy (alpha = 5/2)", 0.06, main, theory=tp)
+    if main is not None and main.get("eps_split"):
+        d = main["eps_split"]["value"] - th["passing_strain"]
+        r["reason"] += f"; suite - theory = {100 * d:+.2f} % (theory is an order-of-magnitude estimate)"
+    rows.append(r)
+    for name, paper, label in (("two-point", 0.048, "eps_c, two-point vacancy"),
+                               ("three-point", 0.048, "eps_c, three-point vacancy"),
+                               ("two-vacancies", 0.04, "eps_c, two one-point vacancies")):
+        rows.append(_strain_claim(label, paper, _find(results, name=name, m=main_m)))
+    rows.append(_strain_claim("eps_c, stiffer contact alpha = 7/2", 0.10,
+                              _find(results, name="stiff-one-point", m=main_m)))
+    # size dependence
+    sizes = sorted((r["scene"]["m"], r) for r in results.values()
+                   if _is(r, "one-point", alpha=2.5) and r["scene"]["n"] == r["scene"]["m"] - 1)
+    vals = [(m, r["eps_split"]["value"]) for m, r in sizes if r.get("eps_split")]
+    if len(vals) >= 2:
+        v = [x for _, x in vals]
+        spread = max(v) - min(v)
+        verdict = "agrees" if spread <= 0.2 * (sum(v) / len(v)) else "differs"
+        rows.append(_row("eps_c depends weakly on size (n = m - 1)", "weakly dependent", None,
+                         f"{100 * min(v):.2f} .. {100 * max(v):.2f} % over m = {vals[0][0]}..{vals[-1][0]}",
+                         f"spread {100 * spread:.2f} %", verdict,
+                         "weak = spread below 20 % of the mean"))
+    gaps = [(m, r["fits"]["gap"], r["fits"]["gap_err"]) for m, r in sizes if r.get("fits")]
+    if len(gaps) >= 2:
+        inc = all(b[1] > a[1] for a, b in zip(gaps, gaps[1:]))
+        rows.append(_row("energy gap grows with size", "grows", None,
+                         ", ".join(f"m={m}: {g:.4g}" for m, g, _ in gaps),
+                         "max fit error " + f"{max(e for *_, e in gaps):.2g}",
+                         "agrees" if inc else "differs", "monotonic increase over the sizes run"))
+    if main is not None and main.get("fits"):
+        f = main["fits"]
+        ratio = f["rigidity_ratio"]
+        rows.append(_row("rigidity rises ~70 % once the vacancy is gone", "+70 %", None,
+                         f"{100 * (ratio - 1):+.1f} %", f"+- {100 * f['rigidity_ratio_err']:.1f} %",
+                         "agrees" if abs(ratio - 1.7) <= 0.1 * 1.7 else "differs",
+                         "quadratic coefficients of E(eps) after / before the vanishing "
+                         "(fit windows: all recorded steps on each branch)"))
+        rows.append(_row("energy drop at the vanishing", "abrupt drop", None,
+                         f"{f['gap']:.5g} E R^2", f"+- {f['gap_err']:.2g}",
+                         "agrees" if f["gap"] > 0 else "differs", "gap of the two fits at eps_vanish"))
+    if main is not None:
+        rb, ra = main.get("rows_before"), main.get("rows_after")
+        n = main["scene"]["n"]
+        rows.append(_row("layering transition n -> n - 1 rows", f"{n} -> {n - 1}", None,
+                         f"{rb} -> {ra}", "exact count", "agrees" if (rb, ra) == (n, n - 1) else "differs",
+                         "rows counted by clustering y in vertical strips"))
+        sq = [s.get("n_square", 0) for s in main["steps"]]
+        va = main.get("eps_vanish")
+        after = [s.get("n_square", 0) for s in main["steps"] if va and s["strain"] > va["bracket"][1]]
+        rows.append(_row("square-lattice belt appears, then heals", "appears, heals", None,
+                         f"max {max(sq) if sq else 0} particles; last step {sq[-1] if sq else 0}",
+                         "particle count", "agrees" if after and max(after) > 0 and sq[-1] < max(after)
+                         else "differs", "particles in locally square order after the vanishing"))
+        sb = main.get("eps_symmetry_break")
+        rows.append(_row("mirror symmetry of the compressed vacancy", "not discussed", None,
+                         None if sb is None else f"lost at {100 * sb['value']:.3f} %",
+                         _bracket_text(sb), "new", "the symmetric state turns into a saddle "
+                         "(pitchfork): a precise minimizer must leave it"))
+    # Table 1
+    for key, table, par in (("tol_rel", PAPER_TABLE1_TAU, "tau"), ("step_size", PAPER_TABLE1_S, "s")):
+        for v, paper in table.items():
+            hit = None
+            for r in results.values():
+                s = _sc(r)
+                if s["name"] == "one-point" and s["m"] == main_m and s["minimizer"] == "sd":
+                    other_ok = (s["step_size"] == 0.001) if key == "tol_rel" else (s["tol_rel"] == 0.001)
+                    if s[key] == v and other_ok:
+                        hit = r
+            rows.append(_strain_claim(f"Table 1: eps_c at {par} = {v:g} (paper's steepest descent)",
+                                      paper, hit))
+    return rows
