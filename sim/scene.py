@@ -218,7 +218,8 @@ def _vacancy_sites(case: str, m: int, n: int, first_row_long: bool) -> tuple:
 def named_scene(name: str, m: int | None = None, **overrides) -> Scene:
     """The paper's cases by name: one-point, two-point, three-point, two-vacancies,
     stiff-one-point (alpha = 7/2) and perfect (no vacancy). Default m = 20, n = 19; giving ``m``
-    selects the size series n = m - 1. Other fields may be overridden.
+    selects the size series n = m - 1. The sweep goes up to 25 % and stops 10 steps after the
+    energy drop (the vanishing). Other fields may be overridden.
 
     >>> s = named_scene("one-point")
     >>> (s.m, s.n, s.vacancies, s.n_particles)
@@ -236,10 +237,12 @@ def named_scene(name: str, m: int | None = None, **overrides) -> Scene:
     frl = overrides.get("first_row_long", True)
     _integer("m", m_, 2)
     _integer("n", n_, 1)
-    base = dict(name=name, m=m_, n=n_, vacancies=_vacancy_sites(name, m_, n_, frl))
+    base = dict(name=name, m=m_, n=n_, vacancies=_vacancy_sites(name, m_, n_, frl),
+                strain_max=0.25, stop="after_drop", stop_after=10)
     if name == "stiff-one-point":
         base["alpha"] = 3.5
-        base["strain_max"] = 0.15
+    if name == "two-vacancies":  # the second vacancy fissions later: keep going after the first
+        base["stop_after"] = 40
     base.update(overrides)
     return Scene(**base)
 

@@ -5,8 +5,9 @@ one code-generation helper, :func:`theory.codegen.numeric`. Stresses are tension
 P > 0 is a compression. This package imports only sympy, numpy and the standard library.
 
 Modules: ``symbols`` (the shared sympy symbols), ``codegen`` (expr -> vectorized numpy),
-``checks`` (input validation), ``uniform`` (compressed box), ``kirsch`` (hole in a biaxially loaded
-plate), ``glide`` (glide frame and Peach-Koehler force), ``passing`` (resolved shear, passing stress
-and strain), ``lattice_moduli`` (elastic constants of the triangular contact lattice), ``summary``
-(the numbers the report quotes).
+``checks`` (input validation), ``frames`` (rotation of 2x2 tensors), ``uniform`` (compressed box),
+``kirsch`` (hole in a biaxially loaded plate), ``glide`` (glide frame and Peach-Koehler force),
+``passing`` (resolved shear, passing stress and strain), ``lattice_moduli`` (elastic constants of the
+triangular contact lattice from the lattice sum), ``compressed_lattice`` (Hertz contacts, nu_eff of
+the pre-compressed lattice), ``summary`` (the numbers the report quotes).
 """

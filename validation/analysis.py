@@ -84,6 +84,8 @@ def analyse_scene(scene, *, resolution=DEFAULT_RESOLUTION, events=EVENTS, cache_
         by = {r["step"]: r for r in rows}
         if k in by and k - 1 in by:
             drop = by[k - 1]["energy"] - by[k]["energy"]
+    drops = [dict(strain=b["strain"], drop=a["energy"] - b["energy"])
+             for a, b in zip(rows, rows[1:]) if b["energy"] < a["energy"]]
     rows_before = rows[0].get("n_rows") if rows else None
     rows_after = rows[-1].get("n_rows") if rows else None
     law = Law.from_scene(sc)
@@ -101,7 +103,7 @@ def analyse_scene(scene, *, resolution=DEFAULT_RESOLUTION, events=EVENTS, cache_
         steps=rows, events=crit,
         eps_symmetry_break=_ev(crit, "symmetry_break"), eps_split=_ev(crit, "split"),
         eps_vanish=_ev(crit, "vanish"), eps_instability=_ev(crit, "instability"),
-        energy_drop=drop, rows_before=rows_before, rows_after=rows_after, fits=fits,
+        energy_drop=drop, energy_drops=drops, rows_before=rows_before, rows_after=rows_after, fits=fits,
         story=story, all_minima=all(r["is_minimum"] for r in rows),
         timing=dict(run_s=t_run, describe_s=t_desc, critical_s=t_crit,
                     total_s=time.perf_counter() - t0, n_steps=len(rows)),

@@ -108,6 +108,14 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0) -> list
                                ("three-point", 0.048, "eps_c, three-point vacancy"),
                                ("two-vacancies", 0.04, "eps_c, two one-point vacancies")):
         rows.append(_strain_claim(label, paper, _find(results, name=name, m=main_m)))
+    tv = _find(results, name="two-vacancies", m=main_m)
+    if tv is not None:
+        d = tv.get("energy_drops") or []
+        rows.append(_row("two one-point vacancies fission one after the other", "consecutive", None,
+                         f"{len(d)} energy drops at " + ", ".join(f"{100 * x['strain']:.1f} %" for x in d),
+                         f"step {100 * tv['scene']['strain_step']:g} %",
+                         "agrees" if len(d) >= 2 else "differs",
+                         "one energy drop per vanishing vacancy"))
     rows.append(_strain_claim("eps_c, stiffer contact alpha = 7/2", 0.10,
                               _find(results, name="stiff-one-point", m=main_m)))
     # size dependence

@@ -6,14 +6,18 @@ symmetry_break
     the relaxed state loses the mirror symmetry x -> W - x (asymmetry > ASYMMETRY_THRESHOLD);
     only for mirror-symmetric scenes.
 split
-    the vacancy's dislocations separate beyond the bound pair: the largest distance between two
-    dislocations exceeds ``split_distance`` (default 3 lattice spacings, 6 R).
+    the vacancy's dislocations leave it: a dislocation proper (5-7 pair with b != 0) lies farther
+    than ``split_distance`` (default 3 lattice spacings, 6 R) from every vacancy site. (Distances
+    between dislocations would not do: the pairs of two vacancies are apart from the start.)
 vanish
     the dislocations reach the walls and the vacancy is gone: the number of rows falls below its
     value at the start (the paper's layering transition 19 -> 18), with the energy drop.
 instability
-    the branch of minima ends (saddle-node): relaxing from the last state before it, a push lands
-    far away (some particle moves more than ``jump_distance`` = 0.2 R beyond the affine map).
+    the branch of minima that carries the vacancy ends (saddle-node): relaxing from the last state
+    before it, a push lands far away (some particle moves more than ``jump_distance`` = 0.2 R
+    beyond the affine map). Earlier jumps (the reconfigurations of a two- or three-point hole) are
+    listed as ``reconfigurations``; the instability is the last jump at or before the vanishing
+    (or the first jump if nothing vanishes).
     The lowest Hessian eigenvalue on the branch behaves as lambda ~ sqrt(eps_c - eps), so a
     linear fit of lambda^2 over the last points before it extrapolates eps_c independently.
 
@@ -44,7 +48,7 @@ def _event_first_step(rows, event, rows0, split_distance):
         r = rows[a]
         if event == "symmetry_break" and r.get("asymmetry", math.nan) > ASYMMETRY_THRESHOLD:
             return a
-        if event == "split" and r.get("max_dislocation_separation", 0.0) > split_distance:
+        if event == "split" and r.get("max_dislocation_distance_from_vacancy", 0.0) > split_distance:
             return a
         if event == "vanish" and r.get("n_rows", rows0) < rows0:
             return a
@@ -58,7 +62,7 @@ def _predicate(event, scene, H, pos_new, pos_start_scaled, sigma, rows0, split_d
     if event == "symmetry_break":
         return d["asymmetry"] > ASYMMETRY_THRESHOLD
     if event == "split":
-        return d["max_dislocation_separation"] > split_distance
+        return d["max_dislocation_distance_from_vacancy"] > split_distance
     if event == "vanish":
         return d["n_rows"] < rows0
     raise ValueError(f"event must be one of {EVENTS}, got {event!r}")
@@ -127,7 +131,7 @@ def critical_strains(scene, state, rows, *, resolution=DEFAULT_RESOLUTION, event
             out[ev] = None
             continue
         if ev == "instability":
-            a = None
+            jumps = []
             for k in range(1, len(rows)):
                 pk = frames.get(rows[k]["step"])
                 pp = frames.get(rows[k - 1]["step"])
@@ -136,8 +140,11 @@ def critical_strains(scene, state, rows, *, resolution=DEFAULT_RESOLUTION, event
                 scaled = pp.copy()
                 scaled[:, 1] *= rows[k]["H"] / rows[k - 1]["H"]
                 if float(np.max(np.hypot(*(pk - scaled).T))) > JUMP_DISTANCE * scene.R:
-                    a = k
-                    break
+                    jumps.append(k)
+            van = _event_first_step(rows, "vanish", rows0, split_distance)
+            upto = [k for k in jumps if van is None or k <= van]
+            a = (upto[-1] if upto else None) if van is not None else (jumps[0] if jumps else None)
+            out["reconfigurations"] = [rows[k]["strain"] for k in jumps if a is None or k < a]
         else:
             a = _event_first_step(rows, ev, rows0, split_distance)
         if a is None:

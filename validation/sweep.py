@@ -40,6 +40,15 @@ def mirror_asymmetry(pos_n2, W, sigma) -> float:
     return float(np.max(np.hypot(*(mirrored - pos_n2[sigma]).T)))
 
 
+def vacancy_positions(scene, H) -> np.ndarray:
+    """Centres (V, 2) of the vacancy sites, mapped affinely to height H."""
+    from sim.lattice import site_position
+    out = [site_position(k, j, scene.m, scene.R, scene.first_row_long) for k, j in scene.vacancies]
+    a = np.array(out, float).reshape(-1, 2)
+    a[:, 1] *= H / scene.H0
+    return a
+
+
 def describe_state(scene, pos_n2, H, sigma=None) -> dict:
     """Topological reading of one relaxed state (JSON-friendly).
 
@@ -48,11 +57,20 @@ def describe_state(scene, pos_n2, H, sigma=None) -> dict:
     of a compressed vacancy read b = 0 while the hole is open (the circuit crosses it), and the
     cocircular cells of a square belt give b = 0 Delaunay artefacts.
     ``max_dislocation_separation`` is over all 5-7 pairs (so the bound pair of the open vacancy
-    counts).
+    counts); ``max_dislocation_distance_from_vacancy``: the farthest dislocation proper (b != 0)
+    from its nearest vacancy site (sites mapped affinely to the current height), units of R.
+    """
     d = find_defects(pos_n2, scene.W, H, scene.R)
     dis = [dict(position=[float(v) for v in x.position_2], burgers=[float(v) for v in x.burgers_2],
                 b=float(x.b_magnitude), angle_deg=float(math.degrees(x.angle)) if x.b_magnitude else None)
            for x in d.dislocations]
+    vac = vacancy_positions(scene, H)
+    far = 0.0
+    if len(vac):
+        for x in dis:
+            if x["b"] > 0:
+                dv = np.hypot(*(vac - np.array(x["position"])).T)
+                far = max(far, float(dv.min()))
     sep = 0.0
     if len(dis) >= 2:
         p = np.array([x["position"] for x in dis])
@@ -66,6 +84,7 @@ def describe_state(scene, pos_n2, H, sigma=None) -> dict:
         n_unpaired=int(len(d.unpaired_i)),
         n_boundary_defects=int(len(d.boundary_defect_i)),
         max_dislocation_separation=sep,
+        max_dislocation_distance_from_vacancy=far,
         dislocations=dis,
         n_rows=int(count_rows(pos_n2, scene.R)),
         n_square=int(len(square_belt(pos_n2, scene.R))),
