@@ -140,7 +140,12 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chor
             n_eval += rel.n_force_evals
             escapes += 1
         if scene.wants("eigenvalues") and fac is not None:
-            lam, mode_v = lowest_mode(fac, v0=mode_v)
+            if fac.positive_definite:
+                lam, mode_v = lowest_mode(fac, v0=mode_v)
+            else:
+                fac_s, shift = factorize_shifted(rel.pos_n2, i_p, j_p, scene.W, H, *law.args())
+                if fac_s is not None:
+                    lam, mode_v = lowest_mode(fac_s, v0=mode_v, shift=shift)
     return rel, dict(n_iter=n_iter, n_eval=n_eval, escapes=escapes, is_min=is_min, lam=lam,
                      n_zero=n_zero, mode_v=mode_v, factor=fac if is_min else None)
 

@@ -9,6 +9,8 @@ split
     the vacancy's dislocations leave it: a dislocation proper (5-7 pair with b != 0) lies farther
     than ``split_distance`` (default 3 lattice spacings, 6 R) from every vacancy site. (Distances
     between dislocations would not do: the pairs of two vacancies are apart from the start.)
+    In a small box the dislocations may cross from the vacancy to the walls within one push; then
+    the split is the vanishing (marked ``coincides_with``).
 vanish
     the dislocations reach the walls and the vacancy is gone: the number of rows falls below its
     value at the start (the paper's layering transition 19 -> 18), with the energy drop.
@@ -156,6 +158,9 @@ def critical_strains(scene, state, rows, *, resolution=DEFAULT_RESOLUTION, event
                                  split_distance=split_distance, law=law)
         out[ev] = {"value": 0.5 * (lo + hi), "bracket": [lo, hi], "seen_at_step": hi_row["step"],
                    "bisection_trials": n}
+    if "split" in events and out.get("split") is None and out.get("vanish") is not None:
+        # the dislocations reached the walls within one push: the split is the vanishing
+        out["split"] = dict(out["vanish"], coincides_with="vanish")
     inst = out.get("instability")
     lam_rows = [r for r in rows if r.get("lowest_eigenvalue") is not None]
     if inst is not None and lam_rows:

@@ -1,0 +1,35 @@
+"""Data flows one way: theory imports nothing of ours; sim imports nothing of validation or report;
+validation nothing of report; only report imports matplotlib. Checked on the source (ast)."""
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+OURS = {"theory", "sim", "validation", "report"}
+ALLOWED = {"theory": {"theory"}, "sim": {"sim"}, "validation": {"validation", "sim", "theory"},
+           "report": OURS}
+
+
+def _imports(path):
+    tree = ast.parse(path.read_text(), filename=str(path))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for a in node.names:
+                yield a.name.split(".")[0]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:  # relative: stays inside its own package
+                continue
+            yield (node.module or "").split(".")[0]
+
+
+@pytest.mark.parametrize("pkg", sorted(OURS))
+def test_layering(pkg):
+    files = sorted((ROOT / pkg).glob("*.py"))
+    assert files
+    for f in files:
+        for mod in _imports(f):
+            if mod in OURS:
+                assert mod in ALLOWED[pkg], f"{f.relative_to(ROOT)} imports {mod}"
+            if mod == "matplotlib":
+                assert pkg == "report", f"{f.relative_to(ROOT)} imports matplotlib"
