@@ -29,6 +29,9 @@ virial_n22
     r_iw = (contact point on the wall) - x_i and f_iw the wall's force on i. A wall adds
     h V_pw'(h) to the normal-normal component only. Compression gives negative values, and
     sum_i virial_i,yy = dU/d eps for the strain y -> (1 + eps) y, H -> (1 + eps) H (same for x, W).
+    The mean stress of the packing is sum_i virial_i / (W H). By the third law, at any
+    configuration sum_i virial_i,yy = -H piston_force - sum_i y_i f_i,y (and xx with W and the
+    force on the wall x = W), so at an equilibrium sum_i virial_i,yy = -H piston_force.
 hessian
     d^2 U / dq_a dq_b with q = (x0, y0, x1, y1, ...), (2N, 2N). A pair adds the block
     K = phi'' n n^T + (phi'/r)(I - n n^T) (n = r_ij / r, phi = V_pp) as +K on (i,i), (j,j) and -K on

@@ -82,11 +82,11 @@ def _cell_index(u, size, n_cells):
 def cell_list_pairs(pos_n2, W, H, rcut):
     """Every pair (i < j) with distance < rcut, by a cell list over the box [0, W] x [0, H]; O(N).
 
-    The box is cut into nx x ny cells no narrower than rcut (nx = max(1, floor(W / rcut))). A centre
-    outside the box is put in the nearest edge cell; that keeps the search exact, because two
-    particles whose cells are two or more apart are still more than one cell width apart. So the
-    result equals :func:`all_pairs` for any finite positions; it is merely slower if many
-    particles are far outside. Returns ``(i_p, j_p)`` int64 arrays sorted by i then j.
+    The box is cut into nx x ny cells wider than rcut (nx ~ floor(W / rcut), at most 4N + 64 cells
+    in all). A centre outside the box is put in the nearest edge cell; that keeps the search exact,
+    because two particles whose cells are two or more apart are still more than one cell width
+    apart. So the result equals :func:`all_pairs` for any finite positions; it is merely slower if
+    many particles are far outside. Returns ``(i_p, j_p)`` int64 arrays sorted by i then j.
 
     >>> import numpy as np
     >>> pos = np.array([[1.0, 1.0], [2.9, 1.0], [7.0, 7.0], [-0.2, 1.1]])
@@ -101,8 +101,14 @@ def cell_list_pairs(pos_n2, W, H, rcut):
     if not (np.isfinite(H) and H > 0.0):
         raise ValueError("H must be finite and > 0")
     n = pos_n2.shape[0]
-    nx = max(1, int(np.floor(W / rcut)))
-    ny = max(1, int(np.floor(H / rcut)))
+    # cells wider than rcut by a margin (so the rounding of u / size cannot matter); at most
+    # 4N + 64 of them (a huge box or a tiny rcut must not exhaust memory: wider cells stay exact)
+    width = rcut * (1.0 + 1e-9)
+    max_cells = 4.0 * n + 64.0
+    fx = min(max(1.0, np.floor(W / width)), max_cells)
+    fy = min(max(1.0, np.floor(H / width)), max(1.0, np.floor(max_cells / fx)))
+    nx = int(fx)
+    ny = int(fy)
     sx = W / nx
     sy = H / ny
     # counting sort of the particles by cell (stable: ascending index inside each cell)

@@ -13,6 +13,18 @@ from pathlib import Path
 _PACKAGES = ("theory", "sim", "validation")
 
 
+@functools.lru_cache(maxsize=None)
+def source_hash(packages: tuple = _PACKAGES) -> str:
+    """12 hex digits of sha256 over the .py files of the given packages (names and contents)."""
+    root = Path(__file__).resolve().parent.parent
+    h = hashlib.sha256()
+    for pkg in packages:
+        for path in sorted((root / pkg).glob("*.py")):
+            h.update(f"{pkg}/{path.name}".encode())
+            h.update(path.read_bytes())
+    return h.hexdigest()[:12]
+
+
 @functools.lru_cache(maxsize=1)
 def code_version() -> str:
     """'<version>+<12 hex digits of sha256 over the .py files of theory, sim, validation>'."""
@@ -20,10 +32,4 @@ def code_version() -> str:
         ver = metadata.version("vacfrac")
     except metadata.PackageNotFoundError:
         ver = "0+unknown"
-    root = Path(__file__).resolve().parent.parent
-    h = hashlib.sha256()
-    for pkg in _PACKAGES:
-        for path in sorted((root / pkg).glob("*.py")):
-            h.update(path.name.encode())
-            h.update(path.read_bytes())
-    return f"{ver}+{h.hexdigest()[:12]}"
+    return f"{ver}+{source_hash()}"

@@ -1,0 +1,82 @@
+"""Named tolerances of the test suite, each with the reason for its value (append-only)."""
+
+# --- sim.contact / sim.neighbours / sim.forcefield (tests/test_contact.py, test_neighbours.py,
+# --- test_forcefield.py) ---------------------------------------------------------------------
+#: Hand-written contact-law derivatives against sympy's exact derivatives (the STYLE.md standard for
+#: a kernel with its derivatives side by side; the kernel does one power and two products).
+CONTACT_SYMPY_RTOL = 1e-10
+#: Central-difference step (units of R) for the force-field derivative tests. The truncation error
+#: is h^2 U'''/6 with U''' ~ c delta^(alpha - 3) <= ~1e2 for gaps >= FF_FD_CONTACT_GAP, and the
+#: round-off is eps |U| / h ~ 1e-10: both far below FF_FD_RTOL.
+FF_FD_STEP = 1e-6
+#: Configurations for finite differences keep every pair and wall at least this far (units of R)
+#: from the contact distance, where the third derivative of U is singular for alpha < 3.
+FF_FD_CONTACT_GAP = 1e-4
+#: |(-grad U)_FD - f| and |(grad f)_FD + Hessian|, relative to max(1, largest entry): the error
+#: budget of FF_FD_STEP (~1e-10) with a safety factor of ~1e3.
+FF_FD_RTOL = 1e-7
+#: Two evaluations of the same sums in a different order (particle permutation, mirror image,
+#: numpy reference against the jitted loop): a few ulps per term times the number of terms.
+FF_SUM_ORDER_RTOL = 1e-12
+#: Perfect lattice at H0: the diagonal contacts sit at 2R and the top row at R from the piston only
+#: to the rounding of sqrt(3) and of y_k = R + k sqrt(3) R, so overlaps of a few ulps of the box
+#: size remain (measured up to ~2e-15 for H0 ~ 33, i.e. ~0.3 ulp(H0)). Bound: 16 ulps of max(W, H0);
+#: energy and forces are then bounded by the power law at that overlap.
+LATTICE_ROUNDOFF_ULPS = 16
+#: A lattice contact: pair distance r <= 2R (1 + LATTICE_CONTACT_REL) (the spec's 1e-9 margin).
+LATTICE_CONTACT_REL = 1e-9
+#: Newton-polished equilibrium used for the equilibrium virial identity: max |f| after polishing
+#: (Newton converges quadratically, so this is round-off of forces ~1e-2 over ~30 contacts).
+FF_EQUILIBRIUM_FMAX = 1e-12
+
+# --- validation.defects / validation.order (tests/test_defects.py) ---
+# A planted Volterra edge dislocation (isotropic field, |b| = 2R): the circuit edges around the
+# 5-7 core are strained by ~b/(2 pi r) ~ 10 %, so the local mean bond (|b| found) is ~2 % short.
+BURGERS_MAGNITUDE_RTOL = 0.10
+# Direction of b: the circuit's local lattice is rotated by the core's rotation field (~2 deg seen).
+BURGERS_ANGLE_TOL_DEG = 10.0
+# The 5-7 midpoint of a planted dislocation lies within one bond of the core point (1.1 R seen);
+# allow 1.5 spacings (3 R).
+DISLOCATION_CORE_RADIUS = 3.0
+# The defects of an (unrelaxed) vacancy sit on its first shell: within 2 spacings (4 R).
+VACANCY_DEFECT_RADIUS = 4.0
+# Random jitter (uniform, per coordinate, units of R) a triangular lattice must survive without a
+# defect: Delaunay flips need the 60-degree rhombi to approach a square, ~0.3 R of displacement.
+JITTER_DEFECT_FREE = 0.1
+# Gauss-Bonnet sum of the unrounded vertex charges: exact up to floating-point summation.
+CHARGE_SUM_ATOL = 1e-9
+# psi4 / psi6 of perfect square and triangular neighbourhoods: exact up to rounding.
+BOND_ORDER_ATOL = 1e-12
+
+# --- theory (tests/test_theory_*.py) -----------------------------------------------------------
+#: Lambdified numpy formulas against the same sympy expression evaluated at 30 digits (STYLE.md:
+#: "a hand-written fast version must match sympy to 1e-12"); the formulas are a few dozen flops.
+THEORY_SYMPY_RTOL = 1e-12
+#: Absolute floor for the same comparison, relative to the scale of the inputs (|P1| + |P2| for
+#: Kirsch, |sigma| |b| for Peach-Koehler): entries that vanish by cancellation (sigma_rr at r = a,
+#: sigma_x'y' of an isotropic stress) carry round-off of a few ulps of the terms that cancel.
+THEORY_SYMPY_ATOL_SCALE = 1e-13
+#: Identities of the numeric functions (trace/determinant under rotation, linearity of the
+#: Peach-Koehler force, Cartesian == rotated polar Kirsch): a handful of roundings of O(1) terms.
+THEORY_IDENTITY_RTOL = 1e-12
+#: Central-difference step on the displacement gradient for the lattice tangent check, and the
+#: tolerance: truncation h^2 sigma''' / 6 ~ 1e-12, round-off eps |sigma| / h ~ 1e-10 (relative).
+LATTICE_FD_STEP = 1e-6
+LATTICE_FD_RTOL = 1e-7
+#: Bisection tolerance of theory.compressed_lattice.self_consistent_passing_strain (its default).
+SELF_CONSISTENT_ATOL = 1e-10
+
+# --- sim.minimize / sim.protocol (tests/test_minimize.py, tests/test_protocol.py) ---
+#: Absolute max-force tolerance the minimizer comparisons relax to (units E R; contact forces at 2 %
+#: strain are ~1e-3, so this is ~1e-9 relative: well inside the energy/position budgets below).
+MIN_TOL_ABS = 1e-12
+#: Three minimizers from the same start: energy to 1e-10 relative (the spec), positions to 1e-6 R.
+#: With residual force f and lowest stiffness lambda ~ 1e-3, |dx| <= f/lambda ~ 1e-9 R.
+MIN_SAME_ENERGY_RTOL = 1e-10
+MIN_SAME_POS_ATOL = 1e-6
+#: Quadratic convergence: r_{k+1} <= C r_k^2 once r_k is small; C bounded by |U'''| / lambda_min^2
+#: ~ 1e3..1e5 here. The test checks the order instead: log r_{k+1} / log r_k >= 1.6 (2 in theory).
+NEWTON_ORDER_MIN = 1.6
+#: Equilibrium virial identity sum_i virial_yy = -H F_piston: residual force 1e-12 times the box
+#: size ~10 R over ~50 particles, relative to |virial| ~ 1e-2.
+VIRIAL_PISTON_RTOL = 1e-8
