@@ -127,7 +127,7 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chor
             fac = factorize(rel.pos_n2, i_p, j_p, scene.W, H, *law.args())
             n_zero = fac.n_zero_modes
             is_min = bool(fac.positive_definite)
-            if is_min or not rel.converged or escapes >= max_escapes:
+            if is_min or not rel.converged or escapes >= max_escapes or not scene.verify:
                 break
             fac_s, shift = factorize_shifted(rel.pos_n2, i_p, j_p, scene.W, H, *law.args())
             if fac_s is None:

@@ -80,3 +80,53 @@ NEWTON_ORDER_MIN = 1.6
 #: Equilibrium virial identity sum_i virial_yy = -H F_piston: residual force 1e-12 times the box
 #: size ~10 R over ~50 particles, relative to |virial| ~ 1e-2.
 VIRIAL_PISTON_RTOL = 1e-8
+
+# --- validation.stress / report.stress_section (tests/test_stress.py) ---
+#: Voronoi areas (mirror trick) summed over the particles against W H: a sum of N shoelace
+#: polygon areas, each exact up to a few roundings of O(R^2) terms.
+VORONOI_AREA_SUM_RTOL = 1e-12
+#: Affinely strained perfect lattice: every bulk particle has four inclined contacts along
+#: (+-1, sqrt(3)(1 - eps)) and no loaded horizontal one, so sigma_xx / sigma_yy = 1/(3 (1 - eps)^2)
+#: exactly; only roundings of the bond vectors enter.
+AFFINE_RATIO_RTOL = 1e-12
+#: ... and that ratio against 1/3: 1/(3 (1 - eps)^2) - 1/3 ~ 2 eps / 3, below 1e-3 for eps <= 1e-3
+#: (the brief's tolerance; the test uses eps = 1e-3).
+AFFINE_ONE_THIRD_ATOL = 1e-3
+#: sum_i sigma_i A_i against the total virial summed independently over pairs and walls: the same
+#: terms added in another order.
+STRESS_VIRIAL_SUM_RTOL = 1e-12
+#: Round-off slack (relative to P) added to the derived equilibrium bound N fmax / W on
+#: |mean sigma_yy + P| (virial theorem: sum virial_yy = -H F_piston - sum y_i f_iy, |y_i| < H).
+STRESS_MEAN_ROUNDOFF_RTOL = 1e-10
+#: Manufactured Kirsch data (per-particle virial = A_i times the exact Kirsch stress of a hole of
+#: radius a0): the fit must return a0 up to the solver's tolerances (xtol = ftol = 1e-12).
+KIRSCH_FIT_ATOL = 1e-6
+#: Measured concentration factor against Kirsch over the same first-shell particles with a = R:
+#: within this many propagated spreads (the error bar of the measurement).
+CONCENTRATION_SIGMAS = 2.0
+#: The core ring (r ~ 2R) deviates from Kirsch by an order-one fraction of the field across one
+#: particle; outside the core the residual is a few per cent of P2. The test asks for a factor of
+#: at least 3 between the core ring and every non-wall ring outside the core.
+CORE_RESIDUAL_FACTOR = 3.0
+
+# --- report (tests/test_report.py) ---
+#: A report figure is a real picture, not an empty canvas: an empty 150-dpi Agg PNG of the smallest
+#: figure (4.6 x 3.3 in) compresses to ~5 kB; any figure with axes, text and data is > 30 kB.
+REPORT_PNG_MIN_BYTES = 10_000
+#: Smallest width and height (pixels) of a report figure: the smallest is 4.6 in at 150 dpi = 690 px.
+REPORT_PNG_MIN_PX = 300
+#: Angle (deg) a traced glide path may deviate from its synthetic 60-degree line: positions are
+#: exact in the synthetic data, so only round-off (1e-12 deg) separates them.
+REPORT_GLIDE_ANGLE_ATOL = 1e-9
+
+# --- numerical stress tests (tests/test_stability.py) ----------------------------------------------
+#: Absolute max-force tolerance (E R) of the stress tests: far below the smallest contact forces they
+#: meet (alpha = 6 at 0.2 % strain: ~1e-12), so a start that is already "converged" under the default
+#: 1e-9 still gets relaxed and certified; Newton reaches it (the round-off floor is ~1e-17).
+STAB_TOL_ABS = 1e-14
+#: Energies of runs that differ only by units (E -> lambda E, tolerance scaled alike; R = 2 vs 1):
+#: the same arithmetic up to one scaling of each term, i.e. a few ulps (measured <= 7e-16).
+STAB_SCALE_ENERGY_RTOL = 1e-12
+#: Positions / R of the R = 2 and R = 1 runs at a step where Newton took the same path (same number
+#: of iterations): round-off of coordinates ~10 R (measured 0 .. 1e-14 R).
+STAB_SCALE_POS_ROUNDOFF = 1e-12

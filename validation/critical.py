@@ -149,6 +149,9 @@ def critical_strains(scene, state, rows, *, resolution=DEFAULT_RESOLUTION, event
             out["reconfigurations"] = [rows[k]["strain"] for k in jumps if a is None or k < a]
         else:
             a = _event_first_step(rows, ev, rows0, split_distance)
+            van = _event_first_step(rows, "vanish", rows0, split_distance)
+            if ev == "split" and a is not None and van is not None and a > van:
+                a = None  # dislocations far away after the vanishing are new ones, not the split
         if a is None:
             out[ev] = None
             continue

@@ -37,12 +37,13 @@ from scipy.optimize import least_squares
 from scipy.spatial import Voronoi
 
 from sim.forcefield import evaluate
-from sim.lattice import centre_site, site_position
+from sim.lattice import centre_site, lattice_positions, site_position
 from sim.minimize import Law
 from sim.neighbours import cell_list_pairs
 from sim.protocol import run
 from sim.scene import named_scene
-from theory.compressed_lattice import box_moduli
+from theory.compressed_lattice import box_lattice_state, box_moduli, hertz_force, hertz_stiffness
+from theory.lattice_moduli import isotropic_moduli, lattice_tangent
 from theory.glide import rotate_stress
 from theory.kirsch import kirsch_polar
 from theory.passing import passing_strain, passing_stress_over_mu, resolved_shear_over_P
@@ -72,6 +73,8 @@ FIRST_SHELL_RADIUS = 3.0
 CONCENTRATION_HALF_ANGLE_DEG = 30.0
 #: Bins with fewer particles than this are not reported (never single particles).
 MIN_BIN = 3
+#: A far field needs at least this many particles.
+MIN_FAR = 12
 #: Radius (R) of the disc of particles whose coarse-grained stress is taken "at" a dislocation core.
 DISLOCATION_DISC = 4.0
 #: Strains must be multiples of the protocol's step (to 1e-9) to be recorded by the sweep.
@@ -210,7 +213,6 @@ def relaxed_states(scene, strains) -> list[dict]:
 def affine_state(scene, strain) -> dict:
     """The perfect (or vacancy) lattice of ``scene`` mapped affinely y -> y (1 - strain), not
     relaxed, with its virials (same keys as :func:`relaxed_states`; fmax of the affine state)."""
-    from sim.lattice import lattice_positions
     pos, _ = lattice_positions(scene.m, scene.n, scene.vacancies, scene.R, scene.first_row_long)
     H = scene.height(strain)
     pos[:, 1] *= H / scene.H0
@@ -221,9 +223,16 @@ def affine_state(scene, strain) -> dict:
                 piston_force=ev.piston_force, fmax=float(np.max(np.hypot(*ev.f_n2.T))))
 
 
-def _bulk_mask(pos_n2, W, H, clearance=WALL_CLEARANCE):
+def _far_mask(pos_n2, W, H, centre_2=None, far_radius=FAR_RADIUS):
+    """Particles >= WALL_CLEARANCE from every wall and, with a centre, >= far_radius from it."""
     x, y = pos_n2[:, 0], pos_n2[:, 1]
-    return (np.minimum(x, W - x) >= clearance) & (np.minimum(y, H - y) >= clearance)
+    mask = (np.minimum(x, W - x) >= WALL_CLEARANCE) & (np.minimum(y, H - y) >= WALL_CLEARANCE)
+    if centre_2 is not None:
+        mask &= np.hypot(*(pos_n2 - centre_2).T) >= far_radius
+    if mask.sum() < MIN_FAR:
+        raise ValueError(f"far_radius: only {int(mask.sum())} far-field particles (need {MIN_FAR}); "
+                         f"use a larger box or a smaller far_radius (got {far_radius})")
+    return mask
 
 
 def vacancy_centre(scene, pos_n2, H) -> np.ndarray:
@@ -240,28 +249,66 @@ def vacancy_centre(scene, pos_n2, H) -> np.ndarray:
 
 # ---------------------------------------------------------------- far field
 
-def far_field(state: dict, W, centre_2=None) -> dict:
+def far_field(state: dict, W, centre_2=None, far_radius=FAR_RADIUS) -> dict:
     """Far-field stress of one state: particles >= WALL_CLEARANCE from the walls and, if a vacancy
-    ``centre_2`` is given, >= FAR_RADIUS from it. Voronoi areas (and the lattice area for the
-    ratio). Returns floats: sxx, syy, sxy (area-weighted), their spreads sxx_std, syy_std, sxy_std
-    (std over the particles), ratio = sxx/syy with ratio_err (spreads propagated), ratio_lattice
-    (lattice area: the mean of virial_xx over that of virial_yy), n; and the box means
-    box_sxx, box_syy (all particles: sum virial / (W H)) and P = piston_force / W."""
+    ``centre_2`` is given, >= ``far_radius`` (R) from it (Voronoi areas); at least MIN_FAR of
+    them, else ValueError. Returns floats: sxx, syy, sxy
+    (sum virial / sum area), their spreads sxx_std, syy_std, sxy_std (std over the particles),
+    ratio = sxx / syy with ratio_err (the spreads propagated; the ratio is the same with the
+    lattice area), syy_lattice (mean virial_yy / LATTICE_AREA), n; the box means box_sxx, box_syy,
+    box_ratio (all particles: sum virial / (W H)); P = piston_force / W and syy_over_P = -syy / P."""
     pos, vir, H = state["pos_n2"], state["virial_n22"], state["H"]
     area = voronoi_areas(pos, W, H)
-    mask = _bulk_mask(pos, W, H)
-    if centre_2 is not None:
-        mask &= np.hypot(*(pos - centre_2).T) >= FAR_RADIUS
+    mask = _far_mask(pos, W, H, centre_2, far_radius)
     s, sd, n = bin_stress(vir, area, mask)
     ratio = s[0, 0] / s[1, 1]
     err = abs(ratio) * math.hypot(sd[0, 0] / s[0, 0], sd[1, 1] / s[1, 1])
-    vm = vir[mask].mean(axis=0)
     total = vir.sum(axis=0) / (W * H)
+    P = float(state["piston_force"] / W)
     return dict(sxx=float(s[0, 0]), syy=float(s[1, 1]), sxy=float(s[0, 1]),
                 sxx_std=float(sd[0, 0]), syy_std=float(sd[1, 1]), sxy_std=float(sd[0, 1]),
-                ratio=float(ratio), ratio_err=float(err), ratio_lattice=float(vm[0, 0] / vm[1, 1]),
-                n=n, box_sxx=float(total[0, 0]), box_syy=float(total[1, 1]),
-                box_ratio=float(total[0, 0] / total[1, 1]), P=float(state["piston_force"] / W))
+                ratio=float(ratio), ratio_err=float(err),
+                syy_lattice=float(vir[mask, 1, 1].mean() / LATTICE_AREA), n=n,
+                box_sxx=float(total[0, 0]), box_syy=float(total[1, 1]),
+                box_ratio=float(total[0, 0] / total[1, 1]), P=P, syy_over_P=float(-s[1, 1] / P))
+
+
+def contact_families(state: dict, W, law: Law, centre_2=None, far_radius=FAR_RADIUS) -> dict | None:
+    """The three contact families of the far-field particles (both ends in the far-field set of
+    :func:`far_field`): horizontal (bond angle within 30 deg of 0), +60 and +120 deg. Per family
+    the mean Hertz force and stiffness over its neighbour pairs (r < 2.1 R; pairs out of contact
+    count 0; ``theory.compressed_lattice.hertz_force`` / ``hertz_stiffness`` with c = c_pp), the
+    share of the pair virial_xx carried by the horizontal contacts, and the incremental tangent of
+    that bond state (``theory.lattice_moduli.lattice_tangent`` with the mean bond vectors):
+    anisotropy C_xxxx / C_yyyy (1 for an isotropic solid), lateral ratio C_xxyy / C_yyyy and the
+    isotropic projection's nu. None when a family has no pair in the far field (small boxes)."""
+    pos, H = state["pos_n2"], state["H"]
+    mask = _far_mask(pos, W, H, centre_2, far_radius)
+    i_p, j_p = cell_list_pairs(pos, W, H, 2.1 * law.R)
+    keep = mask[i_p] & mask[j_p]
+    d = pos[j_p[keep]] - pos[i_p[keep]]
+    d = np.where(((d[:, 1] < 0) | ((d[:, 1] == 0) & (d[:, 0] < 0)))[:, None], -d, d)  # upper half
+    r = np.hypot(d[:, 0], d[:, 1])
+    ang = np.degrees(np.arctan2(d[:, 1], d[:, 0]))          # in [0, 180)
+    fam = np.where((ang < 30) | (ang >= 150), 0, np.where(ang < 90, 1, 2))
+    overlap = np.clip(2.0 * law.R - r, 0.0, None)
+    F = hertz_force(overlap, law.c_pp, law.alpha)
+    K = hertz_stiffness(overlap, law.c_pp, law.alpha)
+    d = np.where(((fam == 0) & (d[:, 0] < 0))[:, None], -d, d)  # horizontal bonds along +x
+    if any(not np.any(fam == q) for q in range(3)):
+        return None
+    f3 = np.array([F[fam == q].mean() for q in range(3)])
+    k3 = np.array([K[fam == q].mean() for q in range(3)])
+    e1 = d[fam == 0].mean(axis=0)
+    e2 = d[fam == 1].mean(axis=0)
+    C = lattice_tangent(e1, e2, f3, k3)
+    wxx = F * d[:, 0] ** 2 / np.where(r > 0, r, 1.0)
+    return dict(force=f3.tolist(), stiffness=k3.tolist(),
+                force_ratio_h=float(f3[0] / f3[1:].mean()), stiffness_ratio_h=float(k3[0] / k3[1:].mean()),
+                xx_share_h=float(wxx[fam == 0].sum() / wxx.sum()),
+                anisotropy=float(C[0, 0, 0, 0] / C[1, 1, 1, 1]),
+                lateral_ratio=float(C[0, 0, 1, 1] / C[1, 1, 1, 1]),
+                nu_iso=float(isotropic_moduli(C)[2]), n_pairs=int(keep.sum()))
 
 
 def mean_stress_check(state: dict, W) -> dict:
@@ -292,19 +339,22 @@ def _kirsch_n22(r_n, theta_n, a, P1, P2):
     return out
 
 
-def ring_profiles(pos_n2, virial_n22, area_n, centre_2, r_max) -> dict:
+def ring_profiles(pos_n2, virial_n22, area_n, centre_2, W, H) -> dict:
     """Ring x sector bins (see module docstring) of the polar stresses about ``centre_2``.
 
     Returns arrays: ring (B,), sector (B,), r_mean (B,) (area-weighted particle radius), n (B,),
     sim (B, 3) = (rr, thth, folded r theta) = sum virial / sum area, std (B, 3) of the
-    per-particle values, and the per-bin particle index lists ``members``. Bins with fewer than
-    MIN_BIN particles are dropped. Rings run out to ``r_max`` (R).
+    per-particle values, wall (B,) bool: the bin holds a particle within WALL_CLEARANCE / 2 (one
+    spacing) of a wall, i.e. a wall row; and the per-bin particle index lists ``members``. Bins
+    with fewer than MIN_BIN particles are dropped. Rings run out to the nearest wall.
     """
     r, th = polar_frame(pos_n2, centre_2)
+    r_max = min(centre_2[0], W - centre_2[0], centre_2[1], H - centre_2[1])
+    wall_dist = np.minimum.reduce([pos_n2[:, 0], W - pos_n2[:, 0], pos_n2[:, 1], H - pos_n2[:, 1]])
     comp_v = _components(to_polar(virial_n22, th), th)
     ring = np.floor((r + 0.5 * RING_WIDTH) / RING_WIDTH).astype(int)
     sector = folded_sector(th)
-    out = dict(ring=[], sector=[], r_mean=[], n=[], sim=[], std=[], members=[])
+    out = dict(ring=[], sector=[], r_mean=[], n=[], sim=[], std=[], wall=[], members=[])
     for k in range(1, int((r_max + 0.5 * RING_WIDTH) / RING_WIDTH) + 1):
         for s in range(len(SECTOR_NAMES_DEG)):
             idx = np.flatnonzero((ring == k) & (sector == s))
@@ -317,7 +367,9 @@ def ring_profiles(pos_n2, virial_n22, area_n, centre_2, r_max) -> dict:
             out["n"].append(len(idx))
             out["sim"].append(comp_v[idx].sum(axis=0) / a.sum())
             out["std"].append((comp_v[idx] / a[:, None]).std(axis=0))
+            out["wall"].append(bool(wall_dist[idx].min() < 0.5 * WALL_CLEARANCE))
             out["members"].append(idx)
+    out["wall"] = np.array(out["wall"], dtype=bool)
     for key in ("ring", "sector", "n"):
         out[key] = np.array(out[key], dtype=int)
     for key in ("r_mean", "sim", "std"):
@@ -338,10 +390,11 @@ def kirsch_profiles(bins, pos_n2, area_n, centre_2, a, P1, P2) -> np.ndarray:
 
 
 def fit_hole_radius(bins, pos_n2, area_n, centre_2, P1, P2, r_min=CORE_RADIUS) -> dict:
-    """Least-squares hole radius a: minimizes sum over the bins with r_mean >= r_min of the
-    squared (simulation - Kirsch(a)) over the three polar components, loads fixed.
-    Returns a, a_err (sqrt(s^2 / J^T J), s^2 = RSS / (n_res - 1)), rms residual, n_res."""
-    use = bins["r_mean"] >= r_min
+    """Least-squares hole radius a: minimizes the sum over the bins with r_mean >= r_min that hold
+    no wall row of the squared (simulation - Kirsch(a)) over the three polar components, loads
+    P1, P2 fixed. Returns a, a_err (sqrt(s^2 / J^T J), s^2 = RSS / (n_res - 1): the scatter of the
+    residuals, which here is systematic, not noise), rms residual (and over P2), n_res."""
+    use = (bins["r_mean"] >= r_min) & ~bins["wall"]
     if use.sum() < 2:
         raise ValueError("r_min leaves fewer than two bins for the hole-radius fit")
     sub = {"members": [m for m, u in zip(bins["members"], use) if u]}
@@ -349,18 +402,20 @@ def fit_hole_radius(bins, pos_n2, area_n, centre_2, P1, P2, r_min=CORE_RADIUS) -
     r_all, _ = polar_frame(pos_n2, centre_2)
     a_max = 0.999 * min(float(r_all[idx].min()) for idx in sub["members"])
 
-    def resid(p):
-        return kirsch_profiles(sub, pos_n2, area_n, centre_2, p[0], P1, P2).ravel() - target
+    scale = abs(P2) if P2 != 0 else 1.0
 
-    fit = least_squares(resid, x0=[min(1.0, 0.5 * a_max)], bounds=([1e-3], [a_max]),
-                        x_scale=[1.0], diff_step=[1e-6])
+    def resid(p):  # in units of P2, so the solver's tolerances are relative ones
+        return (kirsch_profiles(sub, pos_n2, area_n, centre_2, p[0], P1, P2).ravel() - target) / scale
+
+    fit = least_squares(resid, x0=[0.5 * a_max], bounds=([1e-3], [a_max]), x_scale=[1.0],
+                        xtol=1e-12, ftol=1e-12, gtol=1e-12)
     res = fit.fun
     dof = max(len(res) - 1, 1)
     jtj = float(fit.jac[:, 0] @ fit.jac[:, 0])
     s2 = float(res @ res) / dof
     return dict(a=float(fit.x[0]), a_err=float(math.sqrt(s2 / jtj)) if jtj > 0 else math.inf,
-                rms=float(math.sqrt(np.mean(res**2))), n_res=int(len(res)),
-                at_bound=bool(fit.active_mask[0] != 0))
+                rms=float(math.sqrt(np.mean(res**2)) * scale), rms_over_P2=float(math.sqrt(np.mean(res**2))),
+                n_res=int(len(res)), at_bound=bool(fit.active_mask[0] != 0))
 
 
 def concentration_factor(pos_n2, virial_n22, area_n, centre_2, syy_far, syy_far_std,
@@ -403,7 +458,8 @@ def glide_stresses(scene, pos_n2, virial_n22, area_n, H, P, sigma_far_22, nu, ki
     within DISLOCATION_DISC of the core rotated into its glide frame (phi = angle of b), the
     measured far field and the Kirsch field at the core (``kirsch_args`` = (centre, a, P1, P2))
     rotated the same way, and the theory's signed sigma_x'y' of the uniform box stress at that
-    phi (magnitude sqrt(3)(1 - nu) P / 4)."""
+    phi (magnitude sqrt(3)(1 - nu) P / 4; paper, the equation for sigma_x'y'). tau_core_std is
+    the spread of the particles' sigma_x'y' in the disc. Stresses in E, positions in R."""
     d = find_defects(pos_n2, scene.W, H, scene.R, mapping="bond")
     centre, a, P1, P2 = kirsch_args
     out = []
@@ -412,8 +468,9 @@ def glide_stresses(scene, pos_n2, virial_n22, area_n, H, P, sigma_far_22, nu, ki
             continue
         phi = dis.angle
         near = np.hypot(*(pos_n2 - dis.position_2).T) < DISLOCATION_DISC
-        s, sd, n = bin_stress(virial_n22, area_n, near)
+        s, _, n = bin_stress(virial_n22, area_n, near)
         g_core = rotate_stress(s, phi)
+        spread = float(rotate_stress(particle_stress(virial_n22[near], area_n[near]), phi)[:, 0, 1].std())
         g_far = rotate_stress(sigma_far_22, phi)
         g_th = rotate_stress(uniform_stress(P, nu), phi)
         rk, tk = polar_frame(dis.position_2[None, :], centre)
@@ -423,22 +480,33 @@ def glide_stresses(scene, pos_n2, virial_n22, area_n, H, P, sigma_far_22, nu, ki
             rotate_stress(rotate_stress(kp, -tk[0]), phi)[0, 1])
         out.append(dict(position=[float(v) for v in dis.position_2], angle_deg=math.degrees(phi),
                         r_from_centre=float(rk[0]), n=n,
-                        tau_core=float(g_core[0, 1]), tau_core_std=float(
-                            math.sqrt(np.mean(sd**2))),
+                        tau_core=float(g_core[0, 1]), tau_core_std=spread,
                         sigma_core_glide=g_core.tolist(), tau_far=float(g_far[0, 1]),
                         tau_kirsch=g_k, tau_theory=float(g_th[0, 1]),
                         tau_theory_abs=float(resolved_shear_over_P(nu) * P)))
     return out
 
 
+def load_before(steps, eps_lo, eps, W) -> float:
+    """P = piston_force / W at strain ``eps`` on the branch before an event bracketed from below by
+    ``eps_lo``: linear through the last two recorded steps with strain <= eps_lo (extrapolated;
+    interpolating across the event would mix in the load after a drop). ``steps``: rows with
+    "strain" and "piston_force"."""
+    pts = sorted((float(r["strain"]), float(r["piston_force"])) for r in steps
+                 if r.get("piston_force") is not None and float(r["strain"]) <= eps_lo + 1e-12)
+    if len(pts) < 2:
+        raise ValueError("steps: need two recorded steps before the event to read its load")
+    (e0, f0), (e1, f1) = pts[-2], pts[-1]
+    return (f1 + (f1 - f0) / (e1 - e0) * (eps - e1)) / W
+
+
 def critical_load(critical: dict, scene, nu, c_pp) -> dict:
-    """P = piston_force / W at eps_split and eps_vanish of an ``analyse_scene`` result
-    (interpolated on its steps), against the passing estimate P_c = tau_P / (|tau| / P) with
-    tau_P = mu b / (8 pi (1 - nu) h) (h = b) and mu the incremental shear modulus of the
-    pre-compressed Hertz lattice at that strain (``theory.compressed_lattice.box_moduli``, times
-    the pair prefactor c_pp), and the strains against the passing strain."""
-    strain = np.array([r["strain"] for r in critical["steps"]])
-    force = np.array([r["piston_force"] for r in critical["steps"]])
+    """The load at eps_split and eps_vanish of an ``analyse_scene`` result (:func:`load_before`)
+    against the passing estimate P_c = tau_P / (|tau| / P) = mu / (2 sqrt(3) pi (1 - nu)^2) (h = b)
+    with tau_P = mu b / (8 pi (1 - nu) h) and |tau| / P = sqrt(3)(1 - nu)/4 (``theory.passing``),
+    mu the incremental shear modulus of the pre-compressed Hertz lattice at that strain
+    (``theory.compressed_lattice.box_moduli``, in units of c per R, times the pair prefactor
+    ``c_pp``); and the strains against the passing strain. Stresses in E."""
     out = dict(passing_strain=float(passing_strain(nu)))
     for key in ("eps_split", "eps_vanish"):
         ev = critical.get(key)
@@ -446,12 +514,13 @@ def critical_load(critical: dict, scene, nu, c_pp) -> dict:
             out[key] = None
             continue
         eps = float(ev["value"])
-        P = float(np.interp(eps, strain, force)) / scene.W
+        P = load_before(critical["steps"], float(ev["bracket"][0]), eps, scene.W)
         mu = c_pp * float(box_moduli(eps, scene.alpha)["mu"])
-        P_c = float(passing_stress_over_mu(nu)) * mu / float(resolved_shear_over_P(nu))
+        tau_p = float(passing_stress_over_mu(nu)) * mu
+        P_c = tau_p / float(resolved_shear_over_P(nu))
         out[key] = dict(strain=eps, P=P, tau=float(resolved_shear_over_P(nu)) * P, mu_lattice=mu,
-                        tau_passing=float(passing_stress_over_mu(nu)) * mu, P_passing=P_c,
-                        P_over_P_passing=P / P_c)
+                        tau_passing=tau_p, P_passing=P_c, P_over_P_passing=P / P_c,
+                        strain_over_passing=eps / out["passing_strain"])
     return out
 
 
@@ -467,7 +536,7 @@ def _lst(a):
 
 
 def stress_analysis(m=20, n=19, strains=(0.002, 0.005, 0.01), *, nu_theory=1.0 / 3.0,
-                    map_strain=0.005, critical=None) -> dict:
+                    map_strain=0.005, far_radius=FAR_RADIUS, critical=None) -> dict:
     """Simulated stresses of the perfect and the one-point-vacancy lattice (m x n, the paper's
     Hertz law) at small strains against the theory (paper, Sec. "Stress analysis of vacancy
     structure"). JSON-friendly dict (floats, lists, None).
@@ -482,7 +551,9 @@ def stress_analysis(m=20, n=19, strains=(0.002, 0.005, 0.01), *, nu_theory=1.0 /
     ``concentration`` factor, the ``glide`` stresses at the dislocations and the ``maps``
     (per-particle positions relative to the centre, Cartesian and polar stresses, Kirsch at the
     fitted a); ``critical`` when an ``analyse_scene`` result is passed (:func:`critical_load`).
-    nu_theory in (-1, 1) is the Poisson ratio of the theory curves.
+    nu_theory in (-1, 1) is the Poisson ratio of the theory curves; ``far_radius`` (R) the
+    distance from the vacancy beyond which its lattice counts as far field (smaller boxes than the
+    paper's need less than the default 8 R).
     """
     if not -1.0 < float(nu_theory) < 1.0:
         raise ValueError(f"nu_theory must lie in (-1, 1), got {nu_theory!r}")
@@ -502,9 +573,13 @@ def stress_analysis(m=20, n=19, strains=(0.002, 0.005, 0.01), *, nu_theory=1.0 /
         sv = st_v[e]
         c = vacancy_centre(vac, sv["pos_n2"], sv["H"])
         bm = box_moduli(e, perfect.alpha)
-        far.append(dict(strain=e, perfect=far_field(st_p[e], W), vacancy=far_field(sv, W, c),
+        C_aff = lattice_tangent(*box_lattice_state(e, perfect.alpha))
+        far.append(dict(strain=e, perfect=far_field(st_p[e], W), vacancy=far_field(sv, W, c, far_radius),
                         affine_ratio=1.0 / (3.0 * (1.0 - e) ** 2),
                         lattice_lateral_ratio=float(bm["lateral_ratio"]), lattice_nu=float(bm["nu"]),
+                        affine_anisotropy=float(C_aff[0, 0, 0, 0] / C_aff[1, 1, 1, 1]),
+                        contacts_perfect=contact_families(st_p[e], W, law),
+                        contacts_vacancy=contact_families(sv, W, law, c, far_radius),
                         mean_perfect=mean_stress_check(st_p[e], W),
                         mean_vacancy=mean_stress_check(sv, W)))
     incr = []
@@ -521,10 +596,9 @@ def stress_analysis(m=20, n=19, strains=(0.002, 0.005, 0.01), *, nu_theory=1.0 /
     pos, vir, H = sv["pos_n2"], sv["virial_n22"], sv["H"]
     centre = vacancy_centre(vac, pos, H)
     area = voronoi_areas(pos, W, H)
-    ff = far_field(sv, W, centre)
+    ff = far_field(sv, W, centre, far_radius)
     P1, P2 = -ff["sxx"], -ff["syy"]
-    r_max = min(centre[0], W - centre[0], centre[1], H - centre[1])
-    bins = ring_profiles(pos, vir, area, centre, r_max)
+    bins = ring_profiles(pos, vir, area, centre, W, H)
     fit = fit_hole_radius(bins, pos, area, centre, P1, P2)
     a_fit = fit["a"]
     k_fit = kirsch_profiles(bins, pos, area, centre, a_fit, P1, P2)
@@ -532,13 +606,16 @@ def stress_analysis(m=20, n=19, strains=(0.002, 0.005, 0.01), *, nu_theory=1.0 /
     k_a2 = kirsch_profiles(bins, pos, area, centre, 2.0 * vac.R, P1, P2)
     ring_res = []
     for k in np.unique(bins["ring"]):
-        sel = bins["ring"] == k
-        d = bins["sim"][sel] - k_fit[sel]
-        d = d[np.isfinite(d)]
-        ring_res.append(dict(ring=int(k), r_mean=float(bins["r_mean"][sel].mean()),
-                             rms=float(math.sqrt(np.mean(d**2))) if d.size else None,
-                             rms_over_P2=float(math.sqrt(np.mean(d**2)) / P2) if d.size else None,
-                             core=bool(bins["r_mean"][sel].mean() < CORE_RADIUS)))
+        sel = np.flatnonzero(bins["ring"] == k)
+        row = dict(ring=int(k), r_mean=float(bins["r_mean"][sel].mean()),
+                   core=bool(bins["r_mean"][sel].mean() < CORE_RADIUS), wall=bool(bins["wall"][sel].any()))
+        for key, kv in (("fit", k_fit), ("a1", k_a1), ("a2", k_a2)):
+            d = bins["sim"][sel] - kv[sel]
+            d = d[np.isfinite(d)]
+            rms = float(math.sqrt(np.mean(d**2))) if d.size else None
+            row[f"rms_{key}"] = rms
+            row[f"rms_{key}_over_P2"] = rms / P2 if rms is not None else None
+        ring_res.append(row)
     conc = concentration_factor(pos, vir, area, centre, ff["syy"], ff["syy_std"],
                                 kirsch_a=((a_fit, P1, P2), (1.0, P1, P2), (2.0, P1, P2)))
     conc.update(theory=3.0 - nu_theory, kirsch_fit=conc["kirsch"][0], kirsch_a1=conc["kirsch"][1],
@@ -559,19 +636,19 @@ def stress_analysis(m=20, n=19, strains=(0.002, 0.005, 0.01), *, nu_theory=1.0 /
                 kirsch_srt=_lst(kir[:, 0, 1]), box=[float(-centre[0]), float(W - centre[0]),
                                                     float(-centre[1]), float(H - centre[1])])
     profiles = dict(ring=bins["ring"].tolist(), sector_deg=[SECTOR_NAMES_DEG[s] for s in bins["sector"]],
-                    r_mean=_lst(bins["r_mean"]), n=bins["n"].tolist(),
+                    r_mean=_lst(bins["r_mean"]), n=bins["n"].tolist(), wall=bins["wall"].tolist(),
                     sim=_lst(bins["sim"]), std=_lst(bins["std"]), kirsch_fit=_lst(k_fit),
                     kirsch_a1=_lst(k_a1), kirsch_a2=_lst(k_a2), components=["rr", "thth", "rth_folded"])
     vacancy = dict(strain=float(map_strain), centre=_lst(centre), P=float(P), P1=P1, P2=P2,
-                   far_field=ff, r_max=float(r_max), profiles=profiles, fit=fit,
+                   far_field=ff, profiles=profiles, fit=fit,
                    ring_residuals=ring_res, concentration=conc, glide=glide, maps=maps)
     result = dict(
         params=dict(m=int(m), n=int(n), strains=list(strains), nu_theory=float(nu_theory),
                     alpha=float(vac.alpha), ring_width=RING_WIDTH, sector_edges_deg=list(SECTOR_EDGES_DEG),
-                    core_radius=CORE_RADIUS, far_radius=FAR_RADIUS, wall_clearance=WALL_CLEARANCE,
+                    core_radius=CORE_RADIUS, far_radius=float(far_radius), wall_clearance=WALL_CLEARANCE,
                     dislocation_disc=DISLOCATION_DISC, lattice_area=LATTICE_AREA,
                     W=float(W), H0=float(vac.H0), n_particles_perfect=perfect.n_particles,
-                    n_particles_vacancy=vac.n_particles),
+                    n_particles_vacancy=vac.n_particles, side_wall_factor=m / (m - 1.0)),
         far_field=far, incremental_ratio=incr, vacancy=vacancy,
         critical=critical_load(critical, vac, nu_theory, law.c_pp) if critical else None)
     return result
