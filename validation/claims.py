@@ -20,14 +20,13 @@ import math
 
 from theory.summary import theory_numbers
 
+from .table1 import PAPER_TABLE1_S, PAPER_TABLE1_TAU, table1_rows
+
 COLUMNS = ("claim", "paper", "theory", "suite", "bracket_or_error", "verdict", "reason")
 
 #: "about x %" read as x within 10 % of itself (the paper quotes one or two digits).
 ABOUT_RTOL = 0.10
 
-#: The paper's Table 1 (m = 20, n = 19): tau (at s = 0.001) and s (at tau = 0.001) against eps_c.
-PAPER_TABLE1_TAU = {0.001: 0.07, 0.005: 0.08, 0.01: 0.09, 0.05: 0.09, 0.1: 0.10}
-PAPER_TABLE1_S = {0.0005: 0.08, 0.001: 0.09, 0.005: 0.08}
 
 
 def _sc(r):
@@ -166,16 +165,24 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0) -> list
                          None if sb is None else f"lost at {100 * sb['value']:.3f} %",
                          _bracket_text(sb), "new", "the symmetric state turns into a saddle "
                          "(pitchfork): a precise minimizer must leave it"))
-    # Table 1
-    for key, table, par in (("tol_rel", PAPER_TABLE1_TAU, "tau"), ("step_size", PAPER_TABLE1_S, "s")):
+    # Table 1: the paper's observable is the first 1 % push after which the vacancy is gone
+    t1 = {(r["tau"], r["s"]): r for r in table1_rows(results) if r["minimizer"] == "sd"}
+    for par, table in (("tau", PAPER_TABLE1_TAU), ("s", PAPER_TABLE1_S)):
         for v, paper in table.items():
-            hit = None
-            for r in results.values():
-                s = _sc(r)
-                if s["name"] == "one-point" and s["m"] == main_m and s["minimizer"] == "sd":
-                    other_ok = (s["step_size"] == 0.001) if key == "tol_rel" else (s["tol_rel"] == 0.001)
-                    if s[key] == v and other_ok:
-                        hit = r
-            rows.append(_strain_claim(f"Table 1: eps_c at {par} = {v:g} (paper's steepest descent)",
-                                      paper, hit))
+            key = (v, 0.001) if par == "tau" else (0.001, v)
+            r = t1.get(key)
+            label = f"Table 1: eps_c at {par} = {v:g} (the paper's steepest descent, 1 % pushes)"
+            if r is None:
+                rows.append(_row(label, f"{100 * paper:g} %", None, None, None, "not computed",
+                                 "scene not in this report"))
+                continue
+            fp = r["first_push_gone"]
+            ok = fp is not None and abs(fp - paper) <= 0.5 * r["push"] + 1e-12
+            br = r["vanish_bracket"]
+            rows.append(_row(label, f"{100 * paper:g} %", None,
+                             None if fp is None else f"{100 * fp:g} % (first push without vacancy)",
+                             None if br is None else f"bisected [{100 * br[0]:.2f}, {100 * br[1]:.2f}] %",
+                             "agrees" if ok else "differs",
+                             f"same push as the paper" if ok else
+                             f"first push differs from the paper's; {r['capped']} relaxations hit the iteration cap"))
     return rows
