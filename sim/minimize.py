@@ -138,7 +138,8 @@ def relax(pos_n2, W, H, law: Law, *, method="newton", tol_abs=1e-9, tol_rel=None
     fmax0 = float(_fmax(f0))
     tol = _tolerance(fmax0, tol_abs, tol_rel)
     if method == "newton":
-        return _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, chord)
+        return _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, chord,
+                       start=(i_p, j_p, f0))
     if method == "fire":
         e, fm, it, nev, code = descent.fire2(pos, W, H, *law.args(), skin, tol, int(max_iter),
                                              *_fire_args(fp))
@@ -157,7 +158,7 @@ def _fire_args(fp):
 
 
 def _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, chord=None,
-            max_step=0.1, fallback_iter=2000, stall_window=8):
+            max_step=0.1, fallback_iter=2000, stall_window=8, start=None):
     """Newton with a backtracking line search, a Levenberg shift where the Hessian is not
     positive definite, and FIRE where even that makes no progress.
 
@@ -173,11 +174,15 @@ def _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, ch
     """
     args = law.args()
     rcut = 2.0 * law.R + skin
-    i_p, j_p = cell_list_pairs(pos, W, H, rcut)
+    if start is None:
+        i_p, j_p = cell_list_pairs(pos, W, H, rcut)
+        f = np.zeros_like(pos)
+        e = energy_forces(pos, i_p, j_p, W, H, *args, f)
+    else:  # the pair list and forces relax() already computed at pos
+        i_p, j_p, f = start
+        e = energy_forces(pos, i_p, j_p, W, H, *args, f)
     pos_ref = pos.copy()
-    f = np.zeros_like(pos)
     f_t = np.zeros_like(pos)
-    e = energy_forces(pos, i_p, j_p, W, H, *args, f)
     n_eval = 2
     fm = float(_fmax(f))
     residuals = [fm]

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field, asdict
 
 import numpy as np
 
-from .forcefield import evaluate
+from .forcefield import energy_forces_piston, evaluate
 from .lattice import lattice_positions
 from .minimize import Law, Relaxation, relax
 from .neighbours import cell_list_pairs
@@ -187,9 +187,14 @@ def advance(scene, state: SweepState, law: Law | None = None, cache: dict | None
     want_e = scene.wants("energy_per_particle")
     want_v = scene.wants("virial")
     i_p, j_p = cell_list_pairs(rel.pos_n2, scene.W, H, 2 * scene.R + scene.skin)
-    ev = evaluate(rel.pos_n2, i_p, j_p, scene.W, H, *law.args(), per_particle=want_e,
-                  virial=want_v)
-    rec = Step(k, eps, H, float(ev.energy), float(ev.piston_force), float(rel.fmax), info["n_iter"],
+    if want_e or want_v:
+        ev = evaluate(rel.pos_n2, i_p, j_p, scene.W, H, *law.args(), per_particle=want_e,
+                      virial=want_v)
+        energy, piston = ev.energy, ev.piston_force
+    else:  # energy and piston force only: the hot path, no validation or extra arrays
+        energy, piston = energy_forces_piston(rel.pos_n2, i_p, j_p, scene.W, H, *law.args(),
+                                              np.empty_like(rel.pos_n2))
+    rec = Step(k, eps, H, float(energy), float(piston), float(rel.fmax), info["n_iter"],
                info["n_eval"], bool(rel.converged), rel.reason, info["is_min"], info["lam"],
                info["escapes"], info["n_zero"], time.perf_counter() - t0)
     frames = list(state.frames)

@@ -130,3 +130,11 @@ STAB_SCALE_ENERGY_RTOL = 1e-12
 #: Positions / R of the R = 2 and R = 1 runs at a step where Newton took the same path (same number
 #: of iterations): round-off of coordinates ~10 R (measured 0 .. 1e-14 R).
 STAB_SCALE_POS_ROUNDOFF = 1e-12
+#: Lowest Hessian eigenvalue of a converged state, relative to the highest: a floppy (unjammed)
+#: packing has exact zero modes that the residual compressive forces (<= STAB_TOL_ABS) tilt by
+#: ~ -f/R ~ -1e-15 against a highest eigenvalue ~1e-5..1e-1, i.e. ~1e-10 relative; a real saddle of
+#: a stressed packing is ~1e-4 relative or more.
+STAB_MARGINAL_EIG_RTOL = 1e-8
+#: Energy floor for comparing two relaxations of one start (permuted order): states with residual
+#: forces <= 1e-14 that lie within 1e-6 R of each other differ in energy by <= f dx ~ 1e-20.
+STAB_ENERGY_ATOL = 1e-20
