@@ -46,15 +46,20 @@ def _story_steps(rows, events):
     picks = {"bound pair": min(len(rows) - 1, max(0, int(0.3 * len(rows))))}
     strain = np.array([r["strain"] for r in rows])
 
-    def idx(eps):
-        return int(np.argmin(np.abs(strain - eps)))
+    def last_before(eps):  # the last recorded step at or below eps (the event has not happened)
+        below = np.flatnonzero(strain <= eps + 1e-12)
+        return int(below[-1]) if len(below) else 0
+
+    def first_after(eps):  # the first recorded step at or above eps (the event has happened)
+        above = np.flatnonzero(strain >= eps - 1e-12)
+        return int(above[0]) if len(above) else len(rows) - 1
     sp = events.get("split")
     va = events.get("vanish")
     if sp:
-        picks["split"] = idx(sp["bracket"][1])
+        picks["split"] = first_after(sp["bracket"][1])
     if va:
-        picks["before vanishing"] = max(0, idx(va["bracket"][0]))
-        picks["vanished"] = min(len(rows) - 1, idx(va["bracket"][1]))
+        picks["before vanishing"] = last_before(va["bracket"][0])
+        picks["vanished"] = first_after(va["bracket"][1])
     picks["end"] = len(rows) - 1
     return picks
 
