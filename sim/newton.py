@@ -23,6 +23,7 @@ import scipy.sparse
 import scipy.sparse.linalg
 from numba import njit
 
+from .descent import _fmax  # noqa: F401  (re-exported for sim.minimize)
 from .forcefield import energy_forces, hessian_triplets
 
 #: use the banded Cholesky when the half bandwidth is at most this many degrees of freedom
@@ -174,16 +175,6 @@ def lowest_mode(factor: Factor, v0=None, shift=0.0, n_iter=200, rtol=1e-10):
             break
         lam_old = lam
     return lam, v
-
-
-@njit(cache=True)
-def _fmax(f_n2):
-    m = 0.0
-    for i in range(f_n2.shape[0]):
-        a = f_n2[i, 0] * f_n2[i, 0] + f_n2[i, 1] * f_n2[i, 1]
-        if a > m:
-            m = a
-    return math.sqrt(m)
 
 
 @njit(cache=True)

@@ -155,10 +155,11 @@ class Defects:
         return self.disclination_i.size == 0 and self.boundary_defect_i.size == 0
 
 
-def _check_positions(pos_n2) -> np.ndarray:
+def _check_positions(pos_n2, min_n: int = 3) -> np.ndarray:
+    """pos_n2 as float64 (N, 2), N >= min_n, finite; else ValueError naming pos_n2."""
     pos = np.asarray(pos_n2, dtype=np.float64)
-    if pos.ndim != 2 or pos.shape[1] != 2 or pos.shape[0] < 3:
-        raise ValueError(f"pos_n2 must have shape (N, 2) with N >= 3, got {pos.shape}")
+    if pos.ndim != 2 or pos.shape[1] != 2 or pos.shape[0] < min_n:
+        raise ValueError(f"pos_n2 must have shape (N, 2) with N >= {min_n}, got {pos.shape}")
     if not np.all(np.isfinite(pos)):
         raise ValueError("pos_n2 must be finite")
     return pos

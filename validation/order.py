@@ -44,6 +44,8 @@ import math
 import numpy as np
 from scipy.spatial import cKDTree
 
+from .defects import _check_positions as _check_defect_positions
+
 ROW_GAP = math.sqrt(3.0) / 2.0  # new row where sorted y jumps by more than this (units of R)
 STRIP_WIDTH = 4.0  # minimum strip width for the row count (units of R)
 CUTOFF = 1.3 * 2.0  # neighbour cutoff of the bond-orientational order (units of R)
@@ -52,12 +54,7 @@ CLOSE_TOL = 0.25  # fourth corner of a square cell found within this fraction of
 
 
 def _check_positions(pos_n2) -> np.ndarray:
-    pos = np.asarray(pos_n2, dtype=np.float64)
-    if pos.ndim != 2 or pos.shape[1] != 2 or pos.shape[0] < 1:
-        raise ValueError(f"pos_n2 must have shape (N, 2) with N >= 1, got {pos.shape}")
-    if not np.all(np.isfinite(pos)):
-        raise ValueError("pos_n2 must be finite")
-    return pos
+    return _check_defect_positions(pos_n2, min_n=1)
 
 
 def _check_length(name: str, v: float) -> float:
