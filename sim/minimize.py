@@ -23,7 +23,8 @@ from .newton import Factor, _fmax, _max_disp, factorize, factorize_shifted
 METHODS = ("newton", "fire", "sd")
 
 #: FIRE 2.0 parameters of Guenole et al. (2020), Table 1 (also LAMMPS min_style fire defaults);
-#: dt0 = None picks 0.1 sqrt(m / k0), k0 = c_pp (the stiffness scale of the law at unit overlap).
+#: dt0 = None picks 0.1 sqrt(m / k0) with k0 = c_pp R^(alpha - 2) (the law's stiffness scale at an
+#: overlap of R; unit masses); dmax is in units of R.
 FIRE_DEFAULTS = dict(dt0=None, dtmax_factor=10.0, dtmin_factor=0.02, n_delay=20, f_inc=1.1,
                      f_dec=0.5, alpha0=0.25, f_alpha=0.99, n_negative_max=2000, dmax=0.1,
                      initial_delay=True)
@@ -131,7 +132,8 @@ def relax(pos_n2, W, H, law: Law, *, method="newton", tol_abs=1e-9, tol_rel=None
             raise ValueError(f"fire: unknown parameter(s) {sorted(unknown)}; valid: {sorted(fp)}")
         fp.update(fire)
     if fp["dt0"] is None:
-        fp["dt0"] = 0.1 / math.sqrt(max(law.c_pp, 1e-300) / law.R ** 0.5)
+        fp["dt0"] = 0.1 / math.sqrt(max(law.c_pp * law.R ** (law.alpha - 2.0), 1e-300))
+    fp["dmax"] = float(fp["dmax"]) * law.R
     f0 = np.zeros_like(pos)
     i_p, j_p = cell_list_pairs(pos, W, H, 2.0 * law.R + skin)
     energy_forces(pos, i_p, j_p, W, H, *law.args(), f0)
@@ -158,7 +160,7 @@ def _fire_args(fp):
 
 
 def _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, chord=None,
-            max_step=0.1, fallback_iter=2000, stall_window=8, start=None):
+            max_step=0.1, fallback_iter=2000, stall_window=8, start=None, stall_window_far=60):
     """Newton with a backtracking line search, a Levenberg shift where the Hessian is not
     positive definite, and FIRE where even that makes no progress.
 
@@ -174,6 +176,7 @@ def _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, ch
     """
     args = law.args()
     rcut = 2.0 * law.R + skin
+    max_step = max_step * law.R
     if start is None:
         i_p, j_p = cell_list_pairs(pos, W, H, rcut)
         f = np.zeros_like(pos)
@@ -252,7 +255,10 @@ def _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, ch
             since_best = 0
         else:
             since_best += 1
-            if since_best >= stall_window:
+            # near round-off a few iterations without progress mean a stall; far above it (a slow
+            # slide off a saddle) allow many more
+            window = stall_window if fm < 1e-6 * max(fmax0, 1e-300) else stall_window_far
+            if since_best >= window:
                 code = descent.STALLED
                 break
     return Relaxation(pos, float(e), float(fm), fmax0, it, n_eval, code == descent.CONVERGED,

@@ -69,6 +69,7 @@ class Factor:
 
     def __init__(self, rows, cols, vals, n_dof):
         self.n_dof = n_dof
+        self.diag_max = float(np.max(np.abs(vals))) if vals.size else 1.0
         kd = int(_band_width(rows, cols)) if rows.shape[0] else 0
         self.kind = "banded" if kd <= BANDED_MAX_KD else "sparse"
         if self.kind == "banded":

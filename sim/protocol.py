@@ -35,6 +35,11 @@ STEP_FIELDS = ("step", "strain", "H", "energy", "piston_force", "fmax", "n_iter"
                "n_zero_modes", "wall_s")
 
 
+#: An eigenvalue above -ZERO_MODE_RTOL x (largest Hessian diagonal entry) is a zero mode (a floppy,
+#: unjammed region: round-off gives it either sign), not an unstable direction.
+ZERO_MODE_RTOL = 1e-10
+
+
 class ConvergenceError(RuntimeError):
     """A relaxation did not converge and the scene does not allow it."""
 
@@ -132,9 +137,14 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chor
             fac_s, shift = factorize_shifted(rel.pos_n2, i_p, j_p, scene.W, H, *law.args())
             if fac_s is None:
                 break
-            _, v = lowest_mode(fac_s, shift=shift)
+            lam_s, v = lowest_mode(fac_s, shift=shift)
+            if lam_s >= -ZERO_MODE_RTOL * fac_s.diag_max:
+                is_min = True  # a zero mode (floppy packing), not a saddle: nothing to leave
+                n_zero += 1
+                break
             v = _escape_direction(scene, step, v).reshape(-1, 2)
-            amp = 1e-3 * scene.R / max(np.max(np.hypot(v[:, 0], v[:, 1])), 1e-300)
+            # kick of 1e-3 R, growing fourfold per attempt so a flat saddle is left too
+            amp = 1e-3 * 4.0 ** escapes * scene.R / max(np.max(np.hypot(v[:, 0], v[:, 1])), 1e-300)
             rel = relax(rel.pos_n2 + amp * v, scene.W, H, law, **kw)
             n_iter += rel.n_iter
             n_eval += rel.n_force_evals
@@ -147,7 +157,8 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chor
                 if fac_s is not None:
                     lam, mode_v = lowest_mode(fac_s, v0=mode_v, shift=shift)
     return rel, dict(n_iter=n_iter, n_eval=n_eval, escapes=escapes, is_min=is_min, lam=lam,
-                     n_zero=n_zero, mode_v=mode_v, factor=fac if is_min else None)
+                     n_zero=n_zero, mode_v=mode_v,
+                     factor=fac if fac is not None and fac.positive_definite else None)
 
 
 def _chord_factor(scene, state, law, cache):
@@ -184,6 +195,11 @@ def advance(scene, state: SweepState, law: Law | None = None, cache: dict | None
             f"step {k} (strain {eps:.6g}): {scene.minimizer} did not converge ({rel.reason}, "
             f"max force {rel.fmax:.3g}, tolerance abs={scene.tol_abs} rel={scene.tol_rel}); "
             f"set allow_unconverged = true to record and go on")
+    if scene.verify and rel.converged and info["is_min"] is False and not scene.allow_unconverged:
+        raise ConvergenceError(
+            f"step {k} (strain {eps:.6g}): the relaxed state is a saddle and {info['escapes']} "
+            f"escapes along its unstable mode did not reach a minimum; set allow_unconverged = "
+            f"true to record it and go on")
     want_e = scene.wants("energy_per_particle")
     want_v = scene.wants("virial")
     i_p, j_p = cell_list_pairs(rel.pos_n2, scene.W, H, 2 * scene.R + scene.skin)

@@ -138,3 +138,6 @@ STAB_MARGINAL_EIG_RTOL = 1e-8
 #: Energy floor for comparing two relaxations of one start (permuted order): states with residual
 #: forces <= 1e-14 that lie within 1e-6 R of each other differ in energy by <= f dx ~ 1e-20.
 STAB_ENERGY_ATOL = 1e-20
+#: A mode softer than this fraction of the stiffest (lambda_min / lambda_max) leaves positions
+#: undetermined to ~ f_res / lambda_min and beyond (the valley is anharmonic): compare energies only.
+STAB_SOFT_MODE_RTOL = 1e-3  # hypothesis found lambda ratios 1e-8..4e-4 at 1e-4 strain (Hertz k ~ overlap^0.5) and unjammed m = 5 packings with several minima

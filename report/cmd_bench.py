@@ -1,0 +1,235 @@
+"""``vacfrac bench``: benchmarks of the relaxer (measuring code in :mod:`validation.benchmarks`).
+
+    vacfrac bench sweep --scene NAME [--m M] [--minimizer M] [--tol-abs X] [--tol-rel T]
+                        [--repeat K] [--no-verify] [--blas-threads K] [--json]
+    vacfrac bench accuracy [--json] [--repeat K] [--out DIR]     -> DIR/accuracy.json
+    vacfrac bench scaling  [--json] [--max-m M] [--out DIR]      -> DIR/scaling.json
+    vacfrac bench all      [--out DIR]                           -> sweep.json, accuracy.json,
+                                                                    scaling.json and a table
+
+BLAS threads: sweep leaves them as loaded unless --blas-threads is given; accuracy and scaling
+use 1 (Newton's small banded Cholesky calls are 5-200x slower with 2 OpenBLAS threads on a busy
+2-core machine); all measures the sweep both ways. Every JSON records what was used.
+
+DIR defaults to report/bench/ next to this file. Progress goes to stderr; with --json, stdout
+holds exactly one JSON object.
+"""
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+BENCH_DIR = Path(__file__).resolve().parent / "bench"
+
+
+def _say(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+def _clean(obj):
+    """JSON has no NaN or inf: None instead, recursively."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    return obj
+
+
+def _write(out_dir, name, data) -> Path:
+    from sim.store import atomic_write_text
+    path = Path(out_dir) / name
+    atomic_write_text(path, json.dumps(_clean(data), indent=1, sort_keys=True) + "\n")
+    path.chmod(0o644)  # the atomic write's temporary file is created 0600
+    _say(f"wrote {path}")
+    return path
+
+
+def _dump(data) -> None:
+    print(json.dumps(_clean(data), indent=1, sort_keys=True))
+
+
+def _sweep(args, progress=_say) -> dict:
+    from validation.benchmarks import sweep_benchmark
+    tol_abs = "default" if args.tol_abs is None else args.tol_abs
+    extra = {}
+    if args.step_size is not None:
+        extra["step_size"] = args.step_size
+    if args.max_iter is not None:
+        extra["max_iter"] = args.max_iter
+    if args.allow_unconverged:
+        extra["allow_unconverged"] = True
+    return sweep_benchmark(args.scene, args.m, minimizer=args.minimizer, tol_abs=tol_abs,
+                           tol_rel=args.tol_rel, verify=not args.no_verify, repeat=args.repeat,
+                           blas=args.blas_threads, progress=progress, **extra)
+
+
+def cmd_sweep(args) -> int:
+    from sim.protocol import ConvergenceError
+    try:
+        data = _sweep(args)
+    except (ValueError, ConvergenceError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if args.json:
+        _dump(data)
+    else:
+        print(_sweep_line(data))
+    return 0
+
+
+def _sweep_line(d) -> str:
+    return (f"{d['scene']['name']} m={d['scene']['m']} {d['minimizer']} verify={d['verify']} "
+            f"blas threads={d['blas_threads_requested'] or 'as loaded'}: "
+            f"median {d['wall_s_median']:.3f} s (min {d['wall_s_min']:.3f} s, {d['repeat']} runs), "
+            f"{d['steps']} steps, {d['force_evaluations']} force evaluations, "
+            f"eps_vanish {d['eps_vanish']}, final energy {d['final_energy']:.10g}")
+
+
+def cmd_accuracy(args) -> int:
+    from validation.benchmarks import accuracy_benchmark
+    data = accuracy_benchmark(repeat=args.repeat, blas=args.blas_threads, progress=_say)
+    _write(args.out, "accuracy.json", data)
+    if args.json:
+        _dump(data)
+    else:
+        print(accuracy_table(data))
+    return 0
+
+
+def cmd_scaling(args) -> int:
+    from validation.benchmarks import SCALING_MS, scaling_benchmark
+    ms = tuple(m for m in SCALING_MS if m <= args.max_m)
+    data = scaling_benchmark(ms, big_m=args.big_m, big_minimizer=args.big_minimizer,
+                             big_max_iter=args.big_max_iter, blas=args.blas_threads,
+                             progress=_say)
+    _write(args.out, "scaling.json", data)
+    if args.json:
+        _dump(data)
+    else:
+        print(scaling_table(data))
+    return 0
+
+
+def accuracy_table(d) -> str:
+    lines = [f"accuracy: {d['scene']['name']} m={d['scene']['m']} n={d['scene']['n']}, "
+             f"reference {d['reference']['label']} (eps_vanish {d['reference']['eps_vanish']})",
+             f"{'setting':<32s} {'time s':>8s} {'min s':>7s} {'evals':>9s} {'max dE/E':>9s} "
+             f"{'dE/E@fix':>9s} {'max dx':>9s} {'d eps_v':>8s}  pareto"]
+    for e in d["entries"]:
+        dv = e["eps_vanish_error"]
+        fx = e["energy_rel_error_fixed_max"]
+        lines.append(f"{e['label']:<32s} {e['wall_s_median']:8.3f} {e['wall_s_min']:7.3f} "
+                     f"{e['force_evaluations']:9d} {e['energy_rel_error_max']:9.2e} "
+                     f"{'-' if fx is None else f'{fx:9.2e}':>9s} {e['position_error_max']:9.2e} "
+                     f"{'none' if dv is None else f'{dv:+.3f}':>8s}  "
+                     f"{'*' if e['pareto'] else ''}{'' if e['all_converged'] else ' (unconverged)'}")
+    return "\n".join(lines)
+
+
+def scaling_table(d) -> str:
+    lines = [f"{'N':>7s} {'force eval ms':>14s} {'cell list ms':>13s} "
+             + " ".join(f"{'relax ' + mz + ' s':>14s}" for mz in ("fire", "newton"))]
+    for r in d["rows"]:
+        rel = " ".join(f"{r['relax'][mz]['wall_s']:14.3f}" if mz in r["relax"] else f"{'-':>14s}"
+                       for mz in ("fire", "newton"))
+        lines.append(f"{r['N']:7d} {r['force_eval_s'] * 1e3:14.4f} {r['cell_list_s'] * 1e3:13.4f} "
+                     + rel)
+    f = d["fits"]
+    lines.append("log-log exponents: " + ", ".join(f"{k} {v['exponent']:.2f}" for k, v in f.items()))
+    b = d["big_relaxation"]
+    lines.append(f"N = {b['N']} relaxation at {b['strain'] * 100:g} % ({b['minimizer']}): "
+                 f"{b['wall_s']:.1f} s, {b['n_iter']} iterations, {b['reason']} "
+                 f"(target < {b['target_s']:g} s: {'met' if b['meets_target'] else 'NOT met'}; "
+                 f"max force {b['fmax']:.3g} from {b['fmax_initial']:.3g})")
+    nf = b.get("newton_one_factorization")
+    if nf:
+        lines.append(f"  one Newton factorization at that N: {nf['wall_s']:.1f} s ({nf['kind']})")
+    return "\n".join(lines)
+
+
+def cmd_all(args) -> int:
+    from validation.benchmarks import accuracy_benchmark, scaling_benchmark, sweep_benchmark
+    out = Path(args.out)
+    sweeps = {}
+    for blas in (1, None):
+        for verify in (True, False):
+            key = f"{'verify' if verify else 'no_verify'}_blas_{blas or 'default'}"
+            _say(f"== sweep: one-point m=20, newton, verify={verify}, BLAS threads "
+                 f"{blas or 'as loaded'}")
+            sweeps[key] = sweep_benchmark("one-point", None, verify=verify, repeat=args.repeat,
+                                          blas=blas, progress=_say)
+    _write(out, "sweep.json", sweeps)
+    _say("== accuracy")
+    acc = accuracy_benchmark(repeat=args.repeat, progress=_say)
+    _write(out, "accuracy.json", acc)
+    _say("== scaling")
+    sca = scaling_benchmark(progress=_say)
+    _write(out, "scaling.json", sca)
+    print("sweep (main scene, 0-10 %):")
+    for s in sweeps.values():
+        print("  " + _sweep_line(s))
+    print(accuracy_table(acc))
+    print(scaling_table(sca))
+    return 0
+
+
+def _blas_arg(p, default):
+    p.add_argument("--blas-threads", type=int, default=default, dest="blas_threads",
+                   help="limit BLAS/LAPACK threads (threadpoolctl); "
+                        + ("default: as loaded" if default is None else f"default {default}"))
+
+
+def register(sub) -> None:
+    """Add ``bench`` (with sub-subcommands sweep, accuracy, scaling, all) to the vacfrac parser."""
+    b = sub.add_parser("bench", help="benchmarks: sweep time, time against accuracy, scaling")
+    bs = b.add_subparsers(dest="bench_command", required=True)
+
+    s = bs.add_parser("sweep", help="time one scene's quasi-static sweep (0 to 10 %%)")
+    s.add_argument("--scene", default="one-point", help="a built-in case (default one-point)")
+    s.add_argument("--m", type=int, default=None, help="size series: m per long row, n = m - 1")
+    s.add_argument("--minimizer", choices=("newton", "fire", "sd"), default=None,
+                   help="default: the Scene default (newton)")
+    s.add_argument("--tol-abs", type=float, default=None, dest="tol_abs",
+                   help="absolute max-force tolerance, E R (default: Scene's 1e-9, or none if "
+                        "only --tol-rel is given)")
+    s.add_argument("--tol-rel", type=float, default=None, dest="tol_rel",
+                   help="relative tolerance tau in (0, 1) (the paper's)")
+    s.add_argument("--step-size", type=float, default=None, dest="step_size",
+                   help="steepest-descent step s, units R")
+    s.add_argument("--max-iter", type=int, default=None, dest="max_iter")
+    s.add_argument("--allow-unconverged", action="store_true", dest="allow_unconverged")
+    s.add_argument("--repeat", type=int, default=3, help="timed runs after the warm-up (default 3)")
+    s.add_argument("--no-verify", action="store_true", dest="no_verify",
+                   help="skip the Hessian check of every state")
+    s.add_argument("--json", action="store_true", help="print one JSON object")
+    _blas_arg(s, None)
+    s.set_defaults(func=cmd_sweep)
+
+    a = bs.add_parser("accuracy", help="run time against error, main scene; writes accuracy.json")
+    a.add_argument("--repeat", type=int, default=3)
+    a.add_argument("--out", default=str(BENCH_DIR))
+    a.add_argument("--json", action="store_true")
+    _blas_arg(a, 1)
+    a.set_defaults(func=cmd_accuracy)
+
+    c = bs.add_parser("scaling", help="cost against N = 1e2..1e5; writes scaling.json")
+    c.add_argument("--max-m", type=int, default=317, dest="max_m",
+                   help="largest lattice width of the series (default 317: N = 1e5)")
+    c.add_argument("--big-m", type=int, default=317, dest="big_m")
+    c.add_argument("--big-minimizer", choices=("newton", "fire", "sd"), default="fire",
+                   dest="big_minimizer")
+    c.add_argument("--big-max-iter", type=int, default=20000, dest="big_max_iter",
+                   help="iteration cap of the N = 1e5 relaxation (default 20000)")
+    c.add_argument("--out", default=str(BENCH_DIR))
+    c.add_argument("--json", action="store_true")
+    _blas_arg(c, 1)
+    c.set_defaults(func=cmd_scaling)
+
+    al = bs.add_parser("all", help="sweep, accuracy and scaling; writes the JSONs, prints a table")
+    al.add_argument("--repeat", type=int, default=3)
+    al.add_argument("--out", default=str(BENCH_DIR))
+    al.set_defaults(func=cmd_all)
