@@ -237,6 +237,18 @@ def run(scene, *, checkpoint=None, progress=None, should_stop=None) -> SweepStat
     None; progress: callable(state) after each step; should_stop: callable(state) -> bool, a
     caller's extra stop rule (e.g. "some steps after the last topological event").
     """
+    with single_thread_blas():
+        return _run(scene, checkpoint, progress, should_stop)
+
+
+def single_thread_blas():
+    """Limit BLAS to one thread while sweeping: the banded factorizations here are small, and two
+    BLAS threads on two cores made Newton 3x to 200x slower under load (measured, see report/bench)."""
+    from threadpoolctl import threadpool_limits
+    return threadpool_limits(limits=1, user_api="blas")
+
+
+def _run(scene, checkpoint, progress, should_stop):
     law = Law.from_scene(scene)
     state = checkpoint.load() if checkpoint is not None else None
     if state is None:

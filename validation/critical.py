@@ -35,7 +35,7 @@ import math
 import numpy as np
 
 from sim.minimize import Law
-from sim.protocol import relax_verified
+from sim.protocol import relax_verified, single_thread_blas
 
 from .sweep import ASYMMETRY_THRESHOLD, describe_state, mirror_permutation
 
@@ -76,6 +76,11 @@ def bisect_event(scene, event, pos_lo, eps_lo, eps_hi, *, rows0, resolution=DEFA
     (N, 2) at eps_lo. Returns (lo, hi, n_trials), hi - lo <= resolution."""
     if not (math.isfinite(resolution) and resolution > 0):
         raise ValueError(f"resolution must be a finite strain > 0, got {resolution!r}")
+    with single_thread_blas():
+        return _bisect(scene, event, pos_lo, eps_lo, eps_hi, rows0, resolution, split_distance, law)
+
+
+def _bisect(scene, event, pos_lo, eps_lo, eps_hi, rows0, resolution, split_distance, law):
     law = law or Law.from_scene(scene)
     split_distance = split_distance or SPLIT_SPACINGS * 2 * scene.R
     sigma = mirror_permutation(scene)
