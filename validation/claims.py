@@ -130,12 +130,16 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0) -> list
                          f"spread {100 * spread:.2f} %", verdict,
                          "weak = spread below 20 % of the mean"))
     gaps = [(m, r["fits"]["gap"], r["fits"]["gap_err"]) for m, r in sizes if r.get("fits")]
-    if len(gaps) >= 2:
-        inc = all(b[1] > a[1] for a, b in zip(gaps, gaps[1:]))
+    if len(gaps) >= 3:
+        import numpy as np
+        m_, g_, e_ = (np.array(v, float) for v in zip(*gaps))
+        coef, cov = np.polyfit(m_, g_, 1, w=1.0 / np.maximum(e_, 1e-300), cov="unscaled")
+        slope, slope_err = float(coef[0]), float(np.sqrt(cov[0, 0]))
         rows.append(_row("energy gap grows with size", "grows", None,
                          ", ".join(f"m={m}: {g:.4g}" for m, g, _ in gaps),
-                         "max fit error " + f"{max(e for *_, e in gaps):.2g}",
-                         "agrees" if inc else "differs", "monotonic increase over the sizes run"))
+                         f"slope {slope:.3g} +- {slope_err:.2g} per m",
+                         "agrees" if slope > 2 * slope_err else "differs",
+                         "weighted linear fit of the gap against m: slope above two standard errors"))
     if main is not None and main.get("fits"):
         f = main["fits"]
         ratio = f["rigidity_ratio"]
