@@ -1,0 +1,40 @@
+"""``vacfrac report``: regenerate REPORT.md, index.html and figures/*.png (see report.build)."""
+from __future__ import annotations
+
+import sys
+
+
+def _positive_int(text):
+    import argparse
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"jobs must be an integer >= 1, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"jobs must be an integer >= 1, got {v}")
+    return v
+
+
+def register(sub) -> None:
+    p = sub.add_parser("report", help="regenerate the report (REPORT.md, index.html, figures)")
+    p.add_argument("--quick", action="store_true",
+                   help="small scenes (m = 8, n = 7; sizes 6, 8, 10; Table 1 at m = 8): for tests")
+    p.add_argument("--force", action="store_true", help="recompute every scene even if cached")
+    p.add_argument("--jobs", type=_positive_int, default=None,
+                   help="parallel processes, >= 1 (default: the number of CPUs)")
+    p.add_argument("--out", default=None, help="output folder (default: the report/ package folder)")
+    p.add_argument("--cache-dir", default=None, dest="cache_dir",
+                   help="result cache (default $VACFRAC_CACHE or .cache/vacfrac in the repository)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from .build import REPORT_DIR, build_report
+    info = build_report(args.out or REPORT_DIR, quick=args.quick, force=args.force, jobs=args.jobs,
+                        cache_dir=args.cache_dir)
+    print(f"wrote {info['out']}/REPORT.md, index.html, TIMING.md and {len(info['figures'])} figures "
+          f"({info['n_scenes']} scenes: {len(info['computed'])} computed, "
+          f"{info['n_scenes'] - len(info['computed'])} from the cache) in {info['wall_s']:.1f} s")
+    for label, err in info["failed"].items():
+        print(f"warning: scene {label} failed: {err}", file=sys.stderr)
+    return 0

@@ -1,0 +1,477 @@
+"""Every figure of the report: one pure function per figure, taking analysis results (dicts of
+:func:`validation.analysis.analyse_scene`) or a scene and returning a matplotlib ``Figure``.
+
+No pyplot and no global state: figures are built on ``matplotlib.figure.Figure`` (rendered by the
+Agg canvas when saved) inside one style context (``STYLE``), so they share fonts, sizes and colours.
+Colours of the Delaunay pictures follow the paper: five-fold red, seven-fold blue, four-fold
+boundary vertices green; energy maps use a sequential map, brighter = more energy.
+Lengths are in R, strains in percent, energies in E R^2, eigenvalues in E (Hessian of U, E R^2/R^2).
+"""
+from __future__ import annotations
+
+import functools
+import math
+
+import matplotlib
+
+matplotlib.use("Agg")
+import numpy as np  # noqa: E402
+from matplotlib.collections import LineCollection, PatchCollection  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.patches import Circle, Rectangle  # noqa: E402
+from matplotlib.ticker import NullFormatter  # noqa: E402
+
+from .markdown import EVENT_TITLES, EVENTS, glide_tracks  # noqa: E402
+
+STYLE = {
+    "font.size": 8.5, "axes.titlesize": 9, "axes.labelsize": 8.5, "legend.fontsize": 7.5,
+    "xtick.labelsize": 7.5, "ytick.labelsize": 7.5, "axes.grid": True, "grid.alpha": 0.3,
+    "grid.linewidth": 0.5, "axes.spines.top": False, "axes.spines.right": False,
+    "lines.linewidth": 1.2, "lines.markersize": 4, "savefig.dpi": 150, "figure.dpi": 150,
+}
+DPI = 150
+C5, C7, C4, COTHER = "#d62728", "#1f4fd6", "#2ca02c", "#ff7f0e"
+EVENT_COLOURS = {"symmetry_break": "#7f7f7f", "split": "#ff7f0e", "vanish": "#9467bd",
+                 "instability": "#000000"}
+EVENT_MARKERS = {"symmetry_break": "s", "split": "o", "vanish": "^", "instability": "v"}
+SCENE_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf")
+ENERGY_CMAP = "inferno"
+TRACK_COLOURS = ("#ffd700", "#00bfff")   # the paper's yellow (solid) and blue (dashed) arrows
+
+
+def styled(func):
+    """Build the figure inside the report's style context."""
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        with matplotlib.rc_context(STYLE):
+            return func(*args, **kwargs)
+    return wrapper
+
+
+def _box(ax, W, H, piston=True):
+    ax.plot([0, 0, W, W], [H, 0, 0, H], color="k", lw=1.5, solid_capstyle="butt")
+    if piston:
+        ax.plot([0, W], [H, H], color="#555555", lw=2.5)
+    ax.set_xlim(-0.05 * W, 1.05 * W)
+    ax.set_aspect("equal")
+    ax.grid(False)
+
+
+def _story_items(result, labels=None):
+    """(label, story entry) in order of strain, one per distinct step."""
+    story = result.get("story") or {}
+    seen, out = set(), []
+    for lab in labels or list(story):
+        st = story.get(lab)
+        if st is None or st["step"] in seen:
+            continue
+        seen.add(st["step"])
+        out.append((lab, st))
+    return sorted(out, key=lambda t: t[1]["step"])
+
+
+# -- Fig. 1 ---------------------------------------------------------------------------------------
+@styled
+def fig_scene(scene) -> Figure:
+    """The paper's Fig. 1 drawn from ``scene`` (a :class:`sim.scene.Scene`): the box [0, W] x
+    [0, H0], the piston, the lattice as circles of radius R and the vacancies (dashed)."""
+    from sim.lattice import lattice_positions, site_position
+    pos, _ = lattice_positions(scene.m, scene.n, scene.vacancies, scene.R, scene.first_row_long)
+    W, H = scene.W, scene.H0
+    fig = Figure(figsize=(5.2, 5.2 * (H + 6) / (W + 4) + 0.5), layout="constrained")
+    ax = fig.add_subplot()
+    ax.add_collection(PatchCollection([Circle(p, scene.R) for p in pos], facecolor="#c6dbef",
+                                      edgecolor="#2b5d8a", linewidth=0.5))
+    vac = [site_position(k, j, scene.m, scene.R, scene.first_row_long) for k, j in scene.vacancies]
+    if vac:
+        ax.add_collection(PatchCollection([Circle(p, scene.R) for p in vac], facecolor="none",
+                                          edgecolor=C5, linewidth=1.0, linestyle="--"))
+    _box(ax, W, H, piston=False)
+    ax.add_patch(Rectangle((0, H), W, 0.6 * scene.R, color="#555555"))
+    ax.annotate("", xy=(W / 2, H + 0.7), xytext=(W / 2, H + 3.2),
+                arrowprops=dict(arrowstyle="-|>", color="k", lw=1.2))
+    ax.text(W / 2 + 0.8, H + 2.0, "piston: H = H0 (1 − ε_y)", va="center", fontsize=7.5)
+    ax.set_ylim(-1.5, H + 4.0)
+    ax.set_xlabel("x / R")
+    ax.set_ylabel("y / R")
+    ax.set_title(f"{scene.name}: m = {scene.m}, n = {scene.n} rows, {scene.n_particles} particles, "
+                 f"W = 2Rm = {W:g} R, H0 = {H:.3f} R")
+    ax.plot([], [], ls="--", color=C5, label="vacancy site(s) (k, j): " + (", ".join(map(str, scene.vacancies)) or "none"))
+    ax.plot([], [], color="k", lw=1.5, label="rigid walls x = 0, x = W, floor y = 0")
+    fig.legend(loc="outside lower center", ncol=2, frameon=False)
+    return fig
+
+
+# -- Delaunay and energy panels ------------------------------------------------------------------
+def _delaunay_panel(ax, scene, st, tracks=None):
+    from validation.defects import find_defects
+    pos = np.asarray(st["pos"], float)
+    d = find_defects(pos, scene["W"], st["H"], scene["R"])
+    tri = d.triangulation
+    seg = pos[tri.edge_e2]
+    ax.add_collection(LineCollection(seg, colors="#9a9a9a", linewidths=0.45))
+    q = d.disclination_q
+    ii = d.disclination_i
+    ax.scatter(*pos[ii[q == 1]].T, s=16, color=C5, zorder=3, label="5-fold")
+    ax.scatter(*pos[ii[q == -1]].T, s=16, color=C7, zorder=3, label="7-fold")
+    if np.any(np.abs(q) >= 2):
+        ax.scatter(*pos[ii[np.abs(q) >= 2]].T, s=16, color=COTHER, zorder=3, label="|q| ≥ 2")
+    ax.scatter(*pos[d.fourfold_boundary_i].T, s=7, color=C4, zorder=3, label="4-fold (wall)")
+    for k, t in enumerate(tracks or []):
+        pts = [p for p in t if p["step"] <= st["step"]]
+        if len(pts) < 2:
+            continue
+        xy = np.array([[p["x"], p["y"]] for p in pts])
+        col = TRACK_COLOURS[k % 2]
+        ax.plot(*xy.T, color=col, lw=1.6, ls="-" if k % 2 == 0 else "--", zorder=4)
+        ax.annotate("", xy=xy[-1], xytext=xy[-2],
+                    arrowprops=dict(arrowstyle="-|>", color=col, lw=1.6), zorder=4)
+    _box(ax, scene["W"], st["H"])
+    ax.set_ylim(-0.05 * st["H"], 1.08 * st["H"])
+    return d
+
+
+def _energy_panel(fig, ax, scene, st):
+    pos = np.asarray(st["pos"], float)
+    e = np.asarray(st["e_n"], float)
+    vmax = float(np.percentile(e, 99.5)) if e.size else 1.0
+    pc = PatchCollection([Circle(p, scene["R"]) for p in pos], cmap=ENERGY_CMAP, linewidths=0)
+    pc.set_array(e)
+    pc.set_clim(0.0, vmax if vmax > 0 else 1.0)
+    ax.add_collection(pc)
+    _box(ax, scene["W"], st["H"])
+    ax.set_ylim(-0.05 * st["H"], 1.08 * st["H"])
+    cb = fig.colorbar(pc, ax=ax, fraction=0.04, pad=0.02)
+    cb.set_label("particle energy (E R²)", fontsize=7)
+    cb.ax.tick_params(labelsize=6)
+
+
+@styled
+def fig_fractionalization(result, title: str | None = None, energy: bool = True) -> Figure:
+    """The paper's Fig. 2 (and Fig. 5) for one result: Delaunay triangulations (top row) and
+    per-particle energy maps (bottom row) at the story strains, with the glide paths of the
+    dislocations (tracked from the per-step data) drawn as arrows up to each panel's step."""
+    items = _story_items(result)
+    sc = result["scene"]
+    sc = dict(sc, W=2.0 * sc["R"] * sc["m"])
+    va = result.get("eps_vanish")
+    tracks = glide_tracks(result["steps"], upto_strain=va["bracket"][1] if va else None)
+    ncol = max(len(items), 1)
+    nrow = 2 if energy else 1
+    aspect = (items[0][1]["H"] if items else sc["W"]) / sc["W"]
+    fig = Figure(figsize=(2.75 * ncol, 2.75 * aspect * nrow + 0.9), layout="constrained")
+    axes = fig.subplots(nrow, ncol, squeeze=False)
+    for c, (lab, st) in enumerate(items):
+        ax = axes[0, c]
+        _delaunay_panel(ax, sc, st, tracks)
+        ax.set_title(f"({chr(97 + c)}) {lab}, ε_y = {100 * st['strain']:.1f} %")
+        ax.set_xlabel("x / R")
+        if c == 0:
+            ax.set_ylabel("y / R")
+        if energy:
+            ax2 = axes[1, c]
+            _energy_panel(fig, ax2, sc, st)
+            ax2.set_title(f"({chr(97 + ncol + c)}) energy, ε_y = {100 * st['strain']:.1f} %")
+            ax2.set_xlabel("x / R")
+            if c == 0:
+                ax2.set_ylabel("y / R")
+    if items:
+        h, lab = axes[0, 0].get_legend_handles_labels()
+        extra = []
+        if tracks:
+            from matplotlib.lines import Line2D
+            extra = [Line2D([], [], color=TRACK_COLOURS[0], lw=1.6), Line2D([], [], color=TRACK_COLOURS[1], lw=1.6, ls="--")]
+        fig.legend(h + extra, lab + (["glide path", "glide path (partner)"] if extra else []),
+                   loc="outside lower center", ncol=6, frameon=False)
+    fig.suptitle(title or f"{result['scene']['name']}, m = {result['scene']['m']}, "
+                          f"n = {result['scene']['n']}, alpha = {result['scene']['alpha']:g}")
+    return fig
+
+
+@styled
+def fig_delaunay_grid(results: dict, title: str = "") -> Figure:
+    """The paper's Fig. 4: for each result (row; ``results`` = {row title: result}) the Delaunay
+    triangulations at its story strains (columns), defects coloured as in Fig. 2."""
+    rows = [(k, r) for k, r in results.items() if r is not None and "error" not in r]
+    ncol = max([len(_story_items(r)) for _, r in rows] + [1])
+    r0 = rows[0][1] if rows else None
+    aspect = (r0["story"][next(iter(r0["story"]))]["H"] / (2 * r0["scene"]["m"] * r0["scene"]["R"])
+              if r0 else 0.8)
+    fig = Figure(figsize=(2.6 * ncol, 2.6 * aspect * max(len(rows), 1) + 1.0), layout="constrained")
+    axes = fig.subplots(max(len(rows), 1), ncol, squeeze=False)
+    for ax in axes.ravel():
+        ax.set_visible(False)
+    for i, (name, r) in enumerate(rows):
+        sc = dict(r["scene"], W=2.0 * r["scene"]["R"] * r["scene"]["m"])
+        va = r.get("eps_vanish")
+        tracks = glide_tracks(r["steps"], upto_strain=va["bracket"][1] if va else None)
+        for c, (lab, st) in enumerate(_story_items(r)):
+            ax = axes[i, c]
+            ax.set_visible(True)
+            _delaunay_panel(ax, sc, st, tracks)
+            ax.set_title(f"({chr(97 + i * ncol + c)}) {name}: {lab}, ε_y = {100 * st['strain']:.1f} %",
+                         fontsize=7.5)
+            ax.set_xlabel("x / R")
+            if c == 0:
+                ax.set_ylabel("y / R")
+    if rows:
+        h, lab = axes[0, 0].get_legend_handles_labels()
+        fig.legend(h, lab, loc="outside lower center", ncol=5, frameon=False)
+    fig.suptitle(title)
+    return fig
+
+
+# -- Fig. 3 ----------------------------------------------------------------------------------------
+def _event_band(ax, ev, key, label=True):
+    if not ev:
+        return
+    lo, hi = (100 * v for v in ev["bracket"])
+    ax.axvspan(lo, hi, color=EVENT_COLOURS[key], alpha=0.25, lw=0)
+    ax.axvline(100 * ev["value"], color=EVENT_COLOURS[key], lw=0.8, ls=":",
+               label=f"{EVENT_TITLES[key]}: {100 * ev['value']:.3f} % [{lo:.3f}, {hi:.3f}]"
+               if label else None)
+
+
+@styled
+def fig_energy_vs_strain(result) -> Figure:
+    """The paper's Fig. 3a: energy against strain with the two quadratic fits (before and after
+    the vanishing), the rigidity ratio and the gap (with one-standard-error bounds)."""
+    x = np.array([s["strain"] for s in result["steps"]])
+    y = np.array([s["energy"] for s in result["steps"]])
+    fig = Figure(figsize=(5.4, 3.6), layout="constrained")
+    ax = fig.add_subplot()
+    ax.plot(100 * x, y, "o", ms=2.8, color="#333333", label="relaxed minima (one per push)")
+    f = result.get("fits")
+    if f:
+        e = f["eps_event"]
+        for key, col, xs in (("before", "#1f77b4", np.linspace(0, e, 200)),
+                             ("after", "#d62728", np.linspace(e, x.max(), 100))):
+            b = f[key]
+            ax.plot(100 * xs, np.polyval([b["a"], b["b"], b["c"]], xs), color=col,
+                    label=f"fit {key}: a = {b['a']:.4g} ± {b['a_err']:.2g} E R² ({b['n']} points)")
+        ax.text(0.03, 0.97, f"rigidity ratio a_after / a_before = {f['rigidity_ratio']:.4f} ± "
+                            f"{f['rigidity_ratio_err']:.4f}\ngap at ε = {100 * e:.3f} %: "
+                            f"{f['gap']:.5g} ± {f['gap_err']:.2g} E R²",
+                transform=ax.transAxes, va="top", fontsize=7.5,
+                bbox=dict(boxstyle="round", fc="white", ec="#aaaaaa"))
+    _event_band(ax, result.get("eps_split"), "split")
+    _event_band(ax, result.get("eps_vanish"), "vanish")
+    ax.set_xlabel("strain ε_y (%)")
+    ax.set_ylabel("energy U (E R²)")
+    s = result["scene"]
+    ax.set_title(f"Energy against strain: {s['name']}, m = {s['m']}, n = {s['n']}")
+    ax.legend(loc="upper left", bbox_to_anchor=(0.0, 0.84), fontsize=6.8)
+    return fig
+
+
+def _series(results):
+    """(m, result) sorted by m, skipping failed ones."""
+    return sorted(((r["scene"]["m"], r) for r in results if r is not None and "error" not in r),
+                  key=lambda t: t[0])
+
+
+@styled
+def fig_gap_vs_size(results) -> Figure:
+    """The paper's Fig. 3b: the energy gap at the vanishing against system size (n = m - 1): the
+    gap of the two fits (± one standard error) and the measured drop between the two recorded
+    steps around it."""
+    ser = _series(results)
+    fig = Figure(figsize=(4.6, 3.3), layout="constrained")
+    ax = fig.add_subplot()
+    fm = [(m, r["fits"]) for m, r in ser if r.get("fits")]
+    if fm:
+        ax.errorbar([m for m, _ in fm], [f["gap"] for _, f in fm], yerr=[f["gap_err"] for _, f in fm],
+                    fmt="o-", capsize=3, color="#d62728", label="gap of the two quadratic fits (±1 s.e.)")
+    dm = [(m, r["energy_drop"]) for m, r in ser if r.get("energy_drop") is not None]
+    if dm:
+        ax.plot([m for m, _ in dm], [d for _, d in dm], "s", mfc="none", color="#1f77b4",
+                label="drop between the two recorded steps")
+    ax.set_xlabel("m (particles in a long row; n = m − 1 rows)")
+    ax.set_ylabel("energy gap (E R²)")
+    ax.set_title("Energy gap against system size")
+    ax.legend(loc="upper left")
+    return fig
+
+
+# -- Fig. 6 ----------------------------------------------------------------------------------------
+def _errorbar_events(ax, xs_results, x_of, offset=0.0, events=EVENTS, label_suffix=""):
+    for k, e in enumerate(events):
+        pts = [(x_of(x), r[f"eps_{e}"]) for x, r in xs_results if r.get(f"eps_{e}")]
+        if not pts:
+            continue
+        xv = np.array([p[0] for p in pts]) * (1 + offset * (k - 1.5)) if offset else np.array([p[0] for p in pts])
+        v = np.array([100 * p[1]["value"] for p in pts])
+        lo = np.array([100 * p[1]["bracket"][0] for p in pts])
+        hi = np.array([100 * p[1]["bracket"][1] for p in pts])
+        ax.errorbar(xv, v, yerr=[v - lo, hi - v], fmt=EVENT_MARKERS[e] + "-", color=EVENT_COLOURS[e],
+                    capsize=2.5, ms=4, lw=0.9, label=EVENT_TITLES[e] + label_suffix)
+
+
+@styled
+def fig_critical_vs_size(results, passing_strain: float | None = None, paper=None) -> Figure:
+    """The paper's Fig. 6: every bracketed critical strain against system size (n = m - 1), the
+    bracket as error bar (it is the bisection resolution, often smaller than the marker), the
+    lambda^2 extrapolation of the instability with its fit error, the theory's passing strain and
+    the paper's value (``paper`` = (m, strain))."""
+    ser = _series(results)
+    fig = Figure(figsize=(5.4, 3.8), layout="constrained")
+    ax = fig.add_subplot()
+    _errorbar_events(ax, ser, float)
+    lam = [(m, r["events"]["instability_lambda2"]) for m, r in ser
+           if (r.get("events") or {}).get("instability_lambda2")]
+    if lam:
+        ax.errorbar([m + 0.3 for m, _ in lam], [100 * l["value"] for _, l in lam],
+                    yerr=[100 * l["error"] for _, l in lam], fmt="x", color="#8c564b", capsize=2.5,
+                    label="λ² → 0 extrapolation (±1 s.e.)")
+    if passing_strain is not None:
+        ax.axhline(100 * passing_strain, color="#2ca02c", ls="--",
+                   label=f"theory: passing strain {100 * passing_strain:.2f} %")
+    if paper is not None:
+        ax.plot([paper[0]], [100 * paper[1]], "*", ms=11, color="#e377c2", mec="k", mew=0.5,
+                label=f"paper: ~{100 * paper[1]:g} % at m = {paper[0]}")
+    ax.set_xlabel("m (particles in a long row; n = m − 1 rows)")
+    ax.set_ylabel("critical strain ε_y (%)")
+    ax.set_title("One-point vacancy: critical strains against system size")
+    ax.legend(loc="upper right", fontsize=7)
+    return fig
+
+
+# -- Table 1 -------------------------------------------------------------------------------------
+@styled
+def fig_table1(grid, references=(), paper_tau=None, paper_s=None) -> Figure:
+    """The paper's Table 1 as two panels: the steepest descent's bisected split, vanish and
+    instability strains (brackets as error bars) and its first push without the vacancy, against
+    tau (at s = 0.001) and against s (at tau = 0.001), with the paper's values (stars) and the
+    converged newton runs of ``references`` = [(label, result)] as horizontal bands (brackets)."""
+    from .markdown import _first_push
+    fig = Figure(figsize=(7.2, 4.1), layout="constrained")
+    axes = fig.subplots(1, 2, sharey=True)
+    panels = (("τ (relative force tolerance)", [(t, r) for t, s, r in grid if abs(s - 0.001) < 1e-12], paper_tau),
+              ("s (step size, R)", [(s, r) for t, s, r in grid if abs(t - 0.001) < 1e-12], paper_s))
+    ls = ("--", ":")
+    for ax, (xlabel, pts, paper) in zip(axes, panels):
+        ok = [(x, r) for x, r in pts if r is not None and "error" not in r]
+        _errorbar_events(ax, ok, float, events=("split", "vanish", "instability"), label_suffix=" (sd)")
+        fp = [(x, _first_push(r)) for x, r in ok]
+        fp = [(x, v) for x, v in fp if v is not None]
+        if fp:
+            ax.plot([x for x, _ in fp], [100 * v for _, v in fp], "D", mfc="none", color="#17becf", ms=6,
+                    label="first push without the vacancy (sd)")
+        bad = [x for x, r in pts if r is None or "error" in r]
+        if bad:
+            ax.plot(bad, [0.04] * len(bad), "x", color="k", ms=7, mew=1.5, label="run failed (no value)",
+                    transform=ax.get_xaxis_transform(), clip_on=False)
+        if paper:
+            ax.plot(list(paper), [100 * v for v in paper.values()], "*", ms=10, color="#e377c2",
+                    mec="k", mew=0.5, label="paper, Table 1")
+        for k, (label, ref) in enumerate(references):
+            if ref is None or "error" in ref:
+                continue
+            for e in ("split", "vanish"):
+                ev = ref.get(f"eps_{e}")
+                if ev:
+                    ax.axhspan(100 * ev["bracket"][0], 100 * ev["bracket"][1], color=EVENT_COLOURS[e], alpha=0.3)
+                    ax.axhline(100 * ev["value"], color=EVENT_COLOURS[e], ls=ls[k % 2], lw=0.8,
+                               label=f"newton {e} ({label}): {100 * ev['value']:.3f} %")
+        ax.set_xscale("log")
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_xlabel(xlabel)
+    handles = {}
+    for ax in axes:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(lab, h)
+    fig.legend(list(handles.values()), list(handles), loc="outside lower center", ncol=2,
+               frameon=False, fontsize=6.8)
+    axes[0].set_ylabel("critical strain ε_y (%)")
+    axes[0].set_title("(a) against τ at s = 0.001")
+    axes[1].set_title("(b) against s at τ = 0.001")
+    return fig
+
+
+# -- the lowest eigenvalue -----------------------------------------------------------------------
+@styled
+def fig_eigenvalues(results: dict, n_last: int = 6) -> Figure:
+    """The lowest Hessian eigenvalue against strain up to each scene's instability (left, log
+    scale) and lambda^2 over the last ``n_last`` points before it with the linear fit
+    lambda^2 = A (eps_c - eps) extrapolated to zero (right; the saddle-node's square root)."""
+    fig = Figure(figsize=(7.4, 3.4), layout="constrained")
+    a1, a2 = fig.subplots(1, 2)
+    k = 0
+    for name, r in results.items():
+        if r is None or "error" in r:
+            continue
+        inst = r.get("eps_instability")
+        lim = inst["bracket"][0] + 1e-12 if inst else math.inf
+        pts = [(s["strain"], s["lowest_eigenvalue"]) for s in r["steps"]
+               if s.get("lowest_eigenvalue") is not None and s["strain"] <= lim]
+        if not pts:
+            continue
+        col = SCENE_COLOURS[k % len(SCENE_COLOURS)]
+        k += 1
+        x = np.array([p[0] for p in pts])
+        lam = np.array([p[1] for p in pts])
+        pos = lam > 0
+        a1.semilogy(100 * x[pos], lam[pos], "-", color=col, label=name)
+        if inst:
+            a1.axvline(100 * inst["value"], color=col, ls=":", lw=0.8)
+        sb = r.get("eps_symmetry_break")
+        if sb:
+            a1.plot([100 * sb["value"]], [lam[pos].min()], "s", mfc="none", color=col, ms=5)
+        xs, ls = x[pos][-n_last:], lam[pos][-n_last:]
+        if len(xs) >= 3:
+            norm = ls[0] ** 2
+            a2.plot(100 * xs, ls ** 2 / norm, "o", color=col, ms=3.5)
+            ex = (r.get("events") or {}).get("instability_lambda2")
+            coef = np.polyfit(xs, ls ** 2 / norm, 1)
+            if coef[0] < 0:
+                xe = -coef[1] / coef[0]
+                xx = np.linspace(xs.min(), xe, 50)
+                lab = (f"{name}: ε_c = {100 * ex['value']:.2f} ± {100 * ex['error']:.2f} %" if ex
+                       else f"{name}: ε_c = {100 * xe:.2f} %")
+                a2.plot(100 * xx, np.polyval(coef, xx), "-", color=col, lw=0.9, label=lab)
+            if inst:
+                a2.axvspan(100 * inst["bracket"][0], 100 * inst["bracket"][1], color=col, alpha=0.3)
+    a1.set_xlabel("strain ε_y (%)")
+    a1.set_ylabel("lowest Hessian eigenvalue λ (E)")
+    a1.set_title("(a) λ up to the instability (dotted; square: symmetry lost)", fontsize=8)
+    a1.legend(fontsize=6.5)
+    a2.set_xlabel("strain ε_y (%)")
+    a2.set_ylabel("λ² / λ² at the window's first point")
+    a2.axhline(0.0, color="k", lw=0.6)
+    a2.set_title(f"(b) λ² over the last {n_last} points, linear fit to zero", fontsize=8)
+    a2.legend(fontsize=6.5)
+    return fig
+
+
+# -- run time against error -----------------------------------------------------------------------
+@styled
+def fig_bench(accuracy: dict) -> Figure:
+    """Run time against error from ``report/bench/accuracy.json``: every setting on the file's
+    Pareto axes (run time, error; log-log), coloured by minimizer, the Pareto front joined.
+    Errors of exactly 0 (the reference) are drawn at the axis floor 1e-16."""
+    ax_t, ax_e = (accuracy.get("pareto_axes") or ["wall_s_median", "energy_rel_error_max"])[:2]
+    fig = Figure(figsize=(5.6, 3.8), layout="constrained")
+    ax = fig.add_subplot()
+    groups = {}
+    for e in accuracy.get("entries", []):
+        t, err = e.get(ax_t), e.get(ax_e)
+        if t is None or err is None:
+            continue
+        key = e.get("minimizer", "?") + (" (verified)" if e.get("verify") else "")
+        groups.setdefault(key, []).append((max(float(err), 1e-16), float(t), e))
+    for k, (key, pts) in enumerate(sorted(groups.items())):
+        ax.loglog([p[0] for p in pts], [p[1] for p in pts], "o", color=SCENE_COLOURS[k % 7], label=key, ms=4.5)
+    front = sorted((max(float(e[ax_e]), 1e-16), float(e[ax_t])) for e in accuracy.get("entries", [])
+                   if e.get("pareto") and e.get(ax_e) is not None and e.get(ax_t) is not None)
+    if front:
+        ax.loglog(*zip(*front), "k-", lw=0.8, label="Pareto front")
+    ax.set_xlabel(f"{ax_e} (relative)")
+    ax.set_ylabel(f"{ax_t} (s)")
+    ax.set_title("Run time against error (one sweep per setting)")
+    ax.legend(fontsize=7)
+    return fig
+
+
+def save(fig: Figure, path) -> None:
+    """Write ``fig`` as PNG (Agg) at the report's resolution, with no time stamp in the file."""
+    fig.savefig(path, dpi=DPI, metadata={"Software": None})

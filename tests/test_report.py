@@ -1,0 +1,231 @@
+"""The report: `vacfrac report --quick` builds REPORT.md, index.html and figures/*.png from the
+analysed scenes; what it prints is what the data say (events, brackets, fits), every figure is a
+real PNG referenced from both documents, a warm rebuild recomputes nothing and changes nothing,
+and the HTML is well-formed. The quick report is built once per module (two builds: cold, warm)."""
+import json
+import math
+import re
+import struct
+from html.parser import HTMLParser
+from pathlib import Path
+
+import pytest
+
+from report import markdown as M
+from report.cli import main
+from report.html import inline, markdown_to_html
+from tests import tolerances as T
+
+SECTIONS = ("## 1. Headline", "## 2. The scene", "## 3. Fractionalization", "## 4. Energy against strain",
+            "## 5. Other vacancies", "## 6. The paper's Table 1", "## 7. Theory against simulation",
+            "## 8. Lowest Hessian eigenvalue", "## 9. Run time against error", "## 10. How it was computed")
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    """Two quick builds into the same folder with one cache: (out dir, info of build 1, info of
+    build 2, REPORT.md after build 1, index.html after build 1)."""
+    root = tmp_path_factory.mktemp("report")
+    out, cache = root / "out", root / "cache"
+    args = ["report", "--quick", "--out", str(out), "--cache-dir", str(cache), "--jobs", "2"]
+    assert main(args) == 0
+    info1 = json.loads((out / "timing.json").read_text())
+    md1, html1 = (out / "REPORT.md").read_text(), (out / "index.html").read_text()
+    assert main(args) == 0
+    info2 = json.loads((out / "timing.json").read_text())
+    return out, info1, info2, md1, html1, cache
+
+
+def _png_size(path: Path):
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", f"{path.name} is not a PNG"
+    assert data[12:16] == b"IHDR"
+    return struct.unpack(">II", data[16:24])
+
+
+def _headline_rows(md: str):
+    sec = md.split("## 1. Headline", 1)[1].split("\n## ", 1)[0]
+    lines = [ln for ln in sec.splitlines() if ln.startswith("|")]
+    head = [c.strip() for c in lines[0].strip("|").split("|")]
+    rows = [[c.strip() for c in re.split(r"(?<!\\)\|", ln.strip()[1:-1])] for ln in lines[2:]]
+    return head, rows
+
+
+def _cached_results(cache: Path) -> dict:
+    """The analyse_scene results in the cache, by (name, m, minimizer, tau, s, strain step)."""
+    out = {}
+    for p in cache.glob("*.json"):
+        if p.name.startswith("stress-") or p.name.endswith("-failed.json"):
+            continue
+        r = json.loads(p.read_text())
+        sc = r["scene"]
+        out[(sc["name"], sc["m"], sc["minimizer"], sc["tol_rel"], sc["step_size"], sc["strain_step"])] = r
+    return out
+
+
+def test_every_section_present(built):
+    out, _, _, md, _, _ = built
+    text = (out / "REPORT.md").read_text()
+    for s in SECTIONS:
+        assert s in text, s
+    pos = [text.index(s) for s in SECTIONS]
+    assert pos == sorted(pos), "sections out of order"
+
+
+def test_figures_are_real_pngs_referenced_twice(built):
+    out, info, _, _, _, _ = built
+    md = (out / "REPORT.md").read_text()
+    html = (out / "index.html").read_text()
+    pngs = sorted((out / "figures").glob("*.png"))
+    assert {p.stem for p in pngs} == set(info["figures"])
+    for name in ("fig1_scene", "fig2_one_point", "fig3a_energy", "fig3b_gap_vs_size",
+                 "fig6_critical_vs_size", "fig_table1", "fig8_eigenvalues"):
+        assert name in info["figures"], name
+    for p in pngs:
+        w, h = _png_size(p)
+        assert p.stat().st_size > T.REPORT_PNG_MIN_BYTES, p.name
+        assert w > T.REPORT_PNG_MIN_PX and h > T.REPORT_PNG_MIN_PX, (p.name, w, h)
+        assert f"(figures/{p.name})" in md, p.name
+        assert f'src="figures/{p.name}"' in html, p.name
+
+
+def test_headline_numbers_carry_brackets(built):
+    """Every row whose suite value holds a number names its bracket or error; bracketed strains
+    are ordered intervals that contain the value."""
+    _, _, _, md, _, _ = built
+    head, rows = _headline_rows(md)
+    assert head[:6] == ["claim", "paper", "theory", "this suite", "bracket or error", "verdict"]
+    assert len(rows) >= 10
+    n_brackets = 0
+    for r in rows:
+        suite, err, verdict = r[3], r[4], r[5]
+        assert verdict in ("agrees", "differs", "not computed", "new", "partly"), r
+        nums = M.numbers_in(suite)
+        if nums:
+            assert all(math.isfinite(v) for v in nums), r
+            assert err not in ("", "—"), f"number without bracket or error: {r}"
+        m = re.fullmatch(r"\[([-\d.]+), ([-\d.]+)\] %", err)
+        if m and suite.endswith("%") and len(nums) == 1:
+            lo, hi = float(m.group(1)), float(m.group(2))
+            assert lo <= nums[0] <= hi, r
+            n_brackets += 1
+    assert n_brackets >= 3
+
+
+def test_report_prints_the_data(built):
+    """The events of the main case in REPORT.md are the cached analysis numbers, and the Table-1
+    reference row is the converged one-point run (newton), not a steepest-descent one."""
+    out, _, _, md, _, cache = built
+    res = _cached_results(cache)
+    main_r = res[("one-point", 8, "newton", None, 0.001, 0.001)]
+    row = next(ln for ln in md.splitlines() if ln.startswith("| one-point | 8 × 7 |"))
+    for e in M.EVENTS:
+        assert M.event_cell(main_r[f"eps_{e}"]) in row, e
+    ref = md.split("Converged default beside it", 1)[1].split("\n\n", 2)[1]
+    assert M.event_cell(main_r["eps_split"]) in ref
+    f = main_r["fits"]
+    assert M.value_err(f["rigidity_ratio"], f["rigidity_ratio_err"]) in md
+    for sc, minim in ((("two-point", 8), "newton"), (("three-point", 8), "newton")):
+        r = res[(sc[0], sc[1], minim, None, 0.001, 0.001)]
+        line = next(ln for ln in md.splitlines() if ln.startswith(f"| {sc[0]} | 8 × 7 |"))
+        assert M.event_cell(r["eps_instability"]) in line
+
+
+def test_warm_build_recomputes_nothing_and_changes_nothing(built):
+    out, info1, info2, md1, html1, _ = built
+    assert len(info1["computed"]) + len(info1["failed"]) >= 1 or info1["n_scenes"] > 0
+    assert info2["computed"] == [], info2["computed"]
+    assert (out / "REPORT.md").read_text() == md1
+    assert (out / "index.html").read_text() == html1
+
+
+class _Checker(HTMLParser):
+    VOID = {"meta", "img", "br", "hr", "link", "input"}
+
+    def __init__(self):
+        super().__init__()
+        self.stack, self.imgs, self.errors = [], [], []
+
+    def handle_starttag(self, tag, attrs):
+        if tag == "img":
+            self.imgs.append(dict(attrs).get("src"))
+        if tag not in self.VOID:
+            self.stack.append(tag)
+
+    def handle_endtag(self, tag):
+        if tag in self.VOID:
+            return
+        if not self.stack or self.stack[-1] != tag:
+            self.errors.append(f"</{tag}> closes {self.stack[-1:]} ")
+        else:
+            self.stack.pop()
+
+
+def test_index_html_well_formed(built):
+    out = built[0]
+    c = _Checker()
+    c.feed((out / "index.html").read_text())
+    c.close()
+    assert c.errors == [] and c.stack == []
+    assert len(c.imgs) >= 7
+    for src in c.imgs:
+        assert (out / src).is_file(), src
+
+
+def test_html_escapes_and_nests():
+    """Cells with markup characters come out escaped; tables and lists nest properly."""
+    md = "# T\n\n| a | b |\n|---|---|\n| x < y & z | `i<j` |\n\n- one *two*\n- three\n\ntext $a<b$\n"
+    c = _Checker()
+    c.feed(markdown_to_html(md))
+    assert c.errors == [] and c.stack == []
+    h = markdown_to_html(md)
+    assert "x &lt; y &amp; z" in h and "<code>i&lt;j</code>" in h and "$a&lt;b$" in h
+    assert inline("**b** and *i*") == "<strong>b</strong> and <em>i</em>"
+
+
+def _disl(x, y, bx=1.0, by=math.sqrt(3.0)):
+    return dict(position=[x, y], burgers=[bx, by], b=math.hypot(bx, by),
+                angle_deg=math.degrees(math.atan2(by, bx)))
+
+
+def test_glide_tracks_follow_60_degree_paths():
+    """Two dislocations with opposite b gliding apart along the 60-degree line, one bond (2 R) per
+    push, plus a b = 0 artefact: two tracks, both at 60 degrees, the artefact ignored."""
+    c = (20.0, 15.0)
+    u = (math.cos(math.radians(60)), math.sin(math.radians(60)))
+    steps = []
+    for k in range(6):
+        d = 1.0 + 2.0 * k
+        steps.append(dict(step=k + 1, strain=0.001 * (k + 1), dislocations=[
+            _disl(c[0] + d * u[0], c[1] + d * u[1]),
+            _disl(c[0] - d * u[0], c[1] - d * u[1], -1.0, -math.sqrt(3.0)),
+            dict(position=[5.0, 5.0], burgers=[0.0, 0.0], b=0.0, angle_deg=None)]))
+    tracks = M.glide_tracks(steps)
+    assert len(tracks) == 2 and all(len(t) == 6 for t in tracks)
+    g = M.glide_summary(tracks)
+    assert g["move_mean"] == pytest.approx(60.0, abs=T.REPORT_GLIDE_ANGLE_ATOL)
+    assert g["burgers_mean"] == pytest.approx(60.0, abs=T.REPORT_GLIDE_ANGLE_ATOL)
+    assert g["max_length"] == pytest.approx(10.0, rel=1e-12)
+    # a jump longer than max_jump starts a new track: no path survives the cut at 1 step
+    assert M.glide_tracks(steps, max_jump=1.0) == []
+
+
+def test_step_readouts():
+    """Energy drops are exactly the pushes after which U falls, with their size."""
+    e = [0.0, 1.0, 2.0, 1.5, 2.5, 2.0]
+    steps = [dict(step=k + 1, strain=0.01 * (k + 1), energy=e[k]) for k in range(6)]
+    assert M.energy_drops(steps) == [(0.03, 0.04, 0.5), (0.05, 0.06, 0.5)]
+
+
+def test_size_scaling_reads_the_layering_geometry():
+    """eps_rows = sqrt(3) R / H0 is the strain at which n - 1 stress-free rows fit: H0 (1 - eps_rows)
+    = 2 R + (n - 2) sqrt(3) R. A vanishing exactly there prints the ratio 1.000 and the piston
+    displacement sqrt(3) R = 1.732 R."""
+    n = 19
+    H0 = 2.0 + (n - 1) * math.sqrt(3.0)
+    e_rows = math.sqrt(3.0) / H0
+    assert H0 * (1 - e_rows) == pytest.approx(2.0 + (n - 2) * math.sqrt(3.0), rel=1e-15)
+    ev = {"value": e_rows, "bracket": [e_rows - 5e-5, e_rows + 5e-5]}
+    r = {"scene": {"m": 20, "n": n, "R": 1.0}, "eps_split": ev, "eps_vanish": ev}
+    line = M.size_scaling_table([("m = 20", r)])[2]
+    assert "| 1.732 ± 0.002 |" in line and "| 1.000 ± 0.001 |" in line and M.pct(e_rows) in line
