@@ -31,13 +31,29 @@ DEFAULT_CACHE = Path(os.environ.get("VACFRAC_CACHE", ".cache/vacfrac"))
 
 
 def prepare(scene):
-    """The scene as the analysis runs it: positions and eigenvalues recorded, and (unless the
-    scene says otherwise) stopping 10 steps after the energy drop."""
+    """The scene as the analysis runs it: positions and eigenvalues recorded. The stop rule is the
+    analysis's own (:func:`rows_stop_rule`), so the sim-level rule is set to strain_max."""
     obs = tuple(sorted(set(scene.observables) | {"positions", "eigenvalues"}))
-    kw = dict(observables=obs)
-    if scene.stop == "strain_max":
-        kw.update(stop="after_drop", stop_after=max(scene.stop_after, 10))
-    return scene.replace(**kw)
+    return scene.replace(observables=obs, stop="strain_max")
+
+
+def rows_stop_rule(scene, after: int):
+    """Stop ``after`` steps after the rows first dropped below their starting count (the vacancy
+    has vanished), rather than after any energy drop: a two- or three-point hole reconstructs
+    with small energy drops long before it fissions."""
+    from .order import count_rows
+    memo = {}
+
+    def should_stop(state):
+        f = state.frames[-1] if state.frames else None
+        if f is None or f.pos_n2 is None:
+            return False
+        rows = count_rows(f.pos_n2, scene.R)
+        memo.setdefault("rows0", rows)
+        if rows < memo["rows0"] and "gone" not in memo:
+            memo["gone"] = state.step
+        return "gone" in memo and state.step - memo["gone"] >= after
+    return should_stop
 
 
 def _story_steps(rows, events):
@@ -73,7 +89,7 @@ def analyse_scene(scene, *, resolution=DEFAULT_RESOLUTION, events=EVENTS, cache_
     if path is not None and path.exists() and not force:
         return json.loads(path.read_text())
     t0 = time.perf_counter()
-    state = run(sc, progress=progress)
+    state = run(sc, progress=progress, should_stop=rows_stop_rule(sc, scene.stop_after))
     t_run = time.perf_counter() - t0
     rows = describe_sweep(sc, state)
     t_desc = time.perf_counter() - t0 - t_run

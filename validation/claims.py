@@ -110,16 +110,26 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0) -> list
     tv = _find(results, name="two-vacancies", m=main_m)
     if tv is not None:
         d = tv.get("energy_drops") or []
+        last = tv["steps"][-1] if tv["steps"] else {}
+        left = last.get("n_dislocations", 0)
+        both = left == 0 and len(d) >= 2
         rows.append(_row("two one-point vacancies fission one after the other", "consecutive", None,
-                         f"{len(d)} energy drops at " + ", ".join(f"{100 * x['strain']:.1f} %" for x in d),
+                         f"{len(d)} energy drops at " + ", ".join(f"{100 * x['strain']:.1f} %" for x in d)
+                         + f"; {left} dislocations left at {100 * last.get('strain', 0):.1f} %",
                          f"step {100 * tv['scene']['strain_step']:g} %",
-                         "agrees" if len(d) >= 2 else "differs",
-                         "one energy drop per vanishing vacancy"))
+                         "agrees" if both else "differs",
+                         "both gone = no dislocation proper (b != 0) left at the last step; an energy "
+                         "drop alone can be the square belt healing"))
     rows.append(_strain_claim("eps_c, stiffer contact alpha = 7/2", 0.10,
                               _find(results, name="stiff-one-point", m=main_m)))
     # size dependence
-    sizes = sorted((r["scene"]["m"], r) for r in results.values()
-                   if _is(r, "one-point", alpha=2.5) and r["scene"]["n"] == r["scene"]["m"] - 1)
+    by_m = {}
+    for r in results.values():  # the size series: default protocol (0.1 % pushes), one per m
+        sc = r["scene"]
+        if (_is(r, "one-point", alpha=2.5) and sc["n"] == sc["m"] - 1
+                and abs(sc["strain_step"] - 1e-3) < 1e-12):
+            by_m.setdefault(sc["m"], r)
+    sizes = sorted(by_m.items(), key=lambda kv: kv[0])
     vals = [(m, r["eps_split"]["value"]) for m, r in sizes if r.get("eps_split")]
     if len(vals) >= 2:
         v = [x for _, x in vals]
