@@ -308,20 +308,6 @@ def extra_claim_rows(results: dict, plan: Plan) -> list[dict]:
             rows.append(dict(claim="dislocations glide along ±60° (one-point)", paper="±60°",
                              theory="60° (b at π/3)", suite=None, bracket_or_error="no traced glide",
                              verdict="differs", reason="no dislocation with b ≠ 0 moved ≥ 1 R"))
-    tv = results.get("two-vacancies")
-    if _ok(tv) and tv["steps"]:
-        last = tv["steps"][-1]
-        nd, npairs = last.get("n_dislocations"), last.get("n_pairs57")
-        drops = M.energy_drops(tv["steps"])
-        rows.append(dict(
-            claim="two one-point vacancies: both gone by the end of the run", paper="both fission and vanish",
-            theory=None,
-            suite=f"{nd} dislocations (b ≠ 0), {npairs} 5-7 pairs left at ε = {M.pct(last['strain'], 1)}; rows "
-                  f"{tv.get('rows_before')} → {tv.get('rows_after')}; {len(drops)} energy drop(s)",
-            bracket_or_error="exact counts", verdict="agrees" if nd == 0 else "differs",
-            reason="a vacancy that has not fissioned keeps its dislocations; counted at the last recorded step "
-                   f"({tv['scene']['stop_after']} pushes after the last energy drop); an energy drop alone "
-                   "can be the square belt healing"))
     return rows
 
 
@@ -362,7 +348,7 @@ def compose(plan: Plan, results: dict, figs: dict, theory_md: str, stress, bench
     L += ["## 1. Headline: the paper's claims against this suite", ""]
     L += M.headline_markdown(rows, note) + [""]
     L += ["Events are separated (validation.critical): *symmetry lost* (the mirror x → W − x breaks), "
-          "*split* (two dislocations further apart than 3 lattice spacings), *vanish* (rows drop: the "
+          "*split* (a dislocation with b ≠ 0 more than 3 lattice spacings from every vacancy site), *vanish* (rows drop: the "
           "dislocations left at the walls), *instability* (a push makes some particle jump > 0.2 R: the "
           "branch of minima ends).", ""]
     # 2

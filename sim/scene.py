@@ -243,6 +243,8 @@ def named_scene(name: str, m: int | None = None, **overrides) -> Scene:
         base["alpha"] = 3.5
     if name == "two-vacancies":  # the second vacancy fissions later: keep going after the first
         base["stop_after"] = 40
+    if name == "one-point":  # long enough after the vanishing to see the square belt heal
+        base["stop_after"] = 50
     base.update(overrides)
     return Scene(**base)
 
