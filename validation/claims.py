@@ -140,16 +140,19 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0) -> list
                          f"spread {100 * spread:.2f} %", verdict,
                          "weak = spread below 20 % of the mean"))
     gaps = [(m, r["fits"]["gap"], r["fits"]["gap_err"]) for m, r in sizes if r.get("fits")]
-    if len(gaps) >= 3:
-        import numpy as np
-        m_, g_, e_ = (np.array(v, float) for v in zip(*gaps))
-        coef, cov = np.polyfit(m_, g_, 1, w=1.0 / np.maximum(e_, 1e-300), cov="unscaled")
-        slope, slope_err = float(coef[0]), float(np.sqrt(cov[0, 0]))
+    if len(gaps) >= 2:
+        g = [x[1] for x in gaps]
+        e = [x[2] for x in gaps]
+        falls = [(gaps[i][0], gaps[i + 1][0]) for i in range(len(g) - 1)
+                 if g[i + 1] < g[i] - 2.0 * math.hypot(e[i], e[i + 1])]
+        grows = g[-1] > g[0] + 2.0 * math.hypot(e[0], e[-1]) and not falls
         rows.append(_row("energy gap grows with size", "grows", None,
-                         ", ".join(f"m={m}: {g:.4g}" for m, g, _ in gaps),
-                         f"slope {slope:.3g} +- {slope_err:.2g} per m",
-                         "agrees" if slope > 2 * slope_err else "differs",
-                         "weighted linear fit of the gap against m: slope above two standard errors"))
+                         ", ".join(f"m={m}: {x:.4g}" for m, x, _ in gaps),
+                         "max fit error " + f"{max(e):.2g}",
+                         "agrees" if grows else "differs",
+                         "grows = larger at the largest than at the smallest size and no fall between "
+                         "neighbouring sizes beyond two standard errors"
+                         + ("" if not falls else f"; falls between m = {falls}")))
     if main is not None and main.get("fits"):
         f = main["fits"]
         ratio = f["rigidity_ratio"]

@@ -32,15 +32,22 @@ def _value_err(fit, eps):
     return float(g @ [fit["a"], fit["b"], fit["c"]]), float(math.sqrt(max(g @ np.array(fit["cov"]) @ g, 0)))
 
 
-def branch_fits(strain, energy, eps_event, skip_after=1) -> dict | None:
+def branch_fits(strain, energy, eps_event, skip_after=1, after_points=10) -> dict | None:
     """Fits of the branch before (eps < eps_event) and after (eps > eps_event, leaving out the first
-    ``skip_after`` points while the lattice heals) and derived numbers:
-    rigidity_ratio = a_after / a_before, its error, and the energy gap at eps_event
-    (E_before - E_after, both fits evaluated there). None when a branch has < 4 points."""
+    ``skip_after`` points while the lattice heals, and ending before the next energy drop or after
+    ``after_points`` points: later rearrangements, such as the square belt healing, belong to other
+    branches) and derived numbers: rigidity_ratio = a_after / a_before, its error, and the energy
+    gap at eps_event (E_before - E_after, both fits evaluated there). None when a branch has < 4
+    points."""
     x = np.asarray(strain, float)
     y = np.asarray(energy, float)
     bi = x < eps_event
     ai = np.flatnonzero(x > eps_event)[skip_after:]
+    for n_ok in range(1, len(ai)):
+        if y[ai[n_ok]] < y[ai[n_ok - 1]]:  # a later drop ends this branch
+            ai = ai[:n_ok]
+            break
+    ai = ai[:after_points]
     if bi.sum() < 4 or len(ai) < 4:
         return None
     fb = quadratic_fit(x[bi], y[bi])
