@@ -160,7 +160,7 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0) -> list
                          f"{100 * (ratio - 1):+.1f} %", f"+- {100 * f['rigidity_ratio_err']:.1f} %",
                          "agrees" if abs(ratio - 1.7) <= 0.1 * 1.7 else "differs",
                          "quadratic coefficients of E(eps) after / before the vanishing "
-                         "(fit windows: all recorded steps on each branch)"))
+                         "(fit windows: every step before; after, up to 10 steps ending at the next rearrangement)"))
         rows.append(_row("energy drop at the vanishing", "abrupt drop", None,
                          f"{f['gap']:.5g} E R^2", f"+- {f['gap_err']:.2g}",
                          "agrees" if f["gap"] > 0 else "differs", "gap of the two fits at eps_vanish"))
