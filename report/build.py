@@ -287,6 +287,14 @@ def claims_rows(results: dict, main_m: int, exclude=()):
     return claims_table(ok, main_m=main_m), None
 
 
+def headline_rows(results: dict, plan: Plan):
+    """(rows, note) of the headline table: the claims table plus the rows read from the steps."""
+    rows, note = claims_rows(results, plan.main_m,
+                             exclude=[lab for lab in plan.table1_refs if lab != "one-point"])
+    have = {r.get("claim") for r in rows}
+    return rows + [r for r in extra_claim_rows(results, plan) if r["claim"] not in have], note
+
+
 def extra_claim_rows(results: dict, plan: Plan) -> list[dict]:
     """Rows this report reads itself from the per-step data (the glide direction; whether both of
     two vacancies are gone at the end); rows whose claim validation.claims already has are dropped."""
@@ -341,10 +349,7 @@ def compose(plan: Plan, results: dict, figs: dict, theory_md: str, stress, bench
             L.extend(M.image(_fig(name), figs[name]))
 
     # 1
-    rows, note = claims_rows(results, plan.main_m,
-                             exclude=[lab for lab in plan.table1_refs if lab != "one-point"])
-    have = {r.get("claim") for r in rows}
-    rows = rows + [r for r in extra_claim_rows(results, plan) if r["claim"] not in have]
+    rows, note = headline_rows(results, plan)
     L += ["## 1. Headline: the paper's claims against this suite", ""]
     L += M.headline_markdown(rows, note) + [""]
     L += ["Events are separated (validation.critical): *symmetry lost* (the mirror x → W − x breaks), "
@@ -554,6 +559,10 @@ def build_report(out_dir=REPORT_DIR, *, quick=False, force=False, jobs=None, cac
     md = compose(plan, results, {k: c for k, (_, c) in figs.items()}, theory_text(), stress, bench, machine)
     (out / "REPORT.md").write_text(md)
     (out / "index.html").write_text(markdown_to_html(md, title="vacfrac report"))
+    from validation.claims import claims_csv, claims_json
+    rows, _ = headline_rows(results, plan)
+    (out / "claims.csv").write_text(claims_csv(rows))
+    (out / "claims.json").write_text(claims_json(rows))
     wall = time.perf_counter() - t0
     n_comp = sum(computed.values())
     items = [(lab, results.get(lab)) for lab in plan.scenes]

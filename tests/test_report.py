@@ -229,3 +229,19 @@ def test_size_scaling_reads_the_layering_geometry():
     r = {"scene": {"m": 20, "n": n, "R": 1.0}, "eps_split": ev, "eps_vanish": ev}
     line = M.size_scaling_table([("m = 20", r)])[2]
     assert "| 1.732 ± 0.002 |" in line and "| 1.000 ± 0.001 |" in line and M.pct(e_rows) in line
+
+
+def test_claims_table_written_as_csv_and_json(built):
+    """The comparison table is also written as claims.csv and claims.json, the same rows as the
+    headline table, with the columns of validation.claims.COLUMNS."""
+    import csv
+    from validation.claims import COLUMNS
+    out = built[0]
+    rows = json.loads((out / "claims.json").read_text())
+    assert rows and all(tuple(r) == COLUMNS for r in rows)
+    with open(out / "claims.csv") as fh:
+        rd = list(csv.DictReader(fh))
+    assert [r["claim"] for r in rd] == [r["claim"] for r in rows]
+    md = (out / "REPORT.md").read_text()
+    for r in rows:
+        assert r["claim"] in md

@@ -203,3 +203,21 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0) -> list
                              f"same push as the paper" if ok else
                              f"first push differs from the paper's; {r['capped']} relaxations hit the iteration cap"))
     return rows
+
+
+def claims_csv(rows: list[dict]) -> str:
+    """The comparison table as CSV text (columns COLUMNS; empty cells for None)."""
+    import csv
+    import io
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(COLUMNS), lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: "" if r.get(k) is None else r[k] for k in COLUMNS})
+    return buf.getvalue()
+
+
+def claims_json(rows: list[dict]) -> str:
+    """The comparison table as a JSON list of row objects (keys COLUMNS)."""
+    import json
+    return json.dumps([{k: r.get(k) for k in COLUMNS} for r in rows], indent=1)
