@@ -17,7 +17,6 @@ holds exactly one JSON object.
 from __future__ import annotations
 
 import json
-import math
 import sys
 from pathlib import Path
 
@@ -28,28 +27,17 @@ def _say(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
-def _clean(obj):
-    """JSON has no NaN or inf: None instead, recursively."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    return obj
-
-
 def _write(out_dir, name, data) -> Path:
-    from sim.store import atomic_write_text
+    from sim.store import atomic_write_text, json_safe
     path = Path(out_dir) / name
-    atomic_write_text(path, json.dumps(_clean(data), indent=1, sort_keys=True) + "\n")
-    path.chmod(0o644)  # the atomic write's temporary file is created 0600
+    atomic_write_text(path, json.dumps(json_safe(data), indent=1, sort_keys=True) + "\n")
     _say(f"wrote {path}")
     return path
 
 
 def _dump(data) -> None:
-    print(json.dumps(_clean(data), indent=1, sort_keys=True))
+    from sim.store import json_safe
+    print(json.dumps(json_safe(data), indent=1, sort_keys=True))
 
 
 def _sweep(args, progress=_say) -> dict:

@@ -190,7 +190,6 @@ def _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, ch
     fm = float(_fmax(f))
     residuals = [fm]
     n_fallback = 0
-    n_shifted = 0
     last_sigma = 0.0
     best = fm
     e_best = e
@@ -213,8 +212,6 @@ def _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, ch
                                            sigma_start=0.25 * last_sigma)
             last_sigma = sigma
         step_ok = False
-        if sigma > 0.0:
-            n_shifted += 1
         if fac is not None:
             d = fac.solve(f.ravel())
             md = _max_disp(d)

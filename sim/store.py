@@ -65,18 +65,22 @@ class Checkpoint:
         atomic_write_bytes(self.path, pickle.dumps((self.tag, state), protocol=5))
 
 
-def _clean(v):
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    if isinstance(v, (np.floating,)):
-        return float(v)
-    if isinstance(v, (np.integer,)):
-        return int(v)
-    return v
+def json_safe(obj):
+    """``obj`` made JSON-ready, recursively: numpy scalars to Python numbers, non-finite floats
+    (JSON has no NaN or inf) to None, tuples to lists."""
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    return obj
 
 
 def steps_table(state: SweepState) -> list[dict]:
-    return [{k: _clean(v) for k, v in asdict(s).items()} for s in state.steps]
+    return [json_safe(asdict(s)) for s in state.steps]
 
 
 def summary(scene, state: SweepState) -> dict:

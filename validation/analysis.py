@@ -20,7 +20,7 @@ from sim.forcefield import evaluate
 from sim.minimize import Law
 from sim.neighbours import cell_list_pairs
 from sim.protocol import run
-from sim.store import atomic_write_text
+from sim.store import atomic_write_text, json_safe
 from sim.version import code_version
 
 from .critical import DEFAULT_RESOLUTION, EVENTS, critical_strains
@@ -130,21 +130,10 @@ def analyse_scene(scene, *, resolution=DEFAULT_RESOLUTION, events=EVENTS, cache_
                     total_s=time.perf_counter() - t0, n_steps=len(rows)),
     )
     if path is not None:
-        atomic_write_text(path, json.dumps(_finite(result)))
+        atomic_write_text(path, json.dumps(json_safe(result)))
     return result
 
 
 def _ev(crit, name):
     e = crit.get(name)
     return None if e is None else {"value": e["value"], "bracket": list(e["bracket"])}
-
-
-def _finite(obj):
-    """JSON has no NaN: replace non-finite floats by None, recursively."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite(v) for v in obj]
-    return obj

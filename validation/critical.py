@@ -132,6 +132,7 @@ def critical_strains(scene, state, rows, *, resolution=DEFAULT_RESOLUTION, event
     split_distance = split_distance or SPLIT_SPACINGS * 2 * scene.R
     frames = {f.step: f.pos_n2 for f in state.frames if f.pos_n2 is not None}
     rows0 = rows[0]["n_rows"] if rows and "n_rows" in rows[0] else scene.n
+    van = _event_first_step(rows, "vanish", rows0, split_distance)
     out = {}
     for ev in events:
         if ev == "symmetry_break" and mirror_permutation(scene) is None:
@@ -148,13 +149,11 @@ def critical_strains(scene, state, rows, *, resolution=DEFAULT_RESOLUTION, event
                 scaled[:, 1] *= rows[k]["H"] / rows[k - 1]["H"]
                 if float(np.max(np.hypot(*(pk - scaled).T))) > JUMP_DISTANCE * scene.R:
                     jumps.append(k)
-            van = _event_first_step(rows, "vanish", rows0, split_distance)
             upto = [k for k in jumps if van is None or k <= van]
             a = (upto[-1] if upto else None) if van is not None else (jumps[0] if jumps else None)
             out["reconfigurations"] = [rows[k]["strain"] for k in jumps if a is None or k < a]
         else:
             a = _event_first_step(rows, ev, rows0, split_distance)
-            van = _event_first_step(rows, "vanish", rows0, split_distance)
             if ev == "split" and a is not None and van is not None and a > van:
                 a = None  # dislocations far away after the vanishing are new ones, not the split
         if a is None:
