@@ -62,7 +62,12 @@ class Relaxation:
     fmax_initial at the start; n_iter iterations; n_force_evals force evaluations; converged;
     reason: "tol_abs", "tol_rel" (converged) or "max_iter", "stalled", "non_finite";
     method; residuals: max force after each Newton iteration (empty for other methods);
-    n_fallback: Newton iterations handed to FIRE because the Hessian was not positive definite.
+    n_fallback: Newton iterations handed to FIRE because the Hessian was not positive definite;
+    pairs: (i_p, j_p), a pair list valid at pos_n2 (built with rcut 2R + skin at positions
+    within skin/2 of pos_n2, so it holds every contact), or () when the method keeps none;
+    last_factor: (Factor, positions) of the last positive-definite Hessian factorization Newton
+    made (at an iterate, not at pos_n2), or () if it made none: a chord operator for a next
+    relaxation nearby.
     """
 
     pos_n2: np.ndarray
@@ -76,6 +81,8 @@ class Relaxation:
     method: str
     residuals: tuple = ()
     n_fallback: int = 0
+    pairs: tuple = ()
+    last_factor: tuple = ()
 
 
 def _tolerance(fmax0, tol_abs, tol_rel):
@@ -107,7 +114,8 @@ def check_tolerances(tol_abs, tol_rel, max_iter):
 
 
 def relax(pos_n2, W, H, law: Law, *, method="newton", tol_abs=1e-9, tol_rel=None,
-          max_iter=200000, step_size=1e-3, skin=0.3, fire=None, chord=None) -> Relaxation:
+          max_iter=200000, step_size=1e-3, skin=0.3, fire=None, chord=None,
+          reuse=True) -> Relaxation:
     """Relax ``pos_n2`` (N, 2; not modified) in the box (W, H) to the nearest minimum.
 
     method: "newton" (default), "fire" or "sd" (the paper's steepest descent with step
@@ -115,7 +123,11 @@ def relax(pos_n2, W, H, law: Law, *, method="newton", tol_abs=1e-9, tol_rel=None
     FIRE_DEFAULTS (also used by Newton's fallback). ``skin``: Verlet skin in R.
     ``chord``: for Newton, a positive-definite :class:`sim.newton.Factor` of a nearby Hessian (the
     previous step's minimum): iterations first reuse it (chord Newton, no new factorization) while
-    each one cuts the max force at least fourfold, then switch to full Newton.
+    each one cuts the max force to below 0.7 of the previous one, then refactorize.
+    ``reuse``: Newton keeps each new positive-definite factor as its chord operator while every
+    iteration cuts the max force to below 0.7 of the previous one, and refactorizes only then (a
+    Shamanskii-type method: the factorization, not the force evaluation, is the cost here);
+    ``reuse=False`` factorizes at every iteration (plain Newton, quadratic convergence).
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
@@ -136,12 +148,12 @@ def relax(pos_n2, W, H, law: Law, *, method="newton", tol_abs=1e-9, tol_rel=None
     fp["dmax"] = float(fp["dmax"]) * law.R
     f0 = np.zeros_like(pos)
     i_p, j_p = cell_list_pairs(pos, W, H, 2.0 * law.R + skin)
-    energy_forces(pos, i_p, j_p, W, H, *law.args(), f0)
+    e0 = energy_forces(pos, i_p, j_p, W, H, *law.args(), f0)
     fmax0 = float(_fmax(f0))
     tol = _tolerance(fmax0, tol_abs, tol_rel)
     if method == "newton":
         return _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, chord,
-                       start=(i_p, j_p, f0))
+                       start=(i_p, j_p, f0, e0), chord_rate=0.7 if reuse else 0.0)
     if method == "fire":
         e, fm, it, nev, code = descent.fire2(pos, W, H, *law.args(), skin, tol, int(max_iter),
                                              *_fire_args(fp))
@@ -160,7 +172,8 @@ def _fire_args(fp):
 
 
 def _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, chord=None,
-            max_step=0.1, fallback_iter=2000, stall_window=8, start=None, stall_window_far=60):
+            max_step=0.2, fallback_iter=2000, stall_window=8, start=None, stall_window_far=60,
+            chord_rate=0.7):
     """Newton with a backtracking line search, a Levenberg shift where the Hessian is not
     positive definite, and FIRE where even that makes no progress.
 
@@ -175,6 +188,8 @@ def _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, ch
     reason "stalled".
     """
     args = law.args()
+    chord = None if chord is None else (chord, 0.0)
+    last_factor = ()
     rcut = 2.0 * law.R + skin
     max_step = max_step * law.R
     if start is None:
@@ -182,11 +197,10 @@ def _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, ch
         f = np.zeros_like(pos)
         e = energy_forces(pos, i_p, j_p, W, H, *args, f)
     else:  # the pair list and forces relax() already computed at pos
-        i_p, j_p, f = start
-        e = energy_forces(pos, i_p, j_p, W, H, *args, f)
+        i_p, j_p, f, e = start
     pos_ref = pos.copy()
     f_t = np.zeros_like(pos)
-    n_eval = 2
+    n_eval = 1
     fm = float(_fmax(f))
     residuals = [fm]
     n_fallback = 0
@@ -205,13 +219,15 @@ def _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, ch
             code = descent.CONVERGED
             break
         it += 1
-        if chord is not None:
-            fac, sigma = chord, 0.0
-        else:
+        fresh = chord is None
+        if fresh:
             fac, sigma = factorize_shifted(pos, i_p, j_p, W, H, *args,
                                            sigma_start=0.25 * last_sigma)
             last_sigma = sigma
+        else:
+            fac, sigma = chord
         step_ok = False
+        pos_at = pos
         if fac is not None:
             d = fac.solve(f.ravel())
             md = _max_disp(d)
@@ -243,8 +259,14 @@ def _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, ch
             if code_f == descent.NON_FINITE:
                 code = descent.NON_FINITE
                 break
-        if chord is not None and not (step_ok and fm < 0.25 * residuals[-1]):
-            chord = None  # the old factor no longer contracts fast: full Newton from here
+        if fresh:
+            # a factor of H itself (no shift) is kept as the chord operator of the next iterations
+            chord = (fac, sigma) if (step_ok and sigma == 0.0 and fac is not None
+                                     and chord_rate > 0.0) else None
+            if chord is not None:
+                last_factor = (fac, pos_at.copy())
+        elif not (step_ok and fm < chord_rate * residuals[-1]):
+            chord = None  # the factor no longer contracts fast: refactorize at the next iterate
         residuals.append(fm)
         if fm < 0.5 * best or e < e_best - 1e-13 * abs(e_best):
             best = min(best, fm)
@@ -260,7 +282,7 @@ def _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, ch
                 break
     return Relaxation(pos, float(e), float(fm), fmax0, it, n_eval, code == descent.CONVERGED,
                       _reason(fm, tol_abs, tol_rel, fmax0, code), "newton", tuple(residuals),
-                      n_fallback)
+                      n_fallback, (i_p, j_p), last_factor)
 
 
 def verify_minimum(pos_n2, W, H, law: Law, skin=0.3) -> Factor:

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field, asdict
 
 import numpy as np
 
-from .forcefield import energy_forces_piston, evaluate
+from .forcefield import energy_forces, energy_forces_piston, evaluate
 from .lattice import lattice_positions
 from .minimize import Law, Relaxation, relax
 from .neighbours import cell_list_pairs
@@ -38,6 +38,17 @@ STEP_FIELDS = ("step", "strain", "H", "energy", "piston_force", "fmax", "n_iter"
 #: An eigenvalue above -ZERO_MODE_RTOL x (largest Hessian diagonal entry) is a zero mode (a floppy,
 #: unjammed region: round-off gives it either sign), not an unstable direction.
 ZERO_MODE_RTOL = 1e-10
+
+
+def zero_mode_floor(diag_max, force_tol, R):
+    """The most negative eigenvalue still counted as a zero mode: -max(ZERO_MODE_RTOL diag_max,
+    force_tol / R). The second term is the resolution of a state relaxed to a max force
+    force_tol: each contact force f adds a transverse stiffness -f / r (r ~ 2R) to the Hessian, and
+    in a floppy (unjammed) region the forces left are of the order of the tolerance, so curvatures
+    above -force_tol / R cannot be told from zero there (an unjammed packing at E ~ 0 shows
+    eigenvalues of -1e-10 at tolerance 1e-9). The saddles this packing really meets have
+    eigenvalues of -1e-5 and below."""
+    return -max(ZERO_MODE_RTOL * diag_max, force_tol / R)
 
 
 class ConvergenceError(RuntimeError):
@@ -95,6 +106,7 @@ class SweepState:
     frames: list = field(default_factory=list)
     mode_v: np.ndarray | None = None
     last_drop: int | None = None
+    chord_at: tuple | None = None
     finished: bool = False
     stop_reason: str = ""
 
@@ -128,24 +140,29 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chor
     fac = None
     if scene.verify or scene.wants("eigenvalues"):
         while True:
-            i_p, j_p = cell_list_pairs(rel.pos_n2, scene.W, H, 2 * scene.R + scene.skin)
+            i_p, j_p = _pairs(rel, scene, H)
             fac = factorize(rel.pos_n2, i_p, j_p, scene.W, H, *law.args())
             n_zero = fac.n_zero_modes
             is_min = bool(fac.positive_definite)
             if is_min or not rel.converged or escapes >= max_escapes or not scene.verify:
                 break
-            fac_s, shift = factorize_shifted(rel.pos_n2, i_p, j_p, scene.W, H, *law.args())
+            fac_s, shift = factorize_shifted(rel.pos_n2, i_p, j_p, scene.W, H, *law.args(),
+                                             skip_unshifted=True)
             if fac_s is None:
                 break
             lam_s, v = lowest_mode(fac_s, shift=shift)
-            if lam_s >= -ZERO_MODE_RTOL * fac_s.diag_max:
+            force_tol = max(scene.tol_abs or 0.0, (scene.tol_rel or 0.0) * rel.fmax_initial)
+            if lam_s >= zero_mode_floor(fac_s.diag_max, force_tol, scene.R):
                 is_min = True  # a zero mode (floppy packing), not a saddle: nothing to leave
                 n_zero += 1
                 break
             v = _escape_direction(scene, step, v).reshape(-1, 2)
-            # kick of 1e-3 R, growing fourfold per attempt so a flat saddle is left too
-            amp = 1e-3 * 4.0 ** escapes * scene.R / max(np.max(np.hypot(v[:, 0], v[:, 1])), 1e-300)
-            rel = relax(rel.pos_n2 + amp * v, scene.W, H, law, **kw)
+            v = v / max(np.max(np.hypot(v[:, 0], v[:, 1])), 1e-300)  # max particle move 1
+            # slide down the unstable mode: kick of 1e-3 R (growing fourfold per attempt, so a flat
+            # saddle is left too), doubled while the energy keeps falling
+            start = _slide(rel.pos_n2, v, scene, H, law, 1e-3 * 4.0 ** escapes * scene.R)
+            n_eval += start[1]
+            rel = relax(start[0], scene.W, H, law, **kw)
             n_iter += rel.n_iter
             n_eval += rel.n_force_evals
             escapes += 1
@@ -157,21 +174,59 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chor
                 if fac_s is not None:
                     lam, mode_v = lowest_mode(fac_s, v0=mode_v, shift=shift)
     return rel, dict(n_iter=n_iter, n_eval=n_eval, escapes=escapes, is_min=is_min, lam=lam,
-                     n_zero=n_zero, mode_v=mode_v,
+                     n_zero=n_zero, mode_v=mode_v, pairs=_pairs(rel, scene, H),
                      factor=fac if fac is not None and fac.positive_definite else None)
 
 
+def _pairs(rel, scene, H):
+    """A pair list valid at rel.pos_n2: the minimizer's own (Newton keeps it) or a new one. Pairs
+    out of contact add nothing to any sum, so either gives the same numbers bit for bit."""
+    if rel.pairs:
+        return rel.pairs
+    return cell_list_pairs(rel.pos_n2, scene.W, H, 2 * scene.R + scene.skin)
+
+
+def _slide(pos_n2, v, scene, H, law, t0, t_max_r=0.5):
+    """The lowest-energy point of pos + t v over t = t0, 2 t0, 4 t0, ... (t0 and t at most
+    t_max_r R; doubling stops at the first rise). v has max particle norm 1. Returns (positions, force
+    evaluations). At a saddle the energy along its unstable mode falls as -|lambda| t^2 / 2 until
+    the next valley, so the Newton relaxation that follows starts near that valley, not on the
+    saddle's flat top."""
+    rcut = 2.0 * scene.R + scene.skin
+    f = np.empty_like(pos_n2)
+    t0 = min(t0, t_max_r * scene.R)
+    best_t, best_e = 0.0, math.inf
+    t, n = t0, 0
+    while t <= t_max_r * scene.R:
+        trial = pos_n2 + t * v
+        i_p, j_p = cell_list_pairs(trial, scene.W, H, rcut)
+        e = energy_forces(trial, i_p, j_p, scene.W, H, *law.args(), f)
+        n += 1
+        if not e < best_e:
+            break
+        best_t, best_e = t, e
+        t *= 2.0
+    return pos_n2 + max(best_t, t0) * v, n
+
+
 def _chord_factor(scene, state, law, cache):
-    """The Hessian factor of the previous minimum, reused as the next step's chord-Newton
-    operator. Taken from ``cache`` when this process computed it, else recomputed from the stored
-    positions (same positions, same pair list, same numbers: a resumed run stays bit-identical)."""
-    if scene.minimizer != "newton" or state.step == 0 or not scene.verify:
+    """The Hessian factor the next step's Newton reuses as its chord operator: with verification,
+    the factor of the previous minimum; without, the last one Newton made (at ``state.chord_at``
+    = (positions, H)). Taken from ``cache`` when this process computed it, else recomputed from
+    the stored positions (same positions, same contacts, same numbers: a resumed run stays bit
+    for bit the same)."""
+    if scene.minimizer != "newton" or state.step == 0:
         return None
     if cache is not None and cache.get("step") == state.step:
         return cache.get("factor")
-    H = scene.height(state.step * scene.strain_step)
-    i_p, j_p = cell_list_pairs(state.pos_n2, scene.W, H, 2 * scene.R + scene.skin)
-    fac = factorize(state.pos_n2, i_p, j_p, scene.W, H, *law.args())
+    if scene.verify:
+        pos, H = state.pos_n2, scene.height(state.step * scene.strain_step)
+    elif getattr(state, "chord_at", None) is not None:
+        pos, H = state.chord_at
+    else:
+        return None
+    i_p, j_p = cell_list_pairs(pos, scene.W, H, 2 * scene.R + scene.skin)
+    fac = factorize(pos, i_p, j_p, scene.W, H, *law.args())
     return fac if fac.positive_definite else None
 
 
@@ -188,8 +243,15 @@ def advance(scene, state: SweepState, law: Law | None = None, cache: dict | None
     pos[:, 1] *= H / H_old
     chord = _chord_factor(scene, state, law, cache)
     rel, info = relax_verified(scene, pos, H, law, k, state.mode_v, chord=chord)
+    chord_at = None
+    if scene.verify:
+        new_chord = info["factor"]
+    elif rel.last_factor:
+        new_chord, chord_at = rel.last_factor[0], (rel.last_factor[1], H)
+    else:  # no new factorization: keep the old chord operator
+        new_chord, chord_at = chord, getattr(state, "chord_at", None)
     if cache is not None:
-        cache["step"], cache["factor"] = k, info["factor"]
+        cache["step"], cache["factor"] = k, new_chord
     if not rel.converged and not scene.allow_unconverged:
         raise ConvergenceError(
             f"step {k} (strain {eps:.6g}): {scene.minimizer} did not converge ({rel.reason}, "
@@ -202,7 +264,7 @@ def advance(scene, state: SweepState, law: Law | None = None, cache: dict | None
             f"true to record it and go on")
     want_e = scene.wants("energy_per_particle")
     want_v = scene.wants("virial")
-    i_p, j_p = cell_list_pairs(rel.pos_n2, scene.W, H, 2 * scene.R + scene.skin)
+    i_p, j_p = info["pairs"]
     if want_e or want_v:
         ev = evaluate(rel.pos_n2, i_p, j_p, scene.W, H, *law.args(), per_particle=want_e,
                       virial=want_v)
@@ -222,7 +284,8 @@ def advance(scene, state: SweepState, law: Law | None = None, cache: dict | None
     last_drop = state.last_drop
     if len(steps) >= 2 and rec.energy < steps[-2].energy:
         last_drop = k
-    new = SweepState(k, rel.pos_n2, steps, frames, info["mode_v"], last_drop)
+    new = SweepState(k, rel.pos_n2, steps, frames, info["mode_v"], last_drop,
+                     chord_at if new_chord is not None else None)
     if eps >= scene.strain_max - 1e-12:
         new.finished, new.stop_reason = True, "strain_max"
     elif scene.stop == "after_drop" and last_drop is not None and k - last_drop >= scene.stop_after:

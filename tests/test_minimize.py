@@ -44,12 +44,26 @@ def test_three_minimizers_same_minimum(small_start):
     assert verify_minimum(res["newton"].pos_n2, s.W, H, law).positive_definite
 
 
+def test_newton_factor_reuse_same_minimum(small_start):
+    """Newton reusing its factors (the default, chord iterations between factorizations) reaches
+    the minimum plain Newton reaches, and each chord iteration contracted the max force below
+    0.7 (else it would have refactorized)."""
+    s, law, start, H = small_start
+    plain = relax(start, s.W, H, law, method="newton", tol_abs=1e-12, reuse=False)
+    chord = relax(start, s.W, H, law, method="newton", tol_abs=1e-12)
+    assert plain.converged and chord.converged
+    assert abs(chord.energy - plain.energy) <= 1e-13 * abs(plain.energy)
+    assert np.max(np.abs(chord.pos_n2 - plain.pos_n2)) <= 1e-9
+    assert chord.last_factor and chord.last_factor[0].positive_definite
+    assert chord.n_iter >= plain.n_iter  # more, cheaper iterations
+
+
 def test_newton_quadratic_convergence(small_start):
     """From a point inside the basin Newton's residual sequence has order ~2:
     log r_{k+1} / log r_k >= 1.6 while r_k is between 1e-2 and 1e-10 of the contact force scale
     (and r_{k+1} above the round-off floor, ~1e-16 E R)."""
     s, law, start, H = small_start
-    r = relax(start, s.W, H, law, method="newton", tol_abs=1e-14)
+    r = relax(start, s.W, H, law, method="newton", tol_abs=1e-14, reuse=False)
     res = np.array(r.residuals)
     scale = 1e-3  # contact forces at 2 % strain are ~1e-3 E R
     rel = res / scale
