@@ -52,18 +52,22 @@ def test_seed_changes_the_jitter_not_the_physics(small_run):
     assert np.max(np.abs(p1 - p2)) < 1e-6
 
 
-def test_interrupted_run_resumes_bit_identical(tmp_path, small_run):
-    s, st = small_run
-
+def _interrupted_then_resumed(tmp_path, s, at_step):
+    """Run s with a checkpoint, interrupt it after step ``at_step``, resume; the resumed state."""
     def boom(state):
-        if state.step == 6:
+        if state.step == at_step:
             raise KeyboardInterrupt
 
     ck = Checkpoint(tmp_path, s)
     with pytest.raises(KeyboardInterrupt):
         run(s, checkpoint=ck, progress=boom)
-    assert ck.load().step == 6
-    resumed = run(s, checkpoint=ck)
+    assert ck.load().step == at_step
+    return run(s, checkpoint=ck)
+
+
+def test_interrupted_run_resumes_bit_identical(tmp_path, small_run):
+    s, st = small_run
+    resumed = _interrupted_then_resumed(tmp_path, s, 6)
     e1, p1 = _arrays(st)
     e2, p2 = _arrays(resumed)
     assert np.array_equal(e1, e2) and np.array_equal(p1, p2)
@@ -75,6 +79,20 @@ def test_interrupted_run_resumes_bit_identical(tmp_path, small_run):
     assert len(lines) == 16 and lines[0].startswith("step,strain,H,energy")
     xyz = (tmp_path / "trajectory.xyz").read_text().splitlines()
     assert int(xyz[0]) == s.n_particles and "Lattice=" in xyz[1]
+
+
+def test_unverified_run_resumes_bit_identical(tmp_path):
+    """Without verification the next step's chord operator is Newton's last factor, made at an
+    iterate, not at the minimum: the checkpoint keeps where (positions and height), so a resumed
+    run rebuilds the same factor and stays bit-identical."""
+    s = named_scene("one-point", **(SMALL | dict(verify=False)))
+    st = run(s)
+    assert all(r.converged and r.is_minimum is None for r in st.steps)
+    assert st.chord_at is not None  # a factor made during the relaxations is carried on
+    resumed = _interrupted_then_resumed(tmp_path, s, 7)
+    e1, p1 = _arrays(st)
+    e2, p2 = _arrays(resumed)
+    assert np.array_equal(e1, e2) and np.array_equal(p1, p2)
 
 
 def test_only_requested_observables_are_recorded(small_run):

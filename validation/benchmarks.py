@@ -531,7 +531,7 @@ def relaxation_record(scene, pos_n2, H, *, minimizer="fire", tol_abs=1e-9, tol_r
                       max_iter=2_000_000, trace_memory=False) -> dict:
     """Time one ``sim.minimize.relax`` of pos_n2 at height H with the scene's law; with
     ``trace_memory``, a second, untimed relaxation under tracemalloc gives the peak of the
-    Python/numpy allocations (numba's and SuperLU's own are not seen: see peak_rss_mb)."""
+    Python/numpy allocations (numba's and QDLDL's own are not seen: see peak_rss_mb)."""
     from sim.minimize import Law, relax
     law = Law.from_scene(scene)
     kw = dict(method=minimizer, tol_abs=tol_abs, tol_rel=tol_rel, max_iter=max_iter,
@@ -564,7 +564,10 @@ def newton_factorization_record(scene, pos_n2, H) -> dict:
     t0 = time.perf_counter()
     fac = factorize(pos_n2, i_p, j_p, scene.W, H, *law.args())
     return dict(wall_s=float(time.perf_counter() - t0), kind=fac.kind,
-                positive_definite=bool(fac.positive_definite), n_dof=int(fac.n_dof))
+                factorization=("banded Cholesky (LAPACK dpbtrf)" if fac.kind == "banded"
+                               else "sparse LDL^T, AMD order (QDLDL)"),
+                positive_definite=bool(fac.positive_definite), n_dof=int(fac.n_dof),
+                n_negative_eigenvalues=int(fac.n_negative), half_bandwidth=int(fac.kd))
 
 
 def kernel_timings(scene, pos_n2, H) -> dict:
@@ -666,11 +669,13 @@ def _scaling(ms, strain, minimizers, tol_abs, relax_max_n, big_m, big_minimizer,
     big["newton_one_factorization"] = newton_factorization_record(sc, pos, H)
     say(f"           one Newton factorization at this N: "
         f"{big['newton_one_factorization']['wall_s']:.1f} s "
-        f"({big['newton_one_factorization']['kind']})")
+        f"({big['newton_one_factorization']['kind']}; "
+        f"{big['newton_one_factorization']['n_negative_eigenvalues']} negative eigenvalues at "
+        f"the start)")
     return head | dict(benchmark="scaling", strain=float(strain), tol_abs=tol_abs,
                        relax_max_n=limits, rows=rows, fits=fits, big_relaxation=big,
                        total_s=float(time.perf_counter() - t_all),
                        memory_note="peak_rss_mb is the process's peak resident set so far "
                        "(sizes run in increasing order, so it bounds the peak at that N); "
                        "tracemalloc_peak_mb counts Python/numpy allocations only (not numba's "
-                       "or SuperLU's)")
+                       "or QDLDL's)")
