@@ -3,7 +3,7 @@
     vacfrac bench sweep --scene NAME [--m M] [--minimizer M] [--tol-abs X] [--tol-rel T]
                         [--repeat K] [--no-verify] [--blas-threads K] [--json]
     vacfrac bench accuracy [--json] [--repeat K] [--out DIR]     -> DIR/accuracy.json
-    vacfrac bench scaling  [--json] [--max-m M] [--out DIR]      -> DIR/scaling.json
+    vacfrac bench scaling  [--json] [--max-m M] [--out DIR]      -> DIR/scaling.json (N 1e2..1e6)
     vacfrac bench all      [--out DIR]                           -> sweep.json, accuracy.json,
                                                                     scaling.json and a table
 
@@ -204,9 +204,9 @@ def register(sub) -> None:
     _blas_arg(a, 1)
     a.set_defaults(func=cmd_accuracy)
 
-    c = bs.add_parser("scaling", help="cost against N = 1e2..1e5; writes scaling.json")
-    c.add_argument("--max-m", type=int, default=317, dest="max_m",
-                   help="largest lattice width of the series (default 317: N = 1e5)")
+    c = bs.add_parser("scaling", help="cost against N = 1e2..1e6; writes scaling.json")
+    c.add_argument("--max-m", type=int, default=1000, dest="max_m",
+                   help="largest lattice width of the series (default 1000: N = 1e6, kernels only)")
     c.add_argument("--big-m", type=int, default=317, dest="big_m")
     c.add_argument("--big-minimizer", choices=("newton", "fire", "sd"), default="fire",
                    dest="big_minimizer")

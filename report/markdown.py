@@ -518,6 +518,11 @@ def bench_markdown(bench: dict) -> list[str]:
             out += [f"Largest relaxation: N = {_g(big.get('N'))}, {big.get('minimizer')}, {_g(big.get('wall_s'))} s, "
                     f"converged: {_g(big.get('converged'))} ({big.get('reason')}), max force {_g(big.get('fmax'))} "
                     f"E R (target {_g(big.get('tol_abs'))}).", ""]
+            fac = big.get("newton_one_factorization")
+            if isinstance(fac, dict):
+                out += [f"One Newton factorization at this N ({fac.get('factorization', fac.get('kind'))}): "
+                        f"{_g(fac.get('wall_s'))} s; the Hessian of the start has "
+                        f"{_g(fac.get('n_negative_eigenvalues'))} negative eigenvalues.", ""]
     for stem, data in bench.items():
         if stem in ("accuracy", "sweep", "scaling"):
             continue

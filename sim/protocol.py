@@ -150,7 +150,8 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chor
                                              skip_unshifted=True)
             if fac_s is None:
                 break
-            lam_s, v = lowest_mode(fac_s, shift=shift)
+            # a direction to leave along and the sign of lambda: 1e-6 relative is plenty
+            lam_s, v = lowest_mode(fac_s, shift=shift, rtol=1e-6)
             force_tol = max(scene.tol_abs or 0.0, (scene.tol_rel or 0.0) * rel.fmax_initial)
             if lam_s >= zero_mode_floor(fac_s.diag_max, force_tol, scene.R):
                 is_min = True  # a zero mode (floppy packing), not a saddle: nothing to leave

@@ -57,7 +57,7 @@ ABS_TOLS = (1e-6, 1e-8, 1e-10, 1e-12)
 #: descent near the instability needs more; the run then records reason "max_iter" (not dropped).
 SD_MAX_ITER = 20000
 #: Lattice widths m of the scaling study (n = m - 1): N = 105 ... 100 013 particles.
-SCALING_MS = (11, 23, 45, 71, 100, 142, 224, 317)
+SCALING_MS = (11, 23, 45, 71, 100, 142, 224, 317, 1000)  # m = 1000: N = 1e6 (kernels only)
 
 
 def _now():
