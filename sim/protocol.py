@@ -160,10 +160,12 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chor
             v = _escape_direction(scene, step, v).reshape(-1, 2)
             v = v / max(np.max(np.hypot(v[:, 0], v[:, 1])), 1e-300)  # max particle move 1
             # slide down the unstable mode: kick of 1e-3 R (growing fourfold per attempt, so a flat
-            # saddle is left too), doubled while the energy keeps falling
+            # saddle is left too), doubled while the energy keeps falling; then relax, starting
+            # with the shifted factor H + shift I as the chord operator (the Levenberg metric of
+            # the saddle region: no ladder of new factorizations on the way down)
             start = _slide(rel.pos_n2, v, scene, H, law, 1e-3 * 4.0 ** escapes * scene.R)
             n_eval += start[1]
-            rel = relax(start[0], scene.W, H, law, **kw)
+            rel = relax(start[0], scene.W, H, law, chord=fac_s, **kw)
             n_iter += rel.n_iter
             n_eval += rel.n_force_evals
             escapes += 1
