@@ -3,13 +3,17 @@
 #   make report  create .venv if missing, install, regenerate report/
 # and one more for the long checks and the benchmarks:
 #   make bench
+# The peers of `vacfrac bench peers` (LAMMPS, JAX-MD) live in their own venv, made by
+#   make peers
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
+PEERS_VENV  := .venv-peers
+PEERS_STAMP := $(PEERS_VENV)/.installed-stamp
 PYTEST := $(BIN)/python -m pytest theory sim validation report tests
 
-.PHONY: test report bench venv clean
+.PHONY: test report bench venv peers clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -18,6 +22,14 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 venv: $(STAMP)
+
+$(PEERS_STAMP): pyproject.toml
+	test -x $(PEERS_VENV)/bin/python || $(PYTHON) -m venv $(PEERS_VENV)
+	$(PEERS_VENV)/bin/python -m pip install -q --upgrade pip
+	$(PEERS_VENV)/bin/python -m pip install -q -e '.[peers]'
+	touch $(PEERS_STAMP)
+
+peers: $(PEERS_STAMP)
 
 test: $(STAMP)
 	$(PYTEST) -q -m "not slow"
@@ -30,4 +42,4 @@ bench: $(STAMP)
 	$(BIN)/vacfrac bench all
 
 clean:
-	rm -rf $(VENV) .pytest_cache .hypothesis
+	rm -rf $(VENV) $(PEERS_VENV) .pytest_cache .hypothesis

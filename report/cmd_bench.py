@@ -4,8 +4,10 @@
                         [--repeat K] [--no-verify] [--blas-threads K] [--json]
     vacfrac bench accuracy [--json] [--repeat K] [--out DIR]     -> DIR/accuracy.json
     vacfrac bench scaling  [--json] [--max-m M] [--out DIR]      -> DIR/scaling.json (N 1e2..1e6)
+    vacfrac bench peers    [--json] [--repeat K] [--out DIR] [--peers P,..] [--lepton]
+                                                                 -> DIR/peers.json (LAMMPS, JAX-MD)
     vacfrac bench all      [--out DIR]                           -> sweep.json, accuracy.json,
-                                                                    scaling.json and a table
+                                                                    scaling.json, peers.json and a table
 
 BLAS threads: sweep leaves them as loaded unless --blas-threads is given; accuracy and scaling
 use 1 (Newton's small banded Cholesky calls are 5-200x slower with 2 OpenBLAS threads on a busy
@@ -102,6 +104,33 @@ def cmd_scaling(args) -> int:
     return 0
 
 
+def _peers(args, progress=_say) -> dict:
+    from validation.peers import PEERS, peers_benchmark
+    peers = tuple(p.strip() for p in args.peers.split(",") if p.strip()) if args.peers else PEERS
+    unknown = sorted(set(peers) - set(PEERS))
+    if unknown:
+        raise ValueError(f"--peers: unknown peer(s) {unknown}; known: {list(PEERS)}")
+    return peers_benchmark(repeat=args.repeat, peers=peers,
+                           pair_styles=("table", "lepton") if args.lepton else ("table",),
+                           jax_pairs=("neighbor_list", "dense") if args.jax_dense else ("neighbor_list",),
+                           progress=progress)
+
+
+def cmd_peers(args) -> int:
+    from validation.peers import peers_table
+    try:
+        data = _peers(args)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    _write(args.out, "peers.json", data)
+    if args.json:
+        _dump(data)
+    else:
+        print(peers_table(data))
+    return 0
+
+
 def accuracy_table(d) -> str:
     lines = [f"accuracy: {d['scene']['name']} m={d['scene']['m']} n={d['scene']['n']}, "
              f"reference {d['reference']['label']} (eps_vanish {d['reference']['eps_vanish']})",
@@ -157,11 +186,16 @@ def cmd_all(args) -> int:
     _say("== scaling")
     sca = scaling_benchmark(progress=_say)
     _write(out, "scaling.json", sca)
+    _say("== peers (LAMMPS, JAX-MD; 'missing' where not installed: make peers)")
+    from validation.peers import peers_benchmark, peers_table
+    prs = peers_benchmark(repeat=args.repeat, progress=_say)
+    _write(out, "peers.json", prs)
     print("sweep (main scene, 0-10 %):")
     for s in sweeps.values():
         print("  " + _sweep_line(s))
     print(accuracy_table(acc))
     print(scaling_table(sca))
+    print(peers_table(prs))
     return 0
 
 
@@ -172,7 +206,7 @@ def _blas_arg(p, default):
 
 
 def register(sub) -> None:
-    """Add ``bench`` (with sub-subcommands sweep, accuracy, scaling, all) to the vacfrac parser."""
+    """Add ``bench`` (with sub-subcommands sweep, accuracy, scaling, peers, all) to the vacfrac parser."""
     b = sub.add_parser("bench", help="benchmarks: sweep time, time against accuracy, scaling")
     bs = b.add_subparsers(dest="bench_command", required=True)
 
@@ -217,7 +251,19 @@ def register(sub) -> None:
     _blas_arg(c, 1)
     c.set_defaults(func=cmd_scaling)
 
-    al = bs.add_parser("all", help="sweep, accuracy and scaling; writes the JSONs, prints a table")
+    pe = bs.add_parser("peers", help="LAMMPS and JAX-MD on the main scene beside the suite; "
+                                     "writes peers.json")
+    pe.add_argument("--repeat", type=int, default=3, help="timed sweeps per code (default 3)")
+    pe.add_argument("--peers", default=None, help="comma-separated subset of lammps,jax-md")
+    pe.add_argument("--lepton", action="store_true",
+                    help="also LAMMPS with pair_style lepton / fix wall/lepton (exact formula, ~20x slower)")
+    pe.add_argument("--jax-dense", action="store_true", dest="jax_dense",
+                    help="also JAX-MD over all N^2 pairs (energy.soft_sphere_pair; ~3 min a sweep)")
+    pe.add_argument("--out", default=str(BENCH_DIR))
+    pe.add_argument("--json", action="store_true")
+    pe.set_defaults(func=cmd_peers)
+
+    al = bs.add_parser("all", help="sweep, accuracy, scaling and peers; writes the JSONs, prints a table")
     al.add_argument("--repeat", type=int, default=3)
     al.add_argument("--out", default=str(BENCH_DIR))
     al.set_defaults(func=cmd_all)

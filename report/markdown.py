@@ -523,8 +523,12 @@ def bench_markdown(bench: dict) -> list[str]:
                 out += [f"One Newton factorization at this N ({fac.get('factorization', fac.get('kind'))}): "
                         f"{_g(fac.get('wall_s'))} s; the Hessian of the start has "
                         f"{_g(fac.get('n_negative_eigenvalues'))} negative eigenvalues.", ""]
+    prs = bench.get("peers")
+    if isinstance(prs, dict) and isinstance(prs.get("rows"), list):
+        out += peers_markdown(prs)
     for stem, data in bench.items():
-        if stem in ("accuracy", "sweep", "scaling"):
+        if stem in ("accuracy", "sweep", "scaling") or (stem == "peers" and isinstance(prs, dict)
+                                                         and isinstance(prs.get("rows"), list)):
             continue
         out += [f"### `{stem}.json`", ""]
         if isinstance(data, dict):
@@ -537,4 +541,72 @@ def bench_markdown(bench: dict) -> list[str]:
             out += (items or ["(no scalar fields)"]) + [""]
         else:
             out += ["(not a JSON object)", ""]
+    return out
+
+
+def peers_markdown(d: dict) -> list[str]:
+    """The peers table from ``peers.json`` (validation.peers.peers_benchmark): one row per peer
+    run (or its status when missing), with the suite's own sweep in the first row."""
+    su = d.get("suite") or {}
+    tol = d.get("agree_rel", 1e-9)
+    out = ["### Peers on the identical scene (`peers.json`)", "",
+           f"The same scene, start coordinates, pushes and force tolerance ({_g((su.get('tolerances') or {}).get('tol_abs'))} "
+           f"E R, max force per particle) for every code; run time = median of {_g(su.get('repeat'))} timed sweeps "
+           f"(0 to 10 %) after a warm-up. Agreement: pushes whose relaxed energy is within {tol:g} (relative) of the "
+           "suite's.", ""]
+    rows = [[f"suite ({su.get('minimizer', '?')}, verified minima)", su.get("minimizer", "?"),
+             _g(su.get("wall_s_median")), _g(su.get("force_evaluations")), "1", "—", "—", "—"]]
+    for r in d["rows"]:
+        if r.get("status") != "ok":
+            rows.append([r.get("label"), _g(r.get("min_style")), r.get("status"), "—", "—",
+                         _g(r.get("note")), "—", "—"])
+            continue
+        fd = r.get("first_disagreement_strain")
+        rows.append([r.get("label"), r.get("min_style"), _g(r.get("wall_s_median")), _g(r.get("force_evaluations")),
+                     _g(r.get("ratio_to_suite")), f"{r.get('n_agree')}/{r.get('n_steps')}",
+                     _g(r.get("first_push_rel_diff"), 4),
+                     "none" if fd is None else f"{pct(fd, 1)} ({_g(r.get('first_disagreement_rel_diff'), 4)})"])
+    out += table(("code", "minimizer", "run time (s)", "force evaluations", "time / suite",
+                  "pushes agreeing", "first push: rel. energy difference", "first disagreement (rel. difference)"),
+                 rows) + [""]
+    notes = []
+    for peer, e in (d.get("peers") or {}).items():
+        if e.get("version"):
+            notes.append(f"- {peer}: " + ", ".join(f"{k} {v}" for k, v in e["version"].items()
+                                                   if not isinstance(v, (list, dict))) + ".")
+        tab = e.get("tabulation_error") or {}
+        scan = tab.get("table_pair_write_scan") or {}
+        if scan:
+            st = e.get("settings") or {}
+            notes.append(f"- {peer} tables: pair_style table spline {_g(st.get('pair_table_n'))} (RSQ, r from "
+                         f"{_g(st.get('pair_rlo'))} to 2R), fix wall/table spline {_g(st.get('wall_table_n'))}: "
+                         f"max pair force error {_g(scan.get('pair_force_abs_error_max'))} E R over "
+                         f"{_g(scan.get('pair_n_scan'))} distances (pair_write), max wall force error "
+                         f"{_g(scan.get('wall_force_abs_error_max'))} E R; below the tolerances: "
+                         f"{_g(tab.get('below_tolerance'))}.")
+        for style, v in tab.items():
+            if isinstance(v, dict) and "energy_rel_error_max" in v:
+                notes.append(f"- {peer} {style}: at the suite's minima the energy differs by at most "
+                             f"{_g(v['energy_rel_error_max'])} (relative) and a force component by "
+                             f"{_g(v['force_abs_error_max'])} E R.")
+        for r in e.get("runs") or []:
+            if r.get("status") != "ok":
+                continue
+            nu = r.get("n_unconverged") or 0
+            notes.append(f"- {r.get('label')}: " + (
+                "every push converged" if nu == 0 else
+                f"{nu} of {r.get('steps')} pushes ended above the tolerance (largest max force "
+                f"{_g(r.get('max_fmax'))} E R)") + f"; stop reasons: {', '.join(r.get('stop_reasons') or [])}; "
+                f"ε_vanish {pct((r.get('agreement') or {}).get('eps_vanish_peer'), 1)} (suite {pct(su.get('eps_vanish'), 1)}).")
+            for run in (r.get("agreement") or {}).get("disagreeing_runs") or []:
+                lam = run.get("peer_lowest_eigenvalue_at_start")
+                where = (f"push {run['from_step']} ({pct(run['from_strain'], 1)}) differs" if run["from_step"] == run["to_step"]
+                         else f"pushes {run['from_step']}-{run['to_step']} ({pct(run['from_strain'], 1)}-"
+                              f"{pct(run['to_strain'], 1)}) differ")
+                notes.append(f"  - {where} by up to {_g(run['rel_diff_max'], 4)} (peer "
+                             f"{'above' if run.get('peer_above_suite') else 'below'} the suite at its first push); "
+                             f"lowest Hessian eigenvalue of the peer's state there {_g(lam)}"
+                             f"{' (a saddle the suite left)' if lam is not None and lam < 0 else ''}.")
+    if notes:
+        out += notes + [""]
     return out

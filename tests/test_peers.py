@@ -1,0 +1,139 @@
+"""The peers benchmark (validation.peers, validation.peer_worker): the scene as the peers see it
+equals sim's, a missing peer says so, and (slow, only where the peers are installed) one
+relaxation of LAMMPS and of JAX-MD lands on the suite's minimum."""
+import math
+import sys
+
+import numpy as np
+import pytest
+
+from sim.contact import contact_prefactors, pair_potential, wall_potential
+from sim.forcefield import evaluate
+from sim.minimize import Law
+from sim.neighbours import cell_list_pairs
+from sim.protocol import advance, initial_state
+from validation import peer_worker as pw
+from validation import peers
+
+TRANSLATION_RTOL = 1e-12  # the peers' law is the same formula: only round-off may differ
+
+
+def _scene():
+    from validation.benchmarks import sweep_scene
+    return sweep_scene("one-point")
+
+
+def _random_configuration(seed=3, strain=0.03, shake=0.02):
+    """The suite's jittered lattice compressed affinely by ``strain`` and shaken by up to
+    ``shake`` R: overlaps of the order of those met in the sweep, walls in contact."""
+    sc = _scene()
+    rng = np.random.default_rng(seed)
+    pos = initial_state(sc).pos_n2.copy()
+    H = sc.height(strain)
+    pos[:, 1] *= H / sc.H0
+    pos += shake * rng.uniform(-1.0, 1.0, size=pos.shape)
+    return sc, pos, H
+
+
+def _sim_energy(sc, pos, H):
+    law = Law.from_scene(sc)
+    i_p, j_p = cell_list_pairs(pos, sc.W, H, 2.0 * sc.R + sc.skin)
+    return evaluate(pos, i_p, j_p, sc.W, H, *law.args()).energy, law
+
+
+@pytest.mark.parametrize("pair", ["table", "soft_sphere"])
+def test_peer_energy_equals_sim(pair):
+    sc, pos, H = _random_configuration()
+    e_sim, law = _sim_energy(sc, pos, H)
+    e_peer = pw.total_energy(pos, sc.W, H, law.c_pp, law.c_pw, sc.R, sc.alpha, pair=pair)
+    # many real contacts, with the walls too
+    assert e_sim > 0.05 and pw.walls_energy(pos, sc.W, H, law.c_pw, sc.R, sc.alpha) > 1e-3
+    assert abs(e_peer - e_sim) <= TRANSLATION_RTOL * e_sim
+
+
+def test_soft_sphere_parameters_give_hertz():
+    c_pp, _ = contact_prefactors()
+    sigma, eps = pw.soft_sphere_params(c_pp, 1.0, 2.5)
+    r = np.linspace(1.5, 2.2, 57)
+    want = np.array([pair_potential(x, 1.0, 2.5, c_pp)[0] for x in r])
+    got = pw.soft_sphere(r, sigma, eps, 2.5)
+    np.testing.assert_allclose(got, want, rtol=TRANSLATION_RTOL, atol=0.0)
+
+
+def _rows(text):
+    return np.array([[float(v) for v in line.split()[1:]] for line in text.splitlines()
+                     if line[:1].isdigit()])
+
+
+def test_lammps_tables_hold_sims_law():
+    c_pp, c_pw = contact_prefactors()
+    t = _rows(pw.pair_table_text(2001, 1.5, c_pp, 1.0, 2.5))
+    assert len(t) == 2001 and t[0, 0] == 1.5 and t[-1, 0] == 2.0
+    # the nodes are where LAMMPS puts them (RSQ spacing), the values sim's V_pp and -V_pp'
+    np.testing.assert_array_equal(t[:, 0], pw.pair_table_nodes(2001, 1.5, 1.0))
+    want = np.array([pair_potential(r, 1.0, 2.5, c_pp)[:2] for r in t[:, 0]])
+    np.testing.assert_allclose(t[:, 1], want[:, 0], rtol=TRANSLATION_RTOL, atol=1e-300)
+    np.testing.assert_allclose(t[:, 2], -want[:, 1], rtol=TRANSLATION_RTOL, atol=1e-300)
+    w = _rows(pw.wall_table_text(1001, 0.5, c_pw, 1.0, 2.5))
+    assert w[0, 0] == 0.5 and w[-1, 0] == 1.0
+    want = np.array([wall_potential(h, 1.0, 2.5, c_pw)[:2] for h in w[:, 0]])
+    np.testing.assert_allclose(w[:, 1], want[:, 0], rtol=TRANSLATION_RTOL, atol=1e-300)
+    np.testing.assert_allclose(w[:, 2], -want[:, 1], rtol=TRANSLATION_RTOL, atol=1e-300)
+
+
+def test_missing_interpreter_says_how_to_install():
+    sc = _scene()
+    req = peers.build_request("lammps", sc, peers.default_settings(sc, 1), n_push=1)
+    res = peers.run_worker(req, python="/nonexistent/python-for-peers")
+    assert res["status"] == "missing"
+    assert "make peers" in res["install"] and "pip install -e '.[peers]'" in res["install"]
+
+
+@pytest.mark.parametrize("peer,module", [("lammps", "lammps"), ("jax-md", "jax")])
+def test_missing_peer_module_is_reported(monkeypatch, peer, module):
+    monkeypatch.setitem(sys.modules, module, None)  # import fails as if not installed
+    sc = _scene()
+    req = peers.build_request(peer, sc, peers.default_settings(sc, 1), n_push=1)
+    res = pw.RUNNERS[peer](req, lambda msg: None)
+    assert res["status"] == "missing"
+    assert module in res["error"] and res["install"] == peers.INSTALL_HINT[peer]
+
+
+def test_benchmark_with_missing_peers_renders(monkeypatch):
+    monkeypatch.setattr(peers, "CHECK_STEPS", ())
+    d = peers.peers_benchmark(repeat=1, python="/nonexistent/python-for-peers")
+    assert d["benchmark"] == "peers" and d["suite"]["steps"] == 100
+    assert [r["status"] for r in d["rows"]] == ["missing", "missing"]
+    assert all(d["peers"][p]["status"] == "missing" for p in peers.PEERS)
+    assert d["fastest_peer"] is None
+    from report.markdown import bench_markdown
+    md = "\n".join(bench_markdown({"peers": d}))
+    assert "Peers on the identical scene" in md and md.count("| missing |") == 2
+    assert "missing" in peers.peers_table(d)
+
+
+def _one_push(peer):
+    """The first push 0 -> 0.1 % by the peer (FIRE) and by the suite, from the same start."""
+    sc = _scene()
+    st = peers.default_settings(sc, 1, min_styles=("fire",))
+    suite = advance(sc, initial_state(sc))
+    check = [dict(step=1, H=suite.steps[0].H, pos=suite.pos_n2.tolist())]
+    res = peers.run_worker(peers.build_request(peer, sc, st, check, n_push=1))
+    if res.get("status") == "missing":
+        pytest.skip(f"{peer} not installed ({res.get('error')}): {res.get('install')}")
+    assert res["status"] == "ok", res
+    return sc, suite, res
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("peer", peers.PEERS)
+def test_one_relaxation_agrees_with_suite(peer):
+    sc, suite, res = _one_push(peer)
+    e_suite = suite.steps[0].energy
+    (run,) = res["runs"]
+    assert run["status"] == "ok" and run["steps"][0]["converged"]
+    assert abs(run["steps"][0]["energy"] - e_suite) <= peers.AGREE_REL * e_suite
+    # the peer's force field at the suite's minimum: the same energy to round-off (the LAMMPS
+    # table: to its measured tabulation error)
+    (chk,) = res["check_states"].values()
+    assert math.isclose(chk[0]["energy"], e_suite, rel_tol=1e-12 if peer == "jax-md" else 1e-10)

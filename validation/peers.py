@@ -1,0 +1,397 @@
+"""Peers on the identical scene: LAMMPS and JAX-MD timed beside the suite and checked to reach
+the same minima (issue 6, "peers side by side").
+
+The scene is the sweep benchmark's (:func:`validation.benchmarks.sweep_scene`: one-point vacancy,
+m = 20, n = 19, 0 to 10 % in pushes of 0.1 %). Every code starts from the suite's own jittered
+lattice (:func:`sim.protocol.initial_state`, bit for bit), pushes with the same predictor (every y
+scaled by H_new / H_old, the heights computed by ``Scene.height``) and relaxes to a max per-particle
+force of ``ftol`` = the scene's tol_abs (1e-9 E R). The peers run in their own interpreter
+(:mod:`validation.peer_worker`, started as a subprocess with the request as JSON), because
+JAX-MD and LAMMPS bring ~80 packages the suite does not need; the subprocess is pinned to one
+thread (XLA_FLAGS, OMP_NUM_THREADS), as the suite's sweep runs on one core.
+
+Which interpreter: ``$VACFRAC_PEERS_PYTHON``, else ``<repo>/.venv-peers/bin/python`` (``make
+peers``), else this interpreter (peers installed with ``pip install -e '.[peers]'``). A peer that
+is not importable there is reported with ``status = "missing"`` and the install hint; nothing here
+is needed by the test suite.
+
+Definitions (per peer run, i.e. per peer and min_style)
+
+rel_diff_k
+    |U_peer,k - U_suite,k| / |U_suite,k| at push k, U the energy each code reports for its own
+    relaxed state (the LAMMPS energy includes its tabulation error, measured separately);
+    ``exact_rel_diff_k`` the same with U_peer replaced by the suite's force field at the peer's
+    positions (tabulation error removed).
+agree
+    rel_diff_k <= AGREE_REL (1e-9).
+first_disagreement
+    the first push k with rel_diff_k > AGREE_REL; ``split`` the first push from which every later
+    push disagrees (the peer left on another branch); ``disagreeing_runs`` every maximal run of
+    disagreeing pushes, with the lowest Hessian eigenvalue (sim.newton) of the peer's state at its
+    first push (negative: the peer sits on a saddle, which the suite left) and whether the suite
+    escaped a saddle there.
+ratio_to_suite
+    the peer's median wall time of the whole sweep over the suite's (validation.benchmarks.
+    time_sweep of the same scene, in the same run, the suite's default minimizer).
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from validation import peer_worker as worker
+
+PEERS = worker.PEERS
+INSTALL_HINT = worker.INSTALL_HINT
+#: Relative energy agreement asked of a peer (issue 6).
+AGREE_REL = 1e-9
+#: Pushes whose suite minima are sent to the peers to measure their energy/force error there.
+CHECK_STEPS = (1, 2, 5, 10, 15, 20, 22, 23, 25, 30, 40, 50, 60, 66, 70, 80, 90, 100)
+#: LAMMPS pair and wall table lengths (pair_style table spline N, fix wall/table spline N): the
+#: pair force error measured by pair_write is 2.4e-10 at N = 1e5 and 8e-12 at 3e5 (ftol 1e-9).
+TABLE_N = 300_000
+REPO = Path(__file__).resolve().parents[1]
+PEERS_VENV = REPO / ".venv-peers"
+
+
+def peers_python() -> str:
+    """The interpreter that runs the peers (see the module docstring)."""
+    env = os.environ.get("VACFRAC_PEERS_PYTHON")
+    if env:
+        return env
+    p = PEERS_VENV / "bin" / "python"
+    return str(p) if p.exists() else sys.executable
+
+
+def _missing(peer, why):
+    return dict(status="missing", error=why, install=INSTALL_HINT[peer])
+
+
+def default_settings(scene, repeat=3, *, min_styles=("fire", "cg"), pair_styles=("table",),
+                     table_n=TABLE_N, jax_pairs=("neighbor_list",)) -> dict:
+    """The peers' settings for ``scene`` (its tol_abs as ftol; LAMMPS's FIRE time step the
+    suite's FIRE dt0 = 0.1 sqrt(m / k0), k0 = c_pp R^(alpha - 2), see sim.minimize.FIRE_DEFAULTS;
+    JAX-MD's fire_descent with its own default dt_start = 0.1, dt_max = 0.4: tried with the
+    suite's dt_start = dt0, dt_max = 10 dt0, which its FIRE, having no cap on the step length,
+    did not survive: no convergence in 2e5 steps at 2.4 %, NaN at 2.5 %)."""
+    from sim.minimize import Law
+    law = Law.from_scene(scene)
+    dt0 = 0.1 * math.sqrt(1.0 / (law.c_pp * scene.R ** (scene.alpha - 2.0)))
+    return dict(
+        ftol=float(scene.tol_abs), repeat=int(repeat),
+        lammps=dict(pair_styles=list(pair_styles), min_styles=list(min_styles), maxiter=100000,
+                    maxeval=1000000, timestep=float(dt0), skin=float(scene.skin),
+                    pair_table_n=int(table_n), pair_rlo=1.5 * scene.R, wall_table_n=int(table_n),
+                    wall_hlo=0.5 * scene.R),
+        jax=dict(max_steps=int(scene.max_iter), skin=float(scene.skin),
+                 neighbor_list=dict(disable_cell_list=True, capacity_multiplier=1.25),
+                 variants=[dict(dt_start=0.1, dt_max=0.4, pairs=p, note="JAX-MD's default time steps")
+                           for p in jax_pairs]),
+    )
+
+
+def build_request(peer, scene, settings, check_states=(), n_push=None) -> dict:
+    """The JSON request for :mod:`validation.peer_worker`: the scene's numbers, the piston heights
+    H_0..H_K (``Scene.height``; K = n_push, default the whole sweep), the suite's start
+    coordinates and the check states."""
+    from sim.minimize import Law
+    from sim.protocol import initial_state
+    law = Law.from_scene(scene)
+    if n_push is None:
+        n_push = int(round(scene.strain_max / scene.strain_step))
+    heights = [scene.height(k * scene.strain_step) for k in range(n_push + 1)]
+    return dict(peer=peer,
+                scene=dict(R=scene.R, alpha=scene.alpha, c_pp=law.c_pp, c_pw=law.c_pw, W=scene.W,
+                           H0=scene.H0, heights=heights, n_particles=scene.n_particles),
+                pos0=initial_state(scene).pos_n2.tolist(), check_states=list(check_states),
+                settings=settings)
+
+
+def run_worker(req, python=None, progress=None, timeout=3600) -> dict:
+    """Run one peer in ``python`` (default :func:`peers_python`); returns its result dict, or
+    status "missing" (no such interpreter, or the peer is not importable there) / "error"."""
+    say = progress or (lambda msg: None)
+    python = python or peers_python()
+    peer = req["peer"]
+    if not (os.path.isfile(python) and os.access(python, os.X_OK)) and shutil.which(python) is None:
+        return _missing(peer, f"no interpreter at {python}")
+    env = dict(os.environ)
+    lib = str(Path(python).parent.parent / "lib")  # a venv's lib/ (mpich's libmpi.so.12)
+    env["LD_LIBRARY_PATH"] = lib + (os.pathsep + env["LD_LIBRARY_PATH"] if env.get("LD_LIBRARY_PATH") else "")
+    env["XLA_FLAGS"] = (env.get("XLA_FLAGS", "") + " --xla_cpu_multi_thread_eigen=false "
+                        "intra_op_parallelism_threads=1").strip()
+    env["OMP_NUM_THREADS"] = "1"
+    env.setdefault("JAX_PLATFORMS", "cpu")
+    with tempfile.TemporaryDirectory(prefix="vacfrac-peers-") as d:
+        rq, rs = Path(d) / "request.json", Path(d) / "result.json"
+        rq.write_text(json.dumps(req))
+        t0 = time.perf_counter()
+        proc = subprocess.Popen([python, str(Path(worker.__file__).resolve()), str(rq), str(rs)],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
+        tail = []
+        for line in proc.stderr:
+            line = line.rstrip()
+            if "FutureWarning" in line or line.startswith("  warnings.warn"):
+                continue
+            tail = (tail + [line])[-30:]
+            say(f"  [{peer}] {line}")
+        rc = proc.wait(timeout=timeout)
+        wall = time.perf_counter() - t0
+        if rc != 0 or not rs.exists():
+            return dict(status="error", error=f"peer worker exited with {rc}", stderr_tail=tail,
+                        python=python)
+        out = json.loads(rs.read_text())
+    out["worker_wall_s"] = float(wall)
+    out["worker_env"] = dict(XLA_FLAGS=env["XLA_FLAGS"], OMP_NUM_THREADS="1",
+                             LD_LIBRARY_PATH_added=lib)
+    return out
+
+
+# -- comparison ----------------------------------------------------------------------------------
+def _evaluate(scene, law, pos, H):
+    from sim.forcefield import evaluate
+    from sim.neighbours import cell_list_pairs
+    pos = np.asarray(pos, dtype=np.float64)
+    i_p, j_p = cell_list_pairs(pos, scene.W, H, 2.0 * scene.R + scene.skin)
+    return evaluate(pos, i_p, j_p, scene.W, H, *law.args())
+
+
+def _lowest_eigenvalue(scene, law, pos, H):
+    """Lowest eigenvalue of the suite's Hessian at pos (sim.newton), or None."""
+    from sim.neighbours import cell_list_pairs
+    from sim.newton import factorize, factorize_shifted, lowest_mode
+    pos = np.asarray(pos, dtype=np.float64)
+    i_p, j_p = cell_list_pairs(pos, scene.W, H, 2.0 * scene.R + scene.skin)
+    fac = factorize(pos, i_p, j_p, scene.W, H, *law.args())
+    if fac.positive_definite:
+        lam, _ = lowest_mode(fac)
+        return float(lam)
+    fac_s, shift = factorize_shifted(pos, i_p, j_p, scene.W, H, *law.args())
+    if fac_s is None:
+        return None
+    lam, _ = lowest_mode(fac_s, shift=shift)
+    return float(lam)
+
+
+def check_state_errors(scene, law, checks, peer_checks) -> dict:
+    """Energy and force error of a peer's force field at the suite's own minima: max relative
+    energy error and max absolute force component error over the check states."""
+    out = {}
+    for style, rows in (peer_checks or {}).items():
+        e_rel, f_abs = [], []
+        for c, p in zip(checks, rows):
+            ev = _evaluate(scene, law, c["pos"], c["H"])
+            e_rel.append(abs(p["energy"] - ev.energy) / abs(ev.energy))
+            f_abs.append(float(np.max(np.abs(np.asarray(p["f_n2"]) - ev.f_n2))))
+        out[style] = dict(n_states=len(rows), steps=[c["step"] for c in checks],
+                          energy_rel_error_max=float(max(e_rel)), force_abs_error_max=float(max(f_abs)))
+    return out
+
+
+def compare_run(scene, law, run, suite_steps, suite_frames) -> dict:
+    """Per-push agreement of one peer run with the suite (definitions in the module docstring)."""
+    E = np.array([s.energy for s in suite_steps])
+    pos_suite = {f.step: f.pos_n2 for f in suite_frames}
+    steps = run["steps"]
+    n = min(len(steps), len(E))
+    Ep = np.array([s["energy"] for s in steps[:n]])
+    with np.errstate(invalid="ignore"):
+        rel = np.abs(Ep - E[:n]) / np.abs(E[:n])
+    exact_rel, dx, fmax_exact = [], [], []
+    for s in steps[:n]:
+        H = suite_steps[s["step"] - 1].H
+        pos = np.asarray(s["pos"])
+        if not np.all(np.isfinite(pos)):
+            exact_rel.append(math.nan)
+            dx.append(math.nan)
+            fmax_exact.append(math.nan)
+            continue
+        ev = _evaluate(scene, law, pos, H)
+        exact_rel.append(abs(ev.energy - E[s["step"] - 1]) / abs(E[s["step"] - 1]))
+        dx.append(float(np.max(np.hypot(*(pos - pos_suite[s["step"]]).T))))
+        fmax_exact.append(float(np.max(np.hypot(ev.f_n2[:, 0], ev.f_n2[:, 1]))))
+    bad = ~(rel <= AGREE_REL)  # NaN counts as disagreement
+    first = int(np.argmax(bad)) if bad.any() else None
+    split = None
+    if bad.any():
+        k = n
+        while k > 0 and bad[k - 1]:
+            k -= 1
+        split = k if k < n else None  # index of the first push of the final disagreeing run
+    out = dict(
+        agree_rel=AGREE_REL, n_steps=int(n), n_agree=int((~bad).sum()),
+        first_disagreement=None if first is None else dict(
+            step=int(first + 1), strain=float(suite_steps[first].strain), rel_diff=float(rel[first]),
+            peer_energy=float(Ep[first]), suite_energy=float(E[first])),
+        split=None if split is None else dict(
+            step=int(split + 1), strain=float(suite_steps[split].strain), rel_diff=float(rel[split]),
+            peer_energy=float(Ep[split]), suite_energy=float(E[split])),
+        disagreeing_steps_before_split=[int(i + 1) for i in np.nonzero(bad[: split if split is not None else n])[0]],
+        rel_diff_max_before_split=(float(np.max(before)) if len(before := rel[: split if split is not None else n])
+                                   else None),
+        rel_diff=[float(v) for v in rel], exact_rel_diff=[float(v) for v in exact_rel],
+        position_diff_max=[float(v) for v in dx], fmax_exact=[float(v) for v in fmax_exact],
+        first_push=dict(step=1, strain=float(suite_steps[0].strain), peer_energy=float(Ep[0]),
+                        suite_energy=float(E[0]), rel_diff=float(rel[0]), exact_rel_diff=float(exact_rel[0]),
+                        position_diff_max=float(dx[0]), peer_fmax_exact=float(fmax_exact[0]),
+                        agrees=bool(rel[0] <= AGREE_REL)),
+        eps_vanish_peer=_eps_vanish([s["energy"] for s in steps[:n]], [st.strain for st in suite_steps[:n]]),
+    )
+    runs = []  # maximal runs of disagreeing pushes, with the peer's lowest eigenvalue at the start
+    i = 0
+    while i < n:
+        if bad[i]:
+            j = i
+            while j + 1 < n and bad[j + 1]:
+                j += 1
+            lam = (_lowest_eigenvalue(scene, law, steps[i]["pos"], suite_steps[i].H)
+                   if np.all(np.isfinite(steps[i]["pos"])) else None)
+            runs.append(dict(from_step=int(i + 1), to_step=int(j + 1),
+                             from_strain=float(suite_steps[i].strain), to_strain=float(suite_steps[j].strain),
+                             rel_diff_first=float(rel[i]), rel_diff_max=float(np.nanmax(rel[i:j + 1])),
+                             peer_above_suite=bool(Ep[i] > E[i]),
+                             peer_lowest_eigenvalue_at_start=lam,
+                             suite_saddle_escape_at_start=bool(suite_steps[i].saddle_escapes)))
+            i = j + 1
+        else:
+            i += 1
+    out["disagreeing_runs"] = runs
+    return out
+
+
+def _eps_vanish(energies, strains):
+    for a in range(1, len(energies)):
+        if energies[a] < energies[a - 1]:
+            return float(strains[a])
+    return None
+
+
+# -- the benchmark -------------------------------------------------------------------------------
+def peers_benchmark(repeat=3, peers=PEERS, *, min_styles=("fire", "cg"), pair_styles=("table",),
+                    table_n=TABLE_N, jax_pairs=("neighbor_list",), python=None, progress=None) -> dict:
+    """``vacfrac bench peers``: the suite's sweep (time_sweep, ``repeat`` runs) and each peer's, in
+    one run; one JSON-safe dict (header, suite, per peer: status, version, settings, tabulation
+    error, and per run wall_s_median/min, repeats, force_evaluations, steps, agreement, ratio)."""
+    from sim.minimize import Law
+    from sim.protocol import run
+    from validation.benchmarks import header, sweep_scene, time_sweep
+    say = progress or (lambda msg: None)
+    head = header()
+    scene = sweep_scene("one-point")
+    law = Law.from_scene(scene)
+    say(f"suite: reference sweep of {scene.name} m={scene.m} ({scene.minimizer}, tol_abs {scene.tol_abs:g})")
+    ref = run(scene.replace(observables=("positions",)))
+    suite_steps, suite_frames = ref.steps, ref.frames
+    say("suite: timing")
+    suite = time_sweep(scene, repeat=repeat, progress=lambda m: say(f"  [suite] {m}"))
+    suite_E = [s.energy for s in suite_steps]
+    suite.update(energies=suite_E, strains=[s.strain for s in suite_steps],
+                 all_minima_verified=bool(all(s.is_minimum for s in suite_steps)),
+                 saddle_escape_steps=[s.step for s in suite_steps if s.saddle_escapes])
+    checks = [dict(step=s.step, H=s.H, pos=f.pos_n2.tolist())
+              for s, f in zip(suite_steps, suite_frames) if s.step in CHECK_STEPS]
+    settings = default_settings(scene, repeat, min_styles=min_styles, pair_styles=pair_styles,
+                                table_n=table_n, jax_pairs=jax_pairs)
+    python = python or peers_python()
+    out_peers = {}
+    rows = []
+    for peer in PEERS:
+        if peer not in peers:
+            continue
+        say(f"{peer}: running in {python}")
+        res = run_worker(build_request(peer, scene, settings, checks), python, say)
+        entry = {k: v for k, v in res.items() if k not in ("runs", "check_states")}
+        if res.get("status") != "ok":
+            out_peers[peer] = entry
+            rows.append(dict(peer=peer, label=peer, min_style="—", status=res.get("status"),
+                             note=res.get("install") or res.get("error")))
+            say(f"{peer}: {res.get('status')}: {res.get('error')}; install: {res.get('install', '-')}")
+            continue
+        entry["settings"] = settings["lammps" if peer == "lammps" else "jax"] | dict(ftol=settings["ftol"])
+        entry["tabulation_error"] = check_state_errors(scene, law, checks, res.get("check_states"))
+        if peer == "lammps":
+            scan = res.get("table_scan") or {}
+            entry["tabulation_error"]["table_pair_write_scan"] = scan
+            tab = entry["tabulation_error"].get("table")
+            if tab:
+                entry["tabulation_error"]["below_tolerance"] = bool(
+                    tab["force_abs_error_max"] < settings["ftol"]
+                    and scan.get("pair_force_abs_error_max", math.inf) < settings["ftol"]
+                    and tab["energy_rel_error_max"] < AGREE_REL)
+        entry["runs"] = []
+        for r in res["runs"]:
+            if r.get("status") != "ok":
+                entry["runs"].append(r)
+                rows.append(dict(peer=peer, label=r["label"], min_style=r.get("min_style"),
+                                 status=r.get("status"), note=r.get("error")))
+                continue
+            cmp_ = compare_run(scene, law, r, suite_steps, suite_frames)
+            ratio = r["wall_s_median"] / suite["wall_s_median"]
+            item = {k: v for k, v in r.items() if k != "steps"}
+            item.update(
+                steps=len(r["steps"]), ratio_to_suite=float(ratio),
+                all_converged=bool(all(s["converged"] for s in r["steps"])),
+                n_unconverged=int(sum(not s["converged"] for s in r["steps"])),
+                max_fmax=float(max(s["fmax"] for s in r["steps"])),
+                energies=[s["energy"] for s in r["steps"]],
+                iterations_per_step=[s["n_iter"] for s in r["steps"]],
+                force_evaluations_per_step=[s["n_force_evals"] for s in r["steps"]],
+                agreement=cmp_)
+            entry["runs"].append(item)
+            fd, sp = cmp_["first_disagreement"], cmp_["split"]
+            rows.append(dict(
+                peer=peer, label=r["label"], min_style=r["min_style"], status="ok",
+                wall_s_median=item["wall_s_median"], wall_s_min=item["wall_s_min"],
+                repeats=item["repeats"], force_evaluations=item["force_evaluations"],
+                ratio_to_suite=item["ratio_to_suite"], all_converged=item["all_converged"],
+                n_agree=cmp_["n_agree"], n_steps=cmp_["n_steps"],
+                first_push_rel_diff=cmp_["first_push"]["rel_diff"],
+                first_disagreement_strain=None if fd is None else fd["strain"],
+                first_disagreement_rel_diff=None if fd is None else fd["rel_diff"],
+                split_strain=None if sp is None else sp["strain"],
+                split_rel_diff=None if sp is None else sp["rel_diff"],
+                rel_diff_max_before_split=cmp_["rel_diff_max_before_split"],
+                eps_vanish_peer=cmp_["eps_vanish_peer"]))
+            say(f"{r['label']}: {item['wall_s_median']:.3f} s (x{ratio:.1f} the suite), "
+                f"{item['force_evaluations']} force evaluations, agree on {cmp_['n_agree']}/{cmp_['n_steps']} "
+                f"pushes, split at {None if sp is None else sp['strain']}")
+        out_peers[peer] = entry
+    ok = [r for r in rows if r.get("status") == "ok"]
+    fastest = min(ok, key=lambda r: r["wall_s_median"]) if ok else None
+    return head | dict(
+        benchmark="peers", scene=scene.to_dict(), scene_key=scene.key(), n_particles=scene.n_particles,
+        agree_rel=AGREE_REL, check_steps=list(CHECK_STEPS), peers_python=python,
+        suite=suite, peers=out_peers, rows=rows,
+        fastest_peer=None if fastest is None else dict(label=fastest["label"],
+                                                       wall_s_median=fastest["wall_s_median"],
+                                                       ratio_to_suite=fastest["ratio_to_suite"]),
+        definitions=__doc__[__doc__.index("Definitions"):].strip(),
+    )
+
+
+def peers_table(d) -> str:
+    """Plain-text table of :func:`peers_benchmark`'s rows (stdout of ``vacfrac bench peers``)."""
+    s = d["suite"]
+    lines = [f"suite ({s['minimizer']}, verify={s['verify']}): median {s['wall_s_median']:.3f} s, "
+             f"{s['force_evaluations']} force evaluations, eps_vanish {s['eps_vanish']}",
+             f"{'peer run':<44s} {'time s':>8s} {'evals':>9s} {'x suite':>8s} {'agree':>7s} "
+             f"{'1st push dE/E':>13s} {'split at':>9s} {'dE/E there':>10s}"]
+    for r in d["rows"]:
+        if r.get("status") != "ok":
+            lines.append(f"{r['label']:<44s} {r['status']}: {r.get('note')}")
+            continue
+        sp = r["split_strain"]
+        lines.append(f"{r['label']:<44s} {r['wall_s_median']:8.3f} {r['force_evaluations']:9d} "
+                     f"{r['ratio_to_suite']:8.1f} {r['n_agree']:>3d}/{r['n_steps']:<3d} "
+                     f"{r['first_push_rel_diff']:13.2e} {'-' if sp is None else f'{100 * sp:.1f} %':>9s} "
+                     f"{'-' if r['split_rel_diff'] is None else format(r['split_rel_diff'], '.2e'):>10s}")
+    return "\n".join(lines)
