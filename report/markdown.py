@@ -467,6 +467,41 @@ def _g(v, digits=3):
     return str(v)
 
 
+def default_setting_paragraph(entries) -> list[str]:
+    """Which setting the suite uses by default and why, from the accuracy entries: Newton with
+    verified minima at tol_abs = 1e-9 E R (the Scene default) lies between the measured 1e-8 and
+    1e-10 rows; the cheapest other method reaching the same energy error is named with its
+    time ratio, and the unverified rows' saddle counts are quoted."""
+    def find(label):
+        return next((e for e in entries if e.get("label") == label), None)
+    lo, hi = find("newton tol_abs=1e-08 verified"), find("newton tol_abs=1e-10 verified")
+    if not (lo and hi):
+        return []
+    err = hi.get("energy_rel_error_max")
+    others = [e for e in entries if not str(e.get("label", "")).startswith("newton")
+              and e.get("energy_rel_error_max") is not None and err is not None
+              and e["energy_rel_error_max"] <= max(err, 1e-300) * 10]
+    best = min(others, key=lambda e: e.get("wall_s_median") or math.inf) if others else None
+    unverified = [e for e in entries if "verified" not in str(e.get("label", ""))
+                  and (e.get("n_not_minima") or 0) > 0]
+    text = (f"**Default: Newton, tol_abs = 1e-9 E R, every minimum verified** (sim.scene defaults). It sits between "
+            f"the rows `newton tol_abs=1e-08 verified` ({_g(lo.get('wall_s_median'))} s, energy error "
+            f"{_g(lo.get('energy_rel_error_max'))}) and `newton tol_abs=1e-10 verified` ({_g(hi.get('wall_s_median'))} s, "
+            f"{_g(err)}), both on the Pareto front: tightening the force tolerance from 1e-8 to 1e-10 costs "
+            f"{100 * (hi['wall_s_median'] / lo['wall_s_median'] - 1):.0f} % more time and takes the energy "
+            f"error to round-off"
+            + (", and ε_vanish does not move." if lo.get("eps_vanish") == hi.get("eps_vanish") else "."))
+    if best is not None:
+        text += (f" The fastest other method within ten times that energy error is `{best['label']}` at "
+                 f"{_g(best.get('wall_s_median'))} s, {best['wall_s_median'] / hi['wall_s_median']:.0f}x slower.")
+    if unverified:
+        worst = max(unverified, key=lambda e: e.get("n_not_minima") or 0)
+        text += (f" Without verification every minimizer leaves some of the 100 recorded states on saddles "
+                 f"({min(e['n_not_minima'] for e in unverified)} to {worst['n_not_minima']} of them, e.g. "
+                 f"`{worst['label']}`), which is why the default verifies.")
+    return [text, ""]
+
+
 def bench_markdown(bench: dict) -> list[str]:
     """Section 9 from the benchmark files: {file stem: parsed JSON}. Known files (accuracy,
     sweep, scaling, peers) get their tables; any other file a list of its scalar fields. Run
@@ -490,6 +525,7 @@ def bench_markdown(bench: dict) -> list[str]:
         out += table(("setting", "run time (s)", "max rel. energy error", "rel. energy error at fixed strains",
                       "max position error, same branch (R)", "ε_vanish", "unconverged", "not minima",
                       "Pareto front"), rows) + [""]
+        out += default_setting_paragraph(acc["entries"])
     sw = bench.get("sweep")
     if isinstance(sw, dict) and sw and all(isinstance(v, dict) for v in sw.values()):
         out += ["### One full sweep (`sweep.json`)", ""]

@@ -245,3 +245,24 @@ def test_claims_table_written_as_csv_and_json(built):
     md = (out / "REPORT.md").read_text()
     for r in rows:
         assert r["claim"] in md
+
+
+def test_default_setting_paragraph_quotes_the_measured_rows():
+    """Section 9 says which setting is the default and why, with numbers from accuracy.json: the
+    two Newton rows around the default tolerance, the fastest other method at that accuracy and
+    its time ratio, and how many states the unverified settings leave on saddles."""
+    entries = [
+        dict(label="newton tol_abs=1e-08 verified", wall_s_median=0.1, energy_rel_error_max=1e-10,
+             eps_vanish=0.066, n_not_minima=None),
+        dict(label="newton tol_abs=1e-10 verified", wall_s_median=0.12, energy_rel_error_max=2e-14,
+             eps_vanish=0.066, n_not_minima=None),
+        dict(label="fire tol_abs=1e-12 verified", wall_s_median=2.4, energy_rel_error_max=5e-14),
+        dict(label="fire tol_abs=1e-06", wall_s_median=0.3, energy_rel_error_max=0.03, n_not_minima=7),
+        dict(label="sd s=0.001 tau=0.1", wall_s_median=0.4, energy_rel_error_max=0.3, n_not_minima=40),
+    ]
+    text = M.default_setting_paragraph(entries)[0]
+    assert "tol_abs = 1e-9" in text and "verified" in text
+    assert "20 % more time" in text and "does not move" in text
+    assert "`fire tol_abs=1e-12 verified` at 2.4 s, 20x slower" in text
+    assert "7 to 40 of them" in text
+    assert M.default_setting_paragraph(entries[2:]) == []
