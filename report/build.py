@@ -37,6 +37,9 @@ BENCH_DIR = REPORT_DIR / "bench"
 CASES = ("one-point", "two-point", "three-point", "two-vacancies", "stiff-one-point")
 FULL_SIZES = (10, 12, 14, 16, 18, 20, 24, 28, 32, 36, 40)
 QUICK_SIZES = (6, 8, 10)
+#: sizes of the same series relaxed by the paper's own protocol (validation.table1.paper_protocol_scene)
+FULL_PAPER_SIZES = (10, 20, 30, 40)
+QUICK_PAPER_SIZES = (6, 8)
 #: Size of the linear-regime stress analysis in the quick report (m = 8 leaves no far field).
 STRESS_M_QUICK = 14
 
@@ -60,7 +63,8 @@ class Plan:
 def report_plan(quick: bool = False) -> Plan:
     """The scenes of the full report (m = 20, n = 19; sizes m = 10..40) or of the quick one
     (m = 8, n = 7; two one-point vacancies need m = 10 to fit 4 sites apart; sizes m in
-    {6, 8, 10}); the Table-1 grid is :func:`validation.table1.table1_scenes` at the main size (the
+    {6, 8, 10}), and part of that series relaxed by the paper's steepest descent (m in
+    FULL_PAPER_SIZES / QUICK_PAPER_SIZES); the Table-1 grid is :func:`validation.table1.table1_scenes` at the main size (the
     paper's 1 % pushes, steepest descent at each tau and s, and newton at the same pushes)."""
     from sim.scene import named_scene
     main_m = 8 if quick else 20
@@ -72,7 +76,9 @@ def report_plan(quick: bool = False) -> Plan:
     for m in sizes:
         if m != main_m:
             scenes[f"size-m{m}"] = named_scene("one-point", m=m)
-    from validation.table1 import table1_scenes
+    from validation.table1 import paper_protocol_scene, table1_scenes
+    for m in (QUICK_PAPER_SIZES if quick else FULL_PAPER_SIZES):
+        scenes[f"paper-sd-m{m}"] = paper_protocol_scene(m)
     t1 = table1_scenes(m=main_m)
     scenes.update(t1)
     glabels = [(sc.tol_rel, sc.step_size, lab) for lab, sc in t1.items() if sc.minimizer == "sd"]

@@ -266,3 +266,14 @@ def test_default_setting_paragraph_quotes_the_measured_rows():
     assert "`fire tol_abs=1e-12 verified` at 2.4 s, 20x slower" in text
     assert "7 to 40 of them" in text
     assert M.default_setting_paragraph(entries[2:]) == []
+
+
+def test_size_series_with_the_papers_own_relaxation(built):
+    """The claims table has the size series relaxed by the paper's steepest descent (no minimum
+    check) beside the default one, with a value per size and a bracket width."""
+    _, _, _, md, _, _ = built
+    head, rows = _headline_rows(md)
+    row = next(r for r in rows if r[0].startswith("eps_c depends weakly on size, with the paper's own"))
+    assert "m=6:" in row[3] and "m=8:" in row[3]
+    assert row[4].startswith("spread") and "bisected to" in row[4]
+    assert row[5] in ("agrees", "differs")

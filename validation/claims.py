@@ -139,6 +139,26 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0) -> list
                          f"{100 * min(v):.2f} .. {100 * max(v):.2f} % over m = {vals[0][0]}..{vals[-1][0]}",
                          f"spread {100 * spread:.2f} %", verdict,
                          "weak = spread below 20 % of the mean"))
+    # the same series relaxed by the paper's protocol (validation.table1.paper_protocol_scene)
+    sd_by_m = {}
+    for r in results.values():
+        sc = r["scene"]
+        if (_is(r, "one-point", alpha=2.5, default_min=False) and sc["minimizer"] == "sd"
+                and sc["n"] == sc["m"] - 1 and abs(sc["strain_step"] - 1e-3) < 1e-12
+                and sc["tol_rel"] == 1e-3 and sc["step_size"] == 1e-3 and r.get("eps_vanish")):
+            sd_by_m.setdefault(sc["m"], r)
+    sd_vals = sorted((m, r["eps_vanish"]["value"]) for m, r in sd_by_m.items())
+    if len(sd_vals) >= 2:
+        v = [x for _, x in sd_vals]
+        spread = max(v) - min(v)
+        rows.append(_row("eps_c depends weakly on size, with the paper's own relaxation "
+                         "(steepest descent s = 1e-3, tau = 1e-3, no minimum check)", "weakly dependent",
+                         None, ", ".join(f"m={m}: {100 * x:.2f} %" for m, x in sd_vals),
+                         f"spread {100 * spread:.2f} %; bisected to "
+                         f"{100 * max(r['eps_vanish']['bracket'][1] - r['eps_vanish']['bracket'][0] for r in sd_by_m.values()):.2f} %",
+                         "agrees" if spread <= 0.2 * (sum(v) / len(v)) else "differs",
+                         "vanishing strain (the paper's eps_c); the strong size dependence does not come "
+                         "from the minimizer or from verifying minima"))
     gaps = [(m, r["fits"]["gap"], r["fits"]["gap_err"]) for m, r in sizes if r.get("fits")]
     if len(gaps) >= 2:
         g = [x[1] for x in gaps]

@@ -41,6 +41,14 @@ def table1_scenes(m: int = 20, push: float = PAPER_PUSH) -> dict:
     return out
 
 
+def paper_protocol_scene(m: int):
+    """The size series (one-point vacancy, n = m - 1, 0.1 % pushes) relaxed as the paper did:
+    steepest descent with s = 1e-3 R stopped at tau = 1e-3, no check that a state is a minimum.
+    It tells whether the size dependence of eps_c comes from the relaxation protocol."""
+    return named_scene("one-point", m=m, minimizer="sd", tol_abs=None, tol_rel=0.001,
+                       step_size=0.001, verify=False, allow_unconverged=True)
+
+
 def first_push_gone(result) -> float | None:
     """Strain of the first recorded push whose state has fewer rows than the start (the vacancy
     has vanished), or None."""
