@@ -186,6 +186,11 @@ def _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, ch
     ``fallback_iter`` iterations and Newton resumes. Stalls (in ``stall_window`` iterations neither the max force
     halved nor the energy fell beyond round-off: the tolerance is below round-off) stop with
     reason "stalled".
+    Factor reuse (``chord_rate`` > 0): an unshifted factor, and the ``chord`` passed in, are used
+    again for the following iterations (d = C^-1 f, no new factorization) while each cuts the max
+    force to below ``chord_rate`` times the previous one; the first that does not is followed by a
+    new factorization at the next iterate. The shift ladder starts from a quarter of the last
+    shift that worked (Levenberg-Marquardt memory).
     """
     args = law.args()
     chord = None if chord is None else (chord, 0.0)
