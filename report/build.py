@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import json
-import math
 import multiprocessing
 import os
 import platform
@@ -340,8 +339,6 @@ def compose(plan: Plan, results: dict, figs: dict, theory_md: str, stress, bench
             machine: dict) -> str:
     """REPORT.md (pure: every input passed in). ``figs``: figure name -> caption of the figures
     that were written."""
-    from theory.summary import theory_numbers
-    th = theory_numbers(1.0 / 3.0)
     main = results.get("one-point")
     code = next((r["code_version"] for r in results.values() if _ok(r)), "unknown")
     L = ["# Stress-driven fractionalization of vacancies: the paper's claims, rerun", "",

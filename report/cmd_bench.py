@@ -42,6 +42,16 @@ def _dump(data) -> None:
     print(json.dumps(json_safe(data), indent=1, sort_keys=True))
 
 
+def _emit(args, name, data, text) -> int:
+    """Write data to args.out/name, then print it as JSON (--json) or as text(data)."""
+    _write(args.out, name, data)
+    if args.json:
+        _dump(data)
+    else:
+        print(text(data))
+    return 0
+
+
 def _sweep(args, progress=_say) -> dict:
     from validation.benchmarks import sweep_benchmark
     tol_abs = "default" if args.tol_abs is None else args.tol_abs
@@ -82,26 +92,20 @@ def _sweep_line(d) -> str:
 def cmd_accuracy(args) -> int:
     from validation.benchmarks import accuracy_benchmark
     data = accuracy_benchmark(repeat=args.repeat, blas=args.blas_threads, progress=_say)
-    _write(args.out, "accuracy.json", data)
-    if args.json:
-        _dump(data)
-    else:
-        print(accuracy_table(data))
-    return 0
+    return _emit(args, "accuracy.json", data, accuracy_table)
 
 
 def cmd_scaling(args) -> int:
     from validation.benchmarks import SCALING_MS, scaling_benchmark
     ms = tuple(m for m in SCALING_MS if m <= args.max_m)
+    if len(ms) < 2:
+        print(f"error: --max-m must be >= {SCALING_MS[1]} (the series needs two sizes of "
+              f"{list(SCALING_MS)} to fit an exponent), got {args.max_m}", file=sys.stderr)
+        return 2
     data = scaling_benchmark(ms, big_m=args.big_m, big_minimizer=args.big_minimizer,
                              big_max_iter=args.big_max_iter, blas=args.blas_threads,
                              progress=_say)
-    _write(args.out, "scaling.json", data)
-    if args.json:
-        _dump(data)
-    else:
-        print(scaling_table(data))
-    return 0
+    return _emit(args, "scaling.json", data, scaling_table)
 
 
 def _peers(args, progress=_say) -> dict:
@@ -123,12 +127,7 @@ def cmd_peers(args) -> int:
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    _write(args.out, "peers.json", data)
-    if args.json:
-        _dump(data)
-    else:
-        print(peers_table(data))
-    return 0
+    return _emit(args, "peers.json", data, peers_table)
 
 
 def accuracy_table(d) -> str:

@@ -10,7 +10,7 @@ and ``reason`` names why ("max_iter", "stalled", "non_finite").
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -85,7 +85,9 @@ class Relaxation:
     last_factor: tuple = ()
 
 
-def _tolerance(fmax0, tol_abs, tol_rel):
+def force_tolerance(fmax0, tol_abs, tol_rel):
+    """The max force a relaxation stops at: the larger of tol_abs and tol_rel x fmax0 (either
+    may be None)."""
     t = 0.0
     if tol_abs is not None:
         t = max(t, tol_abs)
@@ -150,7 +152,7 @@ def relax(pos_n2, W, H, law: Law, *, method="newton", tol_abs=1e-9, tol_rel=None
     i_p, j_p = cell_list_pairs(pos, W, H, 2.0 * law.R + skin)
     e0 = energy_forces(pos, i_p, j_p, W, H, *law.args(), f0)
     fmax0 = float(_fmax(f0))
-    tol = _tolerance(fmax0, tol_abs, tol_rel)
+    tol = force_tolerance(fmax0, tol_abs, tol_rel)
     if method == "newton":
         return _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, chord,
                        start=(i_p, j_p, f0, e0), chord_rate=0.7 if reuse else 0.0)

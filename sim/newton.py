@@ -22,11 +22,10 @@ import numpy as np
 import qdldl
 import scipy.linalg.lapack as lapack
 import scipy.sparse
-import scipy.sparse.linalg
 from numba import njit
 
 from .descent import _fmax  # noqa: F401  (re-exported for sim.minimize)
-from .forcefield import energy_forces, hessian_triplets
+from .forcefield import hessian_triplets
 
 #: use the banded Cholesky when the half bandwidth is at most this many degrees of freedom
 BANDED_MAX_KD = 400

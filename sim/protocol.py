@@ -20,13 +20,13 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, asdict
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from .forcefield import energy_forces, energy_forces_piston, evaluate
 from .lattice import lattice_positions
-from .minimize import Law, Relaxation, relax
+from .minimize import Law, force_tolerance, relax
 from .neighbours import cell_list_pairs
 from .newton import factorize, factorize_shifted, lowest_mode
 
@@ -152,7 +152,7 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chor
                 break
             # a direction to leave along and the sign of lambda: 1e-6 relative is plenty
             lam_s, v = lowest_mode(fac_s, shift=shift, rtol=1e-6)
-            force_tol = max(scene.tol_abs or 0.0, (scene.tol_rel or 0.0) * rel.fmax_initial)
+            force_tol = force_tolerance(rel.fmax_initial, scene.tol_abs, scene.tol_rel)
             if lam_s >= zero_mode_floor(fac_s.diag_max, force_tol, scene.R):
                 is_min = True  # a zero mode (floppy packing), not a saddle: nothing to leave
                 n_zero += 1

@@ -13,7 +13,6 @@ import os
 import pickle
 import platform
 import tempfile
-import time
 from dataclasses import asdict
 from pathlib import Path
 

@@ -59,6 +59,14 @@ def test_run_bad_scene_name(capsys):
     assert "scene name must be one of" in capsys.readouterr().err
 
 
+def test_bench_scaling_needs_two_sizes(capsys, tmp_path):
+    """One size cannot give an exponent: refused before any work, naming --max-m and its range."""
+    assert main(["bench", "scaling", "--max-m", "11", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "--max-m must be >= 23" in err
+    assert not any(tmp_path.iterdir())
+
+
 def test_console_script_entry_point():
     out = subprocess.run([sys.executable, "-m", "report.cli", "theory", "--json"],
                          capture_output=True, text=True, check=True).stdout

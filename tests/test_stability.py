@@ -400,12 +400,12 @@ def test_floppy_packing_is_marginal_not_a_saddle():
               tol_abs=tol.STAB_TOL_ABS, observables=("eigenvalues", "positions"))
     _check_small_scene(s)
     state = run(s)
-    for st in state.steps:
-        assert st.is_minimum is True and st.saddle_escapes == 0, st
-        assert st.energy < 1e-20
+    for rec in state.steps:
+        assert rec.is_minimum is True and rec.saddle_escapes == 0, rec
+        assert rec.energy < 1e-20
     # at least one of the two states is exactly marginal (which one depends on round-off in the
     # relaxation path): recorded as a minimum with a zero mode
-    assert any(st.n_zero_modes >= 1 for st in state.steps)
+    assert any(rec.n_zero_modes >= 1 for rec in state.steps)
 
 
 @pytest.mark.slow

@@ -72,6 +72,12 @@ def _about(paper, value):
     return value is not None and abs(value - paper) <= ABOUT_RTOL * paper
 
 
+def _size_spread(values):
+    """(spread, verdict) of a size series: "weakly dependent" = spread below 20 % of the mean."""
+    spread = max(values) - min(values)
+    return spread, "agrees" if spread <= 0.2 * (sum(values) / len(values)) else "differs"
+
+
 def _row(claim, paper, theory, suite, err, verdict, reason):
     return dict(claim=claim, paper=paper, theory=theory, suite=suite, bracket_or_error=err,
                 verdict=verdict, reason=reason)
@@ -132,9 +138,8 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0) -> list
     sizes = sorted(by_m.items(), key=lambda kv: kv[0])
     vals = [(m, r["eps_split"]["value"]) for m, r in sizes if r.get("eps_split")]
     if len(vals) >= 2:
+        spread, verdict = _size_spread([x for _, x in vals])
         v = [x for _, x in vals]
-        spread = max(v) - min(v)
-        verdict = "agrees" if spread <= 0.2 * (sum(v) / len(v)) else "differs"
         rows.append(_row("eps_c depends weakly on size (n = m - 1)", "weakly dependent", None,
                          f"{100 * min(v):.2f} .. {100 * max(v):.2f} % over m = {vals[0][0]}..{vals[-1][0]}",
                          f"spread {100 * spread:.2f} %", verdict,
@@ -149,14 +154,13 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0) -> list
             sd_by_m.setdefault(sc["m"], r)
     sd_vals = sorted((m, r["eps_vanish"]["value"]) for m, r in sd_by_m.items())
     if len(sd_vals) >= 2:
-        v = [x for _, x in sd_vals]
-        spread = max(v) - min(v)
+        spread, verdict = _size_spread([x for _, x in sd_vals])
         rows.append(_row("eps_c depends weakly on size, with the paper's own relaxation "
                          "(steepest descent s = 1e-3, tau = 1e-3, no minimum check)", "weakly dependent",
                          None, ", ".join(f"m={m}: {100 * x:.2f} %" for m, x in sd_vals),
                          f"spread {100 * spread:.2f} %; bisected to "
                          f"{100 * max(r['eps_vanish']['bracket'][1] - r['eps_vanish']['bracket'][0] for r in sd_by_m.values()):.2f} %",
-                         "agrees" if spread <= 0.2 * (sum(v) / len(v)) else "differs",
+                         verdict,
                          "vanishing strain (the paper's eps_c); the strong size dependence does not come "
                          "from the minimizer or from verifying minima"))
     gaps = [(m, r["fits"]["gap"], r["fits"]["gap_err"]) for m, r in sizes if r.get("fits")]
