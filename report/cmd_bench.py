@@ -95,7 +95,14 @@ def cmd_accuracy(args) -> int:
     return _emit(args, "accuracy.json", data, accuracy_table)
 
 
+def _default_cache():
+    from report.build import DEFAULT_CACHE
+    return DEFAULT_CACHE
+
+
 def cmd_scaling(args) -> int:
+    if args.cache_dir is None:
+        args.cache_dir = _default_cache()
     from validation.benchmarks import SCALING_MS, scaling_benchmark
     ms = tuple(m for m in SCALING_MS if m <= args.max_m)
     if len(ms) < 2:
@@ -104,7 +111,7 @@ def cmd_scaling(args) -> int:
         return 2
     data = scaling_benchmark(ms, big_m=args.big_m, big_minimizer=args.big_minimizer,
                              big_max_iter=args.big_max_iter, blas=args.blas_threads,
-                             progress=_say)
+                             push=not args.no_push, cache_dir=args.cache_dir, progress=_say)
     return _emit(args, "scaling.json", data, scaling_table)
 
 
@@ -164,6 +171,15 @@ def scaling_table(d) -> str:
     nf = b.get("newton_one_factorization")
     if nf:
         lines.append(f"  one Newton factorization at that N: {nf['wall_s']:.1f} s ({nf['kind']})")
+    p = d.get("big_push")
+    if p:
+        pr = p["preparation"]
+        lines.append(f"N = {p['N']} push to {p['strain'] * 100:g} % (the protocol's relaxation, "
+                     f"from the verified minimum at {(p['strain'] - p['strain_step']) * 100:g} %): "
+                     f"{p['wall_s']:.1f} s, {p['n_iter']} iterations, {p['reason']}, minimum "
+                     f"{p['is_minimum']} (target < {p['target_s']:g} s: "
+                     f"{'met' if p['meets_target'] else 'NOT met'}); sweep to it "
+                     f"{pr['wall_s_sum']:.0f} s, median push {pr['wall_s_median']:.1f} s")
     return "\n".join(lines)
 
 
@@ -183,7 +199,7 @@ def cmd_all(args) -> int:
     acc = accuracy_benchmark(repeat=args.repeat, progress=_say)
     _write(out, "accuracy.json", acc)
     _say("== scaling")
-    sca = scaling_benchmark(progress=_say)
+    sca = scaling_benchmark(cache_dir=_default_cache(), progress=_say)
     _write(out, "scaling.json", sca)
     _say("== peers (LAMMPS, JAX-MD; 'missing' where not installed: make peers)")
     from validation.peers import peers_benchmark, peers_table
@@ -245,6 +261,12 @@ def register(sub) -> None:
                    dest="big_minimizer")
     c.add_argument("--big-max-iter", type=int, default=20000, dest="big_max_iter",
                    help="iteration cap of the N = 1e5 relaxation (default 20000)")
+    c.add_argument("--no-push", action="store_true", dest="no_push",
+                   help="skip the protocol's own relaxation at 2 %% of the --big-m scene (its "
+                        "preparation sweep takes minutes when not cached)")
+    c.add_argument("--cache-dir", default=None, dest="cache_dir",
+                   help="where that preparation sweep is checkpointed (default $VACFRAC_CACHE or "
+                        ".cache/vacfrac)")
     c.add_argument("--out", default=str(BENCH_DIR))
     c.add_argument("--json", action="store_true")
     _blas_arg(c, 1)

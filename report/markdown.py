@@ -559,6 +559,9 @@ def bench_markdown(bench: dict) -> list[str]:
                 out += [f"One Newton factorization at this N ({fac.get('factorization', fac.get('kind'))}): "
                         f"{_g(fac.get('wall_s'))} s; the Hessian of the start has "
                         f"{_g(fac.get('n_negative_eigenvalues'))} negative eigenvalues.", ""]
+        push = scl.get("big_push")
+        if isinstance(push, dict):
+            out += push_markdown(push)
     prs = bench.get("peers")
     if isinstance(prs, dict) and isinstance(prs.get("rows"), list):
         out += peers_markdown(prs)
@@ -577,6 +580,30 @@ def bench_markdown(bench: dict) -> list[str]:
             out += (items or ["(no scalar fields)"]) + [""]
         else:
             out += ["(not a JSON object)", ""]
+    return out
+
+
+def push_markdown(p: dict) -> list[str]:
+    """The protocol's own relaxation at 2 % of the N = 1e5 scene (``big_push`` of scaling.json,
+    validation.benchmarks.quasi_static_push_record): the time of that push, beside the cost of the
+    sweep that led to it."""
+    pr = p.get("preparation") or {}
+    walls = pr.get("wall_s") or []
+    strains = pr.get("strain") or []
+    slow = sorted(zip(walls, strains), reverse=True)[:3]
+    out = [f"The relaxation at {pct(p.get('strain'), 1)} as the protocol performs it (N = {_g(p.get('N'))}, "
+           f"m = {_g(p.get('m'))}): start {p.get('start')}; Newton to a max force of {_g(p.get('tol_abs'))} E R, "
+           f"the minimum verified by Cholesky. Run time {_g(p.get('wall_s'))} s "
+           f"(target {_g(p.get('target_s'))} s: {'met' if p.get('meets_target') else 'not met'}), "
+           f"{_g(p.get('n_iter'))} iterations, {_g(p.get('force_evaluations'))} force evaluations, "
+           f"converged: {_g(p.get('converged'))}, minimum: {_g(p.get('is_minimum'))}, saddle escapes: "
+           f"{_g(p.get('saddle_escapes'))}. Its chord operator (the previous minimum's Hessian factor, which a "
+           f"running sweep has from verifying that minimum) took {_g(p.get('chord_factor_s'))} s, not counted.", ""]
+    if walls:
+        out += [f"The sweep to it ({_g(pr.get('steps'))} pushes of {pct(p.get('strain_step'), 1)}, all verified minima: "
+                f"{_g(pr.get('all_minima'))}): {_g(pr.get('wall_s_sum'))} s in all, median push "
+                f"{_g(pr.get('wall_s_median'))} s; the slowest pushes, at the rearrangements: "
+                + ", ".join(f"{pct(e, 1)} {_g(w)} s" for w, e in slow) + ".", ""]
     return out
 
 

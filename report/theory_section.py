@@ -11,7 +11,7 @@ import sympy as sp
 from theory import glide, kirsch, lattice_moduli, passing, uniform
 from theory import compressed_lattice as cl
 from theory.summary import theory_numbers
-from theory.symbols import P, a, b, f, h, k, nu, r, theta
+from theory.symbols import a, b, f, h, k, nu
 
 #: Strains of the nu_eff table (alpha = 5/2).
 TABLE_STRAINS = (0.0, 0.02, 0.04, 0.06, 0.08, 0.10)

@@ -65,7 +65,7 @@ class Relaxation:
     n_fallback: Newton iterations handed to FIRE because the Hessian was not positive definite;
     pairs: (i_p, j_p), a pair list valid at pos_n2 (built with rcut 2R + skin at positions
     within skin/2 of pos_n2, so it holds every contact), or () when the method keeps none;
-    last_factor: (Factor, positions) of the last positive-definite Hessian factorization Newton
+    last_factor: (Factor, positions, pair list) of the last positive-definite Hessian factorization Newton
     made (at an iterate, not at pos_n2), or () if it made none: a chord operator for a next
     relaxation nearby.
     """
@@ -234,7 +234,7 @@ def _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, ch
         else:
             fac, sigma = chord
         step_ok = False
-        pos_at = pos
+        pos_at, pairs_at = pos, (i_p, j_p)
         if fac is not None:
             d = fac.solve(f.ravel())
             md = _max_disp(d)
@@ -271,7 +271,7 @@ def _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, ch
             chord = (fac, sigma) if (step_ok and sigma == 0.0 and fac is not None
                                      and chord_rate > 0.0) else None
             if chord is not None:
-                last_factor = (fac, pos_at.copy())
+                last_factor = (fac, pos_at.copy(), pairs_at)
         elif not (step_ok and fm < chord_rate * residuals[-1]):
             chord = None  # the factor no longer contracts fast: refactorize at the next iterate
         residuals.append(fm)

@@ -128,7 +128,9 @@ def _escape_direction(scene, step, v):
 
 def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chord=None):
     """Relax at height H, verify the minimum, leave saddles. Returns (Relaxation, info dict);
-    info["factor"] is the positive-definite Hessian factor of the minimum (or None)."""
+    info["factor"] is a positive-definite factor of the minimum's Hessian plus info["shift"] I
+    (shift 0; or, at a minimum with zero modes, the small shift that made it positive definite),
+    the next step's chord operator, or None."""
     kw = dict(method=scene.minimizer, tol_abs=scene.tol_abs, tol_rel=scene.tol_rel,
               max_iter=scene.max_iter, step_size=scene.step_size, skin=scene.skin)
     rel = relax(pos_n2, scene.W, H, law, chord=chord, **kw)
@@ -138,6 +140,7 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chor
     lam = None
     n_zero = 0
     fac = None
+    chord, chord_shift = None, 0.0
     if scene.verify or scene.wants("eigenvalues"):
         while True:
             i_p, j_p = _pairs(rel, scene, H)
@@ -156,6 +159,7 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chor
             if lam_s >= zero_mode_floor(fac_s.diag_max, force_tol, scene.R):
                 is_min = True  # a zero mode (floppy packing), not a saddle: nothing to leave
                 n_zero += 1
+                chord, chord_shift = fac_s, shift  # H + (tiny) shift I: the next chord operator
                 break
             v = _escape_direction(scene, step, v).reshape(-1, 2)
             v = v / max(np.max(np.hypot(v[:, 0], v[:, 1])), 1e-300)  # max particle move 1
@@ -176,9 +180,11 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chor
                 fac_s, shift = factorize_shifted(rel.pos_n2, i_p, j_p, scene.W, H, *law.args())
                 if fac_s is not None:
                     lam, mode_v = lowest_mode(fac_s, v0=mode_v, shift=shift)
+    if fac is not None and fac.positive_definite:
+        chord, chord_shift = fac, 0.0
     return rel, dict(n_iter=n_iter, n_eval=n_eval, escapes=escapes, is_min=is_min, lam=lam,
-                     n_zero=n_zero, mode_v=mode_v, pairs=_pairs(rel, scene, H),
-                     factor=fac if fac is not None and fac.positive_definite else None)
+                     n_zero=n_zero, mode_v=mode_v, pairs=_pairs(rel, scene, H), factor=chord,
+                     shift=chord_shift)
 
 
 def _pairs(rel, scene, H):
@@ -214,22 +220,19 @@ def _slide(pos_n2, v, scene, H, law, t0, t_max_r=0.5):
 
 def _chord_factor(scene, state, law, cache):
     """The Hessian factor the next step's Newton reuses as its chord operator: with verification,
-    the factor of the previous minimum; without, the last one Newton made (at ``state.chord_at``
-    = (positions, H)). Taken from ``cache`` when this process computed it, else recomputed from
-    the stored positions (same positions, same contacts, same numbers: a resumed run stays bit
-    for bit the same)."""
+    the factor of the previous minimum; without, the last one Newton made. Taken from ``cache``
+    when this process computed it, else recomputed from ``state.chord_at`` = (positions, H, i_p,
+    j_p, shift): the same positions, the same pair list (the sparse factorization's ordering
+    follows the pair list's pattern) and the same shift (nonzero at a minimum with zero modes), so
+    the same numbers and a resumed run stays bit for bit the same."""
     if scene.minimizer != "newton" or state.step == 0:
         return None
     if cache is not None and cache.get("step") == state.step:
         return cache.get("factor")
-    if scene.verify:
-        pos, H = state.pos_n2, scene.height(state.step * scene.strain_step)
-    elif getattr(state, "chord_at", None) is not None:
-        pos, H = state.chord_at
-    else:
+    if getattr(state, "chord_at", None) is None:
         return None
-    i_p, j_p = cell_list_pairs(pos, scene.W, H, 2 * scene.R + scene.skin)
-    fac = factorize(pos, i_p, j_p, scene.W, H, *law.args())
+    pos, H, i_p, j_p, shift = state.chord_at
+    fac = factorize(pos, i_p, j_p, scene.W, H, *law.args(), shift=shift)
     return fac if fac.positive_definite else None
 
 
@@ -246,11 +249,10 @@ def advance(scene, state: SweepState, law: Law | None = None, cache: dict | None
     pos[:, 1] *= H / H_old
     chord = _chord_factor(scene, state, law, cache)
     rel, info = relax_verified(scene, pos, H, law, k, state.mode_v, chord=chord)
-    chord_at = None
     if scene.verify:
-        new_chord = info["factor"]
+        new_chord, chord_at = info["factor"], (rel.pos_n2, H, *info["pairs"], info["shift"])
     elif rel.last_factor:
-        new_chord, chord_at = rel.last_factor[0], (rel.last_factor[1], H)
+        new_chord, chord_at = rel.last_factor[0], (rel.last_factor[1], H, *rel.last_factor[2], 0.0)
     else:  # no new factorization: keep the old chord operator
         new_chord, chord_at = chord, getattr(state, "chord_at", None)
     if cache is not None:

@@ -1,7 +1,6 @@
 """Critical strains on a scene small enough for the suite (m = 8, n = 7, one-point vacancy):
 brackets of the requested width that contain the event, independent of seed and minimizer; the
 compressed vacancy reads as a bound pair of 5-7 pairs."""
-import numpy as np
 import pytest
 
 from sim.protocol import run

@@ -1,5 +1,6 @@
-"""sim.newton: both factorization paths (banded Cholesky, sparse LDL^T) give the same solves and
-the true inertia; the band order is a pure renumbering (the identity on the lattice as built)."""
+"""sim.newton: the three factorization paths (banded Cholesky, sparse supernodal Cholesky, sparse
+LDL^T) give the same solves, the same certificate and (LDL^T) the true inertia; the band order is
+a pure renumbering (the identity on the lattice as built)."""
 import numpy as np
 import pytest
 
@@ -35,24 +36,24 @@ def _sparse(monkeypatch):
     monkeypatch.setattr(nw, "BANDED_MAX_KD", -1)
 
 
-@pytest.mark.parametrize("path", ["banded", "sparse"])
+@pytest.mark.parametrize("path", ["banded", "cholmod", "ldl"])
 def test_solve_matches_dense(minimum, path, monkeypatch):
     s, law, pos, H, (r, c, v), dense = minimum
-    if path == "sparse":
+    if path == "cholmod":
         _sparse(monkeypatch)
-    fac = Factor(r, c, v, dense.shape[0], band_order(pos, s.R))
+    fac = Factor(r, c, v, dense.shape[0], band_order(pos, s.R), inertia=path == "ldl")
     assert fac.kind == path and fac.positive_definite and fac.n_negative == 0
     b = np.random.default_rng(0).standard_normal(dense.shape[0])
     x = fac.solve(b)
     assert np.max(np.abs(dense @ x - b)) <= 1e-9 * np.max(np.abs(b)) * np.linalg.cond(dense) ** 0.5
 
 
-@pytest.mark.parametrize("path", ["banded", "sparse"])
+@pytest.mark.parametrize("path", ["banded", "cholmod", "ldl"])
 def test_inertia_of_a_shifted_hessian(minimum, path, monkeypatch):
-    """H - sigma I with sigma between two eigenvalues: never positive definite; the sparse path
+    """H - sigma I with sigma between two eigenvalues: never positive definite; the LDL^T path
     counts exactly the eigenvalues below sigma (Sylvester)."""
     s, law, pos, H, (r, c, v), dense = minimum
-    if path == "sparse":
+    if path == "cholmod":
         _sparse(monkeypatch)
     lam = np.linalg.eigvalsh(dense)
     for k in (1, 3):
@@ -60,10 +61,14 @@ def test_inertia_of_a_shifted_hessian(minimum, path, monkeypatch):
         n = dense.shape[0]
         diag = np.arange(n)
         fac = Factor(np.concatenate([r, diag]), np.concatenate([c, diag]),
-                     np.concatenate([v, np.full(n, -sigma)]), n, band_order(pos, s.R))
+                     np.concatenate([v, np.full(n, -sigma)]), n, band_order(pos, s.R),
+                     inertia=path == "ldl")
         assert not fac.positive_definite
-        if path == "sparse":
-            assert fac.n_negative == k
+        assert fac.n_negative == (k if path == "ldl" else -1)
+        # the same through the shift argument
+        fac2 = Factor(r, c, v, n, band_order(pos, s.R), shift=-sigma, inertia=path == "ldl")
+        assert not fac2.positive_definite
+        assert fac2.n_negative == fac.n_negative
 
 
 def test_shift_ladder_is_levenberg(minimum, monkeypatch):
@@ -108,3 +113,58 @@ def test_band_order_undoes_a_shuffle(minimum):
     x_s = fac_s.solve(b[dof])
     x = fac.solve(b)
     assert np.max(np.abs(x_s - x[dof])) <= 1e-9 * np.max(np.abs(x))
+
+
+def test_live_sparse_factors_of_one_pattern_stay_independent(minimum, monkeypatch):
+    """CHOLMOD writes a numeric factor into its symbolic analysis, which the sparse path reuses
+    while the contact network is the same: factors alive at the same time (a chord operator and a
+    new factorization) must each keep their own matrix, and a reused analysis must give the same
+    solve, bit for bit, as a fresh one."""
+    s, law, pos, H, (r, c, v), dense = minimum
+    _sparse(monkeypatch)
+    n = dense.shape[0]
+    b = np.random.default_rng(3).standard_normal(n)
+    nw._LAST_PATTERN.clear()
+    fresh = Factor(r, c, v, n, shift=0.5).solve(b)
+    facs = [Factor(r, c, v, n, shift=sig) for sig in (0.0, 0.5, 2.0, 8.0, 0.5)]  # > pool size
+    assert all(f.kind == "cholmod" and f.positive_definite for f in facs)
+    for f, sig in zip(facs, (0.0, 0.5, 2.0, 8.0, 0.5)):
+        x = f.solve(b)
+        assert np.max(np.abs((dense + sig * np.eye(n)) @ x - b)) <= 1e-10 * np.max(np.abs(b)) * \
+            np.linalg.cond(dense)
+    assert np.array_equal(facs[1].solve(b), fresh) and np.array_equal(facs[4].solve(b), fresh)
+    del facs
+    assert np.array_equal(Factor(r, c, v, n, shift=0.5).solve(b), fresh)  # a freed slot reused
+
+
+def test_sparse_paths_agree_with_banded_on_the_shift_ladder(minimum, monkeypatch):
+    """factorize_shifted picks the same shift on the banded and the supernodal path."""
+    s, law, pos, H, (r, c, v), dense = minimum
+    bad = pos + 0.3 * np.random.default_rng(2).uniform(-1, 1, pos.shape)
+    i_p, j_p = cell_list_pairs(bad, s.W, H, 2.3)
+    fac_b, sig_b = factorize_shifted(bad, i_p, j_p, s.W, H, *law.args())
+    _sparse(monkeypatch)
+    fac_c, sig_c = factorize_shifted(bad, i_p, j_p, s.W, H, *law.args())
+    assert fac_b.kind == "banded" and fac_c.kind == "cholmod"
+    assert sig_b == sig_c
+    b = np.random.default_rng(4).standard_normal(dense.shape[0])
+    x_b, x_c = fac_b.solve(b), fac_c.solve(b)
+    assert np.max(np.abs(x_b - x_c)) <= 1e-8 * np.max(np.abs(x_b))
+
+
+def test_sparse_factor_follows_its_pair_list(minimum, monkeypatch):
+    """Why the checkpoint keeps the chord operator's pair list: on the sparse path the ordering
+    and supernodes follow the pattern of the pair list, so the same Hessian factorized on a
+    longer list (more pairs out of contact) solves the same to round-off, but not bit for bit;
+    on the same list it is bit for bit the same."""
+    s, law, pos, H, (r, c, v), dense = minimum
+    _sparse(monkeypatch)
+    short = cell_list_pairs(pos, s.W, H, 2.3)
+    long_ = cell_list_pairs(pos, s.W, H, 4.5)
+    b = np.random.default_rng(5).standard_normal(dense.shape[0])
+    x1 = factorize(pos, *short, s.W, H, *law.args()).solve(b)
+    x2 = factorize(pos, *long_, s.W, H, *law.args()).solve(b)
+    x3 = factorize(pos, *short, s.W, H, *law.args()).solve(b)
+    assert np.array_equal(x1, x3)
+    assert np.max(np.abs(x1 - x2)) <= 1e-10 * np.max(np.abs(x1))
+    assert not np.array_equal(x1, x2)

@@ -95,6 +95,36 @@ def test_unverified_run_resumes_bit_identical(tmp_path):
     assert np.array_equal(e1, e2) and np.array_equal(p1, p2)
 
 
+@pytest.mark.parametrize("verify", [True, False])
+def test_resume_is_bit_identical_on_the_sparse_path(tmp_path, monkeypatch, verify):
+    """On the supernodal sparse path (large boxes) the ordering of a factorization follows the
+    pattern of its pair list: the checkpoint keeps the pair list of the chord operator, so a
+    resumed run rebuilds the very same factor."""
+    import sim.newton as nw
+    monkeypatch.setattr(nw, "BANDED_MAX_KD", -1)
+    s = named_scene("one-point", **(SMALL | dict(verify=verify)))
+    st = run(s)
+    resumed = _interrupted_then_resumed(tmp_path, s, 5)
+    e1, p1 = _arrays(st)
+    e2, p2 = _arrays(resumed)
+    assert np.array_equal(e1, e2) and np.array_equal(p1, p2)
+
+
+def test_resume_after_a_minimum_with_zero_modes_is_bit_identical(tmp_path):
+    """At a minimum with a zero mode (a floppy particle) the Cholesky of H fails and the next
+    step's chord operator is H + shift I with the small shift that made it positive definite: the
+    checkpoint keeps that shift, so a resumed run rebuilds the same factor."""
+    s = Scene(m=5, n=4, vacancies=((0, 0), (0, 1)), strain_step=0.0078125 / 2,
+              strain_max=0.0078125 * 2.5, tol_abs=1e-9, observables=("positions",))
+    st = run(s)
+    shifted = [k for k, r in enumerate(st.steps, 1) if r.n_zero_modes >= 1]
+    assert shifted, "the scene was chosen for its floppy, marginal minima"
+    resumed = _interrupted_then_resumed(tmp_path, s, shifted[0])
+    e1, p1 = _arrays(st)
+    e2, p2 = _arrays(resumed)
+    assert np.array_equal(e1, e2) and np.array_equal(p1, p2)
+
+
 def test_only_requested_observables_are_recorded(small_run):
     s, st = small_run
     assert all(f.e_n is None and f.virial_n22 is None for f in st.frames)

@@ -9,7 +9,6 @@ and the code version; a second call with the same inputs reads it back instead o
 from __future__ import annotations
 
 import json
-import math
 import os
 import time
 from pathlib import Path

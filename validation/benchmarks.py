@@ -531,7 +531,7 @@ def relaxation_record(scene, pos_n2, H, *, minimizer="fire", tol_abs=1e-9, tol_r
                       max_iter=2_000_000, trace_memory=False) -> dict:
     """Time one ``sim.minimize.relax`` of pos_n2 at height H with the scene's law; with
     ``trace_memory``, a second, untimed relaxation under tracemalloc gives the peak of the
-    Python/numpy allocations (numba's and QDLDL's own are not seen: see peak_rss_mb)."""
+    Python/numpy allocations (numba's, CHOLMOD's and QDLDL's own are not seen: see peak_rss_mb)."""
     from sim.minimize import Law, relax
     law = Law.from_scene(scene)
     kw = dict(method=minimizer, tol_abs=tol_abs, tol_rel=tol_rel, max_iter=max_iter,
@@ -555,19 +555,26 @@ def relaxation_record(scene, pos_n2, H, *, minimizer="fire", tol_abs=1e-9, tol_r
 
 def newton_factorization_record(scene, pos_n2, H) -> dict:
     """Time one Hessian assembly + factorization (sim.newton.factorize) at pos_n2: the unit cost
-    of a Newton iteration (an indefinite Hessian costs a ladder of up to 12 more)."""
+    of a Newton iteration (an indefinite Hessian costs a ladder of up to 12 more); then one
+    LDL^T of the same Hessian (``inertia=True``), which counts its negative eigenvalues."""
     from sim.minimize import Law
     from sim.neighbours import cell_list_pairs
     from sim.newton import factorize
     law = Law.from_scene(scene)
     i_p, j_p = cell_list_pairs(pos_n2, scene.W, H, 2.0 * scene.R + scene.skin)
+    names = {"banded": "banded Cholesky (LAPACK dpbtrf)",
+             "cholmod": "supernodal sparse Cholesky, AMD order (CHOLMOD via cvxopt)",
+             "ldl": "sparse LDL^T, AMD order (QDLDL)"}
     t0 = time.perf_counter()
     fac = factorize(pos_n2, i_p, j_p, scene.W, H, *law.args())
-    return dict(wall_s=float(time.perf_counter() - t0), kind=fac.kind,
-                factorization=("banded Cholesky (LAPACK dpbtrf)" if fac.kind == "banded"
-                               else "sparse LDL^T, AMD order (QDLDL)"),
+    wall = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    ldl = factorize(pos_n2, i_p, j_p, scene.W, H, *law.args(), inertia=True)
+    wall_ldl = time.perf_counter() - t0
+    return dict(wall_s=float(wall), kind=fac.kind, factorization=names[fac.kind],
                 positive_definite=bool(fac.positive_definite), n_dof=int(fac.n_dof),
-                n_negative_eigenvalues=int(fac.n_negative), half_bandwidth=int(fac.kd))
+                n_negative_eigenvalues=int(ldl.n_negative), inertia_by=names["ldl"],
+                inertia_wall_s=float(wall_ldl), half_bandwidth=int(fac.kd))
 
 
 def kernel_timings(scene, pos_n2, H) -> dict:
@@ -592,19 +599,100 @@ def kernel_timings(scene, pos_n2, H) -> dict:
                 cell_list_tracemalloc_mb=float(peak / 2 ** 20))
 
 
+def quasi_static_push_record(m=317, strain=0.02, step=1e-3, *, cache_dir=None,
+                             progress=None) -> dict:
+    """The protocol's own relaxation at ``strain`` of the one-point scene of width m (n = m - 1;
+    N = 100 013 for m = 317): the verified minimum at ``strain - step``, reached by the
+    quasi-static sweep from eps = 0 (sim.protocol.run, checkpointed under ``cache_dir`` so it is
+    computed once per code version and resumed if interrupted), pushed by one step (every y
+    rescaled by H_new / H_old) and relaxed by Newton to a max force of 1e-9 with the minimum
+    verified (one sim.protocol.advance, timed). The chord operator of that push (the factor of
+    the previous minimum's Hessian, which a running sweep has from verifying it) is computed
+    before the clock starts and timed on its own (chord_factor_s). Also returns the cost of
+    every push of the preparation sweep as measured when it ran."""
+    from pathlib import Path
+
+    from sim.minimize import Law
+    from sim.protocol import _chord_factor, advance, run, single_thread_blas
+    from sim.scene import named_scene
+    from sim.store import Checkpoint
+    say = progress or (lambda msg: None)
+    n_prep = int(round(strain / step)) - 1
+    if n_prep < 1:
+        raise ValueError(f"strain / step must be >= 2 (a push from a relaxed state), got "
+                         f"strain={strain}, step={step}")
+    prep = named_scene("one-point", m=m, strain_step=step, strain_max=n_prep * step,
+                       stop="strain_max")
+    law = Law.from_scene(prep)
+    ck = None
+    if cache_dir is not None:
+        folder = Path(cache_dir) / f"push-{prep.key()}"
+        folder.mkdir(parents=True, exist_ok=True)
+        ck = Checkpoint(folder, prep)
+    cached = ck is not None and ck.load() is not None and ck.load().finished
+    say(f"quasi-static push at N = {prep.n_particles}: preparation sweep to "
+        f"{n_prep * step * 100:g} % ({'cached' if cached else 'running'})")
+
+    def tick(st):
+        s = st.steps[-1]
+        say(f"  prep {s.strain * 100:5.2f} %: {s.wall_s:6.2f} s, {s.n_iter} iterations, "
+            f"minimum {s.is_minimum}")
+    t0 = time.perf_counter()
+    state = run(prep, checkpoint=ck, progress=tick)
+    prep_wall = time.perf_counter() - t0
+    sc = prep.replace(strain_max=(n_prep + 1) * step)
+    with single_thread_blas():
+        t0 = time.perf_counter()
+        chord = _chord_factor(sc, state, law, None)
+        chord_s = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        new = advance(sc, state, law, {"step": state.step, "factor": chord})
+        wall = time.perf_counter() - t0
+    s = new.steps[-1]
+    walls = [st.wall_s for st in state.steps]
+    say(f"  push to {s.strain * 100:g} %: {wall:.2f} s, {s.n_iter} iterations, "
+        f"{s.n_force_evals} force evaluations, minimum {s.is_minimum}")
+    return dict(N=int(prep.n_particles), m=int(m), n=int(prep.n), strain=float(s.strain),
+                strain_step=float(step), wall_s=float(wall), chord_factor_s=float(chord_s),
+                n_iter=int(s.n_iter), force_evaluations=int(s.n_force_evals),
+                converged=bool(s.converged), reason=s.reason, is_minimum=s.is_minimum,
+                saddle_escapes=int(s.saddle_escapes), fmax=float(s.fmax), energy=float(s.energy),
+                tol_abs=prep.tol_abs, target_s=30.0,
+                meets_target=bool(s.converged and s.is_minimum and wall < 30.0),
+                start=f"the verified minimum at {n_prep * step * 100:g} % of the quasi-static "
+                      f"sweep, y rescaled by H_new / H_old (sim.protocol.advance)",
+                preparation=dict(steps=len(walls), cached=bool(cached),
+                                 wall_s_this_run=float(prep_wall), wall_s_sum=float(sum(walls)),
+                                 wall_s_median=float(statistics.median(walls)),
+                                 wall_s_max=float(max(walls)),
+                                 strain=[float(st.strain) for st in state.steps],
+                                 wall_s=[float(w) for w in walls],
+                                 n_iter=[int(st.n_iter) for st in state.steps],
+                                 saddle_escapes=int(sum(st.saddle_escapes for st in state.steps)),
+                                 all_minima=bool(all(st.is_minimum for st in state.steps))))
+
+
 def scaling_benchmark(ms=SCALING_MS, *, strain=0.02, minimizers=("fire", "newton"),
                       tol_abs=1e-9, relax_max_n=None, big_m=317, big_minimizer="fire",
-                      big_max_iter=20000, blas=1, progress=None) -> dict:
+                      big_max_iter=20000, blas=1, push=True, cache_dir=None,
+                      progress=None) -> dict:
     """Cost against N: per force evaluation, per cell-list build and per relaxation (from the
     affinely compressed jittered lattice at ``strain``, each minimizer in ``minimizers`` up to
     N = ``relax_max_n[minimizer]``, at most SERIES_MAX_ITER iterations), with log-log exponents
     fitted over the measured N (converged relaxations only); peak memory. Then the single relaxation of the ``big_m`` scene (N = 100 013 for m = 317) with
     ``big_minimizer``, capped at ``big_max_iter`` iterations (an unconverged result says so and
     gives the max force reached). ``blas``: BLAS threads (default 1, see :func:`blas_threads`).
+    ``push``: also the protocol's own relaxation at ``strain`` of the ``big_m`` scene
+    (:func:`quasi_static_push_record`, its preparation sweep cached under ``cache_dir``), as
+    "big_push".
     """
     with blas_threads(blas):
-        return _scaling(ms, strain, minimizers, tol_abs, relax_max_n, big_m, big_minimizer,
-                        big_max_iter, progress) | dict(
+        out = _scaling(ms, strain, minimizers, tol_abs, relax_max_n, big_m, big_minimizer,
+                       big_max_iter, progress)
+        if push:
+            out["big_push"] = quasi_static_push_record(big_m, strain, cache_dir=cache_dir,
+                                                       progress=progress)
+        return out | dict(
             blas_threads_requested=blas,
             blas_threads_applied=blas is not None and blas_limit_available())
 
@@ -677,5 +765,5 @@ def _scaling(ms, strain, minimizers, tol_abs, relax_max_n, big_m, big_minimizer,
                        total_s=float(time.perf_counter() - t_all),
                        memory_note="peak_rss_mb is the process's peak resident set so far "
                        "(sizes run in increasing order, so it bounds the peak at that N); "
-                       "tracemalloc_peak_mb counts Python/numpy allocations only (not numba's "
-                       "or QDLDL's)")
+                       "tracemalloc_peak_mb counts Python/numpy allocations only (not numba's, "
+                       "CHOLMOD's or QDLDL's)")

@@ -34,7 +34,6 @@ max_i |f_i| <= ftol or a step cap.
 from __future__ import annotations
 
 import json
-import math
 import os
 import platform
 import re

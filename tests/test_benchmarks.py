@@ -1,0 +1,60 @@
+"""validation.benchmarks: the quasi-static push record (the issue's 'single relaxation at 2 %' as
+the protocol performs it) is the protocol's own step, reuses its cached preparation and is
+deterministic; Newton on the supernodal sparse path reaches the banded path's minimum."""
+import numpy as np
+import pytest
+
+import sim.newton as nw
+from sim.minimize import Law, relax
+from sim.protocol import run
+from sim.scene import named_scene
+from validation.benchmarks import compressed_start, quasi_static_push_record
+
+
+def test_push_record_is_the_protocols_step_and_reuses_its_preparation(tmp_path):
+    r1 = quasi_static_push_record(8, strain=0.004, step=1e-3, cache_dir=tmp_path)
+    assert r1["N"] == named_scene("one-point", m=8).n_particles
+    assert r1["preparation"]["steps"] == 3 and not r1["preparation"]["cached"]
+    assert r1["converged"] and r1["is_minimum"] and r1["preparation"]["all_minima"]
+    # the same state as an uninterrupted sweep to 0.4 %
+    ref = run(named_scene("one-point", m=8, strain_max=0.004, stop="strain_max"))
+    assert r1["energy"] == ref.steps[-1].energy
+    assert r1["strain"] == pytest.approx(0.004)
+    r2 = quasi_static_push_record(8, strain=0.004, step=1e-3, cache_dir=tmp_path)
+    assert r2["preparation"]["cached"]
+    assert r2["energy"] == r1["energy"] and r2["n_iter"] == r1["n_iter"]
+    assert r2["preparation"]["wall_s"] == r1["preparation"]["wall_s"]  # read, not recomputed
+    assert r1["meets_target"] == (r1["wall_s"] < 30.0)
+
+
+def test_push_record_refuses_a_push_without_a_relaxed_start():
+    with pytest.raises(ValueError, match="strain / step"):
+        quasi_static_push_record(8, strain=0.001, step=1e-3)
+
+
+def test_newton_on_the_sparse_path_reaches_the_banded_minimum(monkeypatch):
+    """The same relaxation with the Hessian factorized by CHOLMOD instead of LAPACK's banded
+    Cholesky: the same minimum (energy to 1e-12 relative, positions to 1e-8 R)."""
+    sc, pos, H = compressed_start(12, 0.03)
+    law = Law.from_scene(sc)
+    a = relax(pos, sc.W, H, law, tol_abs=1e-11)
+    monkeypatch.setattr(nw, "BANDED_MAX_KD", -1)
+    b = relax(pos, sc.W, H, law, tol_abs=1e-11)
+    assert a.converged and b.converged
+    assert abs(a.energy - b.energy) <= 1e-12 * abs(a.energy)
+    assert np.max(np.abs(a.pos_n2 - b.pos_n2)) <= 1e-8
+
+
+def test_push_record_is_reported(tmp_path):
+    """Section 9 and `vacfrac bench scaling` state the push's time, its target and its sweep."""
+    from report.cmd_bench import scaling_table
+    from report.markdown import push_markdown
+    r = quasi_static_push_record(8, strain=0.004, step=1e-3, cache_dir=tmp_path)
+    text = "\n".join(push_markdown(r))
+    assert f"N = {r['N']}" in text and "target 30 s: met" in text
+    assert "0.3 %" in text  # where the sweep's pushes were
+    d = dict(rows=[], fits={}, big_relaxation=dict(
+        N=1, strain=0.02, minimizer="fire", wall_s=1.0, n_iter=1, reason="tol_abs", target_s=30.0,
+        meets_target=True, fmax=1e-10, fmax_initial=1.0), big_push=r)
+    line = scaling_table(d).splitlines()[-1]
+    assert line.startswith(f"N = {r['N']} push to 0.4 %") and "target < 30 s: met" in line
