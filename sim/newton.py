@@ -202,7 +202,7 @@ class _Pattern:
     stays the same. CHOLMOD writes the numeric factor into its symbolic object, so each live
     Factor owns one; a pool slot is free again once its Factor is gone (weak references)."""
 
-    POOL = 3
+    POOL = 5
 
     def __init__(self, i_p, j_p, n_particles):
         self.i_p, self.j_p, self.n_dof = i_p, j_p, 2 * n_particles
@@ -212,6 +212,7 @@ class _Pattern:
         self.I = cvxopt.matrix(self.indices)
         self.J = cvxopt.matrix(col)
         self.perm = None
+        self._A = None
         self.pool = []  # [symbolic, weakref to its owner or None]
 
     def matches(self, i_p, j_p, n_particles):
@@ -219,7 +220,14 @@ class _Pattern:
                 and np.array_equal(i_p, self.i_p) and np.array_equal(j_p, self.j_p))
 
     def spmatrix(self, data):
-        return cvxopt.spmatrix(cvxopt.matrix(data), self.I, self.J, (self.n_dof, self.n_dof))
+        """The cvxopt matrix with values ``data`` (in this pattern's order): one per pattern,
+        its values replaced (CHOLMOD reads them only while it factorizes)."""
+        if self._A is None:
+            self._A = cvxopt.spmatrix(cvxopt.matrix(data), self.I, self.J,
+                                      (self.n_dof, self.n_dof))
+        else:
+            self._A.V = cvxopt.matrix(data)
+        return self._A
 
     def symbolic_for(self, a, owner):
         """A symbolic analysis of ``a`` (this pattern) that no live Factor uses, now owned by

@@ -149,14 +149,23 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chor
             is_min = bool(fac.positive_definite)
             if is_min or not rel.converged or escapes >= max_escapes or not scene.verify:
                 break
+            # H is not positive definite: zero modes (a floppy particle) or a saddle? One
+            # Cholesky of H - floor I decides: positive definite <=> lambda_min > floor
+            force_tol = force_tolerance(rel.fmax_initial, scene.tol_abs, scene.tol_rel)
+            floor = zero_mode_floor(fac.diag_max, force_tol, scene.R)
+            fac_z = factorize(rel.pos_n2, i_p, j_p, scene.W, H, *law.args(), shift=-floor)
+            if fac_z.positive_definite:
+                is_min = True  # a zero mode (floppy packing), not a saddle: nothing to leave
+                n_zero += 1
+                chord, chord_shift = fac_z, -floor  # H + (tiny) shift I: the next chord operator
+                break
             fac_s, shift = factorize_shifted(rel.pos_n2, i_p, j_p, scene.W, H, *law.args(),
                                              skip_unshifted=True)
             if fac_s is None:
                 break
             # a direction to leave along and the sign of lambda: 1e-6 relative is plenty
             lam_s, v = lowest_mode(fac_s, shift=shift, rtol=1e-6)
-            force_tol = force_tolerance(rel.fmax_initial, scene.tol_abs, scene.tol_rel)
-            if lam_s >= zero_mode_floor(fac_s.diag_max, force_tol, scene.R):
+            if lam_s >= floor:  # round-off at the floor itself: the estimate has the last word
                 is_min = True  # a zero mode (floppy packing), not a saddle: nothing to leave
                 n_zero += 1
                 chord, chord_shift = fac_s, shift  # H + (tiny) shift I: the next chord operator
