@@ -556,9 +556,11 @@ def bench_markdown(bench: dict) -> list[str]:
                     f"E R (target {_g(big.get('tol_abs'))}).", ""]
             fac = big.get("newton_one_factorization")
             if isinstance(fac, dict):
-                out += [f"One Newton factorization at this N ({fac.get('factorization', fac.get('kind'))}): "
+                out += [f"One Newton factorization at this N ({fac.get('factorization', fac.get('kind'))}), "
+                        f"from scratch (Hessian assembly, ordering and symbolic analysis included): "
                         f"{_g(fac.get('wall_s'))} s; the Hessian of the start has "
-                        f"{_g(fac.get('n_negative_eigenvalues'))} negative eigenvalues.", ""]
+                        f"{_g(fac.get('n_negative_eigenvalues'))} negative eigenvalues (counted by "
+                        f"{fac.get('inertia_by', 'LDL^T')} in {_g(fac.get('inertia_wall_s'))} s).", ""]
         push = scl.get("big_push")
         if isinstance(push, dict):
             out += push_markdown(push)
