@@ -197,9 +197,9 @@ def _scatter(slot, vals, indptr, shift):
 
 
 class _Pattern:
-    """The lower sparsity pattern of one contact network, its AMD ordering and a small pool of
-    CHOLMOD symbolic analyses of it (supernodes for that ordering), reused while the network
-    stays the same. CHOLMOD writes the numeric factor into its symbolic object, so each live
+    """The lower sparsity pattern of one pair list, its AMD ordering and a small pool of CHOLMOD
+    symbolic analyses of it (supernodes for that ordering), reused while the pair list stays the
+    same. CHOLMOD writes the numeric factor into its symbolic object, so each live
     Factor owns one; a pool slot is free again once its Factor is gone (weak references)."""
 
     POOL = 5
@@ -369,7 +369,7 @@ def factorize(pos_n2, i_p, j_p, W, H, R, alpha, c_pp, c_pw, inertia=False,
 
 
 def factorize_shifted(pos_n2, i_p, j_p, W, H, R, alpha, c_pp, c_pw, max_tries=12,
-                      sigma_start=None, skip_unshifted=False, triplets=None):
+                      sigma_start=None, skip_unshifted=False):
     """Factorize H + sigma I with a small sigma >= 0 that makes it positive definite (the
     Levenberg shift of a trust-region Newton step). Returns (Factor, sigma); Factor None when even
     the largest shift failed; sigma = 0 means H itself is positive definite.
@@ -378,10 +378,8 @@ def factorize_shifted(pos_n2, i_p, j_p, W, H, R, alpha, c_pp, c_pw, max_tries=12
     failed), then ``sigma_start`` (e.g. a quarter of the shift that worked at the previous Newton
     iteration: Levenberg-Marquardt memory, so a run of indefinite iterates costs about one
     factorization each) or, without one, s0 = 1e-6 of the largest Hessian entry, growing fourfold.
-    A ``sigma_start`` below s0 / 4 counts as none: the unshifted H is tried first.
-    ``triplets``: the Hessian (rows, cols, vals) when the caller already has it."""
-    rows, cols, vals = (hessian_triplets(pos_n2, i_p, j_p, W, H, R, alpha, c_pp, c_pw)
-                        if triplets is None else triplets)
+    A ``sigma_start`` below s0 / 4 counts as none: the unshifted H is tried first."""
+    rows, cols, vals = hessian_triplets(pos_n2, i_p, j_p, W, H, R, alpha, c_pp, c_pw)
     n_dof = 2 * pos_n2.shape[0]
     dmax = float(np.max(np.abs(vals))) if vals.size else 1.0
     dof_map = band_order(pos_n2, R)

@@ -163,13 +163,8 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chor
                                              skip_unshifted=True)
             if fac_s is None:
                 break
-            # a direction to leave along and the sign of lambda: 1e-6 relative is plenty
-            lam_s, v = lowest_mode(fac_s, shift=shift, rtol=1e-6)
-            if lam_s >= floor:  # round-off at the floor itself: the estimate has the last word
-                is_min = True  # a zero mode (floppy packing), not a saddle: nothing to leave
-                n_zero += 1
-                chord, chord_shift = fac_s, shift  # H + (tiny) shift I: the next chord operator
-                break
+            # a saddle (lambda_min < floor): the direction to leave along; 1e-6 relative is plenty
+            _, v = lowest_mode(fac_s, shift=shift, rtol=1e-6)
             v = _escape_direction(scene, step, v).reshape(-1, 2)
             v = v / max(np.max(np.hypot(v[:, 0], v[:, 1])), 1e-300)  # max particle move 1
             # slide down the unstable mode: kick of 1e-3 R (growing fourfold per attempt, so a flat

@@ -629,7 +629,8 @@ def quasi_static_push_record(m=317, strain=0.02, step=1e-3, *, cache_dir=None,
         folder = Path(cache_dir) / f"push-{prep.key()}"
         folder.mkdir(parents=True, exist_ok=True)
         ck = Checkpoint(folder, prep)
-    cached = ck is not None and ck.load() is not None and ck.load().finished
+    done = ck.load() if ck is not None else None
+    cached = done is not None and done.finished
     say(f"quasi-static push at N = {prep.n_particles}: preparation sweep to "
         f"{n_prep * step * 100:g} % ({'cached' if cached else 'running'})")
 

@@ -152,8 +152,12 @@ def pair_table_text(n, rlo, c_pp, R, alpha, keyword="HERTZ") -> str:
     head = (f"# V_pp = c_pp (2R - r)^alpha, c_pp = {c_pp:.17g}, R = {R:.17g}, alpha = {alpha:.17g}\n"
             f"{keyword}\nN {n} RSQ {rlo:.17g} {2.0 * R:.17g} FPRIME "
             f"{pair_force_slope(rlo, c_pp, R, alpha):.17g} {pair_force_slope(2.0 * R, c_pp, R, alpha):.17g}\n\n")
-    rows = "".join(f"{k + 1} {r[k]:.17g} {e[k]:.17g} {f[k]:.17g}\n" for k in range(n))
-    return head + rows
+    return head + _table_rows(r, e, f)
+
+
+def _table_rows(x, e, f) -> str:
+    """The numbered rows ``k x V -V'`` of a LAMMPS table file, full double precision."""
+    return "".join(f"{k + 1} {x[k]:.17g} {e[k]:.17g} {f[k]:.17g}\n" for k in range(len(x)))
 
 
 def wall_table_nodes(n, hlo, R):
@@ -171,8 +175,7 @@ def wall_table_text(n, hlo, c_pw, R, alpha, keyword="HERTZW") -> str:
     head = (f"# V_pw = c_pw (R - h)^alpha, c_pw = {c_pw:.17g}, R = {R:.17g}, alpha = {alpha:.17g}\n"
             f"{keyword}\nN {n} FP {wall_force_slope(hlo, c_pw, R, alpha):.17g} "
             f"{wall_force_slope(R, c_pw, R, alpha):.17g}\n\n")
-    rows = "".join(f"{k + 1} {h[k]:.17g} {e[k]:.17g} {f[k]:.17g}\n" for k in range(n))
-    return head + rows
+    return head + _table_rows(h, e, f)
 
 
 # -- helpers ---------------------------------------------------------------------------------------
