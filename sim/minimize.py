@@ -18,7 +18,8 @@ from . import descent
 from .contact import contact_prefactors
 from .forcefield import energy_forces
 from .neighbours import cell_list_pairs, needs_rebuild
-from .newton import Factor, _fmax, _max_disp, factorize, factorize_shifted
+from .newton import (Factor, _fmax, anderson_step, factorize, factorize_shifted, step_stats,
+                     trial_point)
 
 METHODS = ("newton", "fire", "sd")
 
@@ -117,7 +118,7 @@ def check_tolerances(tol_abs, tol_rel, max_iter):
 
 def relax(pos_n2, W, H, law: Law, *, method="newton", tol_abs=1e-9, tol_rel=None,
           max_iter=200000, step_size=1e-3, skin=0.3, fire=None, chord=None,
-          reuse=True) -> Relaxation:
+          reuse=True, sigma0=None) -> Relaxation:
     """Relax ``pos_n2`` (N, 2; not modified) in the box (W, H) to the nearest minimum.
 
     method: "newton" (default), "fire" or "sd" (the paper's steepest descent with step
@@ -130,10 +131,15 @@ def relax(pos_n2, W, H, law: Law, *, method="newton", tol_abs=1e-9, tol_rel=None
     iteration cuts the max force to below 0.7 of the previous one, and refactorizes only then (a
     Shamanskii-type method: the factorization, not the force evaluation, is the cost here);
     ``reuse=False`` factorizes at every iteration (plain Newton, quadratic convergence).
+    ``sigma0``: for Newton, a Levenberg shift (>= 0, units E / R^2) known to make the Hessian
+    near the start positive definite (after a saddle escape): the shift ladder of the first
+    indefinite iteration starts from a quarter of it instead of from the smallest shift.
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     check_tolerances(tol_abs, tol_rel, max_iter)
+    if sigma0 is not None and not (math.isfinite(sigma0) and sigma0 >= 0.0):
+        raise ValueError(f"sigma0 must be None or a finite shift >= 0, got {sigma0!r}")
     pos = np.array(pos_n2, dtype=np.float64, copy=True)
     if pos.ndim != 2 or pos.shape[1] != 2:
         raise ValueError(f"pos_n2 must have shape (N, 2), got {pos.shape}")
@@ -155,7 +161,8 @@ def relax(pos_n2, W, H, law: Law, *, method="newton", tol_abs=1e-9, tol_rel=None
     tol = force_tolerance(fmax0, tol_abs, tol_rel)
     if method == "newton":
         return _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, chord,
-                       start=(i_p, j_p, f0, e0), chord_rate=0.7 if reuse else 0.0)
+                       start=(i_p, j_p, f0, e0), chord_rate=0.7 if reuse else 0.0,
+                       sigma0=sigma0)
     if method == "fire":
         e, fm, it, nev, code = descent.fire2(pos, W, H, *law.args(), skin, tol, int(max_iter),
                                              *_fire_args(fp))
@@ -175,7 +182,7 @@ def _fire_args(fp):
 
 def _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, chord=None,
             max_step=0.2, fallback_iter=2000, stall_window=8, start=None, stall_window_far=60,
-            chord_rate=0.7):
+            chord_rate=0.7, sigma0=None):
     """Newton with a backtracking line search, a Levenberg shift where the Hessian is not
     positive definite, and FIRE where even that makes no progress.
 
@@ -191,8 +198,13 @@ def _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, ch
     Factor reuse (``chord_rate`` > 0): an unshifted factor, and the ``chord`` passed in, are used
     again for the following iterations (d = C^-1 f, no new factorization) while each cuts the max
     force to below ``chord_rate`` times the previous one; the first that does not is followed by a
-    new factorization at the next iterate. The shift ladder starts from a quarter of the last
-    shift that worked (Levenberg-Marquardt memory).
+    new factorization at the next iterate. Chord iterations after a full step (t = 1: the local
+    regime) are Anderson-accelerated (:func:`sim.newton.anderson_step`, depth 2: a truncated
+    GMRES on C^-1 H, about a fifth fewer solves over the paper's sweep); after a capped or
+    backtracked step the history restarts, so a slide far from the factor's point is not
+    extrapolated. The shift ladder starts from a quarter of the last shift that worked
+    (Levenberg-Marquardt memory), or of ``sigma0`` at the first iteration (the shift that made
+    a saddle's Hessian positive definite, when leaving it).
     """
     args = law.args()
     chord = None if chord is None else (chord, 0.0)
@@ -207,11 +219,16 @@ def _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, ch
         i_p, j_p, f, e = start
     pos_ref = pos.copy()
     f_t = np.zeros_like(pos)
+    trial = np.empty_like(pos)
+    x_hist = np.empty((3, pos.size))
+    g_hist = np.empty((3, pos.size))
+    n_hist = 0
+    full_step = False
     n_eval = 1
     fm = float(_fmax(f))
     residuals = [fm]
     n_fallback = 0
-    last_sigma = 0.0
+    last_sigma = 0.0 if sigma0 is None else sigma0
     best = fm
     e_best = e
     since_best = 0
@@ -234,22 +251,29 @@ def _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, ch
         else:
             fac, sigma = chord
         step_ok = False
+        accelerate, full_step = full_step, False  # Anderson only while full steps are taken
         pos_at, pairs_at = pos, (i_p, j_p)
         if fac is not None:
             d = fac.solve(f.ravel())
-            md = _max_disp(d)
+            if fresh or not accelerate:
+                n_hist = 0
+            else:  # the chord iteration, Anderson-accelerated
+                d_aa, n_hist = anderson_step(x_hist, g_hist, n_hist, pos, d)
+                md, slope = step_stats(d_aa, f)
+                if slope > 0.0:
+                    d = d_aa
+            md, slope = step_stats(d, f)
             t = 1.0 if md <= max_step else max_step / md
-            slope = float(f.ravel() @ d)
             for _ in range(40):
-                trial = pos + t * d.reshape(-1, 2)
-                if needs_rebuild(trial, pos_ref, skin):
-                    i_p, j_p = cell_list_pairs(trial, W, H, rcut)
+                e_t, fm_t, rebuilt, i_p, j_p = trial_point(pos, d, t, i_p, j_p, pos_ref, skin, W,
+                                                           H, *args, trial, f_t)
+                if rebuilt:
                     pos_ref = trial.copy()
-                e_t = energy_forces(trial, i_p, j_p, W, H, *args, f_t)
                 n_eval += 1
-                fm_t = float(_fmax(f_t))
                 if e_t <= e - 1e-4 * t * slope or (fm_t < fm and e_t <= e + 1e-12 * abs(e)):
-                    pos, e, fm = trial, e_t, fm_t
+                    full_step = t == 1.0
+                    pos, trial = trial, pos
+                    e, fm = e_t, fm_t
                     f, f_t = f_t, f
                     step_ok = True
                     break

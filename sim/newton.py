@@ -3,9 +3,10 @@
 The Hessian comes from :func:`sim.forcefield.hessian_triplets` (the one force-field sum). It is
 factorized symmetrically:
 
-* banded Cholesky (LAPACK dpbtrf) when the degrees of freedom have a narrow band, as the
-  row-by-row particle order gives for these packings (half bandwidth about 2 m + 1 dofs for an
-  m-wide box), up to BANDED_MAX_KD;
+* banded Cholesky (:func:`band_cholesky`, jitted here: for these small bands it beats LAPACK's
+  dpbtrf, which pays a BLAS call per small block) when the degrees of freedom have a narrow band,
+  as the row-by-row particle order gives for these packings (half bandwidth about 2 m + 1 dofs
+  for an m-wide box), up to BANDED_MAX_KD;
 * otherwise a supernodal sparse Cholesky (CHOLMOD, as bundled by the `cvxopt` wheels) under an
   approximate-minimum-degree ordering of the pattern of the pair list (contacts and near
   contacts, within 2R + skin). The ordering and the symbolic analysis are kept while the pair list
@@ -32,16 +33,19 @@ import cvxopt.amd
 import cvxopt.cholmod
 import numpy as np
 import qdldl
-import scipy.linalg.lapack as lapack
 import scipy.sparse
 from numba import njit
 
-from .descent import _fmax  # noqa: F401  (re-exported for sim.minimize)
-from .forcefield import hessian_triplets
+from .descent import _fmax
+from .forcefield import energy_forces, hessian_triplets
+from .neighbours import cell_list_pairs, needs_rebuild
 
-#: use the banded Cholesky when the half bandwidth is at most this many degrees of freedom (m <= 44;
-#: measured: at kd = 91 both cost 2.7-2.9 ms, at kd = 201 banded 44 ms against CHOLMOD 20 ms)
-BANDED_MAX_KD = 90
+#: use the banded Cholesky when the half bandwidth is at most this many degrees of freedom (m <= 37).
+#: Measured (one factorization + one solve, 2 % strain): kd = 49: 0.34 + 0.04 ms against CHOLMOD's
+#: 0.53 + 0.05; kd = 69: 1.06 + 0.10 against 1.27 + 0.10; kd = 77: 1.58 + 0.15 against
+#: 1.67 + 0.13; kd = 89: 2.58 + 0.25 against 2.54 + 0.20 (a factorization is followed by a few
+#: solves, so the two are even near kd = 77)
+BANDED_MAX_KD = 76
 
 cvxopt.cholmod.options["supernodal"] = 2  # always supernodal: BLAS-3 blocks
 cvxopt.cholmod.options["postorder"] = True
@@ -60,11 +64,12 @@ def _band_width(rows, cols, dof_map):
 
 @njit(cache=True)
 def _to_lower_band(rows, cols, vals, dof_map, kd, shift):
-    """Lower band storage ab[i - j, j] = A[i, j] (j <= i <= j + kd) of the matrix renumbered by
-    ``dof_map`` (old dof -> new dof) plus ``shift`` I, duplicates summed in order (the shift last);
-    zero diagonals (dofs with no stiffness) set to 1. Returns (ab, n_zero_dofs)."""
+    """Lower band storage abt[j, r] = A[j + r, j] (0 <= r <= kd; column j contiguous) of the
+    matrix renumbered by ``dof_map`` (old dof -> new dof) plus ``shift`` I, duplicates summed in
+    order (the shift last); zero diagonals (dofs with no stiffness) set to 1.
+    Returns (abt (n_dof, kd + 1), n_zero_dofs)."""
     n_dof = dof_map.shape[0]
-    abt = np.zeros((n_dof, kd + 1))  # returned transposed: Fortran order, as LAPACK wants it
+    abt = np.zeros((n_dof, kd + 1))
     for t in range(rows.shape[0]):
         i = dof_map[rows[t]]
         j = dof_map[cols[t]]
@@ -77,7 +82,170 @@ def _to_lower_band(rows, cols, vals, dof_map, kd, shift):
         if abt[j, 0] == 0.0:
             abt[j, 0] = 1.0
             n_zero += 1
-    return abt.T, n_zero
+    return abt, n_zero
+
+
+#: columns per panel of the blocked band Cholesky
+_NB = 8
+
+
+@njit(cache=True)
+def _pivot_column(abt, j, lim):
+    """Column j of L: the square root of its pivot, the rest divided by it. False if the pivot
+    is not positive (then left in place)."""
+    d = abt[j, 0]
+    if not d > 0.0:
+        return False
+    d = math.sqrt(d)
+    abt[j, 0] = d
+    inv = 1.0 / d
+    col = abt[j, 1:1 + lim]
+    for r in range(lim):
+        col[r] *= inv
+    return True
+
+
+@njit(cache=True)
+def band_cholesky(abt):
+    """In-place Cholesky A = L L^T of a symmetric band matrix in lower band storage
+    abt[j, r] = A[j + r, j] (as :func:`_to_lower_band` makes it; on return L[j + r, j]).
+
+    Right-looking, in panels of _NB columns: each panel is factorized column by column, then the
+    columns within kd below it get one rank-_NB update (eight products summed in a fixed order,
+    no fastmath: the same numbers on every run). Loops run over array views, so that they
+    vectorize. For half bandwidths up to about 60 it beats LAPACK's dpbtrf (at kd = 41: 0.16 ms
+    against 0.20-0.23 ms), which pays a BLAS call per small block; at kd = 89 it takes 2.5 ms
+    against dpbtrf's 2.2 ms (but the CHOLMOD path takes over there anyway).
+    Returns 0, or j + 1 when the pivot of column j (left in abt[j, 0]) is not positive: the
+    matrix is not positive definite."""
+    n, w = abt.shape
+    kd = w - 1
+    nb = _NB
+    pt = np.zeros((nb, nb + kd))  # pt[q, i - j0] = L[i, j0 + q]: the panel, dense
+    for j0 in range(0, n, nb):
+        jb = min(nb, n - j0)
+        for q in range(jb):  # the panel itself, with updates only of its own later columns
+            j = j0 + q
+            lim = min(kd, n - 1 - j)
+            if not _pivot_column(abt, j, lim):
+                return j + 1
+            col = abt[j, 1:1 + lim]
+            for r in range(min(lim, jb - 1 - q)):
+                l_r = col[r]
+                tgt = abt[j + 1 + r, 0:lim - r]
+                src = col[r:lim]
+                for s in range(lim - r):
+                    tgt[s] -= l_r * src[s]
+        m = jb + kd
+        for q in range(jb):
+            j = j0 + q
+            row = pt[q]
+            for i in range(m):
+                row[i] = 0.0
+            lim = min(kd, n - 1 - j)
+            src = abt[j, 0:lim + 1]
+            dst = pt[q, q:q + lim + 1]
+            for r in range(lim + 1):
+                dst[r] = src[r]
+        kend = min(j0 + jb + kd, n)
+        if jb == nb:
+            for k in range(j0 + jb, kend):
+                c = k - j0
+                a0 = pt[0, c]
+                a1 = pt[1, c]
+                a2 = pt[2, c]
+                a3 = pt[3, c]
+                a4 = pt[4, c]
+                a5 = pt[5, c]
+                a6 = pt[6, c]
+                a7 = pt[7, c]
+                smax = min(m - 1 - c, n - 1 - k)
+                tgt = abt[k, 0:smax + 1]
+                p0 = pt[0, c:c + smax + 1]
+                p1 = pt[1, c:c + smax + 1]
+                p2 = pt[2, c:c + smax + 1]
+                p3 = pt[3, c:c + smax + 1]
+                p4 = pt[4, c:c + smax + 1]
+                p5 = pt[5, c:c + smax + 1]
+                p6 = pt[6, c:c + smax + 1]
+                p7 = pt[7, c:c + smax + 1]
+                for s in range(smax + 1):
+                    tgt[s] -= (((a0 * p0[s] + a1 * p1[s]) + (a2 * p2[s] + a3 * p3[s]))
+                               + ((a4 * p4[s] + a5 * p5[s]) + (a6 * p6[s] + a7 * p7[s])))
+        else:  # the last, short panel
+            for k in range(j0 + jb, kend):
+                c = k - j0
+                smax = min(m - 1 - c, n - 1 - k)
+                tgt = abt[k, 0:smax + 1]
+                for q in range(jb):
+                    a = pt[q, c]
+                    p = pt[q, c:c + smax + 1]
+                    for s in range(smax + 1):
+                        tgt[s] -= a * p[s]
+    return 0
+
+
+@njit(cache=True)
+def _band_factor(rows, cols, vals, dof_map, max_kd, shift):
+    """The banded path of :class:`Factor` in one call: half bandwidth kd; if kd <= ``max_kd``,
+    band storage (plus ``shift`` I) and Cholesky. Returns (L in band storage, kd, n_zero_dofs,
+    info, pivot, diag_max): info as :func:`band_cholesky` (-1: kd > max_kd, nothing done), pivot
+    the non-positive pivot where it stopped (else 0), diag_max the largest |entry|."""
+    kd = _band_width(rows, cols, dof_map)
+    dmax = 0.0
+    for t in range(vals.shape[0]):
+        a = abs(vals[t])
+        if a > dmax:
+            dmax = a
+    if vals.shape[0] == 0:
+        dmax = 1.0
+    if kd > max_kd:
+        return np.zeros((0, 1)), kd, 0, -1, 0.0, dmax
+    abt, n_zero = _to_lower_band(rows, cols, vals, dof_map, kd, shift)
+    info = band_cholesky(abt)
+    pivot = abt[info - 1, 0] if info > 0 else 0.0
+    return abt, kd, n_zero, info, pivot, dmax
+
+
+@njit(cache=True)
+def band_solve(abt, dof_map, b):
+    """Solve L L^T x = b with L from :func:`band_cholesky`, b and x in the original dof order
+    (``dof_map``: old dof -> new). Forward substitution by columns (vectorized), back
+    substitution by rows, each dot product in four partial sums added in a fixed order."""
+    n, w = abt.shape
+    kd = w - 1
+    x = np.empty(n)
+    for i in range(n):
+        x[dof_map[i]] = b[i]
+    for j in range(n):
+        xj = x[j] / abt[j, 0]
+        x[j] = xj
+        lim = min(kd, n - 1 - j)
+        xs = x[j + 1:j + 1 + lim]
+        col = abt[j, 1:1 + lim]
+        for r in range(lim):
+            xs[r] -= col[r] * xj
+    for j in range(n - 1, -1, -1):
+        lim = min(kd, n - 1 - j)
+        col = abt[j, 1:1 + lim]
+        xs = x[j + 1:j + 1 + lim]
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        s3 = 0.0
+        q = lim - lim % 4
+        for r in range(0, q, 4):
+            s0 += col[r] * xs[r]
+            s1 += col[r + 1] * xs[r + 1]
+            s2 += col[r + 2] * xs[r + 2]
+            s3 += col[r + 3] * xs[r + 3]
+        for r in range(q, lim):
+            s0 += col[r] * xs[r]
+        x[j] = (x[j] - ((s0 + s1) + (s2 + s3))) / abt[j, 0]
+    out = np.empty(n)
+    for i in range(n):
+        out[i] = x[dof_map[i]]
+    return out
 
 
 @njit(cache=True)
@@ -259,7 +427,7 @@ def _pattern(i_p, j_p, n_particles) -> _Pattern:
 class Factor:
     """A symmetric factorization of the Hessian (plus ``shift`` I) at one configuration.
 
-    ``kind``: "banded" (LAPACK dpbtrf, half bandwidth ``kd`` <= BANDED_MAX_KD), "cholmod"
+    ``kind``: "banded" (:func:`band_cholesky`, half bandwidth ``kd`` <= BANDED_MAX_KD), "cholmod"
     (supernodal sparse Cholesky) or, with ``inertia=True``, "ldl" (QDLDL's LDL^T, whose pivots
     count the negative eigenvalues).
     ``positive_definite``: the certificate (all pivots > 0). ``n_negative``: number of negative
@@ -280,20 +448,19 @@ class Factor:
         self.n_dof = n_dof
         self.shift = float(shift)
         self._triplets = (rows, cols, vals)
-        self.diag_max = float(np.max(np.abs(vals))) if vals.size else 1.0
+        self.pivot = 0.0
         if dof_map is None:
             dof_map = np.arange(n_dof, dtype=np.int64)
-        kd = int(_band_width(rows, cols, dof_map)) if rows.shape[0] else 0
-        self.kd = kd
-        self.kind = "ldl" if inertia else ("banded" if kd <= BANDED_MAX_KD else "cholmod")
-        if self.kind == "banded":
-            self._map = dof_map
-            ab, self.n_zero_modes = _to_lower_band(rows, cols, vals, dof_map, kd, self.shift)
-            c, info = lapack.dpbtrf(ab, lower=1, overwrite_ab=1)
-            self._c = c
+        max_kd = -1 if inertia else BANDED_MAX_KD
+        (c, self.kd, n_zero, info, self.pivot,
+         self.diag_max) = _band_factor(rows, cols, vals, dof_map, max_kd, self.shift)
+        if info >= 0:
+            self.kind = "banded"
+            self._map, self._c, self.n_zero_modes = dof_map, c, n_zero
             self.positive_definite = info == 0
             self.n_negative = 0 if info == 0 else -1
             return
+        self.kind = "ldl" if inertia else "cholmod"
         if pairs is None:  # the pattern of the triplets themselves: each entry its own pair
             pairs = (rows // 2, cols // 2)
         pat = _pattern(pairs[0], pairs[1], n_dof // 2)
@@ -328,10 +495,7 @@ class Factor:
         if self.kind == "banded":
             if not self.positive_definite:
                 raise RuntimeError("solve: the Hessian is not positive definite")
-            bp = np.empty(self.n_dof)
-            bp[self._map] = b
-            x, info = lapack.dpbtrs(self._c, bp, lower=1, overwrite_b=1)
-            return x[self._map]
+            return band_solve(self._c, self._map, np.ascontiguousarray(b, dtype=np.float64))
         if self.kind == "cholmod":
             if not self.positive_definite:
                 raise RuntimeError("solve: the Hessian is not positive definite")
@@ -341,6 +505,16 @@ class Factor:
         if self._lu is None:
             raise RuntimeError("solve: the Hessian is singular")
         return self._lu.solve(b)
+
+    def matvec(self, v):
+        """(H + shift I) v, regularized as :meth:`matrix` (1 on zero diagonals); banded: straight
+        from the triplets (no matrix assembled), else with the cached :meth:`matrix`."""
+        if self.kind == "banded":
+            rows, cols, vals = self._triplets
+            return _triplet_matvec(rows, cols, vals, self.shift, np.ascontiguousarray(v, float))
+        if getattr(self, "_csr", None) is None:
+            self._csr = self.matrix()
+        return self._csr @ v
 
     def matrix(self):
         """H + shift I (regularized: 1 on zero diagonals) as a scipy sparse CSR matrix, in the
@@ -413,17 +587,125 @@ def lowest_mode(factor: Factor, v0=None, shift=0.0, n_iter=200, rtol=1e-10):
     rng = np.random.default_rng(12345)
     v = rng.standard_normal(n) if v0 is None or np.shape(v0) != (n,) else np.array(v0, float)
     v /= np.linalg.norm(v)
-    a = factor.matrix()
     lam_old = math.inf
     lam = lam_old
     for _ in range(n_iter):
         w = factor.solve(v)
         v = w / np.linalg.norm(w)
-        lam = float(v @ (a @ v)) - shift
+        lam = float(v @ factor.matvec(v)) - shift
         if abs(lam - lam_old) <= rtol * max(abs(lam), 1e-300):
             break
         lam_old = lam
     return lam, v
+
+
+@njit(cache=True)
+def _triplet_matvec(rows, cols, vals, shift, v):
+    """(A + shift I) v for A the sum of the triplets, with 1 on any zero diagonal of A + shift I
+    (as :meth:`Factor.matrix`)."""
+    n = v.shape[0]
+    y = np.zeros(n)
+    diag = np.zeros(n)
+    for t in range(rows.shape[0]):
+        y[rows[t]] += vals[t] * v[cols[t]]
+        if rows[t] == cols[t]:
+            diag[rows[t]] += vals[t]
+    for i in range(n):
+        y[i] += shift * v[i]
+        if diag[i] + shift == 0.0:
+            y[i] += v[i]
+    return y
+
+
+@njit(cache=True)
+def anderson_step(x_hist, g_hist, n_hist, pos_n2, g):
+    """Anderson acceleration of the chord iteration x <- x + g(x), g = C^-1 f(x) with a fixed
+    factor C (type II, depth m = x_hist.shape[0] - 1).
+
+    ``x_hist``, ``g_hist`` (m + 1, 2N): the last iterates and their g, oldest first, ``n_hist``
+    of them valid; the current (pos_n2, g) is appended (the oldest dropped when full). With k >= 1
+    earlier ones, the step is d = g - (dX + dG) gamma, gamma minimizing |g - dG gamma| over the
+    k <= m last differences (normal equations, solved directly for k <= 2); for the linearized
+    problem that is GMRES on C^-1 H, so the iterates converge faster than the chord's linear rate.
+    Falls back to d = g when the differences are (near) dependent. Returns (d, n_hist)."""
+    m1, n = x_hist.shape
+    if n_hist == m1:
+        for q in range(m1 - 1):
+            x_hist[q, :] = x_hist[q + 1, :]
+            g_hist[q, :] = g_hist[q + 1, :]
+        n_hist -= 1
+    xr = pos_n2.ravel()
+    for i in range(n):
+        x_hist[n_hist, i] = xr[i]
+        g_hist[n_hist, i] = g[i]
+    n_hist += 1
+    k = min(n_hist - 1, 2)
+    d = g.copy()
+    if k == 0:
+        return d, n_hist
+    a = np.zeros((2, 2))
+    b = np.zeros(2)
+    last = n_hist - 1
+    for p in range(k):
+        for q in range(p, k):
+            s = 0.0
+            for i in range(n):
+                s += ((g_hist[last - p, i] - g_hist[last - p - 1, i])
+                      * (g_hist[last - q, i] - g_hist[last - q - 1, i]))
+            a[p, q] = s
+            a[q, p] = s
+        s = 0.0
+        for i in range(n):
+            s += (g_hist[last - p, i] - g_hist[last - p - 1, i]) * g[i]
+        b[p] = s
+    if k == 1:
+        if not a[0, 0] > 0.0:
+            return d, n_hist
+        gam0, gam1 = b[0] / a[0, 0], 0.0
+    else:
+        det = a[0, 0] * a[1, 1] - a[0, 1] * a[0, 1]
+        if not det > 1e-12 * a[0, 0] * a[1, 1]:  # (near) dependent differences: depth 1
+            if not a[0, 0] > 0.0:
+                return d, n_hist
+            gam0, gam1 = b[0] / a[0, 0], 0.0
+        else:
+            gam0 = (a[1, 1] * b[0] - a[0, 1] * b[1]) / det
+            gam1 = (a[0, 0] * b[1] - a[0, 1] * b[0]) / det
+    for i in range(n):
+        c = gam0 * ((x_hist[last, i] - x_hist[last - 1, i])
+                    + (g_hist[last, i] - g_hist[last - 1, i]))
+        if k == 2:
+            c += gam1 * ((x_hist[last - 1, i] - x_hist[last - 2, i])
+                         + (g_hist[last - 1, i] - g_hist[last - 2, i]))
+        d[i] -= c
+    return d, n_hist
+
+
+@njit(cache=True)
+def step_stats(d, f_n2):
+    """(largest particle displacement of the step ``d`` (2N,), slope f . d): what the line
+    search needs."""
+    slope = 0.0
+    for a in range(f_n2.shape[0]):
+        slope += f_n2[a, 0] * d[2 * a]
+        slope += f_n2[a, 1] * d[2 * a + 1]
+    return _max_disp(d), slope
+
+
+@njit(cache=True)
+def trial_point(pos_n2, d, t, i_p, j_p, pos_ref, skin, W, H, R, alpha, c_pp, c_pw, trial, f_t):
+    """The line search's trial point pos + t d (written into ``trial``), its pair list (rebuilt
+    when a particle moved more than skin / 2 from ``pos_ref``), energy and forces (into
+    ``f_t``). Returns (energy, max force, rebuilt, i_p, j_p)."""
+    n = pos_n2.shape[0]
+    for a in range(n):
+        trial[a, 0] = pos_n2[a, 0] + t * d[2 * a]
+        trial[a, 1] = pos_n2[a, 1] + t * d[2 * a + 1]
+    rebuilt = needs_rebuild(trial, pos_ref, skin)
+    if rebuilt:
+        i_p, j_p = cell_list_pairs(trial, W, H, 2.0 * R + skin)
+    e = energy_forces(trial, i_p, j_p, W, H, R, alpha, c_pp, c_pw, f_t)
+    return e, _fmax(f_t), rebuilt, i_p, j_p
 
 
 @njit(cache=True)

@@ -173,7 +173,7 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chor
             # the saddle region: no ladder of new factorizations on the way down)
             start = _slide(rel.pos_n2, v, scene, H, law, 1e-3 * 4.0 ** escapes * scene.R)
             n_eval += start[1]
-            rel = relax(start[0], scene.W, H, law, chord=fac_s, **kw)
+            rel = relax(start[0], scene.W, H, law, chord=fac_s, sigma0=shift, **kw)
             n_iter += rel.n_iter
             n_eval += rel.n_force_evals
             escapes += 1

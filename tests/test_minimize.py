@@ -92,6 +92,8 @@ def test_equilibrium_virial_equals_piston_times_height(small_start):
     (dict(tol_abs=-1.0), "tol_abs"),
     (dict(tol_abs=None, tol_rel=2.0), "tol_rel"),
     (dict(method="bfgs"), "method"),
+    (dict(sigma0=-1e-3), "sigma0"),
+    (dict(sigma0=float("nan")), "sigma0"),
 ])
 def test_bad_relax_arguments(kw, msg):
     law = Law.hertz()

@@ -122,9 +122,10 @@ def blas_threads(n):
     """Context manager limiting BLAS/LAPACK to ``n`` threads (threadpoolctl); ``None`` leaves the
     libraries as loaded, and so does a missing threadpoolctl (then set OPENBLAS_NUM_THREADS before
     starting; :func:`blas_info` in the result shows what was in force). Newton's banded Cholesky
-    (LAPACK dpbtrf) is small and called often: on a busy 2-core machine two OpenBLAS threads made
-    it 5 to 200 times slower than one (a thread waiting for a descheduled partner), so the
-    benchmarks say which they used."""
+    is jitted code and uses no BLAS; CHOLMOD (wide boxes) and the eigensolvers do. Small BLAS
+    calls made often are where threads hurt: on a busy 2-core machine two OpenBLAS threads made
+    LAPACK's banded Cholesky (used here before) 5 to 200 times slower than one (a thread waiting
+    for a descheduled partner), so the benchmarks say which they used."""
     if n is None:
         return contextlib.nullcontext()
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
@@ -562,7 +563,7 @@ def newton_factorization_record(scene, pos_n2, H) -> dict:
     from sim.newton import factorize
     law = Law.from_scene(scene)
     i_p, j_p = cell_list_pairs(pos_n2, scene.W, H, 2.0 * scene.R + scene.skin)
-    names = {"banded": "banded Cholesky (LAPACK dpbtrf)",
+    names = {"banded": "banded Cholesky (sim.newton.band_cholesky)",
              "cholmod": "supernodal sparse Cholesky, AMD order (CHOLMOD via cvxopt)",
              "ldl": "sparse LDL^T, AMD order (QDLDL)"}
     t0 = time.perf_counter()
