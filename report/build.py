@@ -35,6 +35,10 @@ DEFAULT_CACHE = Path(os.environ.get("VACFRAC_CACHE", REPO_ROOT / ".cache" / "vac
 BENCH_DIR = REPORT_DIR / "bench"
 CASES = ("one-point", "two-point", "three-point", "two-vacancies", "stiff-one-point")
 FULL_SIZES = (10, 12, 14, 16, 18, 20, 24, 28, 32, 36, 40)
+#: Extra jitter seeds of each paper case (seed 0 is the case itself): the spread of its critical
+#: strains over the symmetry-breaking noise (validation.claims reports it beside each claim).
+FULL_SEEDS = tuple(range(1, 8))
+QUICK_SEEDS = (1,)
 QUICK_SIZES = (6, 8, 10)
 #: sizes of the same series relaxed by the paper's own protocol (validation.table1.paper_protocol_scene)
 FULL_PAPER_SIZES = (10, 20, 30, 40)
@@ -62,7 +66,8 @@ class Plan:
 def report_plan(quick: bool = False) -> Plan:
     """The scenes of the full report (m = 20, n = 19; sizes m = 10..40) or of the quick one
     (m = 8, n = 7; two one-point vacancies need m = 10 to fit 4 sites apart; sizes m in
-    {6, 8, 10}), and part of that series relaxed by the paper's steepest descent (m in
+    {6, 8, 10}), each paper case again with the jitter seeds FULL_SEEDS / QUICK_SEEDS (the spread
+    of its critical strains), and part of that series relaxed by the paper's steepest descent (m in
     FULL_PAPER_SIZES / QUICK_PAPER_SIZES); the Table-1 grid is :func:`validation.table1.table1_scenes` at the main size (the
     paper's 1 % pushes, steepest descent at each tau and s, and newton at the same pushes)."""
     from sim.scene import named_scene
@@ -71,6 +76,10 @@ def report_plan(quick: bool = False) -> Plan:
     for name in CASES:
         m = main_m + 2 if (quick and name == "two-vacancies") else main_m
         scenes[name] = named_scene(name, m=m)
+    for name in CASES:
+        m = main_m + 2 if (quick and name == "two-vacancies") else main_m
+        for seed in (QUICK_SEEDS if quick else FULL_SEEDS):
+            scenes[f"{name}-seed{seed}"] = named_scene(name, m=m, seed=seed)
     sizes = QUICK_SIZES if quick else FULL_SIZES
     for m in sizes:
         if m != main_m:
@@ -399,6 +408,12 @@ def compose(plan: Plan, results: dict, figs: dict, theory_md: str, stress, bench
     L += ["## 5. Other vacancies, sizes and the stiffer contact (Figs. 4-6)", ""]
     items = [(n, results.get(n)) for n in CASES]
     L += M.events_table(items) + [""]
+    seeds = (QUICK_SEEDS if plan.quick else FULL_SEEDS)
+    L += ["The same cases with other seeds of the symmetry-breaking jitter (1e-6 R; seed 0 is the "
+          "case above). A case with more than one value per event has more than one branch from the "
+          "flat start; the claims table gives the spread:", ""]
+    L += M.seed_table([(n, {0: results.get(n)} | {sd: results.get(f"{n}-seed{sd}") for sd in seeds})
+                       for n in CASES]) + [""]
     img("fig4_two_three_point")
     img("fig5_two_vacancies")
     L += ["### Critical strains against size (n = m − 1)", ""]

@@ -186,7 +186,8 @@ def fallback_claims_table(results: dict, main_m: int = 20) -> list[dict]:
     rows = []
     for name, p in paper:
         r = next((x for x in results.values() if x and "scene" in x and x["scene"]["name"] == name
-                  and x["scene"]["minimizer"] != "sd" and x["scene"]["m"] in (main_m, main_m + 2)), None)
+                  and x["scene"]["minimizer"] != "sd" and x["scene"]["m"] in (main_m, main_m + 2)
+                  and x["scene"].get("seed", 0) == 0), None)
         ev = None if r is None else r.get("eps_split")
         verdict = ("not computed" if r is None else
                    "agrees" if ev and abs(ev["value"] - p) <= 0.1 * p else "differs")
@@ -242,6 +243,27 @@ EVENTS_HEADER = ("case", "m × n", "symmetry lost", "split", "vanish", "instabil
 def events_table(items) -> list[str]:
     """Events table of ``items`` = [(label, result or None), ...]."""
     return table(EVENTS_HEADER, [events_row(lab, r) for lab, r in items])
+
+
+def seed_table(items) -> list[str]:
+    """The critical strains of each case over its jitter seeds: ``items`` = [(case, {seed:
+    result})]. Per case and event (split, vanish) the distinct values (to 0.001 %) with the
+    seeds that gave them, so a case with two branches shows both."""
+    rows = []
+    for case, by_seed in items:
+        ok = {sd: r for sd, r in sorted(by_seed.items()) if r is not None and "error" not in r}
+        if not ok:
+            continue
+        cells = []
+        for key in ("eps_split", "eps_vanish"):
+            groups = {}
+            for sd, r in ok.items():
+                ev = r.get(key)
+                groups.setdefault("not seen" if ev is None else pct(ev["value"]), []).append(sd)
+            cells.append("; ".join(f"{v} (seeds {', '.join(map(str, sds))})" if len(groups) > 1
+                                   else f"{v} (all)" for v, sds in groups.items()))
+        rows.append([case, str(len(ok))] + cells)
+    return table(("case", "seeds", "split", "vanish"), rows)
 
 
 def size_scaling_table(items) -> list[str]:

@@ -52,13 +52,16 @@ def _headline_rows(md: str):
 
 
 def _cached_results(cache: Path) -> dict:
-    """The analyse_scene results in the cache, by (name, m, minimizer, tau, s, strain step)."""
+    """The analyse_scene results of jitter seed 0 in the cache, by (name, m, minimizer, tau, s,
+    strain step)."""
     out = {}
     for p in cache.glob("*.json"):
         if p.name.startswith("stress-") or p.name.endswith("-failed.json"):
             continue
         r = json.loads(p.read_text())
         sc = r["scene"]
+        if sc.get("seed", 0) != 0:
+            continue
         out[(sc["name"], sc["m"], sc["minimizer"], sc["tol_rel"], sc["step_size"], sc["strain_step"])] = r
     return out
 
@@ -104,7 +107,8 @@ def test_headline_numbers_carry_brackets(built):
         if nums:
             assert all(math.isfinite(v) for v in nums), r
             assert err not in ("", "—"), f"number without bracket or error: {r}"
-        m = re.fullmatch(r"\[([-\d.]+), ([-\d.]+)\] %", err)
+        m = re.match(r"\[([-\d.]+), ([-\d.]+)\] %(?:$|; seeds \d+-\d+: ([-\d.]+)-([-\d.]+) %$)",
+                         err)
         if m and suite.endswith("%") and len(nums) == 1:
             lo, hi = float(m.group(1)), float(m.group(2))
             assert lo <= nums[0] <= hi, r

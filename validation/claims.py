@@ -33,9 +33,14 @@ def _sc(r):
     return r["scene"]
 
 
-def _is(r, name, m=None, alpha=None, default_min=True):
+def _is(r, name, m=None, alpha=None, default_min=True, seed=0):
+    """Whether result ``r`` is of the scene ``name`` (size m, exponent alpha; the default
+    minimizer unless ``default_min`` is False); ``seed``: the jitter seed (None: any). The
+    claims read seed 0, the scenes' default; other seeds only give the spread of a claim."""
     s = _sc(r)
     if s["name"] != name:
+        return False
+    if seed is not None and s.get("seed", 0) != seed:
         return False
     if m is not None and s["m"] != m:
         return False
@@ -83,7 +88,46 @@ def _row(claim, paper, theory, suite, err, verdict, reason):
                 verdict=verdict, reason=reason)
 
 
-def _strain_claim(claim, paper, r, key="eps_split", theory=None, also="eps_vanish"):
+def seed_values(results, key="eps_split", **kw):
+    """[(seed, value or None)] of ``key`` over every jitter seed of the scene selected by ``kw``
+    (as :func:`_is`), sorted by seed, one per seed."""
+    out = {}
+    for r in results.values():
+        if _is(r, seed=None, **kw):
+            seed = _sc(r).get("seed", 0)
+            ev = r.get(key)
+            out.setdefault(seed, None if ev is None else ev["value"])
+    return sorted(out.items())
+
+
+def _seed_spread(paper, values):
+    """(text for the bracket column, text for the reason, verdict over the seeds or None): the
+    distinct values over the seeds (to 0.01 %), how many seeds gave each, and whether all, some
+    or none of them agree with the paper."""
+    vals = [v for _, v in values]
+    if len(vals) < 2:
+        return "", "", None
+    seen = [v for v in vals if v is not None]
+    groups = {}
+    for v in seen:
+        groups[round(100 * v, 2)] = groups.get(round(100 * v, 2), 0) + 1
+    n_none = len(vals) - len(seen)
+    span = (f"; seeds {values[0][0]}-{values[-1][0]}: "
+            + (f"{100 * min(seen):.3f}-{100 * max(seen):.3f} %" if seen else "event not seen"))
+    parts = [f"{c} at {g:.2f} %" for g, c in sorted(groups.items())]
+    if n_none:
+        parts.append(f"{n_none} without the event")
+    ok = [_about(paper, v) for v in vals]
+    verdict = "agrees" if all(ok) else ("differs" if not any(ok) else "partly")
+    reason = (f"; over {len(vals)} jitter seeds (the symmetry-breaking noise): " + ", ".join(parts)
+              + ("" if len(groups) + (n_none > 0) == 1 else
+                 " - the state selects a branch at the first pushes, so the event strain "
+                 "depends on the seed")
+              + (f"; {sum(ok)} of {len(vals)} seeds agree" if verdict == "partly" else ""))
+    return span, reason, verdict
+
+
+def _strain_claim(claim, paper, r, key="eps_split", theory=None, also="eps_vanish", seeds=()):
     ev = _ev(r, key)
     if r is None:
         return _row(claim, f"~{100 * paper:g} %", theory, None, None, "not computed",
@@ -94,8 +138,13 @@ def _strain_claim(claim, paper, r, key="eps_split", theory=None, also="eps_vanis
     extra = (f"; {also} = {100 * other['value']:.3f} % {_bracket_text(other)}" if other else "")
     reason = (f"{key} within {int(ABOUT_RTOL * 100)} % of the paper's value" if verdict == "agrees"
               else f"{key} outside {int(ABOUT_RTOL * 100)} % of the paper's value") + extra
+    span, seed_reason, seed_verdict = _seed_spread(paper, seeds)
+    if seed_verdict is not None:  # the verdict over all seeds; the reason says seed 0's first
+        verdict = seed_verdict
+        reason = f"seed 0: {reason}{seed_reason}"
     return _row(claim, f"~{100 * paper:g} %", theory,
-                None if val is None else f"{100 * val:.3f} %", _bracket_text(ev), verdict, reason)
+                None if val is None else f"{100 * val:.3f} %", _bracket_text(ev) + span, verdict,
+                reason)
 
 
 def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0) -> list[dict]:
@@ -104,7 +153,8 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0) -> list
     rows = []
     main = _find(results, name="one-point", m=main_m, alpha=2.5)
     tp = f"{100 * th['passing_strain']:.2f} % (passing strain)"
-    r = _strain_claim("eps_c, one-point vacancy (alpha = 5/2)", 0.06, main, theory=tp)
+    r = _strain_claim("eps_c, one-point vacancy (alpha = 5/2)", 0.06, main, theory=tp,
+                      seeds=seed_values(results, name="one-point", m=main_m, alpha=2.5))
     if main is not None and main.get("eps_split"):
         d = main["eps_split"]["value"] - th["passing_strain"]
         r["reason"] += f"; suite - theory = {100 * d:+.2f} % (theory is an order-of-magnitude estimate)"
@@ -112,7 +162,8 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0) -> list
     for name, paper, label in (("two-point", 0.048, "eps_c, two-point vacancy"),
                                ("three-point", 0.048, "eps_c, three-point vacancy"),
                                ("two-vacancies", 0.04, "eps_c, two one-point vacancies")):
-        rows.append(_strain_claim(label, paper, _find(results, name=name, m=main_m)))
+        rows.append(_strain_claim(label, paper, _find(results, name=name, m=main_m),
+                                  seeds=seed_values(results, name=name, m=main_m)))
     tv = _find(results, name="two-vacancies", m=main_m)
     if tv is not None:
         d = tv.get("energy_drops") or []
@@ -127,7 +178,8 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0) -> list
                          "both gone = no dislocation proper (b != 0) left at the last step; an energy "
                          "drop alone can be the square belt healing"))
     rows.append(_strain_claim("eps_c, stiffer contact alpha = 7/2", 0.10,
-                              _find(results, name="stiff-one-point", m=main_m)))
+                              _find(results, name="stiff-one-point", m=main_m),
+                              seeds=seed_values(results, name="stiff-one-point", m=main_m)))
     # size dependence
     by_m = {}
     for r in results.values():  # the size series: default protocol (0.1 % pushes), one per m
