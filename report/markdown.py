@@ -524,6 +524,10 @@ def default_setting_paragraph(entries) -> list[str]:
     return [text, ""]
 
 
+#: the main sweep's run-time target (issue #3), seconds on one core
+SWEEP_TARGET_S = 0.09
+
+
 def bench_markdown(bench: dict) -> list[str]:
     """Section 9 from the benchmark files: {file stem: parsed JSON}. Known files (accuracy,
     sweep, scaling, peers) get their tables; any other file a list of its scalar fields. Run
@@ -556,6 +560,12 @@ def bench_markdown(bench: dict) -> list[str]:
                      [[k, _g(v.get("wall_s_median")), _g(v.get("steps")), _g(v.get("iterations")),
                        _g(v.get("force_evaluations")), pct(v.get("eps_vanish"), 1), _g(v.get("all_minima")),
                        _g(v.get("bit_identical_repeats"))] for k, v in sw.items()]) + [""]
+        ver = sw.get("verify_blas_1") or {}
+        if ver.get("wall_s_median") is not None:
+            t = ver["wall_s_median"]
+            out += [f"Target (issue #3): the verified sweep of the main scene under {SWEEP_TARGET_S:g} s "
+                    f"on one core, ten times faster than LAMMPS FIRE's ~0.9 s: {_g(t)} s, "
+                    f"{'met' if t < SWEEP_TARGET_S and ver.get('all_minima') else 'not met'}.", ""]
     scl = bench.get("scaling")
     if isinstance(scl, dict) and isinstance(scl.get("rows"), list):
         out += ["### Scaling with the number of particles (`scaling.json`)", ""]

@@ -58,3 +58,14 @@ def test_push_record_is_reported(tmp_path):
         meets_target=True, fmax=1e-10, fmax_initial=1.0), big_push=r)
     line = scaling_table(d).splitlines()[-1]
     assert line.startswith(f"N = {r['N']} push to 0.4 %") and "target < 30 s: met" in line
+
+
+def test_sweep_section_states_the_target_and_whether_it_is_met():
+    from report.markdown import SWEEP_TARGET_S, bench_markdown
+    row = dict(wall_s_median=0.5 * SWEEP_TARGET_S, all_minima=True, steps=100)
+    text = "\n".join(bench_markdown({"sweep": {"verify_blas_1": row}}))
+    assert f"under {SWEEP_TARGET_S:g} s" in text and ": 0.045 s, met." in text
+    slow = dict(row, wall_s_median=2 * SWEEP_TARGET_S)
+    assert "not met" in "\n".join(bench_markdown({"sweep": {"verify_blas_1": slow}}))
+    saddles = dict(row, all_minima=False)  # fast but not every state a minimum: not met
+    assert "not met" in "\n".join(bench_markdown({"sweep": {"verify_blas_1": saddles}}))
