@@ -31,9 +31,12 @@ def _scene_from_args(args):
     if getattr(args, "scene_file", None) and getattr(args, "scene", None):
         raise SystemExit("error: give either SCENE.toml or --scene NAME, not both")
     if getattr(args, "scene_file", None):
+        if getattr(args, "seed", None) is not None:
+            raise SystemExit("error: --seed applies to a built-in --scene; set seed in the TOML file")
         return load_scene_toml(args.scene_file)
     if getattr(args, "scene", None):
-        return named_scene(args.scene, m=args.m)
+        seed = getattr(args, "seed", None)
+        return named_scene(args.scene, m=args.m, **({} if seed is None else {"seed": seed}))
     raise SystemExit("error: give SCENE.toml or --scene NAME")
 
 
@@ -90,6 +93,9 @@ def main(argv=None) -> int:
     r.add_argument("--scene", help="a built-in case: one-point, two-point, three-point, "
                                    "two-vacancies, stiff-one-point, perfect")
     r.add_argument("--m", type=int, default=None, help="size series: m particles per long row, n = m - 1")
+    r.add_argument("--seed", type=int, default=None,
+                   help="seed of the symmetry-breaking jitter, an integer >= 0 (default 0; the "
+                        "three-point vacancy takes one of two branches depending on it)")
     r.add_argument("--out", help="output folder (default runs/NAME-KEY)")
     r.add_argument("--json", action="store_true")
     r.add_argument("--quiet", action="store_true", help="no progress line")

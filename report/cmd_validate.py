@@ -13,6 +13,8 @@ def register(sub) -> None:
     v.add_argument("scene_file", nargs="?", metavar="SCENE.toml")
     v.add_argument("--scene", help="a built-in case (default one-point)")
     v.add_argument("--m", type=int, default=None, help="size series: m per long row, n = m - 1")
+    v.add_argument("--seed", type=int, default=None,
+                   help="seed of the symmetry-breaking jitter, an integer >= 0 (default 0)")
     v.add_argument("--resolution", type=float, default=1e-4,
                    help="bisection resolution in strain (fraction), > 0 (default 1e-4)")
     v.add_argument("--force", action="store_true", help="recompute even if cached")
@@ -36,8 +38,11 @@ def run(args) -> int:
             raise ValueError("give either SCENE.toml or --scene NAME, not both")
         if not args.resolution > 0:
             raise ValueError(f"resolution must be a strain > 0, got {args.resolution}")
+        if args.scene_file and args.seed is not None:
+            raise ValueError("--seed applies to a built-in --scene; set seed in the TOML file")
+        seed = {} if args.seed is None else {"seed": args.seed}
         scene = (load_scene_toml(args.scene_file) if args.scene_file
-                 else named_scene(args.scene or "one-point", m=args.m))
+                 else named_scene(args.scene or "one-point", m=args.m, **seed))
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -49,7 +54,8 @@ def run(args) -> int:
         print(json.dumps(out))
         return 0
     print(f"scene {scene.name}: m = {scene.m}, n = {scene.n}, alpha = {scene.alpha}, "
-          f"vacancies {list(scene.vacancies)}, minimizer {scene.minimizer}")
+          f"vacancies {list(scene.vacancies)}, minimizer {scene.minimizer}, "
+          f"jitter seed {scene.seed}")
     for k in KEYS[:4]:
         print(f"  {k:20s} {_fmt(res[k])}")
     print(f"  energy_drop          {res['energy_drop']}")

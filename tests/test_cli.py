@@ -59,6 +59,27 @@ def test_run_bad_scene_name(capsys):
     assert "scene name must be one of" in capsys.readouterr().err
 
 
+def test_run_seed_selects_the_jitter(capsys, tmp_path):
+    """--seed reaches the scene (its key and summary change with it); a negative seed is refused
+    naming the parameter; --seed with a TOML file is refused (the file sets its own seed)."""
+    out = {}
+    for seed in (0, 5):
+        d = tmp_path / f"s{seed}"
+        assert main(["run", "--scene", "one-point", "--m", "4", "--seed", str(seed), "--out", str(d),
+                     "--quiet", "--json"]) == 0
+        capsys.readouterr()
+        out[seed] = json.loads((d / "summary.json").read_text())["scene"]
+    assert out[0]["seed"] == 0 and out[5]["seed"] == 5
+    assert main(["run", "--scene", "one-point", "--m", "4", "--seed", "-1", "--quiet"]) == 2
+    assert "seed" in capsys.readouterr().err
+    toml = tmp_path / "s.toml"
+    toml.write_text('base = "one-point"\nm = 4\nn = 3\n')
+    with pytest.raises(SystemExit, match="--seed"):
+        main(["run", str(toml), "--seed", "1"])
+    assert main(["validate", str(toml), "--seed", "1"]) == 2
+    assert "--seed" in capsys.readouterr().err
+
+
 def test_bench_scaling_needs_two_sizes(capsys, tmp_path):
     """One size cannot give an exponent: refused before any work, naming --max-m and its range."""
     assert main(["bench", "scaling", "--max-m", "11", "--out", str(tmp_path)]) == 2
