@@ -633,6 +633,14 @@ def push_markdown(p: dict) -> list[str]:
            f"converged: {_g(p.get('converged'))}, minimum: {_g(p.get('is_minimum'))}, saddle escapes: "
            f"{_g(p.get('saddle_escapes'))}. Its chord operator (the previous minimum's Hessian factor, which a "
            f"running sweep has from verifying that minimum) took {_g(p.get('chord_factor_s'))} s, not counted.", ""]
+    re = p.get("rearrangement")
+    if isinstance(re, dict):
+        out += [f"What the push does: rows {_g(re.get('rows_before'))} → {_g(re.get('rows_after'))} "
+                f"({_g(re.get('rows_at_start'))} in the built lattice); of the {_g(p.get('N'))} particles "
+                f"{_g(re.get('moved_over_half_R'))} move more than R/2 and {_g(re.get('moved_over_tenth_R'))} "
+                f"more than R/10 (at most {_g(re.get('max_move_R'))} R); the energy goes from "
+                f"{_g(re.get('energy_before_push'))} at the previous minimum to {_g(p.get('energy'))} E R². A push "
+                f"that squeezes a row out is a collective rearrangement of the whole box.", ""]
     if walls:
         out += [f"The sweep to it ({_g(pr.get('steps'))} pushes of {pct(p.get('strain_step'), 1)}, all verified minima: "
                 f"{_g(pr.get('all_minima'))}): {_g(pr.get('wall_s_sum'))} s in all, median push "

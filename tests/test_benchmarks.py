@@ -25,6 +25,10 @@ def test_push_record_is_the_protocols_step_and_reuses_its_preparation(tmp_path):
     assert r2["energy"] == r1["energy"] and r2["n_iter"] == r1["n_iter"]
     assert r2["preparation"]["wall_s"] == r1["preparation"]["wall_s"]  # read, not recomputed
     assert r1["meets_target"] == (r1["wall_s"] < 30.0)
+    re = r1["rearrangement"]  # m = 8 at 0.4 %: no row lost, nothing moves far
+    assert re["rows_before"] == re["rows_after"] == re["rows_at_start"] == 7
+    assert re["moved_over_half_R"] == 0 and 0.0 < re["max_move_R"] < 0.1
+    assert re["energy_before_push"] == ref.steps[-2].energy
 
 
 def test_push_record_refuses_a_push_without_a_relaxed_start():
@@ -53,6 +57,7 @@ def test_push_record_is_reported(tmp_path):
     text = "\n".join(push_markdown(r))
     assert f"N = {r['N']}" in text and "target 30 s: met" in text
     assert "0.3 %" in text  # where the sweep's pushes were
+    assert "rows 7 → 7 (7 in the built lattice)" in text and "0 move more than R/2" in text
     d = dict(rows=[], fits={}, big_relaxation=dict(
         N=1, strain=0.02, minimizer="fire", wall_s=1.0, n_iter=1, reason="tol_abs", target_s=30.0,
         meets_target=True, fmax=1e-10, fmax_initial=1.0), big_push=r)

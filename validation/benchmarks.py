@@ -610,7 +610,10 @@ def quasi_static_push_record(m=317, strain=0.02, step=1e-3, *, cache_dir=None,
     verified (one sim.protocol.advance, timed). The chord operator of that push (the factor of
     the previous minimum's Hessian, which a running sweep has from verifying it) is computed
     before the clock starts and timed on its own (chord_factor_s). Also returns the cost of
-    every push of the preparation sweep as measured when it ran."""
+    every push of the preparation sweep as measured when it ran, and what the push did
+    (``rearrangement``: rows before and after by validation.order.count_rows, the rows of the
+    built lattice, and how many particles moved more than R / 2 and R / 10 from the previous
+    minimum)."""
     from pathlib import Path
 
     from sim.minimize import Law
@@ -652,6 +655,15 @@ def quasi_static_push_record(m=317, strain=0.02, step=1e-3, *, cache_dir=None,
         wall = time.perf_counter() - t0
     s = new.steps[-1]
     walls = [st.wall_s for st in state.steps]
+    from .order import count_rows
+    moved = np.hypot(*(new.pos_n2 - state.pos_n2).T)  # from the previous minimum, not the push
+    rearrangement = dict(rows_before=int(count_rows(state.pos_n2, prep.R)),
+                         rows_after=int(count_rows(new.pos_n2, prep.R)),
+                         rows_at_start=int(prep.n),
+                         energy_before_push=float(state.steps[-1].energy),
+                         moved_over_half_R=int(np.sum(moved > 0.5 * prep.R)),
+                         moved_over_tenth_R=int(np.sum(moved > 0.1 * prep.R)),
+                         max_move_R=float(np.max(moved) / prep.R))
     say(f"  push to {s.strain * 100:g} %: {wall:.2f} s, {s.n_iter} iterations, "
         f"{s.n_force_evals} force evaluations, minimum {s.is_minimum}")
     return dict(N=int(prep.n_particles), m=int(m), n=int(prep.n), strain=float(s.strain),
@@ -659,7 +671,7 @@ def quasi_static_push_record(m=317, strain=0.02, step=1e-3, *, cache_dir=None,
                 n_iter=int(s.n_iter), force_evaluations=int(s.n_force_evals),
                 converged=bool(s.converged), reason=s.reason, is_minimum=s.is_minimum,
                 saddle_escapes=int(s.saddle_escapes), fmax=float(s.fmax), energy=float(s.energy),
-                tol_abs=prep.tol_abs, target_s=30.0,
+                tol_abs=prep.tol_abs, target_s=30.0, rearrangement=rearrangement,
                 meets_target=bool(s.converged and s.is_minimum and wall < 30.0),
                 start=f"the verified minimum at {n_prep * step * 100:g} % of the quasi-static "
                       f"sweep, y rescaled by H_new / H_old (sim.protocol.advance)",
