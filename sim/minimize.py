@@ -17,7 +17,7 @@ import numpy as np
 from . import descent
 from .contact import contact_prefactors
 from .forcefield import energy_forces
-from .neighbours import cell_list_pairs, needs_rebuild
+from .neighbours import cell_list_pairs
 from .newton import (Factor, _fmax, anderson_step, factorize, factorize_shifted, step_stats,
                      trial_point)
 
@@ -257,12 +257,14 @@ def _newton(pos, W, H, law, tol, tol_abs, tol_rel, fmax0, max_iter, skin, fp, ch
             d = fac.solve(f.ravel())
             if fresh or not accelerate:
                 n_hist = 0
-            else:  # the chord iteration, Anderson-accelerated
+                md, slope = step_stats(d, f)
+            else:  # the chord iteration, Anderson-accelerated (if that is a descent direction)
                 d_aa, n_hist = anderson_step(x_hist, g_hist, n_hist, pos, d)
                 md, slope = step_stats(d_aa, f)
                 if slope > 0.0:
                     d = d_aa
-            md, slope = step_stats(d, f)
+                else:
+                    md, slope = step_stats(d, f)
             t = 1.0 if md <= max_step else max_step / md
             for _ in range(40):
                 e_t, fm_t, rebuilt, i_p, j_p = trial_point(pos, d, t, i_p, j_p, pos_ref, skin, W,
