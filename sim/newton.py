@@ -435,6 +435,9 @@ class Factor:
     failed says only that there is at least one).
     ``solve(b)`` solves (H + shift I) x = b (only when positive definite, or on the "ldl" path).
     ``n_zero_modes``: dofs without any stiffness (rattlers), regularized out.
+    ``pivot`` (banded path): the non-positive pivot where a failed Cholesky stopped, else 0 (a
+    diagnostic: it bounds nothing useful about the shift a ladder needs). ``matvec(v)``:
+    (H + shift I) v without assembling the matrix on the banded path.
     ``dof_map`` (2N,): the renumbering of the degrees of freedom used by the banded path (e.g.
     :func:`band_order`; None: as given). Inputs and outputs are always in the original order.
     ``pairs``: the pair list (i_p, j_p) the triplets come from; the sparse paths then factorize on
