@@ -189,8 +189,8 @@ def band_cholesky(abt):
 def _band_factor(rows, cols, vals, dof_map, max_kd, shift):
     """The banded path of :class:`Factor` in one call: half bandwidth kd; if kd <= ``max_kd``,
     band storage (plus ``shift`` I) and Cholesky. Returns (L in band storage, kd, n_zero_dofs,
-    info, pivot, diag_max): info as :func:`band_cholesky` (-1: kd > max_kd, nothing done), pivot
-    the non-positive pivot where it stopped (else 0), diag_max the largest |entry|."""
+    info, diag_max): info as :func:`band_cholesky` (-1: kd > max_kd, nothing done), diag_max the
+    largest |entry|."""
     kd = _band_width(rows, cols, dof_map)
     dmax = 0.0
     for t in range(vals.shape[0]):
@@ -200,11 +200,9 @@ def _band_factor(rows, cols, vals, dof_map, max_kd, shift):
     if vals.shape[0] == 0:
         dmax = 1.0
     if kd > max_kd:
-        return np.zeros((0, 1)), kd, 0, -1, 0.0, dmax
+        return np.zeros((0, 1)), kd, 0, -1, dmax
     abt, n_zero = _to_lower_band(rows, cols, vals, dof_map, kd, shift)
-    info = band_cholesky(abt)
-    pivot = abt[info - 1, 0] if info > 0 else 0.0
-    return abt, kd, n_zero, info, pivot, dmax
+    return abt, kd, n_zero, band_cholesky(abt), dmax
 
 
 @njit(cache=True)
@@ -435,9 +433,7 @@ class Factor:
     failed says only that there is at least one).
     ``solve(b)`` solves (H + shift I) x = b (only when positive definite, or on the "ldl" path).
     ``n_zero_modes``: dofs without any stiffness (rattlers), regularized out.
-    ``pivot`` (banded path): the non-positive pivot where a failed Cholesky stopped, else 0 (a
-    diagnostic: it bounds nothing useful about the shift a ladder needs). ``matvec(v)``:
-    (H + shift I) v without assembling the matrix on the banded path.
+    ``matvec(v)``: (H + shift I) v, without assembling the matrix on the banded path.
     ``dof_map`` (2N,): the renumbering of the degrees of freedom used by the banded path (e.g.
     :func:`band_order`; None: as given). Inputs and outputs are always in the original order.
     ``pairs``: the pair list (i_p, j_p) the triplets come from; the sparse paths then factorize on
@@ -451,12 +447,12 @@ class Factor:
         self.n_dof = n_dof
         self.shift = float(shift)
         self._triplets = (rows, cols, vals)
-        self.pivot = 0.0
+        self._csr = None  # matrix(), cached by matvec on the sparse paths
         if dof_map is None:
             dof_map = np.arange(n_dof, dtype=np.int64)
         max_kd = -1 if inertia else BANDED_MAX_KD
-        (c, self.kd, n_zero, info, self.pivot,
-         self.diag_max) = _band_factor(rows, cols, vals, dof_map, max_kd, self.shift)
+        c, self.kd, n_zero, info, self.diag_max = _band_factor(rows, cols, vals, dof_map, max_kd,
+                                                               self.shift)
         if info >= 0:
             self.kind = "banded"
             self._map, self._c, self.n_zero_modes = dof_map, c, n_zero
@@ -515,7 +511,7 @@ class Factor:
         if self.kind == "banded":
             rows, cols, vals = self._triplets
             return _triplet_matvec(rows, cols, vals, self.shift, np.ascontiguousarray(v, float))
-        if getattr(self, "_csr", None) is None:
+        if self._csr is None:
             self._csr = self.matrix()
         return self._csr @ v
 
@@ -623,7 +619,7 @@ def _triplet_matvec(rows, cols, vals, shift, v):
 @njit(cache=True)
 def anderson_step(x_hist, g_hist, n_hist, pos_n2, g):
     """Anderson acceleration of the chord iteration x <- x + g(x), g = C^-1 f(x) with a fixed
-    factor C (type II, depth m = x_hist.shape[0] - 1).
+    factor C (type II, depth m = x_hist.shape[0] - 1, 1 or 2).
 
     ``x_hist``, ``g_hist`` (m + 1, 2N): the last iterates and their g, oldest first, ``n_hist``
     of them valid; the current (pos_n2, g) is appended (the oldest dropped when full). With k >= 1
@@ -632,6 +628,8 @@ def anderson_step(x_hist, g_hist, n_hist, pos_n2, g):
     problem that is GMRES on C^-1 H, so the iterates converge faster than the chord's linear rate.
     Falls back to d = g when the differences are (near) dependent. Returns (d, n_hist)."""
     m1, n = x_hist.shape
+    if not 2 <= m1 <= 3:
+        raise ValueError("anderson_step: depth (x_hist.shape[0] - 1) must be 1 or 2")
     if n_hist == m1:
         for q in range(m1 - 1):
             x_hist[q, :] = x_hist[q + 1, :]
@@ -642,7 +640,7 @@ def anderson_step(x_hist, g_hist, n_hist, pos_n2, g):
         x_hist[n_hist, i] = xr[i]
         g_hist[n_hist, i] = g[i]
     n_hist += 1
-    k = min(n_hist - 1, 2)
+    k = n_hist - 1  # differences available, at most the depth
     d = g.copy()
     if k == 0:
         return d, n_hist

@@ -177,3 +177,9 @@ def test_trial_point_is_the_force_field_at_the_trial(hessian):
     md, slope = step_stats(d, f_ref)
     assert md == pytest.approx(np.max(np.hypot(d[0::2], d[1::2])), rel=1e-15)
     assert slope == pytest.approx(float(f_ref.ravel() @ d), rel=1e-12)
+
+
+def test_anderson_refuses_a_depth_it_cannot_solve():
+    """The normal equations are solved in closed form for depth 1 or 2 only."""
+    with pytest.raises(ValueError, match="depth"):
+        anderson_step(np.empty((4, 2)), np.empty((4, 2)), 0, np.zeros((1, 2)), np.ones(2))
