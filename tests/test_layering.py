@@ -25,7 +25,7 @@ def _imports(path):
 
 @pytest.mark.parametrize("pkg", sorted(OURS))
 def test_layering(pkg):
-    files = sorted((ROOT / pkg).glob("*.py"))
+    files = sorted((ROOT / pkg).rglob("*.py"))
     assert files
     for f in files:
         for mod in _imports(f):

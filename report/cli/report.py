@@ -29,7 +29,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from .build import REPORT_DIR, build_report
+    from report.build import REPORT_DIR, build_report
     info = build_report(args.out or REPORT_DIR, quick=args.quick, force=args.force, jobs=args.jobs,
                         cache_dir=args.cache_dir)
     print(f"wrote {info['out']}/REPORT.md, index.html, TIMING.md and {len(info['figures'])} figures "

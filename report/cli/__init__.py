@@ -1,0 +1,29 @@
+"""The ``vacfrac`` command line: theory, run, validate, report, bench.
+
+One module per command, each with a ``register(sub)`` that adds its parser and sets ``func``.
+To add a command, write ``report/cli/NAME.py`` with ``register(sub)`` and list it in ``COMMANDS``.
+Heavy modules are imported inside each command's ``run``, so ``vacfrac theory`` never loads numba
+and only ``vacfrac report`` loads matplotlib.
+"""
+from __future__ import annotations
+
+import argparse
+
+from report import cmd_bench
+from report.cli import report, run, theory, validate
+
+# the order of the commands in ``vacfrac --help``
+COMMANDS = (theory, run, validate, report, cmd_bench)
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="vacfrac", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True)
+    for command in COMMANDS:
+        command.register(sub)
+    return p
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    return int(args.func(args) or 0)

@@ -1,0 +1,28 @@
+"""``vacfrac theory``: the theory's numbers (Kirsch, glide frame, passing strain) as a table or JSON."""
+from __future__ import annotations
+
+import json
+import sys
+
+
+def register(sub) -> None:
+    t = sub.add_parser("theory", help="print the theory's numbers (Kirsch, glide frame, passing strain)")
+    t.add_argument("--nu", type=float, default=1.0 / 3.0, help="Poisson's ratio, -1 < nu < 1 (default 1/3)")
+    t.add_argument("--h-over-b", type=float, default=1.0, dest="h_over_b",
+                   help="dipole height over Burgers vector, > 0 (default 1)")
+    t.add_argument("--json", action="store_true", help="print one JSON object")
+    t.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from theory.summary import format_table, theory_numbers
+    try:
+        numbers = theory_numbers(nu=args.nu, h_over_b=args.h_over_b)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps(numbers, indent=1, sort_keys=True))
+    else:
+        print(format_table(nu=args.nu, h_over_b=args.h_over_b))
+    return 0
