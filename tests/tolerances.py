@@ -141,3 +141,16 @@ STAB_ENERGY_ATOL = 1e-20
 #: A mode softer than this fraction of the stiffest (lambda_min / lambda_max) leaves positions
 #: undetermined to ~ f_res / lambda_min and beyond (the valley is anharmonic): compare energies only.
 STAB_SOFT_MODE_RTOL = 1e-3  # hypothesis found lambda ratios 1e-8..4e-4 at 1e-4 strain (Hertz k ~ overlap^0.5) and unjammed m = 5 packings with several minima
+
+# --- theory.anisotropic / theory.anisotropic_glide (tests/test_theory_anisotropic*.py) ---------------
+#: Hole field against Kirsch, the traction-free edge, closed forms: the field is a sum of a few
+#: O(load) terms of rational functions of mu_k, zeta_k; round-off of order 1e-15, amplified up to
+#: 1/|mu_1 - mu_2| ~ 1/DEGENERATE_SPLIT near the double root (measured <= 3e-14 of the load).
+ANISO_FIELD_ATOL = 1e-12
+#: Interpolated near-degenerate field against 80-digit evaluation of the same expression: the
+#: quadratic fit in d^2 through splits 2e-3, 4e-3, 6e-3 (Im mu) leaves ~(6e-3)^6 = 5e-14 times the
+#: sixth derivative; round-off eps / 2e-3 ~ 1e-13 times the Lagrange weights (<= 7).
+ANISO_DEGENERATE_ATOL = 1e-11
+#: Finite-difference equilibrium and compatibility (5-point central stencils, h = 1e-2 a): truncation
+#: h^4 f^(5) ~ 1e-8 of the load near the hole, round-off eps / h^2 ~ 1e-12.
+ANISO_FD_ATOL = 1e-6
