@@ -18,6 +18,7 @@ unless stated (energies in E R^2 per unit thickness, lengths in R).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from numba import njit
 
@@ -56,6 +57,29 @@ def check_law(R: float, alpha: float, c_pp: float, c_pw: float) -> None:
         raise ValueError(f"c_pp must be finite and >= 0, got {c_pp!r}")
     if not (math.isfinite(c_pw) and c_pw >= 0.0):
         raise ValueError(f"c_pw must be finite and >= 0, got {c_pw!r}")
+
+
+@dataclass(frozen=True)
+class Law:
+    """The contact law: radius R, exponent alpha, pair and wall prefactors c_pp, c_pw (above).
+    ``args()`` is the tuple (R, alpha, c_pp, c_pw) every jitted kernel of ``sim`` takes."""
+
+    R: float = 1.0
+    alpha: float = 2.5
+    c_pp: float = 0.0
+    c_pw: float = 0.0
+
+    @classmethod
+    def hertz(cls, E=1.0, nu=1.0 / 3.0, R=1.0, alpha=2.5) -> "Law":
+        c_pp, c_pw = contact_prefactors(E, nu, R)
+        return cls(float(R), float(alpha), c_pp, c_pw)
+
+    @classmethod
+    def from_scene(cls, scene) -> "Law":
+        return cls.hertz(scene.E, scene.nu, scene.R, scene.alpha)
+
+    def args(self):
+        return (self.R, self.alpha, self.c_pp, self.c_pw)
 
 
 @njit(cache=True)

@@ -17,20 +17,10 @@ import numpy as np
 from numba import njit
 
 from .contact import power_law
-from .forcefield import energy_forces
+from .forcefield import energy_forces, fmax
 from .neighbours import cell_list_pairs, needs_rebuild
 
 CONVERGED, MAX_ITER, STALLED, NON_FINITE = 0, 1, 2, 3
-
-
-@njit(cache=True)
-def _fmax(f_n2):
-    m = 0.0
-    for i in range(f_n2.shape[0]):
-        a = f_n2[i, 0] * f_n2[i, 0] + f_n2[i, 1] * f_n2[i, 1]
-        if a > m:
-            m = a
-    return math.sqrt(m)
 
 
 @njit(cache=True)
@@ -54,7 +44,7 @@ def fire2(pos_n2, W, H, R, alpha, c_pp, c_pw, skin, tol, max_iter,
     v = np.zeros((n, 2))
     e = energy_forces(pos_n2, i_p, j_p, W, H, R, alpha, c_pp, c_pw, f)
     n_eval = 1
-    fm = _fmax(f)
+    fm = fmax(f)
     if not (math.isfinite(e) and math.isfinite(fm)):
         return e, fm, 0, n_eval, NON_FINITE
     if fm <= tol:
@@ -115,7 +105,7 @@ def fire2(pos_n2, W, H, R, alpha, c_pp, c_pw, skin, tol, max_iter,
             pos_ref[:, :] = pos_n2
         e = energy_forces(pos_n2, i_p, j_p, W, H, R, alpha, c_pp, c_pw, f)
         n_eval += 1
-        fm = _fmax(f)
+        fm = fmax(f)
         if not (math.isfinite(e) and math.isfinite(fm)):
             return e, fm, it, n_eval, NON_FINITE
         if fm <= tol:
@@ -157,7 +147,7 @@ def steepest_descent(pos_n2, W, H, R, alpha, c_pp, c_pw, skin, tol, max_iter, st
     trial = pos_n2.copy()
     e = energy_forces(pos_n2, i_p, j_p, W, H, R, alpha, c_pp, c_pw, f)
     n_eval = 1
-    fm = _fmax(f)
+    fm = fmax(f)
     if not (math.isfinite(e) and math.isfinite(fm)):
         return e, fm, 0, n_eval, NON_FINITE
     if fm <= tol:
@@ -175,14 +165,14 @@ def steepest_descent(pos_n2, W, H, R, alpha, c_pp, c_pw, skin, tol, max_iter, st
             pos_ref[:, :] = trial
         e_trial = energy_forces(trial, i_p, j_p, W, H, R, alpha, c_pp, c_pw, f_trial)
         n_eval += 1
-        if e_trial < e or (e_trial <= e + 1e-14 * abs(e) and _fmax(f_trial) < _fmax(f)):
+        if e_trial < e or (e_trial <= e + 1e-14 * abs(e) and fmax(f_trial) < fmax(f)):
             pos_n2[:, :] = trial
             e = e_trial
             f[:, :] = f_trial
         else:
             mu *= 0.5
             if mu < 1e-12 * mu0:
-                return e, _fmax(f), it, n_eval, STALLED
+                return e, fmax(f), it, n_eval, STALLED
         # 2. individual sweep (Gauss-Seidel), local energies from the pair list
         starts, nbrs = _adjacency(i_p, j_p, n)
         for i in range(n):
@@ -203,7 +193,7 @@ def steepest_descent(pos_n2, W, H, R, alpha, c_pp, c_pw, skin, tol, max_iter, st
             pos_ref[:, :] = pos_n2
         e = energy_forces(pos_n2, i_p, j_p, W, H, R, alpha, c_pp, c_pw, f)
         n_eval += 1
-        fm = _fmax(f)
+        fm = fmax(f)
         if not (math.isfinite(e) and math.isfinite(fm)):
             return e, fm, it, n_eval, NON_FINITE
         if fm <= tol:

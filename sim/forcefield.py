@@ -234,6 +234,18 @@ def energy_forces_piston(pos_n2, i_p, j_p, W, H, R, alpha, c_pp, c_pw, f_n2):
 
 
 @njit(cache=True)
+def fmax(f_n2):
+    """The largest force magnitude on a particle, max_i |f_i| (E R), of forces ``f_n2`` (N, 2):
+    what every minimizer's stopping rule compares with its tolerance."""
+    m = 0.0
+    for i in range(f_n2.shape[0]):
+        a = f_n2[i, 0] * f_n2[i, 0] + f_n2[i, 1] * f_n2[i, 1]
+        if a > m:
+            m = a
+    return math.sqrt(m)
+
+
+@njit(cache=True)
 def hessian_triplets(pos_n2, i_p, j_p, W, H, R, alpha, c_pp, c_pw):
     """Hessian of U as COO triplets ``(rows, cols, vals)`` (duplicates to be summed), 2N x 2N.
 

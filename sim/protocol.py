@@ -24,11 +24,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .contact import Law
+from .factor import Factor, PatternCache, factorize, factorize_shifted, lowest_mode
 from .forcefield import energy_forces, energy_forces_piston, evaluate
 from .lattice import lattice_positions
-from .minimize import Law, force_tolerance, relax
+from .minimize import force_tolerance, relax
 from .neighbours import cell_list_pairs
-from .newton import factorize, factorize_shifted, lowest_mode
 
 STEP_FIELDS = ("step", "strain", "H", "energy", "piston_force", "fmax", "n_iter", "n_force_evals",
                "converged", "reason", "is_minimum", "lowest_eigenvalue", "saddle_escapes",
@@ -111,6 +112,17 @@ class SweepState:
     stop_reason: str = ""
 
 
+@dataclass
+class SweepCache:
+    """What :func:`run` keeps between the steps of one process: the factor of the last step's
+    chord operator and the sparse factorizations' pattern cache. It only saves time: without it
+    :func:`chord_factor` rebuilds the same factor from ``SweepState.chord_at``."""
+
+    step: int | None = None
+    factor: Factor | None = None
+    patterns: PatternCache = field(default_factory=PatternCache)
+
+
 def initial_state(scene) -> SweepState:
     """The jittered perfect lattice with the scene's vacancies at eps = 0 (step 0, not relaxed)."""
     pos, _ = lattice_positions(scene.m, scene.n, scene.vacancies, scene.R, scene.first_row_long)
@@ -126,13 +138,18 @@ def _escape_direction(scene, step, v):
     return v if rng.random() < 0.5 else -v
 
 
-def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chord=None):
+def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chord=None,
+                   patterns: PatternCache | None = None):
     """Relax at height H, verify the minimum, leave saddles. Returns (Relaxation, info dict);
     info["factor"] is a positive-definite factor of the minimum's Hessian plus info["shift"] I
     (shift 0; or, at a minimum with zero modes, the small shift that made it positive definite),
-    the next step's chord operator, or None."""
+    the next step's chord operator, or None. ``patterns``: the sparse factorizations' cache
+    (None: one for this call)."""
+    if patterns is None:
+        patterns = PatternCache()
     kw = dict(method=scene.minimizer, tol_abs=scene.tol_abs, tol_rel=scene.tol_rel,
-              max_iter=scene.max_iter, step_size=scene.step_size, skin=scene.skin)
+              max_iter=scene.max_iter, step_size=scene.step_size, skin=scene.skin,
+              patterns=patterns)
     rel = relax(pos_n2, scene.W, H, law, chord=chord, **kw)
     n_iter, n_eval = rel.n_iter, rel.n_force_evals
     escapes = 0
@@ -144,7 +161,7 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chor
     if scene.verify or scene.wants("eigenvalues"):
         while True:
             i_p, j_p = _pairs(rel, scene, H)
-            fac = factorize(rel.pos_n2, i_p, j_p, scene.W, H, *law.args())
+            fac = factorize(rel.pos_n2, i_p, j_p, scene.W, H, *law.args(), patterns=patterns)
             n_zero = fac.n_zero_modes
             is_min = bool(fac.positive_definite)
             if is_min or not rel.converged or escapes >= max_escapes or not scene.verify:
@@ -153,14 +170,15 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chor
             # Cholesky of H - floor I decides: positive definite <=> lambda_min > floor
             force_tol = force_tolerance(rel.fmax_initial, scene.tol_abs, scene.tol_rel)
             floor = zero_mode_floor(fac.diag_max, force_tol, scene.R)
-            fac_z = factorize(rel.pos_n2, i_p, j_p, scene.W, H, *law.args(), shift=-floor)
+            fac_z = factorize(rel.pos_n2, i_p, j_p, scene.W, H, *law.args(), shift=-floor,
+                              patterns=patterns)
             if fac_z.positive_definite:
                 is_min = True  # a zero mode (floppy packing), not a saddle: nothing to leave
                 n_zero += 1
                 chord, chord_shift = fac_z, -floor  # H + (tiny) shift I: the next chord operator
                 break
             fac_s, shift = factorize_shifted(rel.pos_n2, i_p, j_p, scene.W, H, *law.args(),
-                                             skip_unshifted=True)
+                                             skip_unshifted=True, patterns=patterns)
             if fac_s is None:
                 break
             # a saddle (lambda_min < floor): the direction to leave along; 1e-6 relative is plenty
@@ -181,7 +199,8 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chor
             if fac.positive_definite:
                 lam, mode_v = lowest_mode(fac, v0=mode_v)
             else:
-                fac_s, shift = factorize_shifted(rel.pos_n2, i_p, j_p, scene.W, H, *law.args())
+                fac_s, shift = factorize_shifted(rel.pos_n2, i_p, j_p, scene.W, H, *law.args(),
+                                                 patterns=patterns)
                 if fac_s is not None:
                     lam, mode_v = lowest_mode(fac_s, v0=mode_v, shift=shift)
     if fac is not None and fac.positive_definite:
@@ -222,7 +241,7 @@ def _slide(pos_n2, v, scene, H, law, t0, t_max_r=0.5):
     return pos_n2 + max(best_t, t0) * v, n
 
 
-def _chord_factor(scene, state, law, cache):
+def chord_factor(scene, state, law, cache: SweepCache | None = None):
     """The Hessian factor the next step's Newton reuses as its chord operator: with verification,
     the factor of the previous minimum; without, the last one Newton made. Taken from ``cache``
     when this process computed it, else recomputed from ``state.chord_at`` = (positions, H, i_p,
@@ -231,19 +250,23 @@ def _chord_factor(scene, state, law, cache):
     the same numbers and a resumed run stays bit for bit the same."""
     if scene.minimizer != "newton" or state.step == 0:
         return None
-    if cache is not None and cache.get("step") == state.step:
-        return cache.get("factor")
+    if cache is not None and cache.step == state.step:
+        return cache.factor
     if getattr(state, "chord_at", None) is None:
         return None
     pos, H, i_p, j_p, shift = state.chord_at
-    fac = factorize(pos, i_p, j_p, scene.W, H, *law.args(), shift=shift)
+    fac = factorize(pos, i_p, j_p, scene.W, H, *law.args(), shift=shift,
+                    patterns=None if cache is None else cache.patterns)
     return fac if fac.positive_definite else None
 
 
-def advance(scene, state: SweepState, law: Law | None = None, cache: dict | None = None) -> SweepState:
+def advance(scene, state: SweepState, law: Law | None = None,
+            cache: SweepCache | None = None) -> SweepState:
     """Do one push and relaxation from ``state``; returns the new state (the input is unchanged).
-    ``cache``: a dict kept between calls by :func:`run` (the last minimum's Hessian factor)."""
+    ``cache``: kept between calls by :func:`run` (the last minimum's Hessian factor; updated)."""
     law = law or Law.from_scene(scene)
+    if cache is None:
+        cache = SweepCache()
     t0 = time.perf_counter()
     k = state.step + 1
     eps = k * scene.strain_step
@@ -251,16 +274,16 @@ def advance(scene, state: SweepState, law: Law | None = None, cache: dict | None
     H = scene.height(eps)
     pos = state.pos_n2.copy()
     pos[:, 1] *= H / H_old
-    chord = _chord_factor(scene, state, law, cache)
-    rel, info = relax_verified(scene, pos, H, law, k, state.mode_v, chord=chord)
+    chord = chord_factor(scene, state, law, cache)
+    rel, info = relax_verified(scene, pos, H, law, k, state.mode_v, chord=chord,
+                               patterns=cache.patterns)
     if scene.verify:
         new_chord, chord_at = info["factor"], (rel.pos_n2, H, *info["pairs"], info["shift"])
     elif rel.last_factor:
         new_chord, chord_at = rel.last_factor[0], (rel.last_factor[1], H, *rel.last_factor[2], 0.0)
     else:  # no new factorization: keep the old chord operator
         new_chord, chord_at = chord, getattr(state, "chord_at", None)
-    if cache is not None:
-        cache["step"], cache["factor"] = k, new_chord
+    cache.step, cache.factor = k, new_chord
     if not rel.converged and not scene.allow_unconverged:
         raise ConvergenceError(
             f"step {k} (strain {eps:.6g}): {scene.minimizer} did not converge ({rel.reason}, "
@@ -325,7 +348,7 @@ def _run(scene, checkpoint, progress, should_stop):
     state = checkpoint.load() if checkpoint is not None else None
     if state is None:
         state = initial_state(scene)
-    cache = {}
+    cache = SweepCache()
     while not state.finished:
         state = advance(scene, state, law, cache)
         if should_stop is not None and not state.finished and should_stop(state):

@@ -1,19 +1,21 @@
-"""sim.newton's jitted Newton kernels: the blocked band Cholesky and its solve against dense
-linear algebra (any size, any half bandwidth, the failing column of an indefinite matrix), the
-matrix-free product of a factor, Anderson acceleration as GMRES on the chord iteration, and the
-line search's fused trial point against the separate force-field calls."""
+"""The jitted kernels of the factorizations and of the Newton loop (sim.band, sim.newton): the
+blocked band Cholesky and its solve against dense linear algebra (any size, any half bandwidth,
+the failing column of an indefinite matrix), the matrix-free product of a factor, Anderson
+acceleration as GMRES on the chord iteration, and the line search's fused trial point against the
+separate force-field calls."""
 import numpy as np
 import pytest
 import scipy.linalg
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import sim.newton as nw
+import sim.factor as nw
 from sim.forcefield import energy_forces, hessian_triplets
-from sim.minimize import Law
+from sim.band import band_cholesky, band_order, band_solve
+from sim.contact import Law
+from sim.factor import Factor
 from sim.neighbours import cell_list_pairs
-from sim.newton import (Factor, anderson_step, band_cholesky, band_order, band_solve, step_stats,
-                        trial_point)
+from sim.newton import anderson_step, step_stats, trial_point
 from validation.benchmarks import compressed_start
 
 

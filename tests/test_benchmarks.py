@@ -4,8 +4,9 @@ deterministic; Newton on the supernodal sparse path reaches the banded path's mi
 import numpy as np
 import pytest
 
-import sim.newton as nw
-from sim.minimize import Law, relax
+import sim.factor as nw
+from sim.contact import Law
+from sim.minimize import relax
 from sim.protocol import run
 from sim.scene import named_scene
 from validation.benchmarks import compressed_start, quasi_static_push_record

@@ -7,7 +7,8 @@ import pytest
 
 from sim.forcefield import evaluate
 from sim.lattice import lattice_positions
-from sim.minimize import Law, relax, verify_minimum
+from sim.contact import Law
+from sim.minimize import relax, verify_minimum
 from sim.neighbours import cell_list_pairs
 from sim.scene import named_scene
 from tests import tolerances as tol

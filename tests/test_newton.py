@@ -1,15 +1,17 @@
-"""sim.newton: the three factorization paths (banded Cholesky, sparse supernodal Cholesky, sparse
+"""sim.factor: the three factorization paths (banded Cholesky, sparse supernodal Cholesky, sparse
 LDL^T) give the same solves, the same certificate and (LDL^T) the true inertia; the band order is
 a pure renumbering (the identity on the lattice as built)."""
 import numpy as np
 import pytest
 
-import sim.newton as nw
+import sim.factor as nw
 from sim.forcefield import hessian_triplets
 from sim.lattice import lattice_positions
-from sim.minimize import Law, relax
+from sim.contact import Law
+from sim.minimize import relax
 from sim.neighbours import cell_list_pairs
-from sim.newton import Factor, band_order, factorize, factorize_shifted
+from sim.band import band_order
+from sim.factor import Factor, factorize, factorize_shifted
 from sim.scene import named_scene
 
 
@@ -124,9 +126,10 @@ def test_live_sparse_factors_of_one_pattern_stay_independent(minimum, monkeypatc
     _sparse(monkeypatch)
     n = dense.shape[0]
     b = np.random.default_rng(3).standard_normal(n)
-    nw._LAST_PATTERN.clear()
     fresh = Factor(r, c, v, n, shift=0.5).solve(b)
-    facs = [Factor(r, c, v, n, shift=sig) for sig in (0.0, 0.5, 2.0, 8.0, 0.5)]  # > pool size
+    patterns = nw.PatternCache()
+    facs = [Factor(r, c, v, n, shift=sig, patterns=patterns)
+            for sig in (0.0, 0.5, 2.0, 8.0, 0.5)]  # > pool size
     assert all(f.kind == "cholmod" and f.positive_definite for f in facs)
     for f, sig in zip(facs, (0.0, 0.5, 2.0, 8.0, 0.5)):
         x = f.solve(b)
@@ -134,7 +137,8 @@ def test_live_sparse_factors_of_one_pattern_stay_independent(minimum, monkeypatc
             np.linalg.cond(dense)
     assert np.array_equal(facs[1].solve(b), fresh) and np.array_equal(facs[4].solve(b), fresh)
     del facs
-    assert np.array_equal(Factor(r, c, v, n, shift=0.5).solve(b), fresh)  # a freed slot reused
+    assert np.array_equal(Factor(r, c, v, n, shift=0.5, patterns=patterns).solve(b),
+                          fresh)  # a freed slot reused
 
 
 def test_sparse_paths_agree_with_banded_on_the_shift_ladder(minimum, monkeypatch):

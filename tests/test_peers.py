@@ -9,7 +9,7 @@ import pytest
 
 from sim.contact import contact_prefactors, pair_potential, wall_potential
 from sim.forcefield import evaluate
-from sim.minimize import Law
+from sim.contact import Law
 from sim.neighbours import cell_list_pairs
 from sim.protocol import advance, initial_state
 from validation import peer_worker as pw

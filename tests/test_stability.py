@@ -15,7 +15,8 @@ from hypothesis import strategies as st
 
 from sim.forcefield import evaluate
 from sim.lattice import all_sites
-from sim.minimize import Law, relax, verify_minimum
+from sim.contact import Law
+from sim.minimize import relax, verify_minimum
 from sim.neighbours import cell_list_pairs
 from sim.protocol import ConvergenceError, initial_state, run
 from sim.scene import Scene, named_scene

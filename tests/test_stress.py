@@ -14,7 +14,7 @@ import pytest
 
 from reference import affine_lattice
 from sim.contact import pair_potential, wall_potential
-from sim.minimize import Law
+from sim.contact import Law
 from sim.neighbours import cell_list_pairs
 from sim.scene import named_scene
 from theory.kirsch import kirsch_cartesian

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from sim.forcefield import evaluate
-from sim.minimize import Law
+from sim.contact import Law
 from sim.neighbours import cell_list_pairs
 from sim.protocol import run
 from sim.store import atomic_write_text, json_safe

@@ -319,7 +319,8 @@ def _label(c) -> str:
 def _certify(scene, state) -> dict:
     """Untimed check of every final state of a sweep run without verification: is its Hessian
     positive definite (a minimum)? Returns counts."""
-    from sim.minimize import Law, verify_minimum
+    from sim.contact import Law
+    from sim.minimize import verify_minimum
     law = Law.from_scene(scene)
     frames = {f.step: f.pos_n2 for f in state.frames if f.pos_n2 is not None}
     n_min = n_not = 0
@@ -533,7 +534,8 @@ def relaxation_record(scene, pos_n2, H, *, minimizer="fire", tol_abs=1e-9, tol_r
     """Time one ``sim.minimize.relax`` of pos_n2 at height H with the scene's law; with
     ``trace_memory``, a second, untimed relaxation under tracemalloc gives the peak of the
     Python/numpy allocations (numba's, CHOLMOD's and QDLDL's own are not seen: see peak_rss_mb)."""
-    from sim.minimize import Law, relax
+    from sim.contact import Law
+    from sim.minimize import relax
     law = Law.from_scene(scene)
     kw = dict(method=minimizer, tol_abs=tol_abs, tol_rel=tol_rel, max_iter=max_iter,
               skin=scene.skin)
@@ -555,15 +557,15 @@ def relaxation_record(scene, pos_n2, H, *, minimizer="fire", tol_abs=1e-9, tol_r
 
 
 def newton_factorization_record(scene, pos_n2, H) -> dict:
-    """Time one Hessian assembly + factorization (sim.newton.factorize) at pos_n2: the unit cost
+    """Time one Hessian assembly + factorization (sim.factor.factorize) at pos_n2: the unit cost
     of a Newton iteration (an indefinite Hessian costs a ladder of up to 12 more); then one
     LDL^T of the same Hessian (``inertia=True``), which counts its negative eigenvalues."""
-    from sim.minimize import Law
+    from sim.contact import Law
+    from sim.factor import factorize
     from sim.neighbours import cell_list_pairs
-    from sim.newton import factorize
     law = Law.from_scene(scene)
     i_p, j_p = cell_list_pairs(pos_n2, scene.W, H, 2.0 * scene.R + scene.skin)
-    names = {"banded": "banded Cholesky (sim.newton.band_cholesky)",
+    names = {"banded": "banded Cholesky (sim.band.band_cholesky)",
              "cholmod": "supernodal sparse Cholesky, AMD order (CHOLMOD via cvxopt)",
              "ldl": "sparse LDL^T, AMD order (QDLDL)"}
     t0 = time.perf_counter()
@@ -581,8 +583,8 @@ def newton_factorization_record(scene, pos_n2, H) -> dict:
 def kernel_timings(scene, pos_n2, H) -> dict:
     """Seconds per force evaluation (sim.forcefield.energy_forces, pair list prebuilt once) and per
     cell-list build (sim.neighbours.cell_list_pairs, rcut = 2R + skin), and the pair count."""
+    from sim.contact import Law
     from sim.forcefield import energy_forces
-    from sim.minimize import Law
     from sim.neighbours import cell_list_pairs
     law = Law.from_scene(scene)
     rcut = 2.0 * scene.R + scene.skin
@@ -616,8 +618,8 @@ def quasi_static_push_record(m=317, strain=0.02, step=1e-3, *, cache_dir=None,
     minimum)."""
     from pathlib import Path
 
-    from sim.minimize import Law
-    from sim.protocol import _chord_factor, advance, run, single_thread_blas
+    from sim.contact import Law
+    from sim.protocol import SweepCache, advance, chord_factor, run, single_thread_blas
     from sim.scene import named_scene
     from sim.store import Checkpoint
     say = progress or (lambda msg: None)
@@ -648,10 +650,12 @@ def quasi_static_push_record(m=317, strain=0.02, step=1e-3, *, cache_dir=None,
     sc = prep.replace(strain_max=(n_prep + 1) * step)
     with single_thread_blas():
         t0 = time.perf_counter()
-        chord = _chord_factor(sc, state, law, None)
+        cache = SweepCache()
+        chord = chord_factor(sc, state, law, cache)
         chord_s = time.perf_counter() - t0
+        cache.step, cache.factor = state.step, chord
         t0 = time.perf_counter()
-        new = advance(sc, state, law, {"step": state.step, "factor": chord})
+        new = advance(sc, state, law, cache)
         wall = time.perf_counter() - t0
     s = new.steps[-1]
     walls = [st.wall_s for st in state.steps]

@@ -34,7 +34,7 @@ import math
 
 import numpy as np
 
-from sim.minimize import Law
+from sim.contact import Law
 from sim.protocol import relax_verified, single_thread_blas
 
 from .sweep import ASYMMETRY_THRESHOLD, describe_state, mirror_permutation

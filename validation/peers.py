@@ -27,7 +27,7 @@ agree
 first_disagreement
     the first push k with rel_diff_k > AGREE_REL; ``split`` the first push from which every later
     push disagrees (the peer left on another branch); ``disagreeing_runs`` every maximal run of
-    disagreeing pushes, with the lowest Hessian eigenvalue (sim.newton) of the peer's state at its
+    disagreeing pushes, with the lowest Hessian eigenvalue (sim.factor) of the peer's state at its
     first push (negative: the peer sits on a saddle, which the suite left) and whether the suite
     escaped a saddle there.
 ratio_to_suite
@@ -83,7 +83,7 @@ def default_settings(scene, repeat=3, *, min_styles=("fire", "cg"), pair_styles=
     JAX-MD's fire_descent with its own default dt_start = 0.1, dt_max = 0.4: tried with the
     suite's dt_start = dt0, dt_max = 10 dt0, which its FIRE, having no cap on the step length,
     did not survive: no convergence in 2e5 steps at 2.4 %, NaN at 2.5 %)."""
-    from sim.minimize import Law
+    from sim.contact import Law
     law = Law.from_scene(scene)
     dt0 = 0.1 * math.sqrt(1.0 / (law.c_pp * scene.R ** (scene.alpha - 2.0)))
     return dict(
@@ -103,7 +103,7 @@ def build_request(peer, scene, settings, check_states=(), n_push=None) -> dict:
     """The JSON request for :mod:`validation.peer_worker`: the scene's numbers, the piston heights
     H_0..H_K (``Scene.height``; K = n_push, default the whole sweep), the suite's start
     coordinates and the check states."""
-    from sim.minimize import Law
+    from sim.contact import Law
     from sim.protocol import initial_state
     law = Law.from_scene(scene)
     if n_push is None:
@@ -166,9 +166,9 @@ def _evaluate(scene, law, pos, H):
 
 
 def _lowest_eigenvalue(scene, law, pos, H):
-    """Lowest eigenvalue of the suite's Hessian at pos (sim.newton), or None."""
+    """Lowest eigenvalue of the suite's Hessian at pos (sim.factor), or None."""
+    from sim.factor import factorize, factorize_shifted, lowest_mode
     from sim.neighbours import cell_list_pairs
-    from sim.newton import factorize, factorize_shifted, lowest_mode
     pos = np.asarray(pos, dtype=np.float64)
     i_p, j_p = cell_list_pairs(pos, scene.W, H, 2.0 * scene.R + scene.skin)
     fac = factorize(pos, i_p, j_p, scene.W, H, *law.args())
@@ -281,7 +281,7 @@ def peers_benchmark(repeat=3, peers=PEERS, *, min_styles=("fire", "cg"), pair_st
     """``vacfrac bench peers``: the suite's sweep (time_sweep, ``repeat`` runs) and each peer's, in
     one run; one JSON-safe dict (header, suite, per peer: status, version, settings, tabulation
     error, and per run wall_s_median/min, repeats, force_evaluations, steps, agreement, ratio)."""
-    from sim.minimize import Law
+    from sim.contact import Law
     from sim.protocol import run
     from validation.benchmarks import header, sweep_scene, time_sweep
     say = progress or (lambda msg: None)

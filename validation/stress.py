@@ -38,7 +38,7 @@ from scipy.spatial import Voronoi
 
 from sim.forcefield import evaluate
 from sim.lattice import centre_site, lattice_positions, site_position
-from sim.minimize import Law
+from sim.contact import Law
 from sim.neighbours import cell_list_pairs
 from sim.protocol import run
 from sim.scene import named_scene
