@@ -35,7 +35,7 @@ the expressions (``theory.codegen.numeric``) over the real and imaginary parts o
 Each c_k carries 1/(mu_1 - mu_2), so near the isotropic double root the two terms cancel: for
 |mu_1 - mu_2| < ``DEGENERATE_SPLIT`` Im(mu) the field, an even analytic function of
 d = (mu_1 - mu_2)/2 at fixed mean, is interpolated in d^2 from three splits
-(``_hole_field``), accurate to ~1e-12 of the load.
+(``symmetric_in_roots``), accurate to ~1e-12 of the load.
 
 Tension-positive; stresses in the units of the load, lengths in any common unit.
 """
@@ -297,19 +297,28 @@ def _field_at(x_value, y_value, a_value, far_22, mu1, mu2, polar_theta=None):
     return numeric(hole_polar_expr, FIELD_ARGS + (theta,))(*args, polar_theta)
 
 
-def _hole_field(x_value, y_value, a_value, far_22, mu1, mu2, polar_theta=None):
-    """The field at the roots (mu_1, mu_2); near the double root interpolated in d^2 (module)."""
+def symmetric_in_roots(fn, mu1: complex, mu2: complex):
+    """fn(mu1, mu2) for a function symmetric in the two roots and analytic in them whose terms carry
+    1/(mu1 - mu2) (the hole and dislocation fields): evaluated directly when the split is at least
+    DEGENERATE_SPLIT Im(mu), else interpolated in d^2, d = (mu1 - mu2)/2 at the mean root, from the
+    splits 1/3, 2/3 and 1 times that (fn is even in d: the quadratic in d^2 through them leaves
+    ~(DEGENERATE_SPLIT)^6 of the field, round-off ~eps / DEGENERATE_SPLIT)."""
     mean, half = 0.5 * (mu1 + mu2), 0.5 * (mu1 - mu2)
     step = DEGENERATE_SPLIT / 3.0 * mean.imag
     if abs(half) >= 3.0 * step:
-        return _field_at(x_value, y_value, a_value, far_22, mu1, mu2, polar_theta)
+        return fn(mu1, mu2)
     unit = half / abs(half) if half != 0 else 1.0
     h2 = np.array([1.0, 4.0, 9.0]) * step**2
-    vals = [_field_at(x_value, y_value, a_value, far_22, mean + np.sqrt(q) * unit,
-                      mean - np.sqrt(q) * unit, polar_theta) for q in h2]
+    vals = [fn(mean + np.sqrt(q) * unit, mean - np.sqrt(q) * unit) for q in h2]
     t = abs(half) ** 2
     weights = [np.prod([(t - h2[j]) / (h2[i] - h2[j]) for j in range(3) if j != i]) for i in range(3)]
     return sum(w * v for w, v in zip(weights, vals))
+
+
+def _hole_field(x_value, y_value, a_value, far_22, mu1, mu2, polar_theta=None):
+    """The field at the roots (mu_1, mu_2), safe at the double root (``symmetric_in_roots``)."""
+    return symmetric_in_roots(lambda m1, m2: _field_at(x_value, y_value, a_value, far_22, m1, m2,
+                                                       polar_theta), mu1, mu2)
 
 
 def _far(sigma_far_22):
