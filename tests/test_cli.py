@@ -88,6 +88,16 @@ def test_bench_scaling_needs_two_sizes(capsys, tmp_path):
     assert not any(tmp_path.iterdir())
 
 
+def test_theory_runs_without_sympy_numba_or_matplotlib():
+    """The closed forms and numeric code come from the on-disk cache (filled here if missing)."""
+    from theory.summary import theory_numbers
+    theory_numbers()
+    code = ("import sys; from report.cli import main; main(['theory', '--json']); "
+            "print(sorted({m.split('.')[0] for m in sys.modules} & {'sympy', 'numba', 'matplotlib'}))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip().splitlines()[-1] == "[]"
+
+
 def test_console_script_entry_point():
     out = subprocess.run([sys.executable, "-m", "report.cli", "theory", "--json"],
                          capture_output=True, text=True, check=True).stdout

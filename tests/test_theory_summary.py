@@ -8,6 +8,7 @@ import sympy as sp
 from hypothesis import given, settings, strategies as st
 
 from tests.tolerances import THEORY_IDENTITY_RTOL
+from theory import compiled
 from theory.summary import format_table, theory_numbers
 
 REQUIRED = ("nu", "passing_strain", "passing_strain_closed_form", "concentration_factor",
@@ -92,3 +93,27 @@ def test_self_consistent_strain_present_only_when_it_exists():
     key = "self_consistent_passing_strain_alpha_2_5"
     assert theory_numbers()[key] == pytest.approx(0.0823, abs=1e-4)
     assert key not in theory_numbers(h_over_b=0.5)
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.floats(-0.95, 0.95), st.floats(0.2, 5.0))
+def test_compiled_numbers_equal_the_theory_modules_bit_for_bit(nu_value, h_over_b):
+    """The cached printed code and the sympy path give the same floats and closed forms exactly."""
+    ref = compiled.reference()
+    assert theory_numbers(nu_value, h_over_b) == theory_numbers(nu_value, h_over_b, fn=ref)
+    assert format_table(nu_value, h_over_b) == format_table(nu_value, h_over_b, fn=ref)
+
+
+def test_compiled_cache_is_keyed_by_the_theory_source(tmp_path, monkeypatch):
+    """A fresh cache folder is filled on first use; the file name carries the source key and
+    loading it again gives the same numbers."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    compiled.load.cache_clear()
+    try:
+        out = theory_numbers(0.3, 1.2)
+        (path,) = (tmp_path / "vacfrac" / "theory").iterdir()
+        assert path.name == f"summary-{compiled.source_key()}.py"
+        compiled.load.cache_clear()
+        assert theory_numbers(0.3, 1.2) == out
+    finally:
+        compiled.load.cache_clear()

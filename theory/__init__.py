@@ -9,5 +9,7 @@ Modules: ``symbols`` (the shared sympy symbols), ``codegen`` (expr -> vectorized
 ``kirsch`` (hole in a biaxially loaded plate), ``glide`` (glide frame and Peach-Koehler force),
 ``passing`` (resolved shear, passing stress and strain), ``lattice_moduli`` (elastic constants of the
 triangular contact lattice from the lattice sum), ``compressed_lattice`` (Hertz contacts, nu_eff of
-the pre-compressed lattice), ``summary`` (the numbers the report quotes).
+the pre-compressed lattice), ``roots`` (fixed points by grid scan and bisection), ``closed_forms``
+(the simplified closed forms the summary quotes), ``compiled`` (the summary's numeric code and closed
+forms cached on disk, so it runs without sympy), ``summary`` (the numbers the report quotes).
 """

@@ -28,6 +28,7 @@ from theory import checks
 from theory.codegen import numeric
 from theory.lattice_moduli import isotropic_moduli, lattice_tangent, precompressed_moduli_expr, tangent_asymmetry
 from theory.passing import passing_strain
+from theory.roots import smallest_fixed_point
 from theory.symbols import a, alpha, c, d0, delta, eps_b, f, k
 
 
@@ -101,10 +102,15 @@ def hertz_stiffness(delta_value, c_value, alpha_value) -> np.ndarray:
     return numeric(hertz_stiffness_expr, (delta, c, alpha))(delta_value, c_value, _alpha(alpha_value))
 
 
-def max_bond_strain(alpha_value) -> np.ndarray:
+@functools.lru_cache(maxsize=None)
+def max_bond_strain_expr() -> sp.Expr:
     """The bond strain (alpha - 1)/(alpha + 2) at which t = 1/3 and the shear modulus vanishes."""
-    alpha_value = _alpha(alpha_value)
-    return (alpha_value - 1.0) / (alpha_value + 2.0)
+    return (alpha - 1) / (alpha + 2)
+
+
+def max_bond_strain(alpha_value) -> np.ndarray:
+    """``max_bond_strain_expr`` at alpha >= 2 (vectorized)."""
+    return numeric(max_bond_strain_expr, (alpha,))(_alpha(alpha_value))
 
 
 def nu_eff(bond_strain, alpha_value=2.5) -> np.ndarray:
@@ -142,21 +148,12 @@ def self_consistent_passing_strain(alpha_value=2.5, h_over_b=1.0, tol=1e-12) -> 
     """
     alpha_value = float(_alpha(alpha_value))
     h_over_b = float(checks.positive("h_over_b", h_over_b))
-    top = float(max_bond_strain(alpha_value)) * (1.0 - 1e-9)
-    grid = np.linspace(0.0, top, 2001)
-    gap = grid - passing_strain_compressed(grid, alpha_value, h_over_b)
-    change = np.nonzero((gap[:-1] < 0) & (gap[1:] >= 0))[0]
-    if change.size == 0:
+    eps = smallest_fixed_point(lambda e: passing_strain_compressed(e, alpha_value, h_over_b),
+                               float(max_bond_strain(alpha_value)), tol)
+    if eps is None:
         raise ValueError("no self-consistent passing strain below the shear instability for "
                          f"alpha = {alpha_value}, h_over_b = {h_over_b}")
-    lo, hi = grid[change[0]], grid[change[0] + 1]
-    while hi - lo > tol:
-        mid = 0.5 * (lo + hi)
-        if mid - float(passing_strain_compressed(mid, alpha_value, h_over_b)) < 0:
-            lo = mid
-        else:
-            hi = mid
-    return float(0.5 * (lo + hi))
+    return eps
 
 
 def box_lattice_state(eps_y, alpha_value=2.5, R=1.0, c_value=1.0):
