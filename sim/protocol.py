@@ -9,8 +9,8 @@ Predictor: every y is rescaled affinely by H_new / H_old (the issue's protocol).
 of each relaxation depends on it; the minimum reached is the one of the basin it lands in.
 
 Stop rules: ``strain_max``; or ``after_drop``: ``stop_after`` steps after the last energy drop
-(energy falling while the piston goes down only happens at a rearrangement: the vacancy's
-vanishing), or at strain_max. A caller may add its own rule (``should_stop``).
+(:func:`energy_drops`: energy falling while the piston goes down only happens at a
+rearrangement, the vacancy's vanishing), or at strain_max. A caller may add its own rule (``should_stop``).
 
 Interruptions lose nothing: :func:`run` takes a ``checkpoint`` object (see sim.store) that saves
 the complete state after every step, and resumes from the last complete step with bit-identical
@@ -18,6 +18,7 @@ results.
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from dataclasses import dataclass, field
@@ -25,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .contact import Law
-from .factor import Factor, PatternCache, factorize, factorize_shifted, lowest_mode
+from .factor import Factor, PatternCache, factorize, hessian, lowest_mode
 from .forcefield import energy_forces, energy_forces_piston, evaluate
 from .lattice import lattice_positions
 from .minimize import force_tolerance, relax
@@ -138,13 +139,45 @@ def _escape_direction(scene, step, v):
     return v if rng.random() < 0.5 else -v
 
 
+@dataclass(frozen=True, eq=False)
+class MinimumCheck:
+    """What :func:`relax_verified` found about the state it returns (units R = E = 1).
+
+    is_minimum: the Hessian is positive definite, or only zero modes keep it from being so (None:
+    not checked); lowest_eigenvalue of the Hessian (None unless the scene asks for "eigenvalues");
+    n_zero_modes: dofs of rattlers plus a floppy zero mode; saddle_escapes: how many times a saddle
+    was left along its unstable mode; n_iter, n_force_evals: of every relaxation (and slide) this
+    took; mode_v (2N,): the lowest mode (the next step's warm start) or the one passed in;
+    pairs (i_p, j_p): a pair list valid at the state; factor: a positive-definite factor of the
+    state's Hessian plus ``shift`` I (shift 0; or, at a minimum with zero modes, the small shift
+    that made it positive definite), the next step's chord operator, or None.
+    """
+
+    is_minimum: bool | None
+    lowest_eigenvalue: float | None
+    n_zero_modes: int
+    saddle_escapes: int
+    n_iter: int
+    n_force_evals: int
+    mode_v: np.ndarray | None = None
+    pairs: tuple = ()
+    factor: Factor | None = None
+    shift: float = 0.0
+
+    def to_json(self) -> dict:
+        return dict(is_minimum=self.is_minimum, lowest_eigenvalue=self.lowest_eigenvalue,
+                    n_zero_modes=self.n_zero_modes, saddle_escapes=self.saddle_escapes,
+                    n_iter=self.n_iter, n_force_evals=self.n_force_evals, shift=self.shift)
+
+
 def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chord=None,
                    patterns: PatternCache | None = None):
-    """Relax at height H, verify the minimum, leave saddles. Returns (Relaxation, info dict);
-    info["factor"] is a positive-definite factor of the minimum's Hessian plus info["shift"] I
-    (shift 0; or, at a minimum with zero modes, the small shift that made it positive definite),
-    the next step's chord operator, or None. ``patterns``: the sparse factorizations' cache
-    (None: one for this call)."""
+    """Relax at height H, verify the minimum, leave saddles. Returns (Relaxation, MinimumCheck).
+
+    The Hessian of each state checked is assembled once; its Cholesky certifies a minimum (one
+    factorization); only when that fails do a shifted Cholesky (zero modes or a saddle?) and, at
+    a saddle, the shift ladder follow, on the same assembled Hessian. ``patterns``: the sparse
+    factorizations' cache (None: one for this call)."""
     if patterns is None:
         patterns = PatternCache()
     kw = dict(method=scene.minimizer, tol_abs=scene.tol_abs, tol_rel=scene.tol_rel,
@@ -158,10 +191,13 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chor
     n_zero = 0
     fac = None
     chord, chord_shift = None, 0.0
+    pairs = None
     if scene.verify or scene.wants("eigenvalues"):
         while True:
-            i_p, j_p = _pairs(rel, scene, H)
-            fac = factorize(rel.pos_n2, i_p, j_p, scene.W, H, *law.args(), patterns=patterns)
+            pairs = _pairs(rel, scene, H)
+            hess = hessian(rel.pos_n2, *pairs, scene.W, H, *law.args())
+            fac = hess.factor(patterns=patterns)
+            shifted = None  # (factor, shift) of the ladder on this Hessian, once computed
             n_zero = fac.n_zero_modes
             is_min = bool(fac.positive_definite)
             if is_min or not rel.converged or escapes >= max_escapes or not scene.verify:
@@ -170,15 +206,14 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chor
             # Cholesky of H - floor I decides: positive definite <=> lambda_min > floor
             force_tol = force_tolerance(rel.fmax_initial, scene.tol_abs, scene.tol_rel)
             floor = zero_mode_floor(fac.diag_max, force_tol, scene.R)
-            fac_z = factorize(rel.pos_n2, i_p, j_p, scene.W, H, *law.args(), shift=-floor,
-                              patterns=patterns)
+            fac_z = hess.factor(shift=-floor, patterns=patterns)
             if fac_z.positive_definite:
                 is_min = True  # a zero mode (floppy packing), not a saddle: nothing to leave
                 n_zero += 1
                 chord, chord_shift = fac_z, -floor  # H + (tiny) shift I: the next chord operator
                 break
-            fac_s, shift = factorize_shifted(rel.pos_n2, i_p, j_p, scene.W, H, *law.args(),
-                                             skip_unshifted=True, patterns=patterns)
+            shifted = hess.factor_shifted(skip_unshifted=True, patterns=patterns)
+            fac_s, shift = shifted
             if fac_s is None:
                 break
             # a saddle (lambda_min < floor): the direction to leave along; 1e-6 relative is plenty
@@ -195,19 +230,20 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chor
             n_iter += rel.n_iter
             n_eval += rel.n_force_evals
             escapes += 1
-        if scene.wants("eigenvalues") and fac is not None:
+        if scene.wants("eigenvalues"):
             if fac.positive_definite:
                 lam, mode_v = lowest_mode(fac, v0=mode_v)
-            else:
-                fac_s, shift = factorize_shifted(rel.pos_n2, i_p, j_p, scene.W, H, *law.args(),
-                                                 patterns=patterns)
+            else:  # the unshifted Cholesky of this Hessian failed: straight to the ladder
+                if shifted is None:
+                    shifted = hess.factor_shifted(skip_unshifted=True, patterns=patterns)
+                fac_s, shift = shifted
                 if fac_s is not None:
                     lam, mode_v = lowest_mode(fac_s, v0=mode_v, shift=shift)
     if fac is not None and fac.positive_definite:
         chord, chord_shift = fac, 0.0
-    return rel, dict(n_iter=n_iter, n_eval=n_eval, escapes=escapes, is_min=is_min, lam=lam,
-                     n_zero=n_zero, mode_v=mode_v, pairs=_pairs(rel, scene, H), factor=chord,
-                     shift=chord_shift)
+    return rel, MinimumCheck(is_min, lam, n_zero, escapes, n_iter, n_eval, mode_v,
+                             pairs if pairs is not None else _pairs(rel, scene, H), chord,
+                             chord_shift)
 
 
 def _pairs(rel, scene, H):
@@ -275,10 +311,10 @@ def advance(scene, state: SweepState, law: Law | None = None,
     pos = state.pos_n2.copy()
     pos[:, 1] *= H / H_old
     chord = chord_factor(scene, state, law, cache)
-    rel, info = relax_verified(scene, pos, H, law, k, state.mode_v, chord=chord,
-                               patterns=cache.patterns)
+    rel, check = relax_verified(scene, pos, H, law, k, state.mode_v, chord=chord,
+                                patterns=cache.patterns)
     if scene.verify:
-        new_chord, chord_at = info["factor"], (rel.pos_n2, H, *info["pairs"], info["shift"])
+        new_chord, chord_at = check.factor, (rel.pos_n2, H, *check.pairs, check.shift)
     elif rel.last_factor:
         new_chord, chord_at = rel.last_factor[0], (rel.last_factor[1], H, *rel.last_factor[2], 0.0)
     else:  # no new factorization: keep the old chord operator
@@ -289,14 +325,15 @@ def advance(scene, state: SweepState, law: Law | None = None,
             f"step {k} (strain {eps:.6g}): {scene.minimizer} did not converge ({rel.reason}, "
             f"max force {rel.fmax:.3g}, tolerance abs={scene.tol_abs} rel={scene.tol_rel}); "
             f"set allow_unconverged = true to record and go on")
-    if scene.verify and rel.converged and info["is_min"] is False and not scene.allow_unconverged:
+    if scene.verify and rel.converged and check.is_minimum is False and not scene.allow_unconverged:
         raise ConvergenceError(
-            f"step {k} (strain {eps:.6g}): the relaxed state is a saddle and {info['escapes']} "
+            f"step {k} (strain {eps:.6g}): the relaxed state is a saddle and "
+            f"{check.saddle_escapes} "
             f"escapes along its unstable mode did not reach a minimum; set allow_unconverged = "
             f"true to record it and go on")
     want_e = scene.wants("energy_per_particle")
     want_v = scene.wants("virial")
-    i_p, j_p = info["pairs"]
+    i_p, j_p = check.pairs
     if want_e or want_v:
         ev = evaluate(rel.pos_n2, i_p, j_p, scene.W, H, *law.args(), per_particle=want_e,
                       virial=want_v)
@@ -304,9 +341,10 @@ def advance(scene, state: SweepState, law: Law | None = None,
     else:  # energy and piston force only: the hot path, no validation or extra arrays
         energy, piston = energy_forces_piston(rel.pos_n2, i_p, j_p, scene.W, H, *law.args(),
                                               np.empty_like(rel.pos_n2))
-    rec = Step(k, eps, H, float(energy), float(piston), float(rel.fmax), info["n_iter"],
-               info["n_eval"], bool(rel.converged), rel.reason, info["is_min"], info["lam"],
-               info["escapes"], info["n_zero"], time.perf_counter() - t0)
+    rec = Step(k, eps, H, float(energy), float(piston), float(rel.fmax), check.n_iter,
+               check.n_force_evals, bool(rel.converged), rel.reason, check.is_minimum,
+               check.lowest_eigenvalue, check.saddle_escapes, check.n_zero_modes,
+               time.perf_counter() - t0)
     frames = list(state.frames)
     if want_e or want_v or scene.wants("positions"):
         frames.append(Frame(k, rel.pos_n2.copy() if scene.wants("positions") else None,
@@ -314,9 +352,10 @@ def advance(scene, state: SweepState, law: Law | None = None,
                             np.array(ev.virial_n22) if want_v else None))
     steps = state.steps + [rec]
     last_drop = state.last_drop
-    if len(steps) >= 2 and rec.energy < steps[-2].energy:
+    if len(steps) >= 2 and energy_drops((steps[-2].strain, rec.strain),
+                                        (steps[-2].energy, rec.energy)):
         last_drop = k
-    new = SweepState(k, rel.pos_n2, steps, frames, info["mode_v"], last_drop,
+    new = SweepState(k, rel.pos_n2, steps, frames, check.mode_v, last_drop,
                      chord_at if new_chord is not None else None)
     if eps >= scene.strain_max - 1e-12:
         new.finished, new.stop_reason = True, "strain_max"
@@ -332,15 +371,38 @@ def run(scene, *, checkpoint=None, progress=None, should_stop=None) -> SweepStat
     None; progress: callable(state) after each step; should_stop: callable(state) -> bool, a
     caller's extra stop rule (e.g. "some steps after the last topological event").
     """
-    with single_thread_blas():
+    with blas_threads(1):
         return _run(scene, checkpoint, progress, should_stop)
 
 
-def single_thread_blas():
-    """Limit BLAS to one thread while sweeping: the banded factorizations here are small, and two
-    BLAS threads on two cores made Newton 3x to 200x slower under load (measured, see report/bench)."""
+def blas_threads(n):
+    """Context manager limiting BLAS/LAPACK to ``n`` threads (threadpoolctl); ``None`` leaves the
+    libraries as loaded. Sweeps run with one: the factorizations here are small, and small BLAS
+    calls made often are where threads hurt: on a busy 2-core machine two OpenBLAS threads made
+    LAPACK's banded Cholesky (used here before) 5 to 200 times slower than one (a thread waiting
+    for a descheduled partner). Newton's banded Cholesky is jitted code and uses no BLAS; CHOLMOD
+    (wide boxes) and the eigensolvers do."""
+    if n is None:
+        return contextlib.nullcontext()
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise ValueError(f"blas_threads must be None or an integer >= 1, got {n!r}")
+    import scipy.linalg.lapack  # noqa: F401  load scipy's own OpenBLAS first: threadpoolctl
+    import scipy.sparse.linalg  # noqa: F401  limits only the libraries loaded when it is called
     from threadpoolctl import threadpool_limits
-    return threadpool_limits(limits=1, user_api="blas")
+    return threadpool_limits(n, user_api="blas")
+
+
+def energy_drops(strains, energies) -> list[tuple[float, float, float]]:
+    """Where the energy falls between consecutive recorded steps while the piston goes down, which
+    only happens at a rearrangement (a reconstruction of the vacancy, its vanishing): (strain
+    before, strain after, drop U_before - U_after > 0 in E R^2) for each such pair of steps, in
+    order of strain.
+
+    >>> energy_drops([0.01, 0.02, 0.03], [1.0, 2.0, 1.5])
+    [(0.02, 0.03, 0.5)]
+    """
+    return [(float(s0), float(s1), float(e0 - e1))
+            for s0, s1, e0, e1 in zip(strains, strains[1:], energies, energies[1:]) if e1 < e0]
 
 
 def _run(scene, checkpoint, progress, should_stop):

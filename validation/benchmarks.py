@@ -619,7 +619,7 @@ def quasi_static_push_record(m=317, strain=0.02, step=1e-3, *, cache_dir=None,
     from pathlib import Path
 
     from sim.contact import Law
-    from sim.protocol import SweepCache, advance, chord_factor, run, single_thread_blas
+    from sim.protocol import SweepCache, advance, blas_threads, chord_factor, run
     from sim.scene import named_scene
     from sim.store import Checkpoint
     say = progress or (lambda msg: None)
@@ -648,7 +648,7 @@ def quasi_static_push_record(m=317, strain=0.02, step=1e-3, *, cache_dir=None,
     state = run(prep, checkpoint=ck, progress=tick)
     prep_wall = time.perf_counter() - t0
     sc = prep.replace(strain_max=(n_prep + 1) * step)
-    with single_thread_blas():
+    with blas_threads(1):
         t0 = time.perf_counter()
         cache = SweepCache()
         chord = chord_factor(sc, state, law, cache)

@@ -35,7 +35,7 @@ import math
 import numpy as np
 
 from sim.contact import Law
-from sim.protocol import relax_verified, single_thread_blas
+from sim.protocol import blas_threads, relax_verified
 
 from .sweep import ASYMMETRY_THRESHOLD, describe_state, mirror_permutation
 
@@ -76,7 +76,7 @@ def bisect_event(scene, event, pos_lo, eps_lo, eps_hi, *, rows0, resolution=DEFA
     (N, 2) at eps_lo. Returns (lo, hi, n_trials), hi - lo <= resolution."""
     if not (math.isfinite(resolution) and resolution > 0):
         raise ValueError(f"resolution must be a finite strain > 0, got {resolution!r}")
-    with single_thread_blas():
+    with blas_threads(1):
         return _bisect(scene, event, pos_lo, eps_lo, eps_hi, rows0, resolution, split_distance, law)
 
 
