@@ -51,6 +51,25 @@ def test_bad_moduli_raise_naming_the_option(bad, words):
 
 
 def test_table_lists_every_quantity():
-    text = format_anisotropic_table("0.33417,1,0.33997,0.33553")
+    text = format_anisotropic_table(anisotropic_numbers("0.33417,1,0.33997,0.33553"))
     for key in MEANINGS:
         assert key in text
+
+
+def test_cli_theory_moduli_json_and_table(capsys):
+    import json
+
+    from report.cli import main
+    assert main(["theory", "--moduli", "3,3,1,1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["concentration_factor"] == pytest.approx(3 - 1 / 3, abs=1e-10)
+    assert main(["theory", "--moduli", "0.33417,1,0.33997,0.33553"]) == 0
+    assert "concentration_factor_uniaxial_y" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("bad", ["1,2,3", "1,1,1.2,0.3", "1,nan,0.2,0.3"])
+def test_cli_theory_bad_moduli_exit_2_one_line(capsys, bad):
+    from report.cli import main
+    assert main(["theory", "--moduli", bad]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: --moduli") and "\n" not in err and "Traceback" not in err

@@ -110,13 +110,12 @@ def anisotropic_numbers(moduli, h_over_b: float = 1.0, name: str = "--moduli") -
     return result
 
 
-def format_anisotropic_table(moduli, h_over_b: float = 1.0, name: str = "--moduli") -> str:
-    """An aligned text table (quantity, value, meaning) of ``anisotropic_numbers``.
+def format_anisotropic_table(out: dict) -> str:
+    """An aligned text table (quantity, value, meaning) of an ``anisotropic_numbers`` result.
 
-    >>> print(format_anisotropic_table("3,3,1,1").splitlines()[0])
+    >>> print(format_anisotropic_table(anisotropic_numbers("3,3,1,1")).splitlines()[0])
     anisotropic theory numbers for C_xxxx, C_yyyy, C_xxyy, C_xyxy = 3, 3, 1, 1 (h/b = 1)
     """
-    out = anisotropic_numbers(moduli, h_over_b, name)
     rows = [(key, f"{out[key]:.6g}", MEANINGS[key]) for key in MEANINGS]
     widths = [max(len(r[i]) for r in rows + [("quantity", "value", "")]) for i in range(2)]
     lines = [f"anisotropic theory numbers for C_xxxx, C_yyyy, C_xxyy, C_xyxy = "

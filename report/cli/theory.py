@@ -10,11 +10,28 @@ def register(sub) -> None:
     t.add_argument("--nu", type=float, default=1.0 / 3.0, help="Poisson's ratio, -1 < nu < 1 (default 1/3)")
     t.add_argument("--h-over-b", type=float, default=1.0, dest="h_over_b",
                    help="dipole height over Burgers vector, > 0 (default 1)")
+    t.add_argument("--moduli", default=None, metavar="CXXXX,CYYYY,CXXYY,CXYXY",
+                   help="an orthotropic in-plane stiffness (units of E): the anisotropic hole and "
+                        "passing numbers instead (theory.anisotropic_summary)")
     t.add_argument("--json", action="store_true", help="print one JSON object")
     t.set_defaults(func=run)
 
 
+def run_moduli(args) -> int:
+    from theory.anisotropic_summary import anisotropic_numbers, format_anisotropic_table
+    try:
+        numbers = anisotropic_numbers(args.moduli, h_over_b=args.h_over_b)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(json.dumps(numbers, indent=1, sort_keys=True) if args.json
+          else format_anisotropic_table(numbers))
+    return 0
+
+
 def run(args) -> int:
+    if args.moduli is not None:
+        return run_moduli(args)
     from theory.summary import format_table, theory_numbers
     try:
         numbers = theory_numbers(nu=args.nu, h_over_b=args.h_over_b)
