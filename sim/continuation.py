@@ -239,8 +239,9 @@ def continue_branch(system, x0, p0, *, ds, direction=1, p_min=-math.inf, p_max=m
     ``ds_min``. ``monitors``: {name: f(x, p, factor) -> float}, evaluated at every point; their
     sign changes are listed in ``crossings``. ``locate``: locate each fold (:func:`locate_singular`
     from the point of the pair with the smaller |t_p|, its tangent as the border).
-    ds (default bounds ds / 64 and 8 ds) is arclength in the weighted norm."""
-    ds_min = ds / 64.0 if ds_min is None else ds_min
+    ds (default bounds ds / 4096 and 8 ds) is arclength in the weighted norm; a sharply curved
+    fold may need the small lower bound."""
+    ds_min = ds / 4096.0 if ds_min is None else ds_min
     ds_max = 8.0 * ds if ds_max is None else ds_max
     check_step(ds, ds_min, ds_max)
     if direction not in (1, -1):
