@@ -1,0 +1,89 @@
+"""validation.branches at m = 8: the continuation's special points against the bisection of the
+quasi-static protocol, the symmetric branch, and refused input."""
+import math
+
+import pytest
+
+from sim.equilibria import Packing
+from sim.scene import named_scene
+from validation.analysis import analyse_scene
+from validation.branches import RESIDUAL_TOL, scene_branches, symmetric_branch
+
+
+@pytest.fixture(scope="module")
+def one_point():
+    scene = named_scene("one-point", m=8)
+    return scene, scene_branches(scene)
+
+
+@pytest.fixture(scope="module")
+def bisected():
+    scene = named_scene("one-point", m=8)
+    return analyse_scene(scene, cache_dir=None, events=("symmetry_break", "vanish"))
+
+
+def test_fold_lies_in_the_bisected_vanish_bracket(one_point, bisected):
+    _, b = one_point
+    lo, hi = bisected["eps_vanish"]["bracket"]
+    assert lo < b.fold_stable.value <= hi
+    assert b.fold_stable.error < 1e-9 and b.fold_stable.residual < 1e-10
+    assert b.folds and b.folds[-1] == b.fold_stable
+
+
+def test_pitchfork_lies_in_the_bisected_symmetry_break_bracket(one_point, bisected):
+    _, b = one_point
+    lo, hi = bisected["eps_symmetry_break"]["bracket"]
+    assert lo < b.pitchfork.value <= hi
+    assert b.pitchfork.error < 1e-9 and b.pitchfork.residual < 1e-10
+    # the symmetric branch, a saddle past the pitchfork, ends in its own fold later
+    assert b.fold_symmetric.value > b.fold_stable.value > b.pitchfork.value
+
+
+def test_symmetric_branch_is_mirror_symmetric_and_loses_stability_at_the_pitchfork(one_point):
+    scene, b = one_point
+    packing = Packing.from_scene(scene, force_tol=RESIDUAL_TOL)
+    rec, pf, _, mirror, br = symmetric_branch(scene, packing, strain_max=0.12, eigenvalues=True)
+    for pt in br.points:
+        assert mirror.asymmetry(mirror.to_x(pt.x)) < 1e-12
+    assert abs(pf.value - b.pitchfork.value) < 1e-9
+    before = [p for p in rec.points if p.strain < pf.value]
+    after = [p for p in rec.points if pf.value < p.strain < pf.value + 0.02]
+    assert before and after
+    assert all(p.morse_index == 0 and p.lowest_eigenvalue > 0 for p in before)
+    assert all(p.morse_index == 1 and p.lowest_eigenvalue < 0 for p in after)
+
+
+def test_stable_branches_are_minima_up_to_their_folds(one_point):
+    _, b = one_point
+    for rec in b.branches:
+        if rec.symmetric or not rec.folds:
+            continue
+        strains = [p.strain for p in rec.points]
+        turn = strains.index(max(strains))          # the last point before the fold
+        assert all(p.morse_index == 0 for p in rec.points[:turn])
+        assert all(p.morse_index == 1 for p in rec.points[turn + 1:])
+
+
+def test_json_has_the_keys_of_the_command_line(one_point):
+    _, b = one_point
+    j = b.to_json()
+    for k in ("fold_stable", "pitchfork", "fold_symmetric"):
+        assert set(j[k]) == {"value", "error", "energy", "residual"}
+        assert math.isfinite(j[k]["value"])
+    assert isinstance(j["folds"], list) and j["branches"]
+    assert {"points", "symmetric"} <= set(j["branches"][0])
+    assert set(j["branches"][0]["points"][0]) == {"strain", "energy", "piston_force",
+                                                  "lowest_eigenvalue", "morse_index"}
+
+
+def test_bad_input_is_refused_naming_the_parameter():
+    with pytest.raises(ValueError, match="symmetric"):
+        scene_branches(named_scene("two-point", m=8), symmetric=True)
+    with pytest.raises(ValueError, match="ds"):
+        scene_branches(named_scene("one-point", m=8), ds=0.0)
+    with pytest.raises(ValueError, match="ds"):
+        scene_branches(named_scene("one-point", m=8), ds=-1e-3)
+    with pytest.raises(ValueError, match="strain_max"):
+        scene_branches(named_scene("one-point", m=8), strain_max=0.95)
+    with pytest.raises(ValueError, match="strain_max"):
+        scene_branches(named_scene("one-point", m=8), strain_max=0.0)

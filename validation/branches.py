@@ -1,0 +1,290 @@
+"""Every equilibrium branch the quasi-static path of a scene runs on, and its special points.
+
+The protocol's path (sim.protocol, verified minima) is a chain of stable segments. A segment ends
+where the next push lands far from the affine map of the last state (a jump of more than
+JUMP_DISTANCE R: a fold, the branch of minima ends), or where a minimum check met a saddle and
+left it (a pitchfork: the mirror-symmetric state turned unstable and the path went on along the
+asymmetric branch). Each segment is continued (sim.continuation on sim.equilibria) from its first
+verified minimum to its fold, which is located exactly; ``folds`` lists them, ``fold_stable`` is
+the one where the vacancy vanishes (the last fold at or before the push after which the packing has
+fewer rows than at the start, as validation.critical's eps_vanish).
+
+The scene's jitter breaks the mirror symmetry of the start only: the energy is mirror symmetric, so
+the symmetric branch is an exact branch of equilibria and its loss of stability is a true
+pitchfork. For a mirror-symmetric scene the symmetric branch is continued from the exactly
+symmetric start (no jitter) inside the mirror-invariant subspace (sim.equilibria.Mirror), to its
+own fold (``fold_symmetric``); the ``pitchfork`` is where the lowest eigenvalue of its
+antisymmetric Hessian block crosses zero, located by the same minimally augmented system.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.continuation import continue_branch, locate_singular, newton_fixed
+from sim.equilibria import Mirror, Packing, mirror_partner
+from sim.lattice import lattice_positions
+from sim.minimize import relax
+from sim.protocol import blas_threads, run
+
+from .critical import JUMP_DISTANCE
+from .order import count_rows
+
+#: the strain range continuation may explore (fractions)
+STRAIN_LIMITS = (0.0, 0.9)
+#: default arclength step (weighted norm, ~ sqrt(2) x the strain increment where the packing
+#: deforms affinely) and the residual tolerance (largest force, E R)
+DEFAULT_STEP = 0.004
+RESIDUAL_TOL = 1e-11
+
+
+@dataclass(frozen=True)
+class SpecialPoint:
+    """A located fold or pitchfork: strain (fraction), error estimate (last Newton correction of
+    the strain), energy U, residual (largest force), and what kind of point it is."""
+
+    kind: str
+    value: float
+    error: float
+    energy: float
+    residual: float
+    converged: bool
+
+    def to_json(self) -> dict:
+        return dict(value=self.value, error=self.error, energy=self.energy, residual=self.residual)
+
+
+@dataclass(frozen=True)
+class BranchPoint:
+    strain: float
+    energy: float
+    piston_force: float
+    lowest_eigenvalue: float | None
+    morse_index: int | None
+
+    def to_json(self) -> dict:
+        return dict(strain=self.strain, energy=self.energy, piston_force=self.piston_force,
+                    lowest_eigenvalue=self.lowest_eigenvalue, morse_index=self.morse_index)
+
+
+@dataclass(frozen=True)
+class BranchRecord:
+    """One continued branch: its points, whether it is the mirror-symmetric branch, the located
+    folds on it, and why the continuation stopped."""
+
+    points: tuple
+    symmetric: bool
+    folds: tuple
+    stop_reason: str
+
+    def to_json(self) -> dict:
+        return dict(points=[p.to_json() for p in self.points], symmetric=self.symmetric,
+                    folds=[f.to_json() for f in self.folds], stop_reason=self.stop_reason)
+
+
+@dataclass(frozen=True)
+class Branches:
+    """The special points and branches of one scene (strains as fractions)."""
+
+    scene: str
+    m: int
+    seed: int
+    fold_stable: SpecialPoint | None
+    pitchfork: SpecialPoint | None
+    fold_symmetric: SpecialPoint | None
+    folds: tuple
+    branches: tuple
+    wall_s: float
+
+    def to_json(self) -> dict:
+        j = lambda p: None if p is None else p.to_json()  # noqa: E731
+        return dict(scene=self.scene, m=self.m, seed=self.seed, fold_stable=j(self.fold_stable),
+                    pitchfork=j(self.pitchfork), fold_symmetric=j(self.fold_symmetric),
+                    folds=[f.to_json() for f in self.folds],
+                    branches=[b.to_json() for b in self.branches], wall_s=self.wall_s)
+
+
+def check_strain_range(lo, hi):
+    """0 < lo < hi < 0.9 (ValueError naming the parameter)."""
+    a, b = STRAIN_LIMITS
+    for name, v in (("strain_start", lo), ("strain_max", hi)):
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and a < v < b):
+            raise ValueError(f"{name} must be a strain in ({a}, {b}), got {v!r}")
+    if not lo < hi:
+        raise ValueError(f"strain_max must exceed strain_start = {lo}, got {hi!r}")
+
+
+def _special(packing, sp, to_x=lambda x: x) -> SpecialPoint:
+    energy, _ = packing.energy_piston(to_x(sp.x), sp.p)
+    return SpecialPoint(sp.kind, float(sp.p), float(sp.error), float(energy), float(sp.residual),
+                        bool(sp.converged))
+
+
+def _records(packing, branch, to_x, index, eigenvalues):
+    """BranchPoints of a continued branch: energy and piston force at each point, the Morse index
+    ``index(point)``, the lowest Hessian eigenvalue when asked for (warm-started)."""
+    out, v = [], None
+    for pt in branch.points:
+        x = to_x(pt.x)
+        energy, piston = packing.energy_piston(x, pt.p)
+        lam = None
+        if eigenvalues:
+            lam, v = packing.lowest_eigenvalue(x, pt.p, v0=v)
+            lam = float(lam)
+        out.append(BranchPoint(float(pt.p), float(energy), float(piston), lam, index(pt)))
+    return tuple(out)
+
+
+def path_segments(scene, state):
+    """The stable segments of a finished sweep (positions recorded): lists of step indices, split
+    where a push jumped (some particle more than JUMP_DISTANCE R from the affine map of the state
+    before) or a saddle was left. Returns (segments, jump_after) with jump_after[i] True when
+    segment i ends in a jump."""
+    frames = {f.step: f.pos_n2 for f in state.frames if f.pos_n2 is not None}
+    steps = [s for s in state.steps if s.step in frames]
+    segs, jumps, cur = [], [], [0]
+    for k in range(1, len(steps)):
+        prev = frames[steps[k - 1].step].copy()
+        prev[:, 1] *= steps[k].H / steps[k - 1].H
+        moved = float(np.max(np.hypot(*(frames[steps[k].step] - prev).T)))
+        jump = moved > JUMP_DISTANCE * scene.R
+        if jump or steps[k].saddle_escapes > 0:
+            segs.append(cur)
+            jumps.append(jump)
+            cur = []
+        cur.append(k)
+    segs.append(cur)
+    jumps.append(False)
+    return steps, frames, segs, jumps
+
+
+def stable_path(scene, packing, state, *, ds=DEFAULT_STEP, strain_max=None, eigenvalues=True):
+    """Continue every stable segment of the sweep ``state`` from its first minimum to its fold.
+    Returns (branch records, folds, fold_stable)."""
+    steps, frames, segs, jumps = path_segments(scene, state)
+    rows0 = count_rows(frames[steps[0].step], scene.R)
+    vanish = next((k for k in range(len(steps)) if count_rows(frames[steps[k].step], scene.R)
+                   < rows0), None)
+    records, folds, fold_stable = [], [], None
+    for seg, jump in zip(segs, jumps):
+        first, last = seg[0], seg[-1]
+        if last + 1 >= len(steps):
+            continue  # the last segment: the sweep ends on it
+        x0 = frames[steps[first].step].ravel()
+        p_hi = steps[last + 1].strain + scene.strain_step
+        if strain_max is not None:
+            p_hi = min(p_hi, strain_max)
+        br = continue_branch(packing.system(x0), x0, steps[first].strain, ds=ds,
+                             p_max=p_hi, max_folds=1, steps_after_fold=3, tol=RESIDUAL_TOL)
+        located = tuple(_special(packing, f) for f in br.folds if f is not None)
+        records.append(BranchRecord(_records(packing, br, lambda x: x, lambda pt: pt.n_negative,
+                                             eigenvalues), False, located, br.stop_reason))
+        if jump:
+            folds.extend(located)
+            if vanish is not None and last + 1 <= vanish and located:
+                fold_stable = located[0]
+    return tuple(records), tuple(folds), fold_stable
+
+
+def symmetric_start(scene, packing, eps0):
+    """The exactly mirror-symmetric relaxed state at strain eps0 from the unjittered lattice:
+    relaxed by the scene's own Newton, projected on the symmetric subspace and corrected there.
+    Returns (mirror, z0) or raises ValueError when the scene has no mirror symmetry."""
+    pos, _ = lattice_positions(scene.m, scene.n, scene.vacancies, scene.R, scene.first_row_long)
+    sigma = mirror_partner(pos, scene.W)
+    if sigma is None:
+        raise ValueError(f"symmetric: scene {scene.name!r} has no mirror symmetry x -> W - x "
+                         f"(vacancies {list(scene.vacancies)}); its symmetric branch does not exist")
+    mirror = Mirror(sigma, scene.W)
+    H = packing.height(eps0)
+    start = pos.copy()
+    start[:, 1] *= H / scene.H0
+    rel = relax(start, scene.W, H, packing.law, method="newton", tol_abs=1e-10, skin=scene.skin)
+    z0 = mirror.to_z(rel.pos_n2.ravel())
+    z0, _, _ = newton_fixed(mirror.system(packing, z0), z0, eps0, tol=RESIDUAL_TOL)
+    return mirror, z0
+
+
+def _anti_border(mirror, packing, z, eps):
+    """The lowest eigenvector of the antisymmetric block (dense: the block is small)."""
+    _, vec = np.linalg.eigh(mirror.anti_block(packing, z, eps).toarray())
+    return vec[:, 0]
+
+
+def symmetric_branch(scene, packing, *, ds=DEFAULT_STEP, strain_start=None, strain_max=0.6,
+                     eigenvalues=True):
+    """The mirror-symmetric branch from the exactly symmetric start to its fold, with its
+    pitchfork. Returns (record, pitchfork, fold_symmetric)."""
+    eps0 = scene.strain_step if strain_start is None else strain_start
+    check_strain_range(eps0, strain_max)
+    mirror, z0 = symmetric_start(scene, packing, eps0)
+    sysm = mirror.system(packing, z0)
+    anti = {}
+
+    def monitor(z, eps, fac):
+        k = mirror.anti_index(packing, z, eps)
+        anti[eps] = (k, fac.n_negative)
+        return 0.5 - k  # > 0 while the antisymmetric block is positive definite
+
+    br = continue_branch(sysm, z0, eps0, ds=ds, p_max=strain_max, max_folds=1, steps_after_fold=3,
+                         tol=RESIDUAL_TOL, monitors={"anti": monitor})
+    pitchfork = None
+    for name, i, _ in br.crossings:
+        if name == "anti" and br.points[i].monitors["anti"] > 0:
+            near = br.points[i]
+            sp = locate_singular(sysm, near.x, near.p, _anti_border(mirror, packing, near.x, near.p),
+                                 matrix=lambda z, e: mirror.anti_block(packing, z, e),
+                                 gradient=mirror.anti_gradient(packing), kind="pitchfork",
+                                 tol_res=RESIDUAL_TOL)
+            pitchfork = _special(packing, sp, mirror.to_x)
+            break
+    fold = _special(packing, br.folds[0], mirror.to_x) if br.folds else None
+
+    def index(pt):
+        k, n_s = anti[pt.p]
+        return None if n_s is None else k + n_s
+    rec = BranchRecord(_records(packing, br, mirror.to_x, index, eigenvalues), True,
+                       (fold,) if fold else (), br.stop_reason)
+    return rec, pitchfork, fold, mirror, br
+
+
+def sweep_for_branches(scene, after=3):
+    """The scene's quasi-static sweep with positions recorded, stopped ``after`` steps after the
+    rows first fell below their starting count."""
+    from .analysis import rows_stop_rule
+    sc = scene.replace(observables=tuple(sorted(set(scene.observables) | {"positions"})),
+                       stop="strain_max")
+    return sc, run(sc, should_stop=rows_stop_rule(sc, after))
+
+
+def scene_branches(scene, *, ds=DEFAULT_STEP, strain_max=0.6, symmetric=None,
+                   eigenvalues=True) -> Branches:
+    """The special points and branches of ``scene`` (module docstring). ``symmetric``: also the
+    symmetric branch (default: when the scene is mirror symmetric; True for a scene without the
+    symmetry is refused). ``ds``: the continuation step (> 0)."""
+    if not (isinstance(ds, (int, float)) and math.isfinite(ds) and ds > 0):
+        raise ValueError(f"ds (continuation step) must be finite and > 0, got {ds!r}")
+    check_strain_range(scene.strain_step, strain_max)
+    pos, _ = lattice_positions(scene.m, scene.n, scene.vacancies, scene.R, scene.first_row_long)
+    has_mirror = mirror_partner(pos, scene.W) is not None
+    if symmetric and not has_mirror:
+        raise ValueError(f"symmetric: scene {scene.name!r} has no mirror symmetry x -> W - x "
+                         f"(vacancies {list(scene.vacancies)}); its symmetric branch does not exist")
+    symmetric = has_mirror if symmetric is None else bool(symmetric)
+    t0 = time.perf_counter()
+    with blas_threads(1):
+        packing = Packing.from_scene(scene, force_tol=RESIDUAL_TOL)
+        sc, state = sweep_for_branches(scene)
+        records, folds, fold_stable = stable_path(sc, packing, state, ds=ds,
+                                                  strain_max=strain_max, eigenvalues=eigenvalues)
+        pitchfork = fold_sym = None
+        if symmetric:
+            rec, pitchfork, fold_sym, _, _ = symmetric_branch(scene, packing, ds=ds,
+                                                              strain_max=strain_max,
+                                                              eigenvalues=eigenvalues)
+            records = records + (rec,)
+    return Branches(scene.name, scene.m, scene.seed, fold_stable, pitchfork, fold_sym, folds,
+                    records, time.perf_counter() - t0)
