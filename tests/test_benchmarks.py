@@ -1,4 +1,4 @@
-"""validation.benchmarks: the quasi-static push record (the issue's 'single relaxation at 2 %' as
+"""validation.bench.scaling: the quasi-static push record (the issue's 'single relaxation at 2 %' as
 the protocol performs it) is the protocol's own step, reuses its cached preparation and is
 deterministic; Newton on the supernodal sparse path reaches the banded path's minimum."""
 import numpy as np
@@ -9,7 +9,7 @@ from sim.contact import Law
 from sim.minimize import relax
 from sim.protocol import run
 from sim.scene import named_scene
-from validation.benchmarks import compressed_start, quasi_static_push_record
+from validation.bench.scaling import compressed_start, quasi_static_push_record
 
 
 def test_push_record_is_the_protocols_step_and_reuses_its_preparation(tmp_path):
@@ -52,7 +52,7 @@ def test_newton_on_the_sparse_path_reaches_the_banded_minimum(monkeypatch):
 
 def test_push_record_is_reported(tmp_path):
     """Section 9 and `vacfrac bench scaling` state the push's time, its target and its sweep."""
-    from report.cmd_bench import scaling_table
+    from report.cli.bench import scaling_table
     from report.markdown import push_markdown
     r = quasi_static_push_record(8, strain=0.004, step=1e-3, cache_dir=tmp_path)
     text = "\n".join(push_markdown(r))

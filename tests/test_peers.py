@@ -1,4 +1,4 @@
-"""The peers benchmark (validation.peers, validation.peer_worker): the scene as the peers see it
+"""The peers benchmark (validation.bench.peers, validation.bench.peer_worker): the scene as the peers see it
 equals sim's, a missing peer says so, and (slow, only where the peers are installed) one
 relaxation of LAMMPS and of JAX-MD lands on the suite's minimum."""
 import math
@@ -12,14 +12,14 @@ from sim.forcefield import evaluate
 from sim.contact import Law
 from sim.neighbours import cell_list_pairs
 from sim.protocol import advance, initial_state
-from validation import peer_worker as pw
-from validation import peers
+from validation.bench import peer_law as pw
+from validation.bench import peer_worker, peers
 
 TRANSLATION_RTOL = 1e-12  # the peers' law is the same formula: only round-off may differ
 
 
 def _scene():
-    from validation.benchmarks import sweep_scene
+    from validation.bench.sweep import sweep_scene
     return sweep_scene("one-point")
 
 
@@ -94,7 +94,7 @@ def test_missing_peer_module_is_reported(monkeypatch, peer, module):
     monkeypatch.setitem(sys.modules, module, None)  # import fails as if not installed
     sc = _scene()
     req = peers.build_request(peer, sc, peers.default_settings(sc, 1), n_push=1)
-    res = pw.RUNNERS[peer](req, lambda msg: None)
+    res = peer_worker.RUNNERS[peer](req, lambda msg: None)
     assert res["status"] == "missing"
     assert module in res["error"] and res["install"] == peers.INSTALL_HINT[peer]
 

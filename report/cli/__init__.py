@@ -1,4 +1,4 @@
-"""The ``vacfrac`` command line: theory, run, validate, report, bench.
+"""The ``vacfrac`` command line: theory, run, validate, branches, report, bench.
 
 One module per command, each with a ``register(sub)`` that adds its parser and sets ``func``.
 To add a command, write ``report/cli/NAME.py`` with ``register(sub)`` and list it in ``COMMANDS``.
@@ -9,11 +9,10 @@ from __future__ import annotations
 
 import argparse
 
-from report import cmd_bench
-from report.cli import report, run, theory, validate
+from report.cli import bench, branches, report, run, sweep, theory, validate
 
 # the order of the commands in ``vacfrac --help``
-COMMANDS = (theory, run, validate, report, cmd_bench)
+COMMANDS = (theory, run, validate, branches, sweep, report, bench)
 
 
 def parser() -> argparse.ArgumentParser:

@@ -1,4 +1,4 @@
-"""``vacfrac bench``: benchmarks of the relaxer (measuring code in :mod:`validation.benchmarks`).
+"""``vacfrac bench``: benchmarks of the relaxer (measuring code in :mod:`validation.bench`).
 
     vacfrac bench sweep --scene NAME [--m M] [--minimizer M] [--tol-abs X] [--tol-rel T]
                         [--repeat K] [--no-verify] [--blas-threads K] [--json]
@@ -13,8 +13,8 @@ BLAS threads: sweep leaves them as loaded unless --blas-threads is given; accura
 use 1 (Newton's small banded Cholesky calls are 5-200x slower with 2 OpenBLAS threads on a busy
 2-core machine); all measures the sweep both ways. Every JSON records what was used.
 
-DIR defaults to report/bench/ next to this file. Progress goes to stderr; with --json, stdout
-holds exactly one JSON object.
+DIR defaults to report/bench/ (``report.build.BENCH_DIR``, where the report reads them).
+Progress goes to stderr; with --json, stdout holds exactly one JSON object.
 """
 from __future__ import annotations
 
@@ -22,11 +22,17 @@ import json
 import sys
 from pathlib import Path
 
-BENCH_DIR = Path(__file__).resolve().parent / "bench"
-
 
 def _say(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
+
+
+def _out_dir(args) -> Path:
+    """``--out``, or the folder the report reads the benchmarks from."""
+    if args.out is not None:
+        return Path(args.out)
+    from report.build import BENCH_DIR
+    return BENCH_DIR
 
 
 def _write(out_dir, name, data) -> Path:
@@ -44,7 +50,7 @@ def _dump(data) -> None:
 
 def _emit(args, name, data, text) -> int:
     """Write data to args.out/name, then print it as JSON (--json) or as text(data)."""
-    _write(args.out, name, data)
+    _write(_out_dir(args), name, data)
     if args.json:
         _dump(data)
     else:
@@ -53,7 +59,7 @@ def _emit(args, name, data, text) -> int:
 
 
 def _sweep(args, progress=_say) -> dict:
-    from validation.benchmarks import sweep_benchmark
+    from validation.bench.sweep import sweep_benchmark
     tol_abs = "default" if args.tol_abs is None else args.tol_abs
     extra = {}
     if args.step_size is not None:
@@ -90,7 +96,7 @@ def _sweep_line(d) -> str:
 
 
 def cmd_accuracy(args) -> int:
-    from validation.benchmarks import accuracy_benchmark
+    from validation.bench.accuracy import accuracy_benchmark
     data = accuracy_benchmark(repeat=args.repeat, blas=args.blas_threads, progress=_say)
     return _emit(args, "accuracy.json", data, accuracy_table)
 
@@ -103,7 +109,7 @@ def _default_cache():
 def cmd_scaling(args) -> int:
     if args.cache_dir is None:
         args.cache_dir = _default_cache()
-    from validation.benchmarks import SCALING_MS, scaling_benchmark
+    from validation.bench.scaling import SCALING_MS, scaling_benchmark
     ms = tuple(m for m in SCALING_MS if m <= args.max_m)
     if len(ms) < 2:
         print(f"error: --max-m must be >= {SCALING_MS[1]} (the series needs two sizes of "
@@ -116,7 +122,7 @@ def cmd_scaling(args) -> int:
 
 
 def _peers(args, progress=_say) -> dict:
-    from validation.peers import PEERS, peers_benchmark
+    from validation.bench.peers import PEERS, peers_benchmark
     peers = tuple(p.strip() for p in args.peers.split(",") if p.strip()) if args.peers else PEERS
     unknown = sorted(set(peers) - set(PEERS))
     if unknown:
@@ -128,7 +134,7 @@ def _peers(args, progress=_say) -> dict:
 
 
 def cmd_peers(args) -> int:
-    from validation.peers import peers_table
+    from validation.bench.peers import peers_table
     try:
         data = _peers(args)
     except ValueError as exc:
@@ -184,8 +190,10 @@ def scaling_table(d) -> str:
 
 
 def cmd_all(args) -> int:
-    from validation.benchmarks import accuracy_benchmark, scaling_benchmark, sweep_benchmark
-    out = Path(args.out)
+    from validation.bench.accuracy import accuracy_benchmark
+    from validation.bench.scaling import scaling_benchmark
+    from validation.bench.sweep import sweep_benchmark
+    out = _out_dir(args)
     sweeps = {}
     for blas in (1, None):
         for verify in (True, False):
@@ -202,7 +210,7 @@ def cmd_all(args) -> int:
     sca = scaling_benchmark(cache_dir=_default_cache(), progress=_say)
     _write(out, "scaling.json", sca)
     _say("== peers (LAMMPS, JAX-MD; 'missing' where not installed: make peers)")
-    from validation.peers import peers_benchmark, peers_table
+    from validation.bench.peers import peers_benchmark, peers_table
     prs = peers_benchmark(repeat=args.repeat, progress=_say)
     _write(out, "peers.json", prs)
     print("sweep (main scene, 0-10 %):")
@@ -248,7 +256,7 @@ def register(sub) -> None:
 
     a = bs.add_parser("accuracy", help="run time against error, main scene; writes accuracy.json")
     a.add_argument("--repeat", type=int, default=3)
-    a.add_argument("--out", default=str(BENCH_DIR))
+    a.add_argument("--out", default=None, help="default report/bench/")
     a.add_argument("--json", action="store_true")
     _blas_arg(a, 1)
     a.set_defaults(func=cmd_accuracy)
@@ -267,7 +275,7 @@ def register(sub) -> None:
     c.add_argument("--cache-dir", default=None, dest="cache_dir",
                    help="where that preparation sweep is checkpointed (default $VACFRAC_CACHE or "
                         ".cache/vacfrac)")
-    c.add_argument("--out", default=str(BENCH_DIR))
+    c.add_argument("--out", default=None, help="default report/bench/")
     c.add_argument("--json", action="store_true")
     _blas_arg(c, 1)
     c.set_defaults(func=cmd_scaling)
@@ -280,11 +288,11 @@ def register(sub) -> None:
                     help="also LAMMPS with pair_style lepton / fix wall/lepton (exact formula, ~20x slower)")
     pe.add_argument("--jax-dense", action="store_true", dest="jax_dense",
                     help="also JAX-MD over all N^2 pairs (energy.soft_sphere_pair; ~3 min a sweep)")
-    pe.add_argument("--out", default=str(BENCH_DIR))
+    pe.add_argument("--out", default=None, help="default report/bench/")
     pe.add_argument("--json", action="store_true")
     pe.set_defaults(func=cmd_peers)
 
     al = bs.add_parser("all", help="sweep, accuracy, scaling and peers; writes the JSONs, prints a table")
     al.add_argument("--repeat", type=int, default=3)
-    al.add_argument("--out", default=str(BENCH_DIR))
+    al.add_argument("--out", default=None, help="default report/bench/")
     al.set_defaults(func=cmd_all)

@@ -1,12 +1,12 @@
 """Peers on the identical scene: LAMMPS and JAX-MD timed beside the suite and checked to reach
 the same minima (issue 6, "peers side by side").
 
-The scene is the sweep benchmark's (:func:`validation.benchmarks.sweep_scene`: one-point vacancy,
+The scene is the sweep benchmark's (:func:`validation.bench.sweep.sweep_scene`: one-point vacancy,
 m = 20, n = 19, 0 to 10 % in pushes of 0.1 %). Every code starts from the suite's own jittered
 lattice (:func:`sim.protocol.initial_state`, bit for bit), pushes with the same predictor (every y
 scaled by H_new / H_old, the heights computed by ``Scene.height``) and relaxes to a max per-particle
 force of ``ftol`` = the scene's tol_abs (1e-9 E R). The peers run in their own interpreter
-(:mod:`validation.peer_worker`, started as a subprocess with the request as JSON), because
+(:mod:`validation.bench.peer_worker`, started as a subprocess with the request as JSON), because
 JAX-MD and LAMMPS bring ~80 packages the suite does not need; the subprocess is pinned to one
 thread (XLA_FLAGS, OMP_NUM_THREADS), as the suite's sweep runs on one core.
 
@@ -31,7 +31,7 @@ first_disagreement
     first push (negative: the peer sits on a saddle, which the suite left) and whether the suite
     escaped a saddle there.
 ratio_to_suite
-    the peer's median wall time of the whole sweep over the suite's (validation.benchmarks.
+    the peer's median wall time of the whole sweep over the suite's (validation.bench.sweep.
     time_sweep of the same scene, in the same run, the suite's default minimizer).
 """
 from __future__ import annotations
@@ -48,7 +48,15 @@ from pathlib import Path
 
 import numpy as np
 
-from validation import peer_worker as worker
+from sim.contact import Law
+from sim.factor import hessian, lowest_mode
+from sim.forcefield import evaluate
+from sim.neighbours import cell_list_pairs
+from sim.protocol import energy_drops, initial_state, run
+
+from . import peer_worker as worker
+from .machine import header
+from .sweep import sweep_scene, time_sweep
 
 PEERS = worker.PEERS
 INSTALL_HINT = worker.INSTALL_HINT
@@ -59,7 +67,7 @@ CHECK_STEPS = (1, 2, 5, 10, 15, 20, 22, 23, 25, 30, 40, 50, 60, 66, 70, 80, 90, 
 #: LAMMPS pair and wall table lengths (pair_style table spline N, fix wall/table spline N): the
 #: pair force error measured by pair_write is 2.4e-10 at N = 1e5 and 8e-12 at 3e5 (ftol 1e-9).
 TABLE_N = 300_000
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 PEERS_VENV = REPO / ".venv-peers"
 
 
@@ -83,7 +91,6 @@ def default_settings(scene, repeat=3, *, min_styles=("fire", "cg"), pair_styles=
     JAX-MD's fire_descent with its own default dt_start = 0.1, dt_max = 0.4: tried with the
     suite's dt_start = dt0, dt_max = 10 dt0, which its FIRE, having no cap on the step length,
     did not survive: no convergence in 2e5 steps at 2.4 %, NaN at 2.5 %)."""
-    from sim.contact import Law
     law = Law.from_scene(scene)
     dt0 = 0.1 * math.sqrt(1.0 / (law.c_pp * scene.R ** (scene.alpha - 2.0)))
     return dict(
@@ -100,11 +107,9 @@ def default_settings(scene, repeat=3, *, min_styles=("fire", "cg"), pair_styles=
 
 
 def build_request(peer, scene, settings, check_states=(), n_push=None) -> dict:
-    """The JSON request for :mod:`validation.peer_worker`: the scene's numbers, the piston heights
+    """The JSON request for :mod:`validation.bench.peer_worker`: the scene's numbers, the piston heights
     H_0..H_K (``Scene.height``; K = n_push, default the whole sweep), the suite's start
     coordinates and the check states."""
-    from sim.contact import Law
-    from sim.protocol import initial_state
     law = Law.from_scene(scene)
     if n_push is None:
         n_push = int(round(scene.strain_max / scene.strain_step))
@@ -131,11 +136,13 @@ def run_worker(req, python=None, progress=None, timeout=3600) -> dict:
                         "intra_op_parallelism_threads=1").strip()
     env["OMP_NUM_THREADS"] = "1"
     env.setdefault("JAX_PLATFORMS", "cpu")
+    # the worker runs as a module of this repository's validation.bench package
+    env["PYTHONPATH"] = str(REPO) + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
     with tempfile.TemporaryDirectory(prefix="vacfrac-peers-") as d:
         rq, rs = Path(d) / "request.json", Path(d) / "result.json"
         rq.write_text(json.dumps(req))
         t0 = time.perf_counter()
-        proc = subprocess.Popen([python, str(Path(worker.__file__).resolve()), str(rq), str(rs)],
+        proc = subprocess.Popen([python, "-m", worker.__name__, str(rq), str(rs)],
                                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
         tail = []
         for line in proc.stderr:
@@ -158,8 +165,6 @@ def run_worker(req, python=None, progress=None, timeout=3600) -> dict:
 
 # -- comparison ----------------------------------------------------------------------------------
 def _evaluate(scene, law, pos, H):
-    from sim.forcefield import evaluate
-    from sim.neighbours import cell_list_pairs
     pos = np.asarray(pos, dtype=np.float64)
     i_p, j_p = cell_list_pairs(pos, scene.W, H, 2.0 * scene.R + scene.skin)
     return evaluate(pos, i_p, j_p, scene.W, H, *law.args())
@@ -167,15 +172,9 @@ def _evaluate(scene, law, pos, H):
 
 def _lowest_eigenvalue(scene, law, pos, H):
     """Lowest eigenvalue of the suite's Hessian at pos (sim.factor), or None."""
-    from sim.factor import factorize, factorize_shifted, lowest_mode
-    from sim.neighbours import cell_list_pairs
     pos = np.asarray(pos, dtype=np.float64)
     i_p, j_p = cell_list_pairs(pos, scene.W, H, 2.0 * scene.R + scene.skin)
-    fac = factorize(pos, i_p, j_p, scene.W, H, *law.args())
-    if fac.positive_definite:
-        lam, _ = lowest_mode(fac)
-        return float(lam)
-    fac_s, shift = factorize_shifted(pos, i_p, j_p, scene.W, H, *law.args())
+    fac_s, shift = hessian(pos, i_p, j_p, scene.W, H, *law.args()).factor_shifted()
     if fac_s is None:
         return None
     lam, _ = lowest_mode(fac_s, shift=shift)
@@ -269,10 +268,8 @@ def compare_run(scene, law, run, suite_steps, suite_frames) -> dict:
 
 
 def _eps_vanish(energies, strains):
-    for a in range(1, len(energies)):
-        if energies[a] < energies[a - 1]:
-            return float(strains[a])
-    return None
+    drops = energy_drops(strains, energies)
+    return drops[0][1] if drops else None
 
 
 # -- the benchmark -------------------------------------------------------------------------------
@@ -281,9 +278,6 @@ def peers_benchmark(repeat=3, peers=PEERS, *, min_styles=("fire", "cg"), pair_st
     """``vacfrac bench peers``: the suite's sweep (time_sweep, ``repeat`` runs) and each peer's, in
     one run; one JSON-safe dict (header, suite, per peer: status, version, settings, tabulation
     error, and per run wall_s_median/min, repeats, force_evaluations, steps, agreement, ratio)."""
-    from sim.contact import Law
-    from sim.protocol import run
-    from validation.benchmarks import header, sweep_scene, time_sweep
     say = progress or (lambda msg: None)
     head = header()
     scene = sweep_scene("one-point")

@@ -1,0 +1,67 @@
+"""The peers' side of ``vacfrac bench peers``: the suite's scene run by LAMMPS and by JAX-MD.
+
+This file runs in the interpreter that has the peers installed (``make peers`` makes
+``.venv-peers``; ``pip install -e '.[peers]'`` into the suite's own venv works too), started by
+:mod:`validation.bench.peers` as
+
+    python -m validation.bench.peer_worker REQUEST.json RESULT.json
+
+It and its modules import only numpy and the standard library at the top (so the tests can use
+the law functions without any peer) and never ``sim``: the request carries everything, the start
+coordinates (the suite's jittered lattice, bit for bit), the law's prefactors, the box and the
+list of piston heights. A peer that cannot be imported gives ``{"status": "missing"}`` with the
+install hint, never an exception.
+
+The scene, in the peers' terms (units R = E = 1; ``../shared/SCENE.md``)
+
+    pair   V_pp(r) = c_pp (2R - r)^alpha          r < 2R
+    wall   V_pw(h) = c_pw (R - h)^alpha           h < R, h the distance to the wall
+    walls  x = 0, x = W, y = 0 and the piston y = H
+
+One push: y -> y H_new / H_old for every particle (the same float operation as
+``sim.protocol.advance``), the piston to H_new, relax to max_i |f_i| <= ftol.
+
+LAMMPS runs in :mod:`validation.bench.peer_lammps`, JAX-MD in :mod:`validation.bench.peer_jax`,
+both with the law and tables of :mod:`validation.bench.peer_law`.
+"""
+from __future__ import annotations
+
+import json
+import platform
+import sys
+
+import numpy as np
+
+from . import peer_jax, peer_lammps
+
+PEERS = ("lammps", "jax-md")
+INSTALL_HINT = {"lammps": peer_lammps.INSTALL, "jax-md": peer_jax.INSTALL}
+RUNNERS = {"lammps": peer_lammps.run_lammps, "jax-md": peer_jax.run_jax}
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if len(argv) != 2:
+        print("usage: python -m validation.bench.peer_worker REQUEST.json RESULT.json",
+              file=sys.stderr)
+        return 2
+    with open(argv[0]) as fh:
+        req = json.load(fh)
+
+    def progress(msg):
+        print(msg, file=sys.stderr, flush=True)
+
+    peer = req["peer"]
+    if peer not in RUNNERS:
+        res = dict(status="error", error=f"unknown peer {peer!r}; known: {list(RUNNERS)}")
+    else:
+        res = RUNNERS[peer](req, progress)
+    res["python"] = dict(executable=sys.executable, version=platform.python_version(),
+                         numpy=np.__version__)
+    with open(argv[1], "w") as fh:
+        json.dump(res, fh)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,150 @@
+"""The sweep benchmark: wall time of one scene's whole quasi-static sweep (``vacfrac bench sweep``).
+
+Timings are wall-clock seconds (``time.perf_counter``) of work done in this process after the
+numba kernels are compiled (loaded from the on-disk cache or compiled by a warm-up run), so they
+measure the computation, not compilation.
+
+Definitions
+
+eps_vanish
+    the strain of the first recorded step whose energy is below the previous step's
+    (:func:`sim.protocol.energy_drops`: energy falls while the piston goes down only at a
+    rearrangement, the vacancy's vanishing), or None.
+force evaluations
+    the sum over steps of ``Step.n_force_evals`` (energy + forces of the whole packing; a
+    steepest-descent sweep over particles counts as one).
+"""
+from __future__ import annotations
+
+import statistics
+import time
+
+import numpy as np
+
+from sim.protocol import blas_threads, energy_drops
+
+from .machine import header
+
+
+def eps_vanish(steps) -> float | None:
+    """Strain of the first step whose energy is below the previous step's (see module docstring).
+
+    steps: sequence of records with ``.strain`` and ``.energy`` (sim.protocol.Step), in order.
+
+    >>> from types import SimpleNamespace as S
+    >>> eps_vanish([S(strain=0.01, energy=1.0), S(strain=0.02, energy=2.0), S(strain=0.03, energy=1.5)])
+    0.03
+    >>> eps_vanish([S(strain=0.01, energy=1.0)]) is None
+    True
+    """
+    drops = energy_drops([s.strain for s in steps], [s.energy for s in steps])
+    return drops[0][1] if drops else None
+
+
+def sweep_scene(name="one-point", m=None, *, minimizer=None, tol_abs="default", tol_rel=None,
+                verify=True, **overrides):
+    """The scene a sweep benchmark times: ``named_scene(name, m=m, strain_max=0.10,
+    stop="strain_max", ...)``: always the whole 0 to 10 % (the named cases otherwise stop 10 steps
+    after the energy drop, which would make the work depend on where the drop falls).
+
+    minimizer None keeps the Scene default ("newton"); tol_abs "default" keeps the Scene default
+    (1e-9 E R) unless only ``tol_rel`` is given, which then is the only criterion (the paper's tau).
+    """
+    from sim.scene import named_scene
+    kw = dict(strain_max=0.10, stop="strain_max", verify=bool(verify))
+    if minimizer is not None:
+        kw["minimizer"] = minimizer
+    if tol_abs == "default":
+        if tol_rel is not None:
+            kw["tol_abs"] = None
+    else:
+        kw["tol_abs"] = tol_abs
+    if tol_rel is not None:
+        kw["tol_rel"] = tol_rel
+    kw.update(overrides)
+    return named_scene(name, m=m, **kw)
+
+
+
+
+def sweep_numbers(state) -> dict:
+    """The counts of one sweep: steps, force evaluations, iterations, final energy, eps_vanish,
+    convergence (reasons), whether every state was verified a minimum, saddle escapes, max force."""
+    steps = state.steps
+    return dict(
+        steps=len(steps),
+        force_evaluations=int(sum(s.n_force_evals for s in steps)),
+        iterations=int(sum(s.n_iter for s in steps)),
+        final_energy=float(steps[-1].energy) if steps else None,
+        eps_vanish=eps_vanish(steps),
+        all_converged=bool(all(s.converged for s in steps)),
+        n_unconverged=int(sum(not s.converged for s in steps)),
+        reasons=sorted({s.reason for s in steps}),
+        all_minima=(None if any(s.is_minimum is None for s in steps)
+                    else bool(all(s.is_minimum for s in steps))),
+        saddle_escapes=int(sum(s.saddle_escapes for s in steps)),
+        max_fmax=float(max(s.fmax for s in steps)) if steps else None,
+    )
+
+
+def time_sweep(scene, repeat=3, warmup=True, progress=None) -> dict:
+    """Time ``sim.protocol.run(scene)``: an untimed warm-up run (compiles or loads the kernels),
+    then ``repeat`` timed runs. Returns wall_s_median, wall_s_min, wall_s_all, the counts of the
+    last run (steps, force_evaluations, final_energy, eps_vanish, ...), whether the repeats were
+    bit-identical (energies and final positions), the scene and the tolerances used."""
+    from sim.protocol import run
+    repeat = int(repeat)
+    if repeat < 1:
+        raise ValueError(f"repeat must be an integer >= 1, got {repeat!r}")
+    say = progress or (lambda msg: None)
+    if warmup:
+        say(f"warm-up run of {scene.name} m={scene.m} ({scene.minimizer})")
+        run(scene)
+    walls, states = [], []
+    for r in range(repeat):
+        t0 = time.perf_counter()
+        st = run(scene)
+        walls.append(time.perf_counter() - t0)
+        states.append(st)
+        say(f"run {r + 1}/{repeat}: {walls[-1]:.3f} s")
+    ref = states[0]
+    identical = all(np.array_equal([s.energy for s in st.steps], [s.energy for s in ref.steps])
+                    and np.array_equal(st.pos_n2, ref.pos_n2) for st in states[1:])
+    out = dict(wall_s_median=float(statistics.median(walls)), wall_s_min=float(min(walls)),
+               wall_s_all=[float(w) for w in walls], repeat=repeat, warmup=bool(warmup),
+               bit_identical_repeats=bool(identical))
+    out.update(sweep_numbers(states[-1]))
+    out.update(minimizer=scene.minimizer, tolerances=dict(tol_abs=scene.tol_abs,
+                                                           tol_rel=scene.tol_rel,
+                                                           max_iter=scene.max_iter,
+                                                           step_size=scene.step_size),
+               verify=scene.verify, scene=scene.to_dict(), scene_key=scene.key(),
+               n_particles=scene.n_particles)
+    return out
+
+
+def sweep_benchmark(name="one-point", m=None, *, minimizer=None, tol_abs="default", tol_rel=None,
+                    verify=True, repeat=3, blas=None, progress=None, **overrides) -> dict:
+    """``vacfrac bench sweep``: :func:`time_sweep` of :func:`sweep_scene` with ``blas`` BLAS
+    threads (None: as loaded), with the header."""
+    sc = sweep_scene(name, m, minimizer=minimizer, tol_abs=tol_abs, tol_rel=tol_rel,
+                     verify=verify, **overrides)
+    with blas_threads(blas):
+        head = header()
+        out = time_sweep(sc, repeat=repeat, progress=progress)
+    return head | dict(benchmark="sweep", blas_threads_requested=blas,
+                       blas_threads_applied=blas is not None) | out
+
+
+def warm_up_kernels(progress=None) -> float:
+    """Compile (or load from the numba cache) every kernel the sweeps use, on a tiny scene with each
+    minimizer; returns the seconds it took."""
+    from sim.protocol import run
+    from sim.scene import named_scene
+    t0 = time.perf_counter()
+    for mz in ("newton", "fire", "sd"):
+        run(named_scene("one-point", m=4, strain_step=1e-2, strain_max=0.02, minimizer=mz,
+                        observables=("positions",), allow_unconverged=True))
+    if progress:
+        progress(f"kernels ready ({time.perf_counter() - t0:.1f} s)")
+    return time.perf_counter() - t0
