@@ -15,6 +15,8 @@ import dataclasses
 import hashlib
 import json
 import math
+import os
+import re
 import tomllib
 from dataclasses import dataclass
 
@@ -25,17 +27,41 @@ OBSERVABLES = ("energy_per_particle", "virial", "positions", "eigenvalues", "pis
 STOP_RULES = ("strain_max", "after_drop")
 NAMED = ("one-point", "two-point", "three-point", "two-vacancies", "stiff-one-point", "perfect")
 
+#: Ranges of the fields that are not plain "> 0" (each with its reason).
+#: E, R: any consistent units; the products (forces ~ E R^(alpha - 1/2), energies ~ E R^(alpha + 1/2),
+#: their squares in the minimizers) stay far inside the floating-point range.
+E_RANGE = (1e-12, 1e12)
+R_RANGE = (1e-6, 1e6)
+#: alpha: 5/2 is Hertz, 7/2 the paper's stiff law; above 8 the contact forces at the strains of a
+#: sweep fall below any tolerance the relaxations can meet.
+ALPHA_MAX = 8.0
+#: tol_rel, the paper's tau: it explored 1e-3 to 1e-1; above, a relaxation stops unrelaxed.
+TOL_REL_RANGE = (1e-12, 0.1)
+#: Pushes per sweep (strain_max / strain_step): every step is recorded.
+MAX_PUSHES = 10 ** 6
+#: Sites per scene, whatever the machine: positions alone take 16 bytes each.
+MAX_SITES = 10 ** 8
+#: Memory of a sweep per particle (bytes, measured: peak RSS above the interpreter's ~180 MB at
+#: N = 14 220 and 39 700 with Newton and verification; the sparse factor grows ~ N log N) and for
+#: the minimizers that never factorize (FIRE, sd without verification: positions, forces, pairs).
+BYTES_PER_PARTICLE_FACTOR = 30_000
+BYTES_PER_PARTICLE_PLAIN = 2_000
+BASE_BYTES = 200 * 2 ** 20
+NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9._+-]{0,63}")
+
 
 def _finite(name, value, lo=-math.inf, hi=math.inf, lo_open=False, hi_open=False):
     try:
+        if isinstance(value, (bool, str)):
+            raise TypeError
         v = float(value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise ValueError(f"{name} must be a real number, got {value!r}") from None
     ok = math.isfinite(v) and (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
     if not ok:
         lb = "(" if lo_open else "["
         rb = ")" if hi_open else "]"
-        raise ValueError(f"{name} must be finite and in {lb}{lo}, {hi}{rb}, got {value!r}")
+        raise ValueError(f"{name} must be finite and in {lb}{lo:g}, {hi:g}{rb}, got {value!r}")
     return v
 
 
@@ -50,20 +76,41 @@ def _integer(name, value, lo, hi=None):
     return v
 
 
+def n_sites(m: int, n: int, first_row_long: bool = True) -> int:
+    """Sites of the m x n lattice, counted without building them (rows alternate m and m - 1)."""
+    long_rows = (n + 1) // 2 if first_row_long else n // 2
+    return long_rows * m + (n - long_rows) * (m - 1)
+
+
+def physical_memory() -> int | None:
+    """Bytes of physical memory of this machine, or None if unknown."""
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def _gb(b):
+    return f"{b / 2 ** 30:.3g} GB"
+
+
 @dataclass(frozen=True)
 class Scene:
     """One simulation, fully specified. Units: R = E = 1 unless set; strains are fractions.
 
     Geometry: ``m`` (>= 2) particles in a long row, ``n`` (>= 1) rows, ``first_row_long`` says row 0
     holds m particles (SCENE.md convention). ``vacancies``: removed sites (row k, index j).
-    Contact law: exponent ``alpha`` (> 2), ``E`` (> 0), ``nu`` (-1 < nu < 1), radius ``R`` (> 0).
+    Contact law: exponent ``alpha`` in (2, 8], ``E`` in [1e-12, 1e12], ``nu`` (-1 < nu < 1), radius
+    ``R`` in [1e-6, 1e6]; any consistent units (energies scale as E R^(alpha + 1/2), forces as
+    ``force_unit`` = E R^(alpha - 1/2), lengths as R: results in these units do not depend on E, R).
     Symmetry breaking: every particle is displaced by ``jitter`` R times a seeded uniform random
     vector in [-1, 1]^2 (seed ``seed``) before the first push.
     Protocol: pushes of ``strain_step`` (fraction of H0) up to ``strain_max``; with
     ``stop = "after_drop"`` the run ends ``stop_after`` steps after the last energy drop (the
     vacancy's vanishing), or at ``strain_max``.
     Relaxation: ``minimizer`` in {newton, fire, sd}; stop at max force <= ``tol_abs`` (absolute, units
-    E R) or <= ``tol_rel`` times the max force at the start of that relaxation (the paper's tau);
+    E R) or <= ``tol_rel`` (in [1e-12, 0.1]) times the max force at the start of that relaxation
+    (the paper's tau);
     at least one must be set; ``max_iter`` iterations at most; ``step_size`` is the paper's s (sd).
     ``verify``: check every recorded state is a minimum (Hessian positive definite) and leave saddles.
     ``observables``: what to record besides energy and strain, a subset of OBSERVABLES.
@@ -97,16 +144,21 @@ class Scene:
 
     def __post_init__(self):
         s = object.__setattr__
-        if not isinstance(self.name, str):
-            raise ValueError(f"name must be a string, got {self.name!r}")
-        s(self, "m", _integer("m", self.m, 2))
-        s(self, "n", _integer("n", self.n, 1))
-        s(self, "alpha", _finite("alpha", self.alpha, 2.0, math.inf, lo_open=True, hi_open=True))
-        s(self, "E", _finite("E", self.E, 0.0, math.inf, lo_open=True, hi_open=True))
-        s(self, "nu", _finite("nu", self.nu, -1.0, 1.0, lo_open=True, hi_open=True))
-        s(self, "R", _finite("R", self.R, 0.0, math.inf, lo_open=True, hi_open=True))
+        if not isinstance(self.name, str) or not NAME_RE.fullmatch(self.name):
+            raise ValueError(f"name must be 1 to 64 characters from A-Z a-z 0-9 . _ + - starting "
+                             f"with a letter or digit (it names files), got {self.name!r}")
+        s(self, "m", _integer("m", self.m, 2, MAX_SITES))
+        s(self, "n", _integer("n", self.n, 1, MAX_SITES))
         if not isinstance(self.first_row_long, bool):
             raise ValueError(f"first_row_long must be true or false, got {self.first_row_long!r}")
+        sites = n_sites(self.m, self.n, self.first_row_long)
+        if sites > MAX_SITES:
+            raise ValueError(f"m, n: m={self.m}, n={self.n} make {sites:.3g} sites; valid: at most "
+                             f"{MAX_SITES:.0e} sites (m x n)")
+        s(self, "alpha", _finite("alpha", self.alpha, 2.0, ALPHA_MAX, lo_open=True))
+        s(self, "E", _finite("E", self.E, *E_RANGE))
+        s(self, "nu", _finite("nu", self.nu, -1.0, 1.0, lo_open=True, hi_open=True))
+        s(self, "R", _finite("R", self.R, *R_RANGE))
         vac = []
         try:
             items = list(self.vacancies)
@@ -127,14 +179,19 @@ class Scene:
             if (k, j) in vac:
                 raise ValueError(f"vacancies: site (k={k}, j={j}) is listed twice")
             vac.append((k, j))
-        n_sites = len(lattice.all_sites(self.m, self.n, self.first_row_long))
-        if len(vac) >= n_sites:
-            raise ValueError(f"vacancies: {len(vac)} vacancies leave no particle ({n_sites} sites)")
+        if len(vac) >= sites:
+            raise ValueError(f"vacancies: {len(vac)} vacancies leave no particle ({sites} sites)")
         s(self, "vacancies", tuple(sorted(vac)))
         s(self, "jitter", _finite("jitter", self.jitter, 0.0, 0.5))
         s(self, "seed", _integer("seed", self.seed, 0, 2**63 - 1))
         s(self, "strain_step", _finite("strain_step", self.strain_step, 0.0, 0.5, lo_open=True))
         s(self, "strain_max", _finite("strain_max", self.strain_max, 0.0, 0.9, lo_open=True))
+        if self.strain_step > self.strain_max:
+            raise ValueError(f"strain_step must be at most strain_max = {self.strain_max!r}, got "
+                             f"{self.strain_step!r}")
+        if self.strain_max / self.strain_step > MAX_PUSHES:
+            raise ValueError(f"strain_step: strain_max / strain_step must be at most {MAX_PUSHES:.0e} "
+                             f"pushes, got {self.strain_max!r} / {self.strain_step!r}")
         if self.stop not in STOP_RULES:
             raise ValueError(f"stop must be one of {STOP_RULES}, got {self.stop!r}")
         s(self, "stop_after", _integer("stop_after", self.stop_after, 0))
@@ -145,15 +202,22 @@ class Scene:
         if self.tol_abs is not None:
             s(self, "tol_abs", _finite("tol_abs", self.tol_abs, 0.0, math.inf, lo_open=True))
         if self.tol_rel is not None:
-            s(self, "tol_rel", _finite("tol_rel", self.tol_rel, 0.0, 1.0, lo_open=True, hi_open=True))
-        s(self, "max_iter", _integer("max_iter", self.max_iter, 1))
+            s(self, "tol_rel", _finite("tol_rel", self.tol_rel, *TOL_REL_RANGE))
+        s(self, "max_iter", _integer("max_iter", self.max_iter, 1, 10 ** 9))
         s(self, "step_size", _finite("step_size", self.step_size, 0.0, 1.0, lo_open=True))
         s(self, "skin", _finite("skin", self.skin, 0.0, 2.0, lo_open=True))
         if not isinstance(self.verify, bool):
             raise ValueError(f"verify must be true or false, got {self.verify!r}")
         if not isinstance(self.allow_unconverged, bool):
             raise ValueError(f"allow_unconverged must be true or false, got {self.allow_unconverged!r}")
-        obs = tuple(self.observables) if not isinstance(self.observables, str) else (self.observables,)
+        if isinstance(self.observables, str):
+            obs = (self.observables,)
+        else:
+            try:
+                obs = tuple(self.observables)
+            except TypeError:
+                raise ValueError(f"observables must be a list of names from {OBSERVABLES}, got "
+                                 f"{self.observables!r}") from None
         for o in obs:
             if o not in OBSERVABLES:
                 raise ValueError(f"observables: unknown observable {o!r}; valid: {OBSERVABLES}")
@@ -172,7 +236,32 @@ class Scene:
 
     @property
     def n_particles(self) -> int:
-        return len(lattice.all_sites(self.m, self.n, self.first_row_long)) - len(self.vacancies)
+        return n_sites(self.m, self.n, self.first_row_long) - len(self.vacancies)
+
+    @property
+    def force_unit(self) -> float:
+        """The contact force scale E R^(alpha - 1/2) (a pair overlapping by R pushes with
+        ~ this force; E R^2 for Hertz). Exactly 1 at E = R = 1."""
+        return self.E * self.R ** (self.alpha - 0.5)
+
+    def memory_estimate(self) -> int:
+        """Bytes a sweep of this scene needs, estimated (see BYTES_PER_PARTICLE_*)."""
+        factor = self.minimizer == "newton" or self.verify or "eigenvalues" in self.observables
+        per = BYTES_PER_PARTICLE_FACTOR if factor else BYTES_PER_PARTICLE_PLAIN
+        return BASE_BYTES + per * self.n_particles
+
+    def check_memory(self, available: int | None = None) -> None:
+        """Refuse (ValueError) a scene whose sweep would not fit in ``available`` bytes (default:
+        this machine's physical memory), before anything is allocated."""
+        available = physical_memory() if available is None else available
+        need = self.memory_estimate()
+        if available is not None and need > available:
+            per = (need - BASE_BYTES) / self.n_particles
+            n_max = max(int((available - BASE_BYTES) / per), 0)
+            raise ValueError(
+                f"m, n: m={self.m}, n={self.n} ({self.n_particles:.3g} particles) need an estimated "
+                f"{_gb(need)} of memory, more than this machine's {_gb(available)}; valid: up to "
+                f"about {n_max:.2g} particles here ({per / 1000:.0f} kB each with {self.minimizer})")
 
     def height(self, strain: float) -> float:
         """Piston height H = H0 (1 - eps_y) at strain eps_y."""
@@ -257,22 +346,61 @@ def scene_from_dict(d: dict) -> Scene:
     if unknown:
         raise ValueError(f"unknown scene key(s) {unknown}; valid keys: ['base'] + {sorted(fields)}")
     if "vacancies" in d:
-        d["vacancies"] = tuple(tuple(v) if not isinstance(v, (int, float)) else v for v in d["vacancies"])
-    if "observables" in d:
-        d["observables"] = tuple(d["observables"])
+        try:
+            d["vacancies"] = tuple(tuple(v) if not isinstance(v, (int, float)) else v
+                                   for v in d["vacancies"])
+        except TypeError:
+            raise ValueError(f"vacancies must be a list of [row, index] pairs, got "
+                             f"{d['vacancies']!r}") from None
+    if "observables" in d and not isinstance(d["observables"], str):  # a string is one name
+        try:
+            d["observables"] = tuple(d["observables"])
+        except TypeError:
+            pass  # not a list: Scene says what it must be
     base = d.pop("base", None)
     if base is not None:
         return named_scene(base, **d)
     return Scene(**d)
 
 
+#: A scene file is a few hundred bytes of TOML; anything far larger is not one.
+MAX_SCENE_BYTES = 1 << 20
+
+
 def load_scene_toml(path) -> Scene:
-    """Load a scene from a TOML file whose top-level keys are Scene fields (and ``base``)."""
-    with open(path, "rb") as fh:
-        try:
-            data = tomllib.load(fh)
-        except tomllib.TOMLDecodeError as exc:
-            raise ValueError(f"{path}: not valid TOML: {exc}") from None
+    """Load a scene from a TOML file whose top-level keys are Scene fields (and ``base``), or a
+    single ``[scene]`` table of them. Refused with one line (ValueError) naming the file: a path
+    that is missing, a folder or unreadable, a file that is empty, over 1 MB, not UTF-8 text or not
+    TOML, and any bad field."""
+    if "\x00" in str(path):
+        raise ValueError(f"scene file {str(path)!r}: a path cannot hold a NUL byte")
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_SCENE_BYTES + 1)
+    except IsADirectoryError:
+        raise ValueError(f"scene file {path} is a folder; give a TOML file or --scene NAME") from None
+    except FileNotFoundError:
+        raise ValueError(f"scene file {path} does not exist; give a TOML file or --scene NAME") from None
+    except OSError as exc:
+        raise ValueError(f"scene file {path} cannot be read: {exc.strerror or exc}") from None
+    if len(raw) > MAX_SCENE_BYTES:
+        raise ValueError(f"scene file {path} is over {MAX_SCENE_BYTES // 2 ** 20} MB: not a scene")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"scene file {path} is not UTF-8 text, so not TOML (byte {exc.start})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"scene file {path}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise ValueError(f"scene file {path}: not valid TOML (nested too deeply)") from None
     if "scene" in data and isinstance(data["scene"], dict) and len(data) == 1:
         data = data["scene"]
-    return scene_from_dict(data)
+    if not data:
+        raise ValueError(f"scene file {path} is empty: give at least one field (e.g. base = "
+                         f"\"one-point\"); valid keys: ['base'] + {sorted(f.name for f in dataclasses.fields(Scene))}")
+    try:
+        return scene_from_dict(data)
+    except ValueError as exc:
+        raise ValueError(f"scene file {path}: {exc}") from None

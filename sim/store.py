@@ -1,69 +1,280 @@
-"""Files of a run: the checkpoint, summary.json, steps.csv and the extended-XYZ trajectory.
+"""Files of a run: the checkpoint, summary.json, steps.csv and the extended-XYZ trajectory, and
+the run folder that holds them.
 
-The only file I/O of ``sim``. Every write is atomic (a temporary file in the same folder, then
-``os.replace``), so an interrupted run leaves either the old or the new file, never half of one.
+The only file I/O of ``sim`` (with :mod:`sim.entry`, the checksummed entries and atomic writes
+used here and by the result caches). Every write is atomic, so an interrupted run leaves either
+the old or the new file, never half of one. The checkpoint is an .npz entry (never a pickle) with
+the scene key, the code version and a sha256 of its content, all verified on resume.
 """
 from __future__ import annotations
 
 import csv
+import fcntl
+import hashlib
 import io
 import json
 import math
-import os
-import pickle
 import platform
+import re
 import tempfile
-from dataclasses import asdict
+from dataclasses import asdict, fields
 from pathlib import Path
 
 import numpy as np
 
-from .protocol import STEP_FIELDS, SweepState
+from .entry import (EntryError, atomic_write_bytes, atomic_write_text, entry_key,  # noqa: F401
+                    read_json_entry, read_npz_entry, write_json_entry, write_npz_entry)
+from .protocol import STEP_FIELDS, Frame, Step, SweepState
 from .version import code_version
 
-CHECKPOINT = "checkpoint.pkl"
+CHECKPOINT = "checkpoint.npz"
+LEGACY_CHECKPOINT = "checkpoint.pkl"  # older versions pickled; never read
+OUTPUTS = ("steps.csv", "trajectory.xyz", "summary.json")  # summary.json last: it lists the others
+LOCK = ".vacfrac.lock"
 
 
-def atomic_write_bytes(path, data: bytes) -> None:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)  # mkstemp makes 0600; results are for everyone to read
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+def safe_filename(name: str, fallback: str = "scene") -> str:
+    """``name`` as one safe path component: characters other than letters, digits and ``._+-``
+    become ``_``, leading dots are dropped (no hidden files, no ``..``), at most 64 characters."""
+    s = re.sub(r"[^A-Za-z0-9._+-]", "_", str(name)).lstrip(".")[:64]
+    return s or fallback
 
 
-def atomic_write_text(path, text: str) -> None:
-    atomic_write_bytes(path, text.encode())
+# -- the checkpoint ------------------------------------------------------------------------------
+class CheckpointError(ValueError):
+    """A checkpoint that cannot be resumed from; one line, ending with how to start afresh."""
+
+
+def _plain(v):
+    """numpy scalars as Python numbers (floats kept exactly, NaN included)."""
+    if isinstance(v, np.bool_):
+        return bool(v)
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, np.floating):
+        return float(v)
+    return v
+
+
+FRAME_ARRAYS = ("pos_n2", "e_n", "virial_n22")
+
+
+def encode_state(state: SweepState):
+    """``(data, arrays)`` of a sweep state: every number exactly, arrays as they are."""
+    arrays = {"pos_n2": state.pos_n2}
+    if state.mode_v is not None:
+        arrays["mode_v"] = state.mode_v
+    chord = None
+    if state.chord_at is not None:
+        pos, H, i_p, j_p, shift = state.chord_at
+        arrays.update(chord_pos_n2=pos, chord_i_p=i_p, chord_j_p=j_p)
+        chord = {"H": float(H), "shift": float(shift)}
+    frames = []
+    for name in FRAME_ARRAYS:
+        have = [getattr(f, name) for f in state.frames if getattr(f, name) is not None]
+        if have:
+            arrays[f"frames_{name}"] = np.stack(have)
+    for f in state.frames:
+        frames.append({"step": int(f.step), "has": [n for n in FRAME_ARRAYS if getattr(f, n) is not None]})
+    data = {"step": int(state.step), "last_drop": _plain(state.last_drop),
+            "finished": bool(state.finished), "stop_reason": state.stop_reason, "chord": chord,
+            "frames": frames, "steps": [{k: _plain(v) for k, v in asdict(s).items()} for s in state.steps]}
+    return data, arrays
+
+
+def decode_state(data, arrays) -> SweepState:
+    """The inverse of :func:`encode_state` (KeyError/TypeError/ValueError on a malformed one)."""
+    step_names = [f.name for f in fields(Step)]
+    steps = [Step(**{k: d[k] for k in step_names}) for d in data["steps"]]
+    taken = {n: 0 for n in FRAME_ARRAYS}
+    frames = []
+    for fd in data["frames"]:
+        kw = {}
+        for n in fd["has"]:
+            kw[n] = arrays[f"frames_{n}"][taken[n]]
+            taken[n] += 1
+        frames.append(Frame(int(fd["step"]), **kw))
+    chord = data["chord"]
+    chord_at = None if chord is None else (arrays["chord_pos_n2"], chord["H"], arrays["chord_i_p"],
+                                           arrays["chord_j_p"], chord["shift"])
+    return SweepState(step=int(data["step"]), pos_n2=arrays["pos_n2"], steps=steps, frames=frames,
+                      mode_v=arrays.get("mode_v"), last_drop=data["last_drop"], chord_at=chord_at,
+                      finished=bool(data["finished"]), stop_reason=str(data["stop_reason"]))
+
+
+def check_state(scene, state: SweepState) -> str | None:
+    """Why ``state`` cannot be a state of ``scene``'s sweep, or None: every step recorded once and
+    in order at its strain, the positions finite and of the scene's particle count, and the last
+    step's energy that of the stored positions (catches positions or steps edited together with
+    the checksum)."""
+    n = scene.n_particles
+    if state.pos_n2.shape != (n, 2) or not np.all(np.isfinite(state.pos_n2)):
+        return f"positions of shape {state.pos_n2.shape}, the scene has {n} particles"
+    if [s.step for s in state.steps] != list(range(1, state.step + 1)):
+        return f"step {state.step} but {len(state.steps)} recorded steps"
+    for s in state.steps:
+        if s.strain != s.step * scene.strain_step:
+            return f"step {s.step} at strain {s.strain!r}, not {s.step} x {scene.strain_step!r}"
+    if state.steps:
+        from .forcefield import energy_forces
+        from .contact import Law
+        from .neighbours import cell_list_pairs
+        H = scene.height(state.step * scene.strain_step)
+        i_p, j_p = cell_list_pairs(state.pos_n2, scene.W, H, 2 * scene.R + scene.skin)
+        e = energy_forces(state.pos_n2, i_p, j_p, scene.W, H, *Law.from_scene(scene).args(),
+                          np.empty_like(state.pos_n2))
+        last = state.steps[-1].energy
+        if not abs(e - last) <= 1e-9 * abs(last):
+            return f"the stored positions have energy {e!r}, step {state.step} recorded {last!r}"
+    return None
 
 
 class Checkpoint:
-    """Saves the complete sweep state after every step in ``folder/checkpoint.pkl``; ``load``
-    returns it only if it was written for the same scene key and code version."""
+    """Saves the complete sweep state after every step in ``folder/checkpoint.npz`` (a checksummed
+    entry for the scene key and code version). ``load`` returns the state, or None when there is
+    none; a checkpoint that is unreadable, edited, of another scene or of another code version
+    raises :class:`CheckpointError` ending with ``restart`` (how to start afresh), or with
+    ``stale="restart"`` (a cache) is set aside (``discarded`` says why) and the sweep starts over."""
 
-    def __init__(self, folder, scene):
-        self.path = Path(folder) / CHECKPOINT
-        self.tag = (scene.key(), code_version())
+    def __init__(self, folder, scene, *, restart=None, stale="refuse"):
+        if stale not in ("refuse", "restart"):
+            raise ValueError(f"stale must be 'refuse' or 'restart', got {stale!r}")
+        self.folder = Path(folder)
+        self.path = self.folder / CHECKPOINT
+        self.scene = scene
+        self.key, self.version = scene.key(), code_version()
+        self.restart = restart or f"delete {self.path}"
+        self.stale = stale
+        self.discarded = None
+
+    def _refuse(self, reason):
+        if self.stale == "restart":
+            self.discarded = reason
+            return None
+        raise CheckpointError(f"cannot resume: {reason}; start afresh with: {self.restart}")
 
     def load(self) -> SweepState | None:
-        if not self.path.exists():
+        try:
+            got = read_npz_entry(self.path, key=self.key, version=self.version)
+        except EntryError as exc:
+            return self._refuse(str(exc))
+        if got is None:
+            legacy = self.folder / LEGACY_CHECKPOINT
+            if legacy.exists() and self.stale == "refuse":
+                return self._refuse(f"{legacy} is a pickle from an older version, never read")
             return None
-        with open(self.path, "rb") as fh:
-            tag, state = pickle.load(fh)
-        return state if tag == self.tag else None
+        try:
+            state = decode_state(*got)
+        except (KeyError, TypeError, ValueError, IndexError) as exc:
+            return self._refuse(f"{self.path}: malformed sweep state ({type(exc).__name__})")
+        why = check_state(self.scene, state)
+        return self._refuse(f"{self.path}: {why}") if why else state
 
     def save(self, state: SweepState) -> None:
-        atomic_write_bytes(self.path, pickle.dumps((self.tag, state), protocol=5))
+        data, arrays = encode_state(state)
+        write_npz_entry(self.path, data, arrays, key=self.key, version=self.version)
 
 
+# -- the run folder --------------------------------------------------------------------------------
+class RunFolderError(ValueError):
+    """An output folder that cannot take this run (one line)."""
+
+
+def _folder_key(folder: Path):
+    """The scene key of the run stored in ``folder`` (from its checkpoint, else its summary.json),
+    "unreadable" when run files are there but neither says, or None when there are no run files."""
+    if not any((folder / n).exists() for n in (CHECKPOINT, LEGACY_CHECKPOINT) + OUTPUTS):
+        return None
+    key = entry_key(folder / CHECKPOINT)
+    if key is None:
+        try:
+            key = json.loads((folder / "summary.json").read_text())["scene_key"]
+        except Exception:  # missing, unreadable, not JSON, not a summary: nothing to trust
+            key = None
+    return key if isinstance(key, str) else "unreadable"
+
+
+def check_out_folder(folder) -> None:
+    """Refuse an output folder that is a file, lies under a file or cannot be created or written
+    (RunFolderError), before any work."""
+    folder = Path(folder)
+    if "\x00" in str(folder):
+        raise RunFolderError(f"output folder {str(folder)!r}: a path cannot hold a NUL byte")
+    if folder.exists() and not folder.is_dir():
+        raise RunFolderError(f"output folder {folder} is an existing file; give a folder")
+    probe = folder
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir():
+        raise RunFolderError(f"output folder {folder}: {probe} is a file, not a folder")
+    try:  # a real write, not os.access: that says yes to root on a read-only mount
+        with tempfile.TemporaryFile(dir=probe, prefix=".vacfrac-probe-"):
+            pass
+    except OSError as exc:
+        raise RunFolderError(f"output folder {folder}: {probe} is not writable "
+                             f"({exc.strerror or exc})") from None
+
+
+class RunFolder:
+    """The output folder of one scene's run, held (an exclusive lock) while the run writes there.
+
+    Entering it refuses (RunFolderError, before any work) a folder that is a file, lies under a
+    file, is not writable, is in use by another run, holds another scene's run or files that are
+    not a run; with ``force`` the old run's files are removed instead (the run starts afresh) and
+    foreign files are left alone. A folder holding this scene's run is resumed from its checkpoint.
+    """
+
+    def __init__(self, folder, scene, *, force=False, restart=None):
+        self.folder, self.scene, self.force, self.restart = Path(folder), scene, force, restart
+        self._fh = None
+
+    def __enter__(self) -> "RunFolder":
+        check_out_folder(self.folder)
+        try:
+            self.folder.mkdir(parents=True, exist_ok=True)
+            self._fh = open(self.folder / LOCK, "a")
+        except OSError as exc:
+            raise RunFolderError(f"output folder {self.folder}: {exc.strerror or exc}") from None
+        try:
+            fcntl.flock(self._fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            self._fh.close()
+            raise RunFolderError(f"output folder {self.folder} is in use by another vacfrac run") from None
+        try:
+            self._claim()
+        except BaseException:
+            self.__exit__(None, None, None)
+            raise
+        return self
+
+    def _claim(self):
+        key = _folder_key(self.folder)
+        hint = "give another output folder or add --force to replace it"
+        if key is None:
+            foreign = [p.name for p in self.folder.iterdir() if p.name != LOCK]
+            if foreign and not self.force:
+                raise RunFolderError(f"output folder {self.folder} is not empty and holds no vacfrac "
+                                     f"run ({len(foreign)} entries); {hint}")
+            return
+        if self.force:
+            for n in (CHECKPOINT, LEGACY_CHECKPOINT) + OUTPUTS:
+                (self.folder / n).unlink(missing_ok=True)
+        elif key != self.scene.key():
+            what = "an unreadable run" if key == "unreadable" else f"the run of another scene (key {key})"
+            raise RunFolderError(f"output folder {self.folder} holds {what}; {hint}")
+
+    def checkpoint(self) -> Checkpoint:
+        return Checkpoint(self.folder, self.scene, restart=self.restart)
+
+    def __exit__(self, *exc):
+        if self._fh is not None:
+            fcntl.flock(self._fh, fcntl.LOCK_UN)
+            self._fh.close()
+            self._fh = None
+        return False
+
+
+# -- outputs ---------------------------------------------------------------------------------------
 def json_safe(obj):
     """``obj`` made JSON-ready, recursively: numpy scalars to Python numbers, non-finite floats
     (JSON has no NaN or inf) to None, tuples to lists."""
@@ -83,7 +294,7 @@ def steps_table(state: SweepState) -> list[dict]:
 
 
 def summary(scene, state: SweepState) -> dict:
-    """The run's summary (what summary.json holds)."""
+    """The run's summary (what summary.json holds, without the files' checksums)."""
     return {
         "scene": scene.to_dict(),
         "scene_key": scene.key(),
@@ -98,13 +309,17 @@ def summary(scene, state: SweepState) -> dict:
     }
 
 
-def write_steps_csv(path, state: SweepState) -> None:
+def steps_csv(state: SweepState) -> str:
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=list(STEP_FIELDS), lineterminator="\n")
     w.writeheader()
     for row in steps_table(state):
         w.writerow({k: ("" if row[k] is None else row[k]) for k in STEP_FIELDS})
-    atomic_write_text(path, buf.getvalue())
+    return buf.getvalue()
+
+
+def write_steps_csv(path, state: SweepState) -> None:
+    atomic_write_text(path, steps_csv(state))
 
 
 def xyz_frames(scene, state: SweepState) -> str:
@@ -114,7 +329,7 @@ def xyz_frames(scene, state: SweepState) -> str:
     divided by the area per particle of the stress-free lattice, 2 sqrt(3) R^2) where recorded.
     """
     from .forcefield import evaluate
-    from .minimize import Law
+    from .contact import Law
     from .neighbours import cell_list_pairs
     law = Law.from_scene(scene)
     frames = [f for f in state.frames if f.pos_n2 is not None] or []
@@ -139,10 +354,14 @@ def xyz_frames(scene, state: SweepState) -> str:
 
 
 def write_outputs(folder, scene, state: SweepState) -> dict:
-    """Write summary.json, steps.csv and trajectory.xyz into ``folder``; returns the summary."""
+    """Write steps.csv, trajectory.xyz and then summary.json into ``folder``; summary.json lists
+    the sha256 of the other two (``files``), so a reader can tell a complete, consistent set of
+    outputs from a mixed or damaged one. Returns the summary."""
     folder = Path(folder)
+    texts = {"steps.csv": steps_csv(state), "trajectory.xyz": xyz_frames(scene, state)}
+    for name, text in texts.items():
+        atomic_write_text(folder / name, text)
     summ = summary(scene, state)
+    summ["files"] = {n: {"sha256": hashlib.sha256(t.encode()).hexdigest()} for n, t in texts.items()}
     atomic_write_text(folder / "summary.json", json.dumps(summ, indent=1, sort_keys=True))
-    write_steps_csv(folder / "steps.csv", state)
-    atomic_write_text(folder / "trajectory.xyz", xyz_frames(scene, state))
     return summ
