@@ -87,3 +87,19 @@ def test_bad_input_is_refused_naming_the_parameter():
         scene_branches(named_scene("one-point", m=8), strain_max=0.95)
     with pytest.raises(ValueError, match="strain_max"):
         scene_branches(named_scene("one-point", m=8), strain_max=0.0)
+
+
+def test_command_line_json_and_refusals(capsys):
+    import json
+
+    from report.cli import main
+    assert main(["branches", "--scene", "one-point", "--m", "8", "--json", "--strain-max",
+                 "0.2"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out) >= {"fold_stable", "pitchfork", "fold_symmetric", "folds", "branches"}
+    assert out["fold_symmetric"] is None            # beyond 20 % at m = 8
+    assert 0.1335 < out["fold_stable"]["value"] < 0.1337
+    for argv, word in ((["--ds", "0"], "--ds"), (["--strain-max", "0.95"], "--strain-max"),
+                       (["--scene", "two-point", "--seed", "-1"], "seed")):
+        assert main(["branches", "--m", "8", *argv]) == 2
+        assert word in capsys.readouterr().err
