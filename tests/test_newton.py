@@ -5,13 +5,13 @@ import numpy as np
 import pytest
 
 import sim.factor as nw
+from sim.band import band_order
+from sim.contact import Law
+from sim.factor import Factor, PatternCache, factorize, factorize_shifted, hessian
 from sim.forcefield import hessian_triplets
 from sim.lattice import lattice_positions
-from sim.contact import Law
 from sim.minimize import relax
 from sim.neighbours import cell_list_pairs
-from sim.band import band_order
-from sim.factor import Factor, factorize, factorize_shifted
 from sim.scene import named_scene
 
 
@@ -172,3 +172,44 @@ def test_sparse_factor_follows_its_pair_list(minimum, monkeypatch):
     assert np.array_equal(x1, x3)
     assert np.max(np.abs(x1 - x2)) <= 1e-10 * np.max(np.abs(x1))
     assert not np.array_equal(x1, x2)
+
+
+def test_a_held_pattern_cache_changes_no_number(minimum, monkeypatch):
+    """The sparse path's ordering and symbolic analysis live in a PatternCache the caller holds:
+    one cache kept over two relaxations and a fresh one per call give the same iterates bit for
+    bit (the cache saves time only), and the cache keeps one pattern per pair list."""
+    import cvxopt.cholmod
+    s, law, pos, H, _, _ = minimum
+    _sparse(monkeypatch)
+    H2 = H * (1.0 - 1e-3)
+    start = pos.copy()
+    start[:, 1] *= H2 / H
+    held = PatternCache()
+    runs = []
+    for patterns in (held, None):
+        a = relax(start, s.W, H2, law, tol_abs=1e-11, patterns=patterns)
+        b = relax(a.pos_n2, s.W, H2 * (1.0 - 1e-3), law, tol_abs=1e-11, patterns=patterns)
+        runs.append((a, b))
+    for x, y in zip(*runs):
+        assert x.converged and np.array_equal(x.pos_n2, y.pos_n2) and x.residuals == y.residuals
+    i_p, j_p = cell_list_pairs(pos, s.W, H, 2.3)
+    assert held.pattern(i_p, j_p, len(pos)) is held.pattern(i_p.copy(), j_p.copy(), len(pos))
+    assert held.pattern(*cell_list_pairs(pos, s.W, H, 4.5), len(pos)) is not \
+        held.pattern(i_p, j_p, len(pos))
+    assert cvxopt.cholmod.options == {}  # set only around CHOLMOD's own calls
+
+
+def test_one_assembled_hessian_factorizes_as_the_wrappers_do(minimum):
+    """hessian() then .factor(shift) / .factor_shifted() is what factorize / factorize_shifted
+    compute, bit for bit (the minimum check assembles once and factorizes several shifts)."""
+    s, law, pos, H, _, _ = minimum
+    bad = pos + 0.3 * np.random.default_rng(2).uniform(-1, 1, pos.shape)
+    i_p, j_p = cell_list_pairs(bad, s.W, H, 2.3)
+    hess = hessian(bad, i_p, j_p, s.W, H, *law.args())
+    b = np.random.default_rng(6).standard_normal(hess.n_dof)
+    f1, sig1 = hess.factor_shifted()
+    f2, sig2 = factorize_shifted(bad, i_p, j_p, s.W, H, *law.args())
+    assert sig1 == sig2 > 0.0 and np.array_equal(f1.solve(b), f2.solve(b))
+    g1 = hess.factor(shift=2 * sig1)
+    g2 = factorize(bad, i_p, j_p, s.W, H, *law.args(), shift=2 * sig1)
+    assert np.array_equal(g1.solve(b), g2.solve(b))

@@ -191,3 +191,38 @@ def test_named_cases_follow_scene_md():
     s = named_scene("one-point", m=11)
     assert (s.m, s.n) == (11, 10)
     assert scene_from_dict(s.to_dict()) == s and scene_from_dict(s.to_dict()).key() == s.key()
+
+
+def test_minimum_check_is_a_record_with_the_true_lowest_eigenvalue():
+    """relax_verified returns a frozen MinimumCheck: a verified minimum with a positive-definite
+    factor of its Hessian (the next chord operator), and the lowest eigenvalue of that Hessian,
+    as the dense eigensolver gives it."""
+    import dataclasses
+
+    from sim.contact import Law
+    from sim.forcefield import hessian_csr
+    from sim.protocol import MinimumCheck, initial_state, relax_verified
+    s = named_scene("one-point", m=6, observables=("eigenvalues",))
+    law = Law.from_scene(s)
+    H = s.height(0.02)
+    pos = initial_state(s).pos_n2
+    pos[:, 1] *= H / s.H0
+    rel, check = relax_verified(s, pos, H, law, 1)
+    assert isinstance(check, MinimumCheck) and rel.converged
+    assert check.is_minimum and check.factor.positive_definite and check.shift == 0.0
+    assert check.saddle_escapes == 0 and check.n_iter == rel.n_iter
+    dense = hessian_csr(rel.pos_n2, *check.pairs, s.W, H, *law.args()).toarray()
+    lam = np.linalg.eigvalsh(dense)[0]
+    assert abs(check.lowest_eigenvalue - lam) <= 1e-8 * abs(lam)
+    assert check.mode_v.shape == (2 * s.n_particles,)
+    assert set(check.to_json()) >= {"is_minimum", "lowest_eigenvalue", "n_zero_modes",
+                                    "saddle_escapes"}
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        check.is_minimum = False
+
+
+@pytest.mark.parametrize("bad", [0, -1, 1.5, True, "2"])
+def test_blas_threads_refuses_a_bad_count(bad):
+    from sim.protocol import blas_threads
+    with pytest.raises(ValueError, match="blas_threads"):
+        blas_threads(bad)

@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from .peer_law import soft_sphere_params, wall_summary, walls_energy
+from .peer_law import run_summary, soft_sphere_params, walls_energy
 
 #: how to install JAX-MD for the peers
 INSTALL = "make peers   (or: pip install -e '.[peers]')"
@@ -197,9 +197,7 @@ def run_jax(req, progress):
                           note=variant.get("note", "")),
             compile_s=float(compile_s), warm_up_s=float(warm_s), bit_identical_repeats=bool(identical),
             neighbor_reallocations=int(reallocs),
-            force_evaluations=int(sum(s["n_force_evals"] for s in steps)),
-            iterations=int(sum(s["n_iter"] for s in steps)),
-            stop_reasons=sorted({s["reason"] for s in steps}), steps=steps, **wall_summary(walls))
+            **run_summary(steps, walls))
         progress(f"{label}: median {res['wall_s_median']:.3f} s, "
                  f"{res['force_evaluations']} force evaluations")
         return res

@@ -18,8 +18,8 @@ import time
 
 import numpy as np
 
-from .peer_law import (fmax, pair_energy, pair_force, pair_table_text, wall_energy, wall_force,
-                       wall_summary, wall_table_text)
+from .peer_law import (fmax, pair_energy, pair_force, pair_table_text, run_summary, wall_energy,
+                       wall_force, wall_table_text)
 
 #: how to install LAMMPS for the peers
 INSTALL = ("make peers   (or: pip install -e '.[peers]'; LAMMPS's wheel needs mpich's "
@@ -359,9 +359,7 @@ def _lammps_run(req, wd, pair_style, min_style, label, n_push, repeat, progress)
         peer="lammps", label=label, pair_style=pair_style, min_style=min_style,
         status="ok", settings=settings, warm_up_s=float(warm_s),
         bit_identical_repeats=bool(identical),
-        force_evaluations=int(sum(s["n_force_evals"] for s in steps)),
-        iterations=int(sum(s["n_iter"] for s in steps)),
-        stop_reasons=sorted({s["reason"] for s in steps}), steps=steps, **wall_summary(walls))
+        **run_summary(steps, walls))
     progress(f"{label}: median {res['wall_s_median']:.3f} s, "
              f"{res['force_evaluations']} force evaluations")
     return res

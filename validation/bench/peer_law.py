@@ -144,6 +144,12 @@ def fmax(f_n2):
     return float(np.max(np.hypot(f[:, 0], f[:, 1]))) if len(f) else 0.0
 
 
-def wall_summary(walls):
-    return dict(wall_s_median=float(statistics.median(walls)), wall_s_min=float(min(walls)),
+def run_summary(steps, walls) -> dict:
+    """The totals of one peer sweep: force evaluations, iterations and stop reasons over its
+    ``steps`` (dicts with n_force_evals, n_iter, reason), the steps themselves, and the median,
+    least and every wall time of its repeats ``walls``."""
+    return dict(force_evaluations=int(sum(s["n_force_evals"] for s in steps)),
+                iterations=int(sum(s["n_iter"] for s in steps)),
+                stop_reasons=sorted({s["reason"] for s in steps}), steps=steps,
+                wall_s_median=float(statistics.median(walls)), wall_s_min=float(min(walls)),
                 wall_s_all=[float(w) for w in walls], repeats=len(walls))
