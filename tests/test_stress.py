@@ -7,6 +7,7 @@ and off the walls, which only the paper's box (m = 20, n = 19) has, so one modul
 """
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -22,12 +23,13 @@ from theory.passing import passing_stress_over_mu, resolved_shear_over_P
 from tolerances import (AFFINE_ONE_THIRD_ATOL, AFFINE_RATIO_RTOL, CONCENTRATION_SIGMAS,
                         CORE_RESIDUAL_FACTOR, KIRSCH_FIT_ATOL, STRESS_MEAN_ROUNDOFF_RTOL,
                         STRESS_VIRIAL_SUM_RTOL, VORONOI_AREA_SUM_RTOL)
-from validation import stress
+from validation import hole_fit, stress
+from validation import particle_stress as ps
 
 
 @pytest.fixture(scope="module")
 def paper_result():
-    return stress.stress_analysis()
+    return stress.stress_analysis(passing=False)
 
 
 def _relaxed(name, m, eps):
@@ -43,16 +45,16 @@ def test_voronoi_areas_partition_the_box():
     on a regular grid of 2 x 3 points every cell is exactly W H / 6."""
     pos, _, W, H = affine_lattice(8, 7, eps=0.01, vacancies=((3, 3),))
     pos = pos + 0.05 * np.random.default_rng(3).uniform(-1, 1, pos.shape)
-    area = stress.voronoi_areas(pos, W, H)
+    area = ps.voronoi_areas(pos, W, H)
     assert np.all(area > 0)
     assert area.sum() == pytest.approx(W * H, rel=VORONOI_AREA_SUM_RTOL)
     grid = np.array([[x, y] for x in (1.0, 3.0) for y in (1.0, 3.0, 5.0)])
-    np.testing.assert_allclose(stress.voronoi_areas(grid, 4.0, 6.0), 4.0, rtol=VORONOI_AREA_SUM_RTOL)
+    np.testing.assert_allclose(ps.voronoi_areas(grid, 4.0, 6.0), 4.0, rtol=VORONOI_AREA_SUM_RTOL)
 
 
 def test_voronoi_rejects_centres_outside_the_box():
     with pytest.raises(ValueError, match="inside the box"):
-        stress.voronoi_areas(np.array([[1.0, 1.0], [5.0, 1.0]]), 4.0, 2.0)
+        ps.voronoi_areas(np.array([[1.0, 1.0], [5.0, 1.0]]), 4.0, 2.0)
 
 
 def test_affine_lattice_loads_only_the_inclined_contacts():
@@ -62,13 +64,13 @@ def test_affine_lattice_loads_only_the_inclined_contacts():
     eps = 1e-3
     sc = named_scene("perfect", m=10)
     st = stress.affine_state(sc, eps)
-    ff = stress.far_field(st, sc.W)
+    ff = ps.far_field(st, sc.W)
     exact = 1.0 / (3.0 * (1.0 - eps) ** 2)
     assert ff["ratio"] == pytest.approx(exact, rel=AFFINE_RATIO_RTOL)
     assert abs(ff["ratio"] - 1.0 / 3.0) <= AFFINE_ONE_THIRD_ATOL
     x, y = st["pos_n2"].T
-    bulk = (np.minimum(x, sc.W - x) >= stress.WALL_CLEARANCE) & (np.minimum(y, st["H"] - y)
-                                                                 >= stress.WALL_CLEARANCE)
+    bulk = (np.minimum(x, sc.W - x) >= ps.WALL_CLEARANCE) & (np.minimum(y, st["H"] - y)
+                                                                 >= ps.WALL_CLEARANCE)
     v = st["virial_n22"][bulk]
     np.testing.assert_allclose(v[:, 0, 0] / v[:, 1, 1], exact, rtol=AFFINE_RATIO_RTOL)
     np.testing.assert_allclose(v[:, 0, 1], 0.0, atol=AFFINE_RATIO_RTOL * np.abs(v[:, 1, 1]).max())
@@ -80,8 +82,8 @@ def test_sigma_times_area_sums_to_the_total_virial():
     sc, st = _relaxed("one-point", 10, 0.005)
     law = Law.from_scene(sc)
     pos, H = st["pos_n2"], st["H"]
-    area = stress.voronoi_areas(pos, sc.W, H)
-    total = (stress.particle_stress(st["virial_n22"], area) * area[:, None, None]).sum(axis=0)
+    area = ps.voronoi_areas(pos, sc.W, H)
+    total = (ps.particle_stress(st["virial_n22"], area) * area[:, None, None]).sum(axis=0)
     i_p, j_p = cell_list_pairs(pos, sc.W, H, 2.0 * sc.R + 0.3)
     ref = np.zeros((2, 2))
     for i, j in zip(i_p, j_p):
@@ -103,7 +105,7 @@ def test_mean_sigma_yy_is_minus_the_piston_pressure(name):
     bound N fmax / W (virial theorem), and the areas sum to W H."""
     sc = named_scene(name, m=10)
     for st in stress.relaxed_states(sc, [0.002, 0.005]):
-        chk = stress.mean_stress_check(st, sc.W)
+        chk = ps.mean_stress_check(st, sc.W)
         assert chk["area_sum"] == pytest.approx(chk["box_area"], rel=VORONOI_AREA_SUM_RTOL)
         assert abs(chk["syy_mean_voronoi"] + chk["P"]) <= (chk["bound"]
                                                           + STRESS_MEAN_ROUNDOFF_RTOL * chk["P"])
@@ -116,12 +118,12 @@ def test_relaxed_ratio_exceeds_the_affine_one_once_horizontal_contacts_load():
     for eps in (0.005, 0.01):
         sc, st = _relaxed("perfect", 10, eps)
         law = Law.from_scene(sc)
-        ff = stress.far_field(st, sc.W)
-        cp = stress.contact_families(st, sc.W, law)
+        ff = ps.far_field(st, sc.W)
+        cp = ps.contact_families(st, sc.W, law)
         assert ff["ratio"] > 1.0 / (3.0 * (1.0 - eps) ** 2)
         assert 0.0 < cp["xx_share_h"] < 0.05
         _, sv = _relaxed("one-point", 10, eps)
-        cv = stress.contact_families(sv, sc.W, law)
+        cv = ps.contact_families(sv, sc.W, law)
         assert cv["xx_share_h"] > 3 * cp["xx_share_h"]
 
 
@@ -135,13 +137,13 @@ def test_hole_radius_fit_recovers_manufactured_kirsch_data():
     sc = named_scene("one-point", m=20)
     pos, _, W, H = affine_lattice(sc.m, sc.n, eps=0.0, vacancies=sc.vacancies)
     centre = stress.vacancy_centre(sc, pos, H)
-    area = stress.voronoi_areas(pos, W, H)
+    area = ps.voronoi_areas(pos, W, H)
     d = pos - centre
     vir = kirsch_cartesian(d[:, 0], d[:, 1], a0, P1, P2) * area[:, None, None]
-    bins = stress.ring_profiles(pos, vir, area, centre, W, H)
-    np.testing.assert_allclose(bins["sim"], stress.kirsch_profiles(bins, pos, area, centre, a0, P1, P2),
+    bins = ps.ring_profiles(pos, vir, area, centre, W, H)
+    np.testing.assert_allclose(bins["sim"], hole_fit.kirsch_profiles(bins, pos, area, centre, a0, P1, P2),
                                rtol=1e-12, atol=1e-12)
-    fit = stress.fit_hole_radius(bins, pos, area, centre, P1, P2)
+    fit = hole_fit.fit_hole_radius(bins, pos, area, centre, P1, P2)
     assert fit["a"] == pytest.approx(a0, abs=KIRSCH_FIT_ATOL)
     assert fit["rms_over_P2"] < 1e-6
 
@@ -150,7 +152,7 @@ def test_folded_sectors_avoid_lattice_directions():
     """The first shells' directions (0, 30, 60, 90 deg and mirrors) fall inside sectors, never on
     an edge: 0 -> sector 0, 30 and 60 -> sector 1 (45 deg), 90 -> sector 2."""
     th = np.radians([0, 30, 60, 90, 120, 150, 180, -30, -60, -90])
-    assert stress.folded_sector(th).tolist() == [0, 1, 1, 2, 1, 1, 0, 1, 1, 2]
+    assert ps.folded_sector(th).tolist() == [0, 1, 1, 2, 1, 1, 0, 1, 1, 2]
 
 
 # ---------------------------------------------------------------- the paper's box
@@ -242,13 +244,12 @@ def test_bad_inputs_raise():
         stress.stress_analysis(nu_theory=1.5)
     with pytest.raises(ValueError, match="far_radius"):
         sc, st = _relaxed("one-point", 8, 0.002)
-        stress.far_field(st, sc.W, centre_2=np.array([sc.W / 2, st["H"] / 2]), far_radius=8.0)
+        ps.far_field(st, sc.W, centre_2=np.array([sc.W / 2, st["H"] / 2]), far_radius=8.0)
 
 
 # ---------------------------------------------------------------- report
 
 def test_result_is_json(paper_result):
-    import json
     back = json.loads(json.dumps(paper_result, allow_nan=False))
     assert back["params"]["m"] == 20 and len(back["far_field"]) == 3
 
@@ -280,3 +281,109 @@ def test_figures_have_labelled_axes(paper_result, name):
         shared_y = ax.get_ylabel() or any(o.get_ylabel() for o in ax.get_shared_y_axes().get_siblings(ax))
         assert shared_x and shared_y, f"{name}: unlabelled axes {ax.get_title()!r}"
         assert "(" in (ax.get_ylabel() or "(") and "(" in (ax.get_xlabel() or "("), "units in labels"
+
+
+# ---------------------------------------------------------------- the anisotropic solid
+
+def _iso_tangent(lam=1.0, mu=1.0):
+    from theory.anisotropic import voigt_to_tensor
+    return voigt_to_tensor([[lam + 2 * mu, lam, 0.0], [lam, lam + 2 * mu, 0.0], [0.0, 0.0, mu]])
+
+
+def test_symmetric_stiffness_choices():
+    """The symmetric part of a symmetric tensor is itself; 'lateral' takes C_xxyy, 'transposed'
+    C_yyxx; a shear coupling is dropped and reported."""
+    from validation.anisotropic_stress import symmetric_stiffness
+    C = _iso_tangent()
+    V, dropped = symmetric_stiffness(C)
+    np.testing.assert_allclose(V, [[3, 1, 0], [1, 3, 0], [0, 0, 1]], atol=1e-15)
+    assert dropped == 0
+    C = C.copy()
+    C[0, 0, 1, 1] += 0.2
+    C[0, 0, 0, 1] += 0.03
+    assert symmetric_stiffness(C, "lateral")[0][0, 1] == pytest.approx(1.2)
+    assert symmetric_stiffness(C, "transposed")[0][0, 1] == pytest.approx(1.0)
+    assert symmetric_stiffness(C, "symmetric")[0][0, 1] == pytest.approx(1.1)
+    assert symmetric_stiffness(C)[1] == pytest.approx(0.03 / 2 / 2 / 3)
+
+
+def test_affine_tangent_is_a_mechanism():
+    """Under affine uniaxial strain the horizontal Hertz contacts stay at zero overlap (zero
+    stiffness), so only two bond families carry stiffness: the bond (Born) part of the tangent has
+    the zero-energy normal strain e_xx = -3 e_yy, det of its normal block = 0; the prestress tips it
+    below zero, so no anisotropic hole solution exists for the affine tangent."""
+    from theory.compressed_lattice import box_lattice_state
+    from theory.lattice_moduli import lattice_tangent
+    from validation.anisotropic_stress import symmetric_stiffness
+    e1, e2, f3, k3 = box_lattice_state(0.005)
+    born, _ = symmetric_stiffness(lattice_tangent(e1, e2, 0 * f3, k3))
+    assert abs(born[0, 0] * born[1, 1] - born[0, 1] ** 2) <= 1e-12 * born[1, 1] ** 2
+    full, _ = symmetric_stiffness(lattice_tangent(e1, e2, f3, k3))
+    assert full[0, 0] * full[1, 1] - full[0, 1] ** 2 < 0
+
+
+def test_anisotropic_comparison_with_an_isotropic_tangent_is_kirsch(paper_result):
+    """The comparison's pipeline with an isotropic tangent reproduces the Kirsch entry (same fitted
+    a, profiles, residuals, concentration factors), and its Kirsch entry is the section's fit."""
+    from validation import anisotropic_stress as an_s
+    sc = named_scene("one-point", m=20, n=19)
+    st, = stress.relaxed_states(sc, [0.005])
+    pos, vir, H = st["pos_n2"], st["virial_n22"], st["H"]
+    c = stress.vacancy_centre(sc, pos, H)
+    area = ps.voronoi_areas(pos, sc.W, H)
+    ff = ps.far_field(st, sc.W, c)
+    P1, P2 = -ff["sxx"], -ff["syy"]
+    bins = ps.ring_profiles(pos, vir, area, c, sc.W, H)
+    conc = paper_result["vacancy"]["concentration"]
+    tan = an_s.Tangent.of("vacancy", 0.005, _iso_tangent(0.7, 1.3))
+    comp = an_s.anisotropic_comparison(bins, pos, area, c, P1, P2, (tan,), conc, hole_fit.kirsch_field(P1, P2))
+    kir, iso = comp.theories[0], comp.theory("anisotropic, vacancy, symmetric")
+    assert kir.a == pytest.approx(paper_result["vacancy"]["fit"]["a"], rel=1e-12)
+    assert iso.a == pytest.approx(kir.a, rel=1e-8)
+    np.testing.assert_allclose(np.array(iso.profiles, float), np.array(kir.profiles, float), atol=1e-10 * P2)
+    assert iso.concentration_first_shell == pytest.approx(kir.concentration_first_shell, rel=1e-8)
+    assert iso.long_range_rms_over_P2 == pytest.approx(kir.long_range_rms_over_P2, rel=1e-6)
+    back = json.loads(json.dumps(comp.to_json(), allow_nan=False))
+    assert back["theories"][0]["label"] == "Kirsch"
+
+
+def test_section_compares_kirsch_and_the_anisotropic_hole(paper_result):
+    """Every tangent and symmetric choice gets a theory; the affine ones are refused as not
+    positive definite, the measured ones fit a hole radius between R and 2R and give a finite
+    long-range residual."""
+    a = paper_result["vacancy"]["anisotropic"]
+    labels = [t["label"] for t in a["theories"]]
+    assert labels[0] == "Kirsch" and len(labels) == 1 + 3 * 3
+    for t in a["theories"][1:]:
+        if t["source"] == "affine":
+            assert "not positive definite" in t["reason"]
+        else:
+            assert t["reason"] is None and 1.0 < t["a"] < 2.0
+            assert 0 < t["long_range_rms_over_P2"] < 0.1
+
+
+def test_passing_fixed_point_and_isotropic_tangents():
+    """The self-consistent crossing of a manufactured e_P(eps) = 0.02 + 0.5 eps is eps = 0.04; an
+    isotropic tangent gives the 2D isotropic passing strain 1/(3 sqrt(3) pi) at every strain."""
+    from validation import anisotropic_stress as an_s
+    assert an_s._crossing([0.01, 0.03, 0.05], [0.025, 0.035, 0.045]) == pytest.approx(0.04)
+    assert an_s._crossing([0.01, 0.03], [0.0, 0.01]) is None
+    tans = {e: (an_s.Tangent.of("vacancy", e, _iso_tangent()),) for e in (0.05, 0.06, 0.07)}
+    out = an_s.anisotropic_passing(tans, 20, 19)
+    for p in out.points:
+        assert p.strain_estimate == pytest.approx(1 / (3 * math.sqrt(3) * math.pi), rel=1e-12)
+        assert p.concentration_factor_box == pytest.approx(3 - 1 / 3, abs=1e-11)
+    assert out.value("vacancy") == pytest.approx(1 / (3 * math.sqrt(3) * math.pi), rel=1e-12)
+    json.dumps(out.to_json(), allow_nan=False)
+
+
+def test_anisotropic_passing_strain_on_a_small_box():
+    """The sweep driver on m = 12 at two strains: every source at every strain, the affine tangent
+    not positive definite, the measured ones give passing strains of a few per cent."""
+    out = stress.anisotropic_passing_strain(m=12, n=11, strains=(0.01, 0.02), far_radius=4.0)
+    assert {(p.source, p.strain) for p in out.points} == {(s, e) for s in ("affine", "perfect", "vacancy")
+                                                          for e in (0.01, 0.02)}
+    for p in out.points:
+        assert p.positive_definite == (p.source != "affine")
+        if p.positive_definite:
+            assert 0.005 < p.strain_estimate < 0.2
