@@ -293,3 +293,61 @@ def test_a_folder_in_use_is_refused(tmp_path):
                                         ("x" * 100, "x" * 64)])
 def test_safe_filename(name, safe):
     assert safe_filename(name) == safe
+
+
+# -- the result cache ------------------------------------------------------------------------------
+CACHE_SCENE = dict(m=5, strain_step=1e-2, strain_max=0.05, stop="strain_max")
+
+
+def _analyse(cache, capsys=None):
+    """(result, steps run) of validation's analysis of a tiny scene cached in ``cache``."""
+    from sim.scene import named_scene
+    from validation.analysis import analyse_scene
+    ran = []
+    res = analyse_scene(named_scene("one-point", **CACHE_SCENE), cache_dir=cache,
+                        progress=lambda st: ran.append(st.step))
+    return res, len(ran)
+
+
+@pytest.fixture(scope="module")
+def cache_entry(tmp_path_factory):
+    cache = tmp_path_factory.mktemp("cache")
+    res, ran = _analyse(cache)
+    (path,) = cache.iterdir()
+    return res, ran, path
+
+
+def test_cache_entries_are_checksummed_json_not_pickles(cache_entry, tmp_path):
+    res, ran, path = cache_entry
+    assert ran > 0
+    raw = path.read_bytes()
+    assert not raw.startswith(b"\x80")
+    entry = json.loads(raw)
+    assert entry["format"] == "vacfrac-entry-1" and len(entry["sha256"]) == 64
+    assert entry["data"]["scene_key"] == res["scene_key"]
+    cache = tmp_path / "c"
+    cache.mkdir()
+    (cache / path.name).write_bytes(raw)
+    again, ran = _analyse(cache)
+    assert ran == 0 and again["steps"] == json.loads(json.dumps(res["steps"]))
+
+
+@pytest.mark.parametrize("damage", ["edited", "truncated", "empty", "garbage", "plain json"])
+def test_a_damaged_cache_entry_is_reported_and_recomputed(cache_entry, tmp_path, capsys, damage):
+    """The issue's edit (eps_split set to 0.0689) and the other ways an entry breaks: one line on
+    standard error, the analysis runs again, the damaged value is never returned."""
+    res, _, path = cache_entry
+    text = path.read_text()
+    bad = {"edited": text.replace('"eps_split":null', '"eps_split":{"value":0.0689,"bracket":[0.068,0.069]}'),
+           "truncated": text[: len(text) // 2], "empty": "", "garbage": "\x00\xff\xfe garbage",
+           "plain json": json.dumps({"eps_split": {"value": 0.0689}})}[damage]
+    assert bad != text
+    cache = tmp_path / "c"
+    cache.mkdir()
+    (cache / path.name).write_bytes(bad.encode("utf-8", "surrogateescape"))
+    capsys.readouterr()
+    again, ran = _analyse(cache)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert ran > 0 and again["eps_split"] == res["eps_split"]
+    assert len(err) == 1 and "recomputing" in err[0] and path.name in err[0], err
+    assert read_json_entry(cache / path.name)["eps_split"] == res["eps_split"]  # rewritten

@@ -8,7 +8,6 @@ and the code version; a second call with the same inputs reads it back instead o
 """
 from __future__ import annotations
 
-import json
 import os
 import time
 from pathlib import Path
@@ -19,7 +18,8 @@ from sim.forcefield import evaluate
 from sim.contact import Law
 from sim.neighbours import cell_list_pairs
 from sim.protocol import run
-from sim.store import atomic_write_text, json_safe
+from sim.entry import read_cache_entry, write_json_entry
+from sim.store import json_safe
 from sim.version import code_version
 
 from .critical import DEFAULT_RESOLUTION, EVENTS, critical_strains
@@ -85,8 +85,10 @@ def analyse_scene(scene, *, resolution=DEFAULT_RESOLUTION, events=EVENTS, cache_
     sc = prepare(scene)
     tag = f"{sc.key()}-{code_version()}-r{resolution:g}-{'.'.join(events)}"
     path = Path(cache_dir) / f"{sc.name}-{tag}.json" if cache_dir else None
-    if path is not None and path.exists() and not force:
-        return json.loads(path.read_text())
+    if path is not None and not force:  # checksummed and keyed: a damaged entry is recomputed
+        cached = read_cache_entry(path, key=tag, version=code_version())
+        if cached is not None:
+            return cached
     t0 = time.perf_counter()
     state = run(sc, progress=progress, should_stop=rows_stop_rule(sc, scene.stop_after))
     t_run = time.perf_counter() - t0
@@ -129,7 +131,7 @@ def analyse_scene(scene, *, resolution=DEFAULT_RESOLUTION, events=EVENTS, cache_
                     total_s=time.perf_counter() - t0, n_steps=len(rows)),
     )
     if path is not None:
-        atomic_write_text(path, json.dumps(json_safe(result)))
+        write_json_entry(path, json_safe(result), key=tag, version=code_version())
     return result
 
 
