@@ -1,28 +1,17 @@
-"""Report section 7, "Theory against simulation in the linear regime": Markdown and three figures
-built from one :func:`validation.stress.stress_analysis` result (pure functions: no file I/O).
-
-Stresses in the figures are divided by the measured far-field load P2 = -sigma_yy(far) of the
-vacancy lattice (dimensionless), lengths are in R, strains in percent. Figures are built on
-``matplotlib.figure.Figure`` (Agg) in the report's style context.
+"""Report section 7, "Theory against simulation in the linear regime": the Markdown built from one
+:func:`validation.stress.stress_analysis` result (pure functions: no file I/O), Kirsch and the
+anisotropic hole beside the particle stresses; the figures are :mod:`report.stress_figures`
+(imported here, where the report finds a section's ``fig_*`` functions).
 """
 from __future__ import annotations
 
 import math
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-from matplotlib.patches import Circle  # noqa: E402
-import matplotlib.ticker  # noqa: E402
-
-from .figures import styled  # noqa: E402
-
-COMPONENTS = (("rr", r"\sigma_{rr}"), ("thth", r"\sigma_{\theta\theta}"), ("rth", r"\sigma_{r\theta}"))
-SECTOR_COLOURS = {0.0: "#1f77b4", 45.0: "#2ca02c", 90.0: "#d62728"}
-HOLE_STYLES = (("kirsch_fit", "fitted $a$", "-"), ("kirsch_a1", "$a = R$", "--"),
-               ("kirsch_a2", "$a = 2R$", ":"))
+# the figures of the section, found by report.build as this module's fig_* functions
+from .stress_figures import (fig_anisotropic_passing, fig_far_field, fig_ring_profiles,  # noqa: F401
+                             fig_stress_maps)
 
 
 def _f(x, digits=4) -> str:
@@ -243,8 +232,9 @@ def stress_markdown(result: dict) -> str:
         + (f"Outside it the residual falls slowly, from {_pct(outside[0]['rms_fit_over_P2'], 1)} at "
            f"{outside[0]['r_mean']:.1f} $R$ to {_pct(outside[-1]['rms_fit_over_P2'], 1)} at "
            f"{outside[-1]['r_mean']:.1f} $R$, instead of vanishing like the $a^2/r^2$ terms: "
-           f"{_axis_deviation(vac, p['core_radius'])} This long-range, direction-dependent disturbance belongs to the "
-           "anisotropic contact network (7.1); the isotropic Kirsch solution cannot carry it. "
+           f"{_axis_deviation(vac, p['core_radius'])} Whether this long-range, direction-dependent "
+           "disturbance belongs to the anisotropic contact network (7.1) is tested in 7.4 with the "
+           "anisotropic hole. "
            if outside else "")
         + ("The rings with the wall rows (" + ", ".join(f"{r['r_mean']:.1f}" for r in walls) + " $R$) "
            f"deviate again ({', '.join(_pct(r['rms_fit_over_P2'], 1) for r in walls)}): the walls are "
@@ -276,166 +266,178 @@ def stress_markdown(result: dict) -> str:
         "(about one spacing from its centre): the disc around each core includes the hole and the "
         "other core, so the near-core stress measures the core, not the external stress the "
         "Peach-Koehler force needs.", "",
-    ] + _critical_lines(result)
+    ] + _critical_lines(result) + [""] + _anisotropic_lines(result) + [""] + _passing_lines(result)
     return "\n".join(lines) + "\n"
 
 
-# ---------------------------------------------------------------- figures
+# ---------------------------------------------------------------- the anisotropic solid
 
-def _nan(values) -> np.ndarray:
-    return np.array([np.nan if v is None else v for v in values], dtype=float)
-
-
-@styled
-def fig_stress_maps(result) -> Figure:
-    """Per-particle sigma_rr, sigma_thth, sigma_rth (Voronoi areas) about the vacancy, simulation
-    beside Kirsch with the fitted a (same colour scale per row), in units of P2; lengths in R."""
-    vac = result["vacancy"]
-    mp = vac["maps"]
-    P2 = vac["P2"]
-    x, y = _nan(mp["x"]), _nan(mp["y"])
-    box = mp["box"]
-    fig = Figure(figsize=(7.0, 8.6), layout="constrained")
-    axes = fig.subplots(3, 2, sharex=True, sharey=True)
-    a = vac["fit"]["a"]
-    for row, (key, tex) in enumerate(COMPONENTS):
-        skey = {"rr": "srr", "thth": "stt", "rth": "srt"}[key]
-        sim = _nan(mp[skey]) / P2
-        kir = _nan(mp["kirsch_" + skey]) / P2
-        both = np.concatenate([sim[np.isfinite(sim)], kir[np.isfinite(kir)]])
-        lo, hi = np.percentile(both, [2, 98]) if both.size else (-1.0, 0.0)
-        cmap = "RdBu_r" if key == "rth" else "viridis"
-        if key == "rth":
-            hi = max(abs(lo), abs(hi))
-            lo = -hi
-        for col, (vals, title) in enumerate(((sim, "simulation"), (kir, f"Kirsch, $a$ = {a:.2f} $R$"))):
-            ax = axes[row, col]
-            ok = np.isfinite(vals)
-            sc = ax.scatter(x[ok], y[ok], c=vals[ok], s=16, marker="h", cmap=cmap, vmin=lo, vmax=hi,
-                            linewidths=0)
-            ax.scatter(x[~ok], y[~ok], s=16, marker="h", color="#bbbbbb", linewidths=0)
-            ax.add_patch(Circle((0, 0), a, fill=False, ls="--", lw=0.8, color="k"))
-            ax.plot([box[0], box[1], box[1], box[0], box[0]], [box[2], box[2], box[3], box[3], box[2]],
-                    color="k", lw=1.0)
-            ax.set_aspect("equal")
-            ax.grid(False)
-            ax.set_title(f"${tex}/P_2$, {title}")
-            if row == 2:
-                ax.set_xlabel("$x - x_c$ ($R$)")
-            if col == 0:
-                ax.set_ylabel("$y - y_c$ ($R$)")
-        fig.colorbar(sc, ax=axes[row, :], shrink=0.9, label=f"${tex}/P_2$ (-)")
-    fig.suptitle(f"Stresses around the vacancy at $\\varepsilon_y$ = {100 * mp['strain']:.1f} %, "
-                 f"$P_2$ = {P2:.3e} $E$")
-    return fig
+def _theory(a, label):
+    return next((t for t in a["theories"] if t["label"] == label), None)
 
 
-@styled
-def fig_ring_profiles(result) -> Figure:
-    """Ring/sector profiles of sigma_rr, sigma_thth, sigma_rth (folded) against r: simulation
-    (points, bars = spread) and Kirsch over the same bins for the fitted a, a = R, a = 2R (lines);
-    last panel: rms residual per ring (percent of P2, log scale) against r, core and wall rings
-    marked."""
-    vac = result["vacancy"]
-    pr = vac["profiles"]
-    P2 = vac["P2"]
-    r = _nan(pr["r_mean"])
-    sectors = np.array(pr["sector_deg"], dtype=float)
-    sim = np.array([_nan(v) for v in pr["sim"]]) / P2
-    std = np.array([_nan(v) for v in pr["std"]]) / P2
-    fig = Figure(figsize=(9.0, 6.6), layout="constrained")
-    axes = fig.subplots(2, 2).ravel()
-    for c, (key, tex) in enumerate(COMPONENTS):
-        ax = axes[c]
-        for s, colour in SECTOR_COLOURS.items():
-            sel = sectors == s
-            if not sel.any():
-                continue
-            order = np.argsort(r[sel])
-            rs = r[sel][order]
-            ax.errorbar(rs, sim[sel][order, c], yerr=std[sel][order, c], fmt="o", ms=3.5, color=colour,
-                        capsize=2, label=f"sim, sector {s:g}°")
-            for hk, hlab, ls in HOLE_STYLES:
-                kv = np.array([_nan(v) for v in pr[hk]])[sel][order, c] / P2
-                ax.plot(rs, kv, ls=ls, color=colour, lw=1.0,
-                        label=f"Kirsch, {hlab}" if s == 0.0 else None)
-        ax.axvspan(0, result["params"]["core_radius"], color="#dddddd", alpha=0.5, lw=0)
-        ax.set_xlabel("$r$ ($R$)")
-        ax.set_ylabel(f"${tex}/P_2$ (-)" + (" (folded)" if key == "rth" else ""))
-        ax.set_title(f"${tex}$")
-    axes[0].legend(loc="best", ncol=1)
-    ax = axes[3]
-    rr = vac["ring_residuals"]
-    rm = np.array([x["r_mean"] for x in rr])
-    for hk, hlab, ls in (("fit", "fitted $a$", "-"), ("a1", "$a = R$", "--"), ("a2", "$a = 2R$", ":")):
-        v = _nan([x[f"rms_{hk}_over_P2"] for x in rr]) * 100
-        ax.plot(rm, v, ls=ls, marker="o", ms=3.5, color="k", label=f"Kirsch, {hlab}")
-    for x in rr:
-        if x["wall"]:
-            ax.axvline(x["r_mean"], color="#9467bd", lw=0.8, alpha=0.6)
-    ax.axvspan(0, result["params"]["core_radius"], color="#dddddd", alpha=0.5, lw=0)
-    ax.set_yscale("log")
-    ax.yaxis.set_major_locator(matplotlib.ticker.FixedLocator([0.5, 1, 2, 5, 10, 20, 50]))
-    ax.yaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%g"))
-    ax.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
-    ax.set_xlabel("$r$ ($R$)")
-    ax.set_ylabel("rms(simulation - Kirsch) / $P_2$ (%)")
-    ax.set_title("residual per ring (grey: core; violet: wall rows)")
-    ax.legend(loc="best")
-    fig.suptitle(f"Ring profiles at $\\varepsilon_y$ = {100 * vac['strain']:.1f} %, "
-                 f"fitted $a$ = {vac['fit']['a']:.2f} ± {vac['fit']['a_err']:.2f} $R$")
-    return fig
+def _spread(a, source, key):
+    """max - min of a theory quantity over the three symmetric choices of one tangent."""
+    vals = [t[key] for t in a["theories"] if t["source"] == source and t.get(key) is not None]
+    return max(vals) - min(vals) if len(vals) > 1 else None
 
 
-@styled
-def fig_far_field(result) -> Figure:
-    """Left: far-field sigma_xx / sigma_yy against strain (perfect and vacancy lattices, bars =
-    spread) with nu, the affine 1/(3 (1 - eps)^2) and the lattice theory's C_xxyy / C_yyyy.
-    Middle: -sigma_yy(far) / P and the box mean against m / (m - 1) and 1. Right: the concentration
-    factor, measured (two areas) and Kirsch over the same particles, against 3 - nu."""
-    p = result["params"]
-    far = result["far_field"]
-    eps = np.array([r["strain"] for r in far]) * 100
-    nu = p["nu_theory"]
-    fig = Figure(figsize=(10.0, 3.5), layout="constrained")
-    ax1, ax2, ax3 = fig.subplots(1, 3, width_ratios=(1.2, 1.0, 1.0))
-    dx = 0.015 * (eps.max() - eps.min() + 0.1)
-    for (lat, colour, mk), off in zip((("perfect", "#1f77b4", "o"), ("vacancy", "#d62728", "s")), (-dx, dx)):
-        ax1.errorbar(eps + off, [r[lat]["ratio"] for r in far], yerr=[r[lat]["ratio_err"] for r in far],
-                     fmt=mk, color=colour, capsize=2, label=f"{lat} (far field)")
-        ax1.plot(eps + off, [r[lat]["box_ratio"] for r in far], mk, mfc="none", color=colour,
-                 label=f"{lat} (box mean)")
-    ax1.axhline(nu, color="k", lw=1.0, label=f"$\\nu$ = {nu:.4g}")
-    ax1.plot(eps, [r["affine_ratio"] for r in far], "k--", label="affine $1/(3(1-\\varepsilon)^2)$")
-    ax1.plot(eps, [r["lattice_lateral_ratio"] for r in far], "k:", label="lattice $C_{xxyy}/C_{yyyy}$")
-    ax1.set_xlabel("strain $\\varepsilon_y$ (%)")
-    ax1.set_ylabel("$\\sigma_{xx}/\\sigma_{yy}$ (-)")
-    ax1.set_title("lateral stress ratio against $\\nu$")
-    ax1.legend(loc="best", fontsize=6.5)
-    for (lat, colour, mk), off in zip((("perfect", "#1f77b4", "o"), ("vacancy", "#d62728", "s")), (-dx, dx)):
-        ax2.errorbar(eps + off, [r[lat]["syy_over_P"] for r in far],
-                     yerr=[r[lat]["syy_std"] / r[lat]["P"] for r in far], fmt=mk, color=colour,
-                     capsize=2, label=f"{lat}, far field")
-        ax2.plot(eps + off, [r[f"mean_{lat}"]["syy_mean_voronoi"] / -r[f"mean_{lat}"]["P"] for r in far], mk,
-                 mfc="none", color=colour, label=f"{lat}, box mean (Voronoi)")
-    ax2.axhline(p["side_wall_factor"], color="k", ls="--", lw=1.0, label="$m/(m-1)$")
-    ax2.axhline(1.0, color="k", lw=1.0, label="$-\\sigma_{yy} = P$")
-    ax2.set_xlabel("strain $\\varepsilon_y$ (%)")
-    ax2.set_ylabel("$-\\sigma_{yy}/P$ (-)")
-    ax2.set_title("vertical stress against the piston load")
-    ax2.legend(loc="best", fontsize=6.5)
-    conc = result["vacancy"]["concentration"]
-    labels = ["sim\nlattice $A$", "sim\nVoronoi $A$", "Kirsch\nfitted $a$", "Kirsch\n$a = R$",
-              "Kirsch\n$a = 2R$"]
-    vals = [conc["lattice"], conc["voronoi"], conc["kirsch_fit"], conc["kirsch_a1"], conc["kirsch_a2"]]
-    errs = [conc["lattice_err"], conc["voronoi_err"], 0.0, 0.0, 0.0]
-    xs = np.arange(len(labels))
-    ax3.bar(xs, _nan(vals), yerr=errs, capsize=3,
-            color=["#d62728", "#ff9896", "#7f7f7f", "#aaaaaa", "#cccccc"])
-    ax3.axhline(conc["theory"], color="k", ls="--", lw=1.0, label=f"$3 - \\nu$ = {conc['theory']:.3f} (hole edge)")
-    ax3.set_xticks(xs, labels)
-    ax3.set_xlabel("estimate (same first-shell particles)")
-    ax3.set_ylabel("$\\sigma_{\\theta\\theta}(\\theta = 0, \\pi)/\\sigma_{yy}^{far}$ (-)")
-    ax3.set_title(f"concentration factor, first shell ($r$ = {conc['r_mean']:.2f} $R$)")
-    ax3.legend(loc="upper left", fontsize=6.5)
-    return fig
+def _anisotropic_lines(result) -> list[str]:
+    """Section 7.4: Lekhnitskii's hole with the packing's tangents beside Kirsch, the residuals,
+    the concentration factors, the choice of symmetric stiffness and the verdict."""
+    a = result["vacancy"].get("anisotropic")
+    if not a:
+        return []
+    kir = a["theories"][0]
+    lines = ["### 7.4 The solid this packing is: the anisotropic hole", "",
+             "Lekhnitskii's traction-free hole in a rectilinearly anisotropic 2D solid "
+             "(`theory.anisotropic`; the field depends on the material through the roots "
+             "$\\mu_1, \\mu_2$ of its characteristic equation, $\\mu = i$ for isotropy) under the same "
+             f"measured far load ($P_1$ = {a['P1']:.4e}, $P_2$ = {a['P2']:.4e}), averaged over the same "
+             "bins and fitted in its hole radius like Kirsch, with three tangents of the box lattice "
+             f"at {_pct(a['strain'], 1)}: affine, and the mean contact state of the relaxed perfect lattice's "
+             "and of the vacancy lattice's far field (7.1). The prestressed tangent has neither minor nor "
+             "major symmetry; elasticity needs a symmetric stiffness, taken as its fully symmetrized part "
+             "(main rows), or with $C_{12} = C_{xxyy}$ (the box's lateral response) or $C_{12} = C_{yyxx}$ "
+             "(rows 'lateral', 'transposed').", "",
+             "| tangent | $C_{xxxx}/C_{yyyy}$ | $C_{xxyy}$, $C_{yyxx}$ / $C_{yyyy}$ | $C_{xyxy}/C_{yyyy}$ | "
+             "minor / major asymmetry | $\\mu_1$, $\\mu_2$ (symmetric part) |", "|---|---|---|---|---|---|"]
+    for tan in a["tangents"]:
+        C = tan["C_2222"]          # 4x4 rows xx, xy, yx, yy
+        sym = _theory(a, f"anisotropic, {tan['source']}, symmetric")
+        roots = ("not positive definite" if sym is None or sym["roots"] is None else
+                 f"{sym['roots'][0]:+.3f}{sym['roots'][1]:+.3f}i, {sym['roots'][2]:+.3f}{sym['roots'][3]:+.3f}i")
+        lines.append(f"| {tan['source']} | {tan['anisotropy']:.3f} | {C[0][3] / C[3][3]:.4f}, {C[3][0] / C[3][3]:.4f} | "
+                     f"{(C[1][1] + C[1][2]) / 2 / C[3][3]:.4f} | {tan['minor_asymmetry']:.1e} / "
+                     f"{tan['major_asymmetry']:.1e} | {roots} |")
+    lines += ["", "| theory | fitted $a$ ($R$) | long-range rms / $P_2$ | $\\sigma_{rr}$ - theory, sectors "
+              "0° / 45° / 90° | $\\sigma_{\\theta\\theta}$ - theory, same | concentration at the hole edge | "
+              "at the first shell |", "|---|---|---|---|---|---|---|"]
+    for t in a["theories"]:
+        if t["reason"] is not None:
+            if t["choice"] == "symmetric":
+                lines.append(f"| {t['label']} | {t['reason']} | | | | | |")
+            continue
+        devs = [" / ".join("n/a" if d is None else f"{100 * d:+.1f} %" for d in t[k])
+                for k in ("sector_rr_dev_over_P2", "sector_tt_dev_over_P2")]
+        lines.append(f"| {t['label']} | {t['a']:.3f} ± {t['a_err']:.3f} | {_pct(t['long_range_rms_over_P2'])} | "
+                     f"{devs[0]} | {devs[1]} | {_f(t['concentration_edge'], 4)} | "
+                     f"{_f(t['concentration_first_shell'], 4)} |")
+    lines += ["", f"Measured at the first shell: {a['measured_concentration_lattice']:.3f} (lattice area), "
+              f"{a['measured_concentration_voronoi']:.3f} (Voronoi). Residual per ring (rms over sectors and "
+              "components, % of $P_2$):", "",
+              "| ring | $\\bar r$ ($R$) | Kirsch | anisotropic, vacancy far field | anisotropic, perfect | note |",
+              "|---|---|---|---|---|---|"]
+    vac_t = _theory(a, "anisotropic, vacancy, symmetric")
+    per_t = _theory(a, "anisotropic, perfect, symmetric")
+    for i, ring in enumerate(a["rings"]):
+        note = ", ".join(w for w, flag in (("core", a["ring_core"][i]), ("wall rows", a["ring_wall"][i])) if flag)
+        cells = [_pct(t["ring_rms_over_P2"][i], 1) if t and t["reason"] is None else "n/a"
+                 for t in (kir, vac_t, per_t)]
+        lines.append(f"| {ring} | {a['ring_r_mean'][i]:.2f} | {' | '.join(cells)} | {note} |")
+    wall_r = [r for r, w in zip(a["ring_r_mean"], a["ring_wall"]) if w]
+    walls = min(wall_r) / 2.0 if wall_r else float("nan")
+    shell_r = result["vacancy"]["concentration"]["r_mean"]
+    lines += ["", _choice_sentence(a), "", _verdict(a, kir, vac_t, per_t, shell_r, walls)]
+    return lines
+
+
+def _choice_sentence(a) -> str:
+    parts = []
+    for source in ("perfect", "vacancy"):
+        d_rms = _spread(a, source, "long_range_rms_over_P2")
+        d_edge = _spread(a, source, "concentration_edge")
+        d_shell = _spread(a, source, "concentration_first_shell")
+        if d_rms is not None:
+            parts.append(f"{source}: long-range rms by {100 * d_rms:.2f} points of $P_2$, the edge "
+                         f"concentration by {d_edge:.3f}, the first-shell one by {d_shell:.3f}")
+    affine = [t for t in a["theories"] if t["source"] == "affine"]
+    aff = (" The affine tangent is not positive definite under any of the three choices: with the "
+           "horizontal contacts at zero overlap (zero Hertz stiffness) only two bond families carry "
+           "stiffness, its bond part has the zero-energy strain $e_{xx} = -3 e_{yy}$, and the prestress "
+           "tips it below zero; it has no hole solution." if affine and all(t["reason"] for t in affine) else "")
+    return ("*Choice of the symmetric stiffness.* Across the three choices the numbers move little ("
+            + "; ".join(parts) + ")." + aff)
+
+
+def _verdict(a, kir, vac_t, per_t, shell_r, walls) -> str:
+    """The verdict sentence from the numbers: how much of Kirsch's long-range residual the best
+    anisotropic theory removes, the first-shell concentration, the 90-degree sector."""
+    k_lr = kir["long_range_rms_over_P2"]
+    rows = [(lab, t) for lab, t in (("vacancy far-field", vac_t), ("perfect-lattice", per_t))
+            if t and t["reason"] is None]
+    if not rows or k_lr is None:
+        return "*Verdict.* No anisotropic tangent gave a hole solution here."
+    best_lab, best = min(rows, key=lambda r: r[1]["long_range_rms_over_P2"])
+    removed = 1 - best["long_range_rms_over_P2"] / k_lr
+    meas = a["measured_concentration_lattice"]
+    how = (f"removes {100 * removed:.0f} % of it" if removed > 0 else
+           f"removes none of it: the best anisotropic solution ({best_lab} tangent) leaves "
+           f"{_pct(best['long_range_rms_over_P2'])}, {100 * -removed:.0f} % more")
+    conc = (f"At the first shell the anisotropic hole gives {best['concentration_first_shell']:.3f} against "
+            f"Kirsch's {kir['concentration_first_shell']:.3f} and the measured {meas:.3f}: "
+            + ("closer to the measurement." if abs(best["concentration_first_shell"] - meas)
+               < abs(kir["concentration_first_shell"] - meas) else "further from the measurement.")
+            + f" At the hole edge it gives {best['concentration_edge']:.3f} against Kirsch's "
+            f"{kir['concentration_edge']:.3f}"
+            + (": lower at the edge (the packing is soft along $x$) but larger at the first shell, so its "
+               "field falls off more slowly." if best["concentration_edge"] < kir["concentration_edge"]
+               and best["concentration_first_shell"] > kir["concentration_first_shell"] else "."))
+    k90, b90 = kir["sector_rr_dev_over_P2"][2], best["sector_rr_dev_over_P2"][2]
+    sectors = ("" if k90 is None or b90 is None else
+               f" Above and below the hole (sector 90°) $\\sigma_{{rr}}$ - theory averages {100 * b90:+.1f} % of "
+               f"$P_2$ for the anisotropic hole against {100 * k90:+.1f} % for Kirsch"
+               + (": the soft-$x$ solid moves the field the wrong way there." if abs(b90) > abs(k90) else "."))
+    return ("*Verdict.* Kirsch leaves a long-range residual of "
+            f"{_pct(k_lr)} of $P_2$ (bins outside the core without wall rows); the linear anisotropic "
+            f"solid with the packing's own tangent {how}. {conc}{sectors} "
+            + ("So the residual is not the anisotropy of the linear continuum: what remains is what "
+               "neither continuum has: the hole is one missing disk whose neighbours relax discretely "
+               f"(7.1: the side neighbours move out to $r$ = {shell_r:.2f} $R$ and load the horizontal "
+               "contacts), the contact state near the hole need not be the far field's whose tangent "
+               f"the theory takes (not measured here), and the rigid walls are only ~{walls:.0f} spacings away."
+               if removed <= 0 else "What remains is discreteness at the hole and the finite box."))
+
+
+def _passing_lines(result) -> list[str]:
+    """Section 7.5: the anisotropic passing estimate with the tangent along the sweep."""
+    p = result.get("passing")
+    if not p:
+        return []
+    sc = p["self_consistent"]
+    crit = result.get("critical") or {}
+    meas = ", ".join(f"{lab} {_pct(crit[k]['strain'])}" for k, lab in (("eps_split", "split"),
+                                                                        ("eps_vanish", "vanish")) if crit.get(k))
+    lines = ["### 7.5 The passing estimate with the packing's own tangent", "",
+             "The passing stress of the pair, $\\tau_P = K b/(8\\pi h)$, with the energy factor $K(60°)$ of "
+             "an edge dislocation in the anisotropic solid (Stroh; Hirth & Lothe's orthotropic closed form, "
+             "`theory.anisotropic_glide`) in place of $\\mu/(1-\\nu)$, and the box's resolved shear "
+             "$|\\tau| = \\frac{\\sqrt{3}}{4}(C_{yyyy} - C_{xxyy})|e_{yy}|$: "
+             "$e_P = K (b/h) / (2\\sqrt{3}\\pi (C_{yyyy} - C_{xxyy}))$, $h = b$, with the symmetric part of "
+             "the tangent measured along the sweep. For a 2D isotropic solid $K = 2\\mu(\\lambda+\\mu)/"
+             "(\\lambda+2\\mu) = \\mu(1+\\nu)$ (2D $\\nu$), i.e. $\\mu/(1-\\nu')$ with the plane-strain "
+             f"$\\nu' = \\nu/(1+\\nu)$: at $\\nu = 1/3$ the passing strain is {_pct(p['isotropic_2d'])}; the "
+             f"paper's {_pct(p['paper'])} puts the 2D $\\nu$ into $\\mu/(1-\\nu)$ (9/8 of $K$). "
+             "The exact maximum of the shear one dislocation exerts on the other's plane in the anisotropic "
+             "field differs between the two glide directions (+, -).", "",
+             "| $\\varepsilon_y$ | $C_{xxxx}/C_{yyyy}$ perfect | vacancy | $e_P$ perfect | $e_P$ vacancy | "
+             "exact +, - (vacancy) | concentration factor (box), vacancy |", "|---|---|---|---|---|---|---|"]
+    strains = sorted({q["strain"] for q in p["points"]})
+    for e in strains:
+        q = {x["source"]: x for x in p["points"] if x["strain"] == e}
+        per, vac = q.get("perfect"), q.get("vacancy")
+        lines.append(f"| {_pct(e, 1)} | {_f(per and per['anisotropy'], 3)} | {_f(vac and vac['anisotropy'], 3)} | "
+                     f"{_pct(per and per['strain_estimate'])} | {_pct(vac and vac['strain_estimate'])} | "
+                     f"{_pct(vac and vac['strain_plus'])}, {_pct(vac and vac['strain_minus'])} | "
+                     f"{_f(vac and vac['concentration_factor_box'], 4)} |")
+    lines += ["", "Self-consistent passing strain $\\varepsilon = e_P(C(\\varepsilon))$ (crossing of the "
+              "columns with the strain, linear between the sweep's strains): "
+              f"**{_pct(sc['vacancy']['estimate'])}** with the vacancy far-field tangent "
+              f"(exact field: {_pct(sc['vacancy']['plus'])} / {_pct(sc['vacancy']['minus'])}), "
+              f"{_pct(sc['perfect']['estimate'])} with the perfect lattice's "
+              f"(exact: {_pct(sc['perfect']['plus'])} / {_pct(sc['perfect']['minus'])}); the affine tangent has "
+              "none (not positive definite). Against the paper's "
+              f"{_pct(p['paper'])}" + (f" and the measured {meas}" if meas else "") + ". The tangent's "
+              "anisotropy changes with strain (the horizontal contacts load as the rows are squeezed), so "
+              "only the self-consistent value is an estimate of the event."]
+    return lines

@@ -263,9 +263,28 @@ def test_markdown_quotes_the_numbers(paper_result):
     c = paper_result["vacancy"]["concentration"]
     assert f"{c['lattice']:.3f} ± {c['lattice_err']:.3f}" in text
     assert "nan" not in text.lower().replace("nanometre", "")
+    a = paper_result["vacancy"]["anisotropic"]
+    assert "### 7.4 The solid this packing is: the anisotropic hole" in text
+    kir, vac = a["theories"][0], next(t for t in a["theories"] if t["label"] == "anisotropic, vacancy, symmetric")
+    assert f"{100 * kir['long_range_rms_over_P2']:.2f} %" in text
+    assert f"{vac['concentration_first_shell']:.3f}" in text
+    assert "### 7.5" not in text          # the fixture skips the passing sweep
 
 
-@pytest.mark.parametrize("name", ["fig_stress_maps", "fig_ring_profiles", "fig_far_field"])
+def test_markdown_renders_the_passing_estimate(paper_result):
+    """With a passing record (an isotropic tangent at three strains) section 7.5 quotes its
+    self-consistent value and the paper's."""
+    from report.stress_section import stress_markdown
+    from validation import anisotropic_stress as an_s
+    tans = {e: (an_s.Tangent.of("vacancy", e, _iso_tangent()),) for e in (0.05, 0.06, 0.07)}
+    res = dict(paper_result, passing=an_s.anisotropic_passing(tans, 20, 19).to_json())
+    text = stress_markdown(res)
+    assert "### 7.5 The passing estimate with the packing's own tangent" in text
+    assert "**6.13 %** with the vacancy far-field tangent" in text and "6.89 %" in text
+
+
+@pytest.mark.parametrize("name", ["fig_stress_maps", "fig_ring_profiles", "fig_far_field",
+                                  "fig_anisotropic_passing"])
 def test_figures_have_labelled_axes(paper_result, name):
     import report.stress_section as sec
     fig = getattr(sec, name)(paper_result)

@@ -216,11 +216,11 @@ def anisotropic_comparison(bins, pos_n2, area_n, centre_2, P1, P2, tangents, con
             moduli = tuple(float(v) for v in (V[0, 0], V[1, 1], V[0, 1], V[2, 2]) / V[1, 1])
             try:
                 mu1, mu2 = characteristic_roots(V)
-            except ValueError as exc:
+            except ValueError:
                 det = V[0, 0] * V[1, 1] - V[0, 1] ** 2
                 theories.append(HoleTheory(label, tan.source, choice, moduli, None,
-                                           f"not positive definite: C11 C22 - C12^2 = {det / V[1, 1] ** 2:+.3g} "
-                                           f"C22^2 ({str(exc).split(':')[0]})", dropped_shear_coupling=dropped))
+                                           f"not positive definite: C11 C22 - C12^2 = {det / V[1, 1] ** 2:+.3g} C22^2",
+                                           dropped_shear_coupling=dropped))
                 continue
             theories.append(_theory(label, tan.source, choice, anisotropic_field(P1, P2, V), bins, pos_n2,
                                     area_n, centre_2, P1, P2, moduli=moduli,

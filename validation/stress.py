@@ -40,7 +40,9 @@ from .particle_stress import (CORE_RADIUS, DISLOCATION_DISC, FAR_RADIUS, FIRST_S
 from .particle_stress import json_floats as _lst
 
 #: Strains of the sweep along which the passing estimate takes the packing's own tangent.
-PASSING_STRAINS = (0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08)
+#: Finer near the events (split at ~6.4 %); above the split the vacancy lattice's far field is
+#: that of the split state.
+PASSING_STRAINS = (0.01, 0.02, 0.03, 0.04, 0.05, 0.055, 0.06, 0.065, 0.07, 0.08)
 
 STRAIN_STEP = 1e-3
 
