@@ -136,11 +136,12 @@ def run(args) -> int:
     if args.json:
         print(json.dumps(table.to_json()))
         return 0
-    print(f"{'point':40s} {'eps_split':>10s} {'eps_vanish':>10s} {'wall_s':>8s}")
+    print(f"{'point':48s} {'eps_split':>10s} {'eps_vanish':>10s} {'wall_s':>8s}")
     for r in table.rows:
-        label = ", ".join(f"{k}={json.dumps(v)}" for k, v in r.params.items()) or r.name
+        label = " ".join([r.name] + [f"{k}={json.dumps(v)}" for k, v in r.params.items()
+                                     if k not in ("name", "base")])
         pct = [("-" if getattr(r, k) is None else f"{100 * getattr(r, k)['value']:.3f} %")
                for k in ("eps_split", "eps_vanish")]
-        print(f"{label[:40]:40s} {pct[0]:>10s} {pct[1]:>10s} {r.wall_s:8.2f}")
+        print(f"{label[:48]:48s} {pct[0]:>10s} {pct[1]:>10s} {r.wall_s:8.2f}")
     print(f"{table.n_computed} computed, {table.n_reused} reused; table {path}")
     return 0

@@ -1,0 +1,254 @@
+"""Scans (validation.scan, vacfrac sweep): a two-worker LocalCluster on loopback gives the serial
+table bit for bit, a rerun computes nothing, a damaged store entry is recomputed, a worker killed
+mid-scan costs only its task, and a bad SWEEP.toml or scheduler is refused before any work.
+
+Small scenes (m = 8, 0.5 % pushes, bisection to 1e-3) keep the whole module near half a minute."""
+import json
+import os
+import signal
+import socket
+import time
+from pathlib import Path
+
+import pytest
+
+from report.cli import main
+from sim import lattice
+from validation.scan import PointStore, ScanTable, load_sweep, run_scan, scan_claims, sweep_from_dict
+
+distributed = pytest.importorskip("distributed")
+
+ROOT = Path(__file__).resolve().parent.parent
+GRID = """
+name = "grid"
+base = {strain_step = 0.005}
+resolution = 1e-3
+[grid]
+base = ["one-point", "two-point"]
+m = [8]
+seed = [0, 1]
+"""
+
+
+@pytest.fixture(scope="module")
+def sweep(tmp_path_factory):
+    path = tmp_path_factory.mktemp("sweep") / "grid.toml"
+    path.write_text(GRID)
+    return load_sweep(path)
+
+
+@pytest.fixture(scope="module")
+def serial(sweep, tmp_path_factory):
+    store = tmp_path_factory.mktemp("serial")
+    return store, run_scan(sweep, store)
+
+
+@pytest.fixture(scope="module")
+def client(serial):  # after the serial run, so the workers find the numba cache warm
+    import logging
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                       host="127.0.0.1", dashboard_address=None, memory_limit=0,
+                                       silence_logs=logging.ERROR)
+    cl = distributed.Client(cluster)
+    yield cl
+    cl.close()
+    cluster.close()
+
+
+def _physics(table: ScanTable):
+    return [r.physics() for r in table.rows]
+
+
+def _csv_without_wall(table: ScanTable):
+    lines = [line.split(",") for line in table.to_csv().splitlines()]
+    k = lines[0].index("wall_s")
+    return [line[:k] + line[k + 1:] for line in lines]
+
+
+def test_grid_points(sweep):
+    """2 x 2 points in file order, the grid's fields in params, the later table overriding."""
+    assert [p.params for p in sweep.points] == [
+        {"base": b, "m": 8, "seed": s} for b in ("one-point", "two-point") for s in (0, 1)]
+    assert all(p.scene.strain_step == 0.005 and p.scene.n == 7 for p in sweep.points)
+    assert sweep.resolution == 1e-3
+    assert len(sweep.points[2].scene.vacancies) == 2
+
+
+def test_cluster_equals_serial_and_rerun_computes_nothing(sweep, serial, client, tmp_path):
+    store_s, table_s = serial
+    assert (table_s.n_computed, table_s.n_reused) == (4, 0)
+    assert all(r.eps_vanish is not None for r in table_s.rows)
+    table_c = run_scan(sweep, tmp_path, client=client)
+    assert (table_c.n_computed, table_c.n_reused) == (4, 0)
+    assert _physics(table_c) == _physics(table_s)             # floats compared exactly
+    assert _csv_without_wall(table_c) == _csv_without_wall(table_s)
+    again = run_scan(sweep, tmp_path, client=client)
+    assert (again.n_computed, again.n_reused) == (0, 4)
+    assert again.rows == table_c.rows                          # wall_s too: the stored rows
+
+
+def test_damaged_entries_are_recomputed(sweep, serial, tmp_path):
+    import shutil
+    store_s, table_s = serial
+    shutil.copytree(store_s, tmp_path / "s")
+    ps = PointStore(tmp_path / "s")
+    truncated = ps.path(sweep.points[0].scene, sweep.resolution)
+    truncated.write_bytes(truncated.read_bytes()[:40])
+    edited = ps.path(sweep.points[3].scene, sweep.resolution)
+    edited.write_text(edited.read_text().replace('"value":0.', '"value":1.', 1))
+    said = []
+    table = run_scan(sweep, tmp_path / "s", warn=said.append)
+    assert (table.n_computed, table.n_reused) == (2, 2)
+    assert len(said) == 2 and str(truncated) in said[0] and "sha256" in said[1]
+    assert _physics(table) == _physics(table_s)
+    assert run_scan(sweep, tmp_path / "s").n_computed == 0      # the entries are whole again
+
+
+def test_killed_worker_costs_only_its_task(sweep, serial, client, tmp_path):
+    pids = client.run(os.getpid)
+    killed = []
+
+    def kill_a_busy_worker(done, total, point):
+        if point is None or killed:
+            return
+        busy = [w for w, keys in client.processing().items() if keys and w in pids]
+        if busy:
+            os.kill(pids[busy[0]], signal.SIGKILL)
+            killed.append(pids[busy[0]])
+
+    table = run_scan(sweep, tmp_path, client=client, progress=kill_a_busy_worker)
+    assert killed, "no worker was busy after the first point"
+    with pytest.raises(ProcessLookupError):
+        os.kill(killed[0], 0)
+    assert (table.n_computed, table.n_reused) == (4, 0)
+    assert _physics(table) == _physics(serial[1])
+
+
+def test_cli_joins_a_scheduler_and_prints_json(sweep, serial, client, tmp_path, capsys):
+    store_s, _ = serial
+    path = tmp_path / "grid.toml"
+    path.write_text(GRID)
+    rc = main(["sweep", str(path), "--scheduler", client.scheduler.address, "--store", str(store_s),
+               "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0 and (out["n_computed"], out["n_reused"]) == (0, 4)
+    assert set(out["rows"][0]) == {"params", "scene_key", "eps_symmetry_break", "eps_split",
+                                   "eps_vanish", "wall_s"}
+    assert set(out["rows"][0]["eps_vanish"]) == {"value", "bracket"}
+    assert (store_s / "scan" / "grid.csv").read_text().startswith("name,base,m,seed,scene_key,")
+
+
+def _free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.mark.parametrize("text, named", [
+    (GRID + "colour = 'red'\n", "colour"),
+    (GRID.replace("seed = [0, 1]", "sead = [0, 1]"), "sead"),
+    (GRID.replace("seed = [0, 1]", "seed = []"), "grid.seed"),
+    (GRID.replace("seed = [0, 1]", "seed = [0, -1]"), "seed"),
+    (GRID.replace("m = [8]", "m = [8, 1]"), "m"),
+    (GRID.replace("resolution = 1e-3", "resolution = 0"), "resolution"),
+    (GRID.replace("[grid]", "[grid"), "TOML"),
+    ("", "nothing to scan"),
+])
+def test_bad_sweep_file_refused_before_work(text, named, tmp_path, capsys):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    assert main(["sweep", str(path), "--store", str(tmp_path / "store")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: ") and named in err and "\n" not in err
+    assert not (tmp_path / "store").exists()
+
+
+def test_unreachable_scheduler_refused_quickly(tmp_path, capsys):
+    path = tmp_path / "grid.toml"
+    path.write_text(GRID)
+    address = f"tcp://127.0.0.1:{_free_port()}"
+    t0 = time.monotonic()
+    assert main(["sweep", str(path), "--scheduler", address, "--timeout", "1",
+                 "--store", str(tmp_path / "store")]) == 2
+    assert time.monotonic() - t0 < 20
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"error: --scheduler {address}") and "\n" not in err
+    assert not list((tmp_path / "store").rglob("*.json"))
+
+
+def test_scan_files_in_the_repository():
+    """The scans/ sweeps load (every point a valid Scene); the two-point vacancies are the
+    three bond directions of the centre site, the three-point ones the 11 connected trimers
+    (triangles, bent and straight chains) containing it, the layers every short row."""
+    sweeps = {p.stem: load_sweep(p) for p in sorted((ROOT / "scans").glob("*.toml"))}
+    assert {"orientations", "morphologies", "layers", "sizes"} <= set(sweeps)
+
+    def xy(k, j):
+        x, y = lattice.site_position(k, j, 20)
+        return round(x, 9), round(y, 9)
+
+    def bonds(sites):  # pairs of touching sites (distance 2 R)
+        pts = [xy(*s) for s in sites]
+        return sum(1 for a in range(len(pts)) for b in range(a) if
+                   abs(((pts[a][0] - pts[b][0]) ** 2 + (pts[a][1] - pts[b][1]) ** 2) ** 0.5 - 2) < 1e-9)
+    two = {p.scene.vacancies for p in sweeps["orientations"].points}
+    assert len(two) == 3 and all(bonds(v) == 1 and (9, 9) in v for v in two)
+    three = {p.scene.vacancies for p in sweeps["morphologies"].points}
+    assert len(three) == 11 and all((9, 9) in v for v in three)
+    shapes = sorted(bonds(v) for v in three)
+    assert shapes == [2] * 9 + [3] * 2        # 9 chains (3 straight, 6 bent), 2 triangles
+    layers = sorted({p.scene.vacancies for p in sweeps["layers"].points})
+    assert layers == [((k, 9),) for k in range(1, 18, 2)]
+    assert all(xy(k, 9)[0] == 20.0 for ((k, _),) in layers)
+    for name in ("orientations", "morphologies", "layers"):
+        assert all(p.scene.m == 20 and p.scene.n == 19 for p in sweeps[name].points)
+        assert {p.scene.seed for p in sweeps[name].points} == {0, 1, 2, 3}
+    sizes = sweeps["sizes"]
+    assert {p.scene.m for p in sizes.points} >= {10, 40, 160} and len(sizes.points) == 72
+
+
+def test_scan_claims_spread_and_paper_value():
+    """Claims rows from a table: the spread over the seeds per group, and whether any group
+    gives the paper's value (within the claims' 10 %)."""
+    from validation.scan import PointResult
+
+    def row(name, seed, split):
+        ev = {"value": split, "bracket": [split - 1e-4, split + 1e-4]}
+        return PointResult(params={"name": name, "seed": seed}, name=name, scene_key=f"{name}{seed}",
+                           code_version="v", resolution=1e-4, eps_symmetry_break=None,
+                           eps_split=ev, eps_vanish=ev, wall_s=1.0)
+    table = ScanTable("t", (row("a", 0, 0.047), row("a", 1, 0.049), row("b", 0, 0.07),
+                            row("b", 1, 0.072)), 4, 0)
+    rows = scan_claims(table, "eps_c, two-point vacancy", paper=0.048)
+    by = {r["claim"]: r for r in rows}
+    a = next(r for c, r in by.items() if c.endswith("a"))
+    assert a["verdict"] == "agrees" and "4.700 .. 4.900 %" in a["suite"]
+    b = next(r for c, r in by.items() if c.endswith("b"))
+    assert b["verdict"] == "differs"
+    overall = rows[-1]
+    assert overall["verdict"] == "partly" and "a" in overall["reason"]
+    assert "spread 2.500 %" in overall["bracket_or_error"]
+
+
+def test_sweep_from_dict_scenes_and_grid():
+    sw = sweep_from_dict({"base": "one-point", "scenes": [{"name": "x", "vacancies": [[9, 8]]}, {}],
+                          "grid": {"seed": [2, 3]}})
+    assert [(p.scene.name, p.scene.vacancies, p.scene.seed) for p in sw.points] == [
+        ("x", ((9, 8),), 2), ("x", ((9, 8),), 3), ("one-point", ((9, 9),), 2),
+        ("one-point", ((9, 9),), 3)]
+
+
+def test_two_scans_on_one_store_at_once(sweep, serial, tmp_path):
+    """Two scans of the same grid into one store at the same time: both complete with the
+    serial table, and every entry they leave reads back whole."""
+    import threading
+    tables = []
+    threads = [threading.Thread(target=lambda: tables.append(run_scan(sweep, tmp_path)))
+               for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(tables) == 2 and all(_physics(t) == _physics(serial[1]) for t in tables)
+    assert not list((tmp_path / "scan" / "points").glob(".*.tmp"))
+    assert run_scan(sweep, tmp_path).n_computed == 0
