@@ -286,9 +286,8 @@ def continue_branch(system, x0, p0, *, ds, direction=1, p_min=-math.inf, p_max=m
                 crossings.append((name, len(pts) - 2, len(pts) - 1))
         if (new.t_p < 0.0) != (cur.t_p < 0.0):
             if locate:
-                near = cur if abs(cur.t_p) <= abs(new.t_p) else new
-                folds.append(locate_singular(system, near.x, near.p, near.t_x, kind="fold",
-                                             tol_p=fold_tol_p, tol_res=fold_tol_res or tol))
+                folds.append(_fold_between(system, cur, new, tol, fold_tol_p,
+                                           fold_tol_res or tol, monitors))
             else:
                 folds.append(None)
             if len(folds) >= max_folds and after is None:
@@ -302,6 +301,65 @@ def continue_branch(system, x0, p0, *, ds, direction=1, p_min=-math.inf, p_max=m
                 break
             after -= 1
     return Branch(tuple(pts), tuple(folds), tuple(crossings), reason)
+
+
+def refine_fold(system, cur, s_hi, *, tol=1e-10, max_iter=12, monitors=None):
+    """The point of the branch through ``cur`` where t_p = 0, by regula falsi (Illinois) on
+    s -> t_p(s), s the arclength from ``cur`` (t_p(0) and t_p(s_hi) of opposite signs), each
+    evaluation a corrector step from ``cur``. Well conditioned where Newton on the fold system
+    may not be (a sharply curved fold): p(s) is quadratic in s - s* there, so p is found to the
+    square of the bracket. Returns (point, |p change of the last iteration|)."""
+    def at(s):
+        x, p, hist, ok = corrector(system, cur.x + s * cur.t_x, cur.p + s * cur.t_p, cur.t_x,
+                                   cur.t_p, tol=tol, max_iter=12)
+        if not ok:
+            return None
+        return _make_point(system, x, p, hist, (cur.t_x, cur.t_p), monitors)
+    lo, hi = 0.0, float(s_hi)
+    g_lo, g_hi = cur.t_p, None
+    pt_hi = at(hi)
+    if pt_hi is None:
+        return None, math.inf
+    g_hi = pt_hi.t_p
+    best, change, side = pt_hi, math.inf, 0
+    for _ in range(max_iter):
+        s = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
+        pt = at(s)
+        if pt is None:
+            break
+        change, best = abs(pt.p - best.p), pt
+        if (pt.t_p < 0.0) == (g_lo < 0.0):
+            lo, g_lo = s, pt.t_p
+            if side == -1:
+                g_hi *= 0.5
+            side = -1
+        else:
+            hi, g_hi = s, pt.t_p
+            if side == 1:
+                g_lo *= 0.5
+            side = 1
+        if abs(pt.t_p) < 1e-10 or hi - lo < 1e-12 * s_hi:
+            break
+    return best, change
+
+
+def _fold_between(system, cur, new, tol, tol_p, tol_res, monitors):
+    """The fold between two points whose t_p differ in sign: refined on the branch, then located
+    by the minimally augmented system from there; where that does not converge near the refined
+    point, the refined point itself (its error the last change of p)."""
+    ds = math.sqrt(system.weight * float((new.x - cur.x) @ (new.x - cur.x)) + (new.p - cur.p) ** 2)
+    ref, change = refine_fold(system, cur, ds, tol=tol, monitors=monitors)
+    start = ref if ref is not None else (cur if abs(cur.t_p) <= abs(new.t_p) else new)
+    sp = locate_singular(system, start.x, start.p, start.t_x, kind="fold", tol_p=tol_p,
+                         tol_res=tol_res)
+    if sp.converged and (ref is None or abs(sp.p - ref.p) < 1e-6):
+        return sp
+    if ref is None:
+        return sp
+    v = ref.t_x / np.linalg.norm(ref.t_x)
+    return Special("fold", ref.p, ref.x, ref.residual, max(change, abs(ref.t_p)), math.nan, v,
+                   float(v @ system.dfdp(ref.x, ref.p)), 0, change < tol_p * 1e3,
+                   (("refined on the branch", change),))
 
 
 def fd_hessian_gradient(system):
@@ -351,17 +409,29 @@ def locate_singular(system, x, p, border, *, matrix=None, gradient=None, kind="f
         fp = np.asarray(system.dfdp(x, p), float).reshape(n, 1)
         k = scipy.sparse.bmat([[jac, fp], [np.asarray(gx, float).reshape(1, -1), [[gp]]]],
                               format="csc")
-        rhs = -np.concatenate([system.residual(x, p), [psi]])
-        d = scipy.sparse.linalg.splu(k).solve(rhs)
+        r = system.residual(x, p)
+        try:
+            d = scipy.sparse.linalg.splu(k).solve(-np.concatenate([r, [psi]]))
+        except RuntimeError:  # an exactly singular augmented matrix: give up here
+            break
+        # damped: halve the step while the residual grows more than tenfold (a step out of
+        # Newton's basin near a degenerate fold)
+        res0 = system.norm(r)
+        for _ in range(8):
+            res = system.norm(system.residual(x + d[:n], p + d[n]))
+            if math.isfinite(res) and res <= 10.0 * res0 + tol_res:
+                break
+            d = 0.5 * d
         x = x + d[:n]
         dp = float(d[n])
         p = p + dp
         b = v / np.linalg.norm(v)
-        res = system.norm(system.residual(x, p))
         hist.append((abs(dp), res))
         if abs(dp) <= tol_p and res <= tol_res:
             converged = True
             break
+    if not hist:
+        hist.append((math.inf, system.norm(system.residual(x, p))))
     psi, v = bordered_test(matrix(x, p), b)
     v = v / np.linalg.norm(v)
     x.flags.writeable = False

@@ -68,7 +68,7 @@ def test_json_has_the_keys_of_the_command_line(one_point):
     _, b = one_point
     j = b.to_json()
     for k in ("fold_stable", "pitchfork", "fold_symmetric"):
-        assert set(j[k]) == {"value", "error", "energy", "residual"}
+        assert set(j[k]) >= {"value", "error", "energy", "residual"}
         assert math.isfinite(j[k]["value"])
     assert isinstance(j["folds"], list) and j["branches"]
     assert {"points", "symmetric"} <= set(j["branches"][0])
@@ -103,3 +103,10 @@ def test_command_line_json_and_refusals(capsys):
                        (["--scene", "two-point", "--seed", "-1"], "seed")):
         assert main(["branches", "--m", "8", *argv]) == 2
         assert word in capsys.readouterr().err
+
+
+def test_lowest_eigenvalue_vanishes_as_the_square_root_of_the_distance_to_the_fold(one_point):
+    _, b = one_point
+    sc = b.fold_scaling
+    assert sc is not None and sc["n_points"] >= 4
+    assert abs(sc["slope"] - 0.5) < 0.02 and sc["error"] < 0.01

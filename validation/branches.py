@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.continuation import continue_branch, locate_singular, newton_fixed
+from sim.continuation import continue_branch, locate_singular, newton_fixed, point_at
 from sim.equilibria import Mirror, Packing, mirror_partner
 from sim.lattice import lattice_positions
 from sim.minimize import relax
@@ -44,17 +44,20 @@ RESIDUAL_TOL = 1e-11
 @dataclass(frozen=True)
 class SpecialPoint:
     """A located fold or pitchfork: strain (fraction), error estimate (last Newton correction of
-    the strain), energy U, residual (largest force), and what kind of point it is."""
+    the strain: the numerical error of the located point, not a model error), energy U, residual
+    (largest force), piston force, and what kind of point it is."""
 
     kind: str
     value: float
     error: float
     energy: float
     residual: float
+    piston_force: float
     converged: bool
 
     def to_json(self) -> dict:
-        return dict(value=self.value, error=self.error, energy=self.energy, residual=self.residual)
+        return dict(value=self.value, error=self.error, energy=self.energy, residual=self.residual,
+                    piston_force=self.piston_force)
 
 
 @dataclass(frozen=True)
@@ -97,6 +100,7 @@ class Branches:
     fold_symmetric: SpecialPoint | None
     folds: tuple
     branches: tuple
+    fold_scaling: dict | None
     wall_s: float
 
     def to_json(self) -> dict:
@@ -104,7 +108,8 @@ class Branches:
         return dict(scene=self.scene, m=self.m, seed=self.seed, fold_stable=j(self.fold_stable),
                     pitchfork=j(self.pitchfork), fold_symmetric=j(self.fold_symmetric),
                     folds=[f.to_json() for f in self.folds],
-                    branches=[b.to_json() for b in self.branches], wall_s=self.wall_s)
+                    branches=[b.to_json() for b in self.branches],
+                    fold_scaling=self.fold_scaling, wall_s=self.wall_s)
 
 
 def check_strain_range(lo, hi):
@@ -118,9 +123,9 @@ def check_strain_range(lo, hi):
 
 
 def _special(packing, sp, to_x=lambda x: x) -> SpecialPoint:
-    energy, _ = packing.energy_piston(to_x(sp.x), sp.p)
+    energy, piston = packing.energy_piston(to_x(sp.x), sp.p)
     return SpecialPoint(sp.kind, float(sp.p), float(sp.error), float(energy), float(sp.residual),
-                        bool(sp.converged))
+                        float(piston), bool(sp.converged))
 
 
 def _records(packing, branch, to_x, index, eigenvalues):
@@ -163,12 +168,12 @@ def path_segments(scene, state):
 
 def stable_path(scene, packing, state, *, ds=DEFAULT_STEP, strain_max=None, eigenvalues=True):
     """Continue every stable segment of the sweep ``state`` from its first minimum to its fold.
-    Returns (branch records, folds, fold_stable)."""
+    Returns (branch records, folds, fold_stable, its eigenvalue scaling or None)."""
     steps, frames, segs, jumps = path_segments(scene, state)
     rows0 = count_rows(frames[steps[0].step], scene.R)
     vanish = next((k for k in range(len(steps)) if count_rows(frames[steps[k].step], scene.R)
                    < rows0), None)
-    records, folds, fold_stable = [], [], None
+    records, folds, fold_stable, scaling = [], [], None, None
     for seg, jump in zip(segs, jumps):
         first, last = seg[0], seg[-1]
         if last + 1 >= len(steps):
@@ -177,7 +182,8 @@ def stable_path(scene, packing, state, *, ds=DEFAULT_STEP, strain_max=None, eige
         p_hi = steps[last + 1].strain + scene.strain_step
         if strain_max is not None:
             p_hi = min(p_hi, strain_max)
-        br = continue_branch(packing.system(x0), x0, steps[first].strain, ds=ds,
+        sysm = packing.system(x0)
+        br = continue_branch(sysm, x0, steps[first].strain, ds=ds,
                              p_max=p_hi, max_folds=1, steps_after_fold=3, tol=RESIDUAL_TOL)
         located = tuple(_special(packing, f) for f in br.folds if f is not None)
         records.append(BranchRecord(_records(packing, br, lambda x: x, lambda pt: pt.n_negative,
@@ -186,7 +192,10 @@ def stable_path(scene, packing, state, *, ds=DEFAULT_STEP, strain_max=None, eige
             folds.extend(located)
             if vanish is not None and last + 1 <= vanish and located:
                 fold_stable = located[0]
-    return tuple(records), tuple(folds), fold_stable
+                raw = br.folds[0]
+                if eigenvalues and raw is not None:
+                    scaling = fold_scaling(packing, sysm, raw)
+    return tuple(records), tuple(folds), fold_stable, scaling
 
 
 def symmetric_start(scene, packing, eps0):
@@ -251,6 +260,41 @@ def symmetric_branch(scene, packing, *, ds=DEFAULT_STEP, strain_start=None, stra
     return rec, pitchfork, fold, mirror, br
 
 
+#: arclengths (weighted norm, sim.continuation) from a fold at which its stable side is sampled
+SCALING_ARCLENGTHS = tuple(float(s) for s in np.geomspace(1e-3, 1e-6, 7))
+
+
+def fold_scaling(packing, system, fold, arclengths=SCALING_ARCLENGTHS) -> dict | None:
+    """Near a fold lambda_min ~ sqrt(eps_c - eps). The branch is sampled on both sides of the
+    located fold (x_f, eps_c) along its null vector v: the pseudo-arclength corrector with tangent
+    (v, 0) from x_f + s v (regular at the fold, where Newton at fixed strain is not), s from
+    ``arclengths``; on the stable side (Hessian positive definite) log lambda_min is fitted against
+    log(eps_c - eps) by least squares. Returns {"slope", "error" (standard error), "n_points",
+    "distances", "eigenvalues"} or None (fewer than 4 points)."""
+    from sim.continuation import corrector
+    t_x = fold.null_vector / (math.sqrt(system.weight) * np.linalg.norm(fold.null_vector))
+    best = None
+    for sign in (1.0, -1.0):
+        d_ok, lam, v = [], [], None
+        for s in arclengths:
+            x, p, _, ok = corrector(system, fold.x + sign * s * t_x, fold.p, sign * t_x, 0.0,
+                                    tol=RESIDUAL_TOL, max_iter=20)
+            if not ok or not fold.p - p > 0 or packing.factor(x, p).n_negative != 0:
+                continue
+            l, v = packing.lowest_eigenvalue(x, p, v0=v)
+            if l > 0:
+                d_ok.append(float(fold.p - p))
+                lam.append(float(l))
+        if best is None or len(d_ok) > len(best[0]):
+            best = (d_ok, lam)
+    d_ok, lam = best
+    if len(d_ok) < 4:
+        return None
+    (slope, _), cov = np.polyfit(np.log(d_ok), np.log(lam), 1, cov=True)
+    return dict(slope=float(slope), error=float(math.sqrt(cov[0, 0])), n_points=len(d_ok),
+                distances=d_ok, eigenvalues=lam)
+
+
 def sweep_for_branches(scene, after=3):
     """The scene's quasi-static sweep with positions recorded, stopped ``after`` steps after the
     rows first fell below their starting count."""
@@ -278,8 +322,8 @@ def scene_branches(scene, *, ds=DEFAULT_STEP, strain_max=0.6, symmetric=None,
     with blas_threads(1):
         packing = Packing.from_scene(scene, force_tol=RESIDUAL_TOL)
         sc, state = sweep_for_branches(scene)
-        records, folds, fold_stable = stable_path(sc, packing, state, ds=ds,
-                                                  strain_max=strain_max, eigenvalues=eigenvalues)
+        records, folds, fold_stable, scaling = stable_path(
+            sc, packing, state, ds=ds, strain_max=strain_max, eigenvalues=eigenvalues)
         pitchfork = fold_sym = None
         if symmetric:
             rec, pitchfork, fold_sym, _, _ = symmetric_branch(scene, packing, ds=ds,
@@ -287,4 +331,4 @@ def scene_branches(scene, *, ds=DEFAULT_STEP, strain_max=0.6, symmetric=None,
                                                               eigenvalues=eigenvalues)
             records = records + (rec,)
     return Branches(scene.name, scene.m, scene.seed, fold_stable, pitchfork, fold_sym, folds,
-                    records, time.perf_counter() - t0)
+                    records, scaling, time.perf_counter() - t0)
