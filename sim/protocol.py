@@ -180,8 +180,9 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chor
     factorizations' cache (None: one for this call)."""
     if patterns is None:
         patterns = PatternCache()
-    kw = dict(method=scene.minimizer, tol_abs=scene.tol_abs, tol_rel=scene.tol_rel,
-              max_iter=scene.max_iter, step_size=scene.step_size, skin=scene.skin,
+    # the scene's tolerance, step and skin are in its units (force_unit, R): as force and lengths
+    kw = dict(method=scene.minimizer, tol_abs=scene.force_tol_abs, tol_rel=scene.tol_rel,
+              max_iter=scene.max_iter, step_size=scene.step_length, skin=scene.skin_length,
               patterns=patterns)
     rel = relax(pos_n2, scene.W, H, law, chord=chord, **kw)
     n_iter, n_eval = rel.n_iter, rel.n_force_evals
@@ -204,7 +205,7 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chor
                 break
             # H is not positive definite: zero modes (a floppy particle) or a saddle? One
             # Cholesky of H - floor I decides: positive definite <=> lambda_min > floor
-            force_tol = force_tolerance(rel.fmax_initial, scene.tol_abs, scene.tol_rel)
+            force_tol = force_tolerance(rel.fmax_initial, scene.force_tol_abs, scene.tol_rel)
             floor = zero_mode_floor(fac.diag_max, force_tol, scene.R)
             fac_z = hess.factor(shift=-floor, patterns=patterns)
             if fac_z.positive_definite:
@@ -251,7 +252,7 @@ def _pairs(rel, scene, H):
     out of contact add nothing to any sum, so either gives the same numbers bit for bit."""
     if rel.pairs:
         return rel.pairs
-    return cell_list_pairs(rel.pos_n2, scene.W, H, 2 * scene.R + scene.skin)
+    return cell_list_pairs(rel.pos_n2, scene.W, H, 2 * scene.R + scene.skin_length)
 
 
 def _slide(pos_n2, v, scene, H, law, t0, t_max_r=0.5):
@@ -260,7 +261,7 @@ def _slide(pos_n2, v, scene, H, law, t0, t_max_r=0.5):
     evaluations). At a saddle the energy along its unstable mode falls as -|lambda| t^2 / 2 until
     the next valley, so the Newton relaxation that follows starts near that valley, not on the
     saddle's flat top."""
-    rcut = 2.0 * scene.R + scene.skin
+    rcut = 2.0 * scene.R + scene.skin_length
     f = np.empty_like(pos_n2)
     t0 = min(t0, t_max_r * scene.R)
     best_t, best_e = 0.0, math.inf
@@ -323,8 +324,9 @@ def advance(scene, state: SweepState, law: Law | None = None,
     if not rel.converged and not scene.allow_unconverged:
         raise ConvergenceError(
             f"step {k} (strain {eps:.6g}): {scene.minimizer} did not converge ({rel.reason}, "
-            f"max force {rel.fmax:.3g}, tolerance abs={scene.tol_abs} rel={scene.tol_rel}); "
-            f"set allow_unconverged = true to record and go on")
+            f"max force {rel.fmax:.3g}, tolerance abs={scene.tol_abs} x force unit "
+            f"{scene.force_unit:.3g}, rel={scene.tol_rel}); raise max_iter, loosen tol_abs or "
+            f"tol_rel, or set allow_unconverged = true to record and go on")
     if scene.verify and rel.converged and check.is_minimum is False and not scene.allow_unconverged:
         raise ConvergenceError(
             f"step {k} (strain {eps:.6g}): the relaxed state is a saddle and "

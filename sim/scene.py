@@ -35,6 +35,10 @@ R_RANGE = (1e-6, 1e6)
 #: alpha: 5/2 is Hertz, 7/2 the paper's stiff law; above 8 the contact forces at the strains of a
 #: sweep fall below any tolerance the relaxations can meet.
 ALPHA_MAX = 8.0
+#: tol_abs, a max force in units of the contact force scale E R^(alpha - 1/2) (``Scene.force_unit``):
+#: below 1e-18 it is under the round-off of the force sums, above 1e-5 within a factor ~20 of the
+#: contact forces at 1 % strain (an unrelaxed state would pass as relaxed).
+TOL_ABS_RANGE = (1e-18, 1e-5)
 #: tol_rel, the paper's tau: it explored 1e-3 to 1e-1; above, a relaxation stops unrelaxed.
 TOL_REL_RANGE = (1e-12, 0.1)
 #: Pushes per sweep (strain_max / strain_step): every step is recorded.
@@ -108,10 +112,11 @@ class Scene:
     Protocol: pushes of ``strain_step`` (fraction of H0) up to ``strain_max``; with
     ``stop = "after_drop"`` the run ends ``stop_after`` steps after the last energy drop (the
     vacancy's vanishing), or at ``strain_max``.
-    Relaxation: ``minimizer`` in {newton, fire, sd}; stop at max force <= ``tol_abs`` (absolute, units
-    E R) or <= ``tol_rel`` (in [1e-12, 0.1]) times the max force at the start of that relaxation
-    (the paper's tau);
-    at least one must be set; ``max_iter`` iterations at most; ``step_size`` is the paper's s (sd).
+    Relaxation: ``minimizer`` in {newton, fire, sd}; stop at max force <= ``tol_abs`` (in units of
+    ``force_unit``, in [1e-18, 1e-5]; ``force_tol_abs`` is the force) or <= ``tol_rel`` (in
+    [1e-12, 0.1]) times the max force at the start of that relaxation (the paper's tau);
+    at least one must be set; ``max_iter`` iterations at most; ``step_size`` is the paper's s (sd),
+    in R, and so is the Verlet ``skin``.
     ``verify``: check every recorded state is a minimum (Hessian positive definite) and leave saddles.
     ``observables``: what to record besides energy and strain, a subset of OBSERVABLES.
     ``allow_unconverged``: record and go on instead of stopping with an error.
@@ -200,7 +205,8 @@ class Scene:
         if self.tol_abs is None and self.tol_rel is None:
             raise ValueError("tol_abs and tol_rel: at least one stopping tolerance must be set")
         if self.tol_abs is not None:
-            s(self, "tol_abs", _finite("tol_abs", self.tol_abs, 0.0, math.inf, lo_open=True))
+            s(self, "tol_abs", _finite("tol_abs (units of E R^(alpha - 1/2))", self.tol_abs,
+                                       *TOL_ABS_RANGE))
         if self.tol_rel is not None:
             s(self, "tol_rel", _finite("tol_rel", self.tol_rel, *TOL_REL_RANGE))
         s(self, "max_iter", _integer("max_iter", self.max_iter, 1, 10 ** 9))
@@ -243,6 +249,21 @@ class Scene:
         """The contact force scale E R^(alpha - 1/2) (a pair overlapping by R pushes with
         ~ this force; E R^2 for Hertz). Exactly 1 at E = R = 1."""
         return self.E * self.R ** (self.alpha - 0.5)
+
+    @property
+    def force_tol_abs(self) -> float | None:
+        """The absolute max-force tolerance as a force: tol_abs x force_unit (None if unset)."""
+        return None if self.tol_abs is None else self.tol_abs * self.force_unit
+
+    @property
+    def skin_length(self) -> float:
+        """The Verlet skin as a length, skin x R."""
+        return self.skin * self.R
+
+    @property
+    def step_length(self) -> float:
+        """The steepest descent's first move s as a length, step_size x R."""
+        return self.step_size * self.R
 
     def memory_estimate(self) -> int:
         """Bytes a sweep of this scene needs, estimated (see BYTES_PER_PARTICLE_*)."""

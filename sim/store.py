@@ -120,7 +120,7 @@ def check_state(scene, state: SweepState) -> str | None:
         from .contact import Law
         from .neighbours import cell_list_pairs
         H = scene.height(state.step * scene.strain_step)
-        i_p, j_p = cell_list_pairs(state.pos_n2, scene.W, H, 2 * scene.R + scene.skin)
+        i_p, j_p = cell_list_pairs(state.pos_n2, scene.W, H, 2 * scene.R + scene.skin_length)
         e = energy_forces(state.pos_n2, i_p, j_p, scene.W, H, *Law.from_scene(scene).args(),
                           np.empty_like(state.pos_n2))
         last = state.steps[-1].energy
@@ -339,7 +339,7 @@ def xyz_frames(scene, state: SweepState) -> str:
     by_step = {s.step: s for s in state.steps}
     for step, pos in todo:
         H = scene.height(step * scene.strain_step)
-        i_p, j_p = cell_list_pairs(pos, scene.W, H, 2 * scene.R + scene.skin)
+        i_p, j_p = cell_list_pairs(pos, scene.W, H, 2 * scene.R + scene.skin_length)
         ev = evaluate(pos, i_p, j_p, scene.W, H, *law.args(), per_particle=True, virial=True)
         strain = by_step[step].strain if step in by_step else 0.0
         out.write(f"{len(pos)}\n")

@@ -32,7 +32,7 @@ def _assert_verified(state, scene=None):
         assert s.converged, (s.step, s.strain, s.reason, s.fmax)
         assert s.is_minimum is True, (s.step, s.strain, s.lowest_eigenvalue, s.saddle_escapes)
         if scene is not None and scene.tol_rel is None:
-            assert s.fmax <= scene.tol_abs
+            assert s.fmax <= scene.force_tol_abs
     assert np.all(np.isfinite(state.pos_n2))
 
 
@@ -152,7 +152,7 @@ def test_young_modulus_scales_energy_not_vanish_strain():
     strain is the same; the absolute tolerance is scaled with E too (forces scale with E)."""
     runs = {}
     for E in (1e-6, 1.0, 1e6):
-        s = named_scene("one-point", m=8, E=E, tol_abs=1e-9 * E, strain_step=2e-3,
+        s = named_scene("one-point", m=8, E=E, tol_abs=1e-9, strain_step=2e-3,
                         strain_max=0.25, stop="after_drop", stop_after=2)
         runs[E] = run(s)
         _assert_verified(runs[E], s)
@@ -173,7 +173,7 @@ def test_radius_scales_lengths():
     kw = dict(m=8, strain_step=2e-3, strain_max=0.25, stop="after_drop", stop_after=2,
               observables=("positions",))
     a = run(named_scene("one-point", R=1.0, tol_abs=1e-9, **kw))
-    b = run(named_scene("one-point", R=2.0, tol_abs=1e-9 * 4.0, **kw))  # forces scale as R^2
+    b = run(named_scene("one-point", R=2.0, tol_abs=1e-9, **kw))  # tol_abs is scaled by E R^2
     _assert_verified(a)
     _assert_verified(b)
     assert eps_vanish(a.steps) == eps_vanish(b.steps) is not None
@@ -417,7 +417,7 @@ def test_young_modulus_main_scene():
     ref = run(named_scene("one-point", **base))
     e1 = np.array([x.energy for x in ref.steps])
     for E in (1e-6, 1e6):
-        st_E = run(named_scene("one-point", E=E, tol_abs=1e-9 * E, **base))
+        st_E = run(named_scene("one-point", E=E, tol_abs=1e-9, **base))
         _assert_verified(st_E)
         assert eps_vanish(st_E.steps) == eps_vanish(ref.steps) is not None
         eE = np.array([x.energy for x in st_E.steps]) / E

@@ -154,3 +154,13 @@ ANISO_DEGENERATE_ATOL = 1e-11
 #: Finite-difference equilibrium and compatibility (5-point central stencils, h = 1e-2 a): truncation
 #: h^4 f^(5) ~ 1e-8 of the load near the hole, round-off eps / h^2 ~ 1e-12.
 ANISO_FD_ATOL = 1e-6
+
+# --- units (tests/test_units.py) ---------------------------------------------------------------
+#: energy / (E R^(alpha + 1/2)), piston force / (E R^(alpha - 1/2)) and positions / R of a sweep at
+#: E in {1e-6, 1, 1e6}, R in {0.5, 1, 2} against E = R = 1: tolerance, step and skin scale with the
+#: units, so every iteration is the same arithmetic up to one scaling of each term (measured: energy
+#: <= 4e-15, piston force <= 3.4e-14, positions <= 1.8e-15 R; the same iteration counts).
+UNITS_SCALE_RTOL = 1e-12
+#: The same at the corners of the accepted ranges (E 1e-12 .. 1e12, R 1e-6 .. 1e6, alpha up to 8)
+#: for newton, fire and sd: R^(alpha + 1/2) rounds once more per power (measured <= 4.3e-12).
+UNITS_RANGE_RTOL = 1e-10
