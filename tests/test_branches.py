@@ -110,3 +110,13 @@ def test_lowest_eigenvalue_vanishes_as_the_square_root_of_the_distance_to_the_fo
     sc = b.fold_scaling
     assert sc is not None and sc["n_points"] >= 4
     assert abs(sc["slope"] - 0.5) < 0.02 and sc["error"] < 0.01
+
+
+def test_bifurcation_figure_draws_minima_solid_and_saddles_dashed(one_point):
+    from report.branch_figures import fig_bifurcation
+    _, b = one_point
+    fig = fig_bifurcation(b.to_json(), marks={"bisected": (0.1335, 0.1337), "paper": 0.06})
+    ax = fig.axes[0]
+    styles = {line.get_linestyle() for line in ax.get_lines() if len(line.get_xdata()) > 1}
+    assert {"-", "--"} <= styles
+    assert len(fig.axes) == 3                     # with the sqrt scaling panel
