@@ -24,6 +24,29 @@ CONVERGED, MAX_ITER, STALLED, NON_FINITE = 0, 1, 2, 3
 
 
 @njit(cache=True)
+def _evaluate(pos_n2, i_p, j_p, pos_ref, W, H, R, alpha, c_pp, c_pw, skin, f_n2):
+    """Energy and forces (into ``f_n2``) at ``pos_n2`` on the Verlet list (i_p, j_p), rebuilt
+    first (and ``pos_ref`` moved to ``pos_n2``) when a particle has moved more than skin / 2 since
+    ``pos_ref``. Returns (energy, max force, i_p, j_p)."""
+    if needs_rebuild(pos_n2, pos_ref, skin):
+        i_p, j_p = cell_list_pairs(pos_n2, W, H, 2.0 * R + skin)
+        pos_ref[:, :] = pos_n2
+    e = energy_forces(pos_n2, i_p, j_p, W, H, R, alpha, c_pp, c_pw, f_n2)
+    return e, fmax(f_n2), i_p, j_p
+
+
+@njit(cache=True)
+def _status(e, fm, tol):
+    """NON_FINITE (energy or max force not finite), CONVERGED (max force ``fm`` <= ``tol``), or
+    -1: go on."""
+    if not (math.isfinite(e) and math.isfinite(fm)):
+        return NON_FINITE
+    if fm <= tol:
+        return CONVERGED
+    return -1
+
+
+@njit(cache=True)
 def fire2(pos_n2, W, H, R, alpha, c_pp, c_pw, skin, tol, max_iter,
           dt0, dtmax_factor, dtmin_factor, n_delay, f_inc, f_dec, alpha0, f_alpha, n_negative_max,
           dmax, initial_delay):
@@ -37,18 +60,16 @@ def fire2(pos_n2, W, H, R, alpha, c_pp, c_pw, skin, tol, max_iter,
     the largest displacement of one coordinate in one step (in R).
     """
     n = pos_n2.shape[0]
-    rcut = 2.0 * R + skin
-    i_p, j_p = cell_list_pairs(pos_n2, W, H, rcut)
+    i_p, j_p = cell_list_pairs(pos_n2, W, H, 2.0 * R + skin)
     pos_ref = pos_n2.copy()
     f = np.zeros((n, 2))
     v = np.zeros((n, 2))
     e = energy_forces(pos_n2, i_p, j_p, W, H, R, alpha, c_pp, c_pw, f)
     n_eval = 1
     fm = fmax(f)
-    if not (math.isfinite(e) and math.isfinite(fm)):
-        return e, fm, 0, n_eval, NON_FINITE
-    if fm <= tol:
-        return e, fm, 0, n_eval, CONVERGED
+    code = _status(e, fm, tol)
+    if code >= 0:
+        return e, fm, 0, n_eval, code
     dt = dt0
     dt_max = dtmax_factor * dt0
     dt_min = dtmin_factor * dt0
@@ -100,16 +121,11 @@ def fire2(pos_n2, W, H, R, alpha, c_pp, c_pw, skin, tol, max_iter,
                 if p > 0.0:
                     v[i, c] = s1 * v[i, c] + s2 * f[i, c]
                 pos_n2[i, c] += dtv * v[i, c]
-        if needs_rebuild(pos_n2, pos_ref, skin):
-            i_p, j_p = cell_list_pairs(pos_n2, W, H, rcut)
-            pos_ref[:, :] = pos_n2
-        e = energy_forces(pos_n2, i_p, j_p, W, H, R, alpha, c_pp, c_pw, f)
+        e, fm, i_p, j_p = _evaluate(pos_n2, i_p, j_p, pos_ref, W, H, R, alpha, c_pp, c_pw, skin, f)
         n_eval += 1
-        fm = fmax(f)
-        if not (math.isfinite(e) and math.isfinite(fm)):
-            return e, fm, it, n_eval, NON_FINITE
-        if fm <= tol:
-            return e, fm, it, n_eval, CONVERGED
+        code = _status(e, fm, tol)
+        if code >= 0:
+            return e, fm, it, n_eval, code
     return e, fm, max_iter, n_eval, MAX_ITER
 
 
@@ -139,8 +155,7 @@ def steepest_descent(pos_n2, W, H, R, alpha, c_pp, c_pw, skin, tol, max_iter, st
     code STALLED when mu has been halved below 1e-12 of its start (nothing can be accepted).
     """
     n = pos_n2.shape[0]
-    rcut = 2.0 * R + skin
-    i_p, j_p = cell_list_pairs(pos_n2, W, H, rcut)
+    i_p, j_p = cell_list_pairs(pos_n2, W, H, 2.0 * R + skin)
     pos_ref = pos_n2.copy()
     f = np.zeros((n, 2))
     f_trial = np.zeros((n, 2))
@@ -148,10 +163,9 @@ def steepest_descent(pos_n2, W, H, R, alpha, c_pp, c_pw, skin, tol, max_iter, st
     e = energy_forces(pos_n2, i_p, j_p, W, H, R, alpha, c_pp, c_pw, f)
     n_eval = 1
     fm = fmax(f)
-    if not (math.isfinite(e) and math.isfinite(fm)):
-        return e, fm, 0, n_eval, NON_FINITE
-    if fm <= tol:
-        return e, fm, 0, n_eval, CONVERGED
+    code = _status(e, fm, tol)
+    if code >= 0:
+        return e, fm, 0, n_eval, code
     mu0 = step / fm
     mu = mu0
     # per-particle adjacency (CSR) for the individual sweep, rebuilt with the Verlet list
@@ -160,12 +174,10 @@ def steepest_descent(pos_n2, W, H, R, alpha, c_pp, c_pw, skin, tol, max_iter, st
         for i in range(n):
             trial[i, 0] = pos_n2[i, 0] + mu * f[i, 0]
             trial[i, 1] = pos_n2[i, 1] + mu * f[i, 1]
-        if needs_rebuild(trial, pos_ref, skin):
-            i_p, j_p = cell_list_pairs(trial, W, H, rcut)
-            pos_ref[:, :] = trial
-        e_trial = energy_forces(trial, i_p, j_p, W, H, R, alpha, c_pp, c_pw, f_trial)
+        e_trial, fm_trial, i_p, j_p = _evaluate(trial, i_p, j_p, pos_ref, W, H, R, alpha, c_pp,
+                                                c_pw, skin, f_trial)
         n_eval += 1
-        if e_trial < e or (e_trial <= e + 1e-14 * abs(e) and fmax(f_trial) < fmax(f)):
+        if e_trial < e or (e_trial <= e + 1e-14 * abs(e) and fm_trial < fmax(f)):
             pos_n2[:, :] = trial
             e = e_trial
             f[:, :] = f_trial
@@ -188,16 +200,11 @@ def steepest_descent(pos_n2, W, H, R, alpha, c_pp, c_pw, skin, tol, max_iter, st
                 pos_n2[i, 0] = ox
                 pos_n2[i, 1] = oy
         n_eval += 1
-        if needs_rebuild(pos_n2, pos_ref, skin):
-            i_p, j_p = cell_list_pairs(pos_n2, W, H, rcut)
-            pos_ref[:, :] = pos_n2
-        e = energy_forces(pos_n2, i_p, j_p, W, H, R, alpha, c_pp, c_pw, f)
+        e, fm, i_p, j_p = _evaluate(pos_n2, i_p, j_p, pos_ref, W, H, R, alpha, c_pp, c_pw, skin, f)
         n_eval += 1
-        fm = fmax(f)
-        if not (math.isfinite(e) and math.isfinite(fm)):
-            return e, fm, it, n_eval, NON_FINITE
-        if fm <= tol:
-            return e, fm, it, n_eval, CONVERGED
+        code = _status(e, fm, tol)
+        if code >= 0:
+            return e, fm, it, n_eval, code
     return e, fm, max_iter, n_eval, MAX_ITER
 
 
