@@ -5,7 +5,7 @@ height (predictor, below), relaxes to the nearest minimum with the scene's minim
 the state is a minimum (positive-definite Hessian; a saddle is left along its unstable mode, with a
 direction fixed by the scene's seed, and relaxed again) and records only what the scene asks for.
 
-Predictor: every y is rescaled affinely by H_new / H_old (the issue's protocol). Only the start
+Predictor: every y is rescaled affinely by H_new / H_old (the affine predictor). Only the start
 of each relaxation depends on it; the minimum reached is the one of the basin it lands in.
 
 Stop rules: ``strain_max``; or ``after_drop``: ``stop_after`` steps after the last energy drop

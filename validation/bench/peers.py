@@ -1,5 +1,5 @@
 """Peers on the identical scene: LAMMPS and JAX-MD timed beside the suite and checked to reach
-the same minima (issue 6, "peers side by side").
+the same minima.
 
 The scene is the sweep benchmark's (:func:`validation.bench.sweep.sweep_scene`: one-point vacancy,
 m = 20, n = 19, 0 to 10 % in pushes of 0.1 %). Every code starts from the suite's own jittered
@@ -60,7 +60,7 @@ from .sweep import sweep_scene, time_sweep
 
 PEERS = worker.PEERS
 INSTALL_HINT = worker.INSTALL_HINT
-#: Relative energy agreement asked of a peer (issue 6).
+#: Relative energy agreement asked of a peer: the same minimum to round-off of the energy sums.
 AGREE_REL = 1e-9
 #: Pushes whose suite minima are sent to the peers to measure their energy/force error there.
 CHECK_STEPS = (1, 2, 5, 10, 15, 20, 22, 23, 25, 30, 40, 50, 60, 66, 70, 80, 90, 100)
