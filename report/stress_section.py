@@ -418,26 +418,34 @@ def _passing_lines(result) -> list[str]:
              "(\\lambda+2\\mu) = \\mu(1+\\nu)$ (2D $\\nu$), i.e. $\\mu/(1-\\nu')$ with the plane-strain "
              f"$\\nu' = \\nu/(1+\\nu)$: at $\\nu = 1/3$ the passing strain is {_pct(p['isotropic_2d'])}; the "
              f"paper's {_pct(p['paper'])} puts the 2D $\\nu$ into $\\mu/(1-\\nu)$ (9/8 of $K$). "
-             "The exact maximum of the shear one dislocation exerts on the other's plane in the anisotropic "
-             "field differs between the two glide directions (+, -).", "",
+             "Off the symmetry planes the anisotropic field's lobes are unequal: the exact passing stress "
+             "is the largest shear one dislocation exerts along its partner's path (for the vacancy the "
+             "partner sits on the $-y'$ side in the glide frame of $+b$, 7.3, and the compression drives "
+             "it to $+x'$; split at $s = 0$, the pair settles at the stable zero of the partner's field "
+             "and passes at the largest lobe ahead, `theory.anisotropic_glide.passing_stress`), shown "
+             "beside the largest lobe in any direction.", "",
              "| $\\varepsilon_y$ | $C_{xxxx}/C_{yyyy}$ perfect | vacancy | $e_P$ perfect | $e_P$ vacancy | "
-             "exact +, - (vacancy) | concentration factor (box), vacancy |", "|---|---|---|---|---|---|---|"]
+             "exact: pair's path, largest lobe (vacancy) | concentration factor (box), vacancy |", "|---|---|---|---|---|---|---|"]
     strains = sorted({q["strain"] for q in p["points"]})
     for e in strains:
         q = {x["source"]: x for x in p["points"] if x["strain"] == e}
         per, vac = q.get("perfect"), q.get("vacancy")
         lines.append(f"| {_pct(e, 1)} | {_f(per and per['anisotropy'], 3)} | {_f(vac and vac['anisotropy'], 3)} | "
                      f"{_pct(per and per['strain_estimate'])} | {_pct(vac and vac['strain_estimate'])} | "
-                     f"{_pct(vac and vac['strain_plus'])}, {_pct(vac and vac['strain_minus'])} | "
+                     f"{_pct(vac and vac['strain_pair'])}, {_pct(vac and vac['strain_largest'])} | "
                      f"{_f(vac and vac['concentration_factor_box'], 4)} |")
     lines += ["", "Self-consistent passing strain $\\varepsilon = e_P(C(\\varepsilon))$ (crossing of the "
               "columns with the strain, linear between the sweep's strains): "
               f"**{_pct(sc['vacancy']['estimate'])}** with the vacancy far-field tangent "
-              f"(exact field: {_pct(sc['vacancy']['plus'])} / {_pct(sc['vacancy']['minus'])}), "
+              f"(exact field along the pair's path: {_pct(sc['vacancy']['pair'])}; largest lobe "
+              f"{_pct(sc['vacancy']['largest'])}), "
               f"{_pct(sc['perfect']['estimate'])} with the perfect lattice's "
-              f"(exact: {_pct(sc['perfect']['plus'])} / {_pct(sc['perfect']['minus'])}); the affine tangent has "
+              f"(exact: {_pct(sc['perfect']['pair'])}; largest lobe {_pct(sc['perfect']['largest'])}); "
+              "the affine tangent has "
               "none (not positive definite). Against the paper's "
               f"{_pct(p['paper'])}" + (f" and the measured {meas}" if meas else "") + ". The tangent's "
               "anisotropy changes with strain (the horizontal contacts load as the rows are squeezed), so "
-              "only the self-consistent value is an estimate of the event."]
+              "only the self-consistent value is an estimate of the event"
+              + (f"; above the split ({_pct(crit['eps_split']['strain'])}) the vacancy lattice's far field "
+                 "is that of the split state." if crit.get("eps_split") else ".")]
     return lines

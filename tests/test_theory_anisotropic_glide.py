@@ -97,10 +97,10 @@ def test_isotropic_passing_stress_is_K_b_over_8_pi_h():
     for hb in (1.0, 2.5):
         ps = ag.passing_stress(ISO, ag.GLIDE_ANGLE, hb)
         want = (4.0 / 3.0) / (8 * math.pi * hb)
-        assert ps["tau_plus"] == pytest.approx(want, rel=1e-9)
-        assert ps["tau_minus"] == pytest.approx(want, rel=1e-9)
+        assert ps["tau_pair"] == pytest.approx(want, rel=1e-9)
+        assert ps["tau_largest"] == pytest.approx(want, rel=1e-6)
         assert ps["tau_estimate"] == pytest.approx(want, rel=1e-12)
-        assert abs(ps["s_plus"]) == pytest.approx((1 + math.sqrt(2)) * hb, rel=1e-5)
+        assert ps["s_pair"] == pytest.approx((1 + math.sqrt(2)) * hb, rel=1e-5)
 
 
 def test_isotropic_passing_strain_closed_form():
@@ -114,7 +114,7 @@ def test_isotropic_passing_strain_closed_form():
         assert sp.simplify(e.subs({lam: lv, mu: mv}) - (b / h) * (1 + nu2) / (4 * sp.sqrt(3) * sp.pi)) == 0
     assert ag.passing_strain_estimate(ISO) == pytest.approx(1 / (3 * math.sqrt(3) * math.pi), rel=1e-12)
     ex = ag.passing_strain_exact(ISO)
-    assert ex["strain_plus"] == pytest.approx(ex["strain_estimate"], rel=1e-9)
+    assert ex["strain_pair"] == pytest.approx(ex["strain_estimate"], rel=1e-9)
 
 
 def test_box_glide_frame_is_the_isotropic_one_with_nu_the_lateral_ratio():
@@ -137,3 +137,22 @@ def test_non_orthotropic_or_unloaded_stiffness_is_refused():
         ag.energy_factor(an.rotate_stiffness(np.diag([1.0, 2.0, 0.5]), 0.3))
     with pytest.raises(ValueError, match="C22 > C12"):
         ag.passing_strain_estimate(np.array([[4.0, 1.5, 0.0], [1.5, 1.0, 0.0], [0.0, 0.0, 1.0]]))
+
+
+def test_pair_passing_stress_is_the_largest_lobe_on_the_path():
+    """A dislocation's stress is odd in the position (homogeneous of degree -1, centrosymmetric
+    elasticity): sigma(-s, h) = -sigma(s, -h). On the partner's plane -h the pair starts at the
+    stable zero s* (sigma1 = 0, rising) reached from s = 0 and passes at the largest sigma1 beyond
+    it: checked on a fine grid; never above the largest |sigma| on the planes."""
+    C = np.array([[0.33417, 0.33997, 0.0], [0.33997, 1.0, 0.0], [0.0, 0.0, 0.33553]])
+    Cg = an.rotate_stiffness(C, -ag.GLIDE_ANGLE)
+    s = np.linspace(0.1, 5.0, 7)
+    np.testing.assert_allclose(ag.dislocation_stress(-s, 1.0, [1.0, 0.0], Cg),
+                               -ag.dislocation_stress(s, -1.0, [1.0, 0.0], Cg), atol=ANISO_FIELD_ATOL)
+    ps = ag.passing_stress(C)
+    grid = np.linspace(-20.0, 20.0, 40001)
+    sig = ag.dislocation_stress(grid, -1.0, [1.0, 0.0], Cg)[:, 0, 1]
+    k = np.argmin(np.abs(grid - ps["s_stable"]))
+    assert abs(sig[k]) < 0.05 * np.abs(sig).max()            # s* is (next to) a zero of sigma1
+    assert ps["tau_pair"] == pytest.approx(sig[grid >= ps["s_stable"]].max(), rel=1e-6)
+    assert ps["tau_pair"] <= ps["tau_largest"]

@@ -33,7 +33,7 @@ def test_orthotropic_numbers_match_the_closed_form_and_are_scale_free():
     assert a["concentration_factor_uniaxial_y"] == pytest.approx(a["concentration_factor_uniaxial_y_closed_form"],
                                                                  rel=1e-11)
     for key in ("concentration_factor", "concentration_factor_uniaxial_y", "passing_strain",
-                "passing_strain_exact_plus", "lateral_ratio", "sigma_glide_xy_over_P"):
+                "passing_strain_exact", "lateral_ratio", "sigma_glide_xy_over_P"):
         assert a[key] == pytest.approx(b[key], rel=1e-9), key
     assert a["concentration_factor"] < 3 - a["lateral_ratio"]   # soft along x: less than Kirsch
 

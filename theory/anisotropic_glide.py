@@ -25,9 +25,10 @@ the 2D nu = 1/3 is 9/8 of it.
 Passing. Two edge dislocations on parallel glide planes h apart pass when the applied shear exceeds
 the largest shear one exerts on the other's plane: tau_P = K b / (8 pi h) for the isotropic field
 (the maximum of x (x^2 - h^2) / (x^2 + h^2)^2 is 1 / (4 h)); the estimate keeps that form with
-K(phi). The exact maximum in the anisotropic field (``passing_stress``) is computed from the
-dislocation's stress field (Lekhnitskii potentials A_k ln z_k, ``dislocation_stress``) and can
-differ between the two directions of glide. Passing strain: |e_yy| at |tau| = tau_P,
+K(phi). The exact maximum along the vacancy pair's path in the anisotropic field
+(``passing_stress``) is computed from the dislocation's stress field (Lekhnitskii potentials
+A_k ln z_k, ``dislocation_stress``); off the symmetry planes its lobes are unequal. Passing
+strain: |e_yy| at |tau| = tau_P,
 
     e_P = K(phi) (b / h) / (8 pi |sin phi cos phi| (C22 - C12)),
 
@@ -203,41 +204,59 @@ def energy_factor_from_field(C_33, b_2) -> float:
 
 
 def passing_stress(C_33, phi_value=GLIDE_ANGLE, h_over_b=1.0) -> dict:
-    """The largest shear sigma_x'y' that an edge dislocation (b along the glide direction at phi,
-    |b| = 1) exerts on the parallel glide plane h away, in both directions of glide, from the
-    anisotropic field (the material turned into the glide frame; grid over s in [-20 h, 20 h],
-    refined by bounded minimization). Returns dict: tau_plus, tau_minus (> 0: max of sigma_x'y' and
-    of -sigma_x'y'), s_plus, s_minus (their positions along the plane, units of b),
-    tau_estimate = K(phi) / (8 pi h) (energy-factor form; orthotropic C only, else None)."""
+    """The passing stress of the vacancy's dislocation pair from the anisotropic field.
+
+    Frame and signs: x' along the Burgers vector b_1 = +x' (|b| = 1) of one dislocation at angle
+    phi, its partner b_2 = -b_1 at (s, -h): for a vacancy the partner sits on the -y' side
+    (measured in report section 7.3; the interstitial pair has it at +h). With the glide force
+    f_x' = sigma_x'y' b_x' (the sign that makes opposite dislocations on one plane attract, for the
+    Burgers circuit of ``dislocation_stress``) the pair's separation obeys
+    ds/dt ~ -(tau + sigma1(s)), sigma1(s) = sigma1_x'y'(s, -h), so the box's compression
+    (tau = sigma_x'y' < 0 at 0 < phi < 90 deg) drives s up against sigma1 > 0. A pair split at
+    s = 0 first settles at the stable zero s* of sigma1 it reaches from there (left if
+    sigma1(0) > 0, right if < 0); as |tau| grows it climbs the lobes ahead and passes when |tau|
+    exceeds tau_pair = max over s > s* of sigma1(s) (isotropic: K / (8 pi h) at s = (1 + sqrt 2) h).
+
+    Computed with the material turned into the glide frame, on a grid s in [-20 h, 20 h] refined
+    by bounded minimization. Returns dict: tau_pair, s_pair, s_stable (units of b); tau_largest, the
+    largest |sigma1_x'y'| on the planes +-h (the largest lobe, any direction); tau_estimate =
+    K(phi) / (8 pi h) (energy-factor form; None unless C is orthotropic)."""
     C = voigt_stiffness(C_33)
     h_value = float(checks.positive("h_over_b", h_over_b))
     Cg = rotate_stiffness(C, -float(phi_value))
 
     def shear(s):
-        return float(dislocation_stress(s, h_value, [1.0, 0.0], Cg)[0, 1])
+        return float(dislocation_stress(s, -h_value, [1.0, 0.0], Cg)[0, 1])
 
-    grid = h_value * np.linspace(-20.0, 20.0, 801)
-    tau = dislocation_stress(grid, h_value, [1.0, 0.0], Cg)[:, 0, 1]
-    out = {}
-    for sign, key in ((1.0, "plus"), (-1.0, "minus")):
-        i = int(np.argmax(sign * tau))
-        lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
-        res = minimize_scalar(lambda s: -sign * shear(s), bounds=(lo, hi), method="bounded",
-                              options={"xatol": 1e-10 * h_value})
-        out[f"tau_{key}"] = float(-res.fun)
-        out[f"s_{key}"] = float(res.x)
+    grid = h_value * np.linspace(-20.0, 20.0, 1601)
+    tau = dislocation_stress(grid, -h_value, [1.0, 0.0], Cg)[:, 0, 1]
+    i0 = len(grid) // 2                                    # s = 0
+    if tau[i0] > 0:
+        left = np.flatnonzero(tau[:i0] <= 0)
+        start = int(left[-1]) if left.size else 0
+    else:
+        right = np.flatnonzero(tau[i0:] >= 0)
+        start = i0 + int(right[0]) - 1 if right.size else len(grid) - 2
+    i = start + int(np.argmax(tau[start:]))
+    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
+    res = minimize_scalar(lambda s: -shear(s), bounds=(lo, hi), method="bounded",
+                          options={"xatol": 1e-10 * h_value})
+    largest = float(np.abs(tau).max())
     ortho = C[0, 2] == 0.0 and C[1, 2] == 0.0
-    out["tau_estimate"] = energy_factor(C, phi_value) / (8 * math.pi * h_value) if ortho else None
-    return out
+    return dict(tau_pair=float(-res.fun), s_pair=float(res.x), s_stable=float(grid[start]),
+                tau_largest=max(largest, float(-res.fun)),
+                tau_estimate=energy_factor(C, phi_value) / (8 * math.pi * h_value) if ortho else None)
 
 
 def passing_strain_exact(C_33, phi_value=GLIDE_ANGLE, h_over_b=1.0) -> dict:
-    """|e_yy| of the box at |tau| = tau_P with tau_P the exact maxima of ``passing_stress``
-    (orthotropic C_33): keys strain_plus, strain_minus, and the estimate's strain."""
+    """|e_yy| of the box at |tau| = tau_P for an orthotropic C_33, with tau_P from ``passing_stress``:
+    strain_pair (the vacancy pair's path), strain_largest (the largest lobe), strain_estimate
+    (energy factor), and the stresses of ``passing_stress``."""
     C = _orthotropic(C_33)
     ps = passing_stress(C, phi_value, h_over_b)
     tau_per_strain = abs(box_glide_frame(C, phi_value)[0, 1]) * C[1, 1]
-    return dict(strain_plus=float(ps["tau_plus"] / tau_per_strain), strain_minus=float(ps["tau_minus"] / tau_per_strain),
+    return dict(strain_pair=float(ps["tau_pair"] / tau_per_strain),
+                strain_largest=float(ps["tau_largest"] / tau_per_strain),
                 strain_estimate=passing_strain_estimate(C, phi_value, h_over_b), **ps)
 
 

@@ -251,7 +251,8 @@ def anisotropic_comparison(bins, pos_n2, area_n, centre_2, P1, P2, tangents, con
 class PassingPoint:
     """The passing estimate with one tangent: its source and strain, moduli (C11, C22, C12, C66) / C22
     (symmetric part), the energy factor of b at 60 deg over C22, the passing strain by the energy
-    factor and by the exact field's two glide directions (None when not positive definite)."""
+    factor, by the exact field along the vacancy pair's path and by its largest lobe
+    (``theory.anisotropic_glide.passing_stress``; None when not positive definite)."""
     source: str
     strain: float
     anisotropy: float
@@ -259,8 +260,8 @@ class PassingPoint:
     positive_definite: bool
     energy_factor_over_C22: float | None
     strain_estimate: float | None
-    strain_plus: float | None
-    strain_minus: float | None
+    strain_pair: float | None
+    strain_largest: float | None
     concentration_factor_box: float | None
 
     def to_json(self) -> dict:
@@ -300,8 +301,8 @@ def passing_point(tan: Tangent, h_over_b: float = 1.0) -> PassingPoint:
         return PassingPoint(tan.source, tan.strain, tan.anisotropy, moduli, False, None, None, None, None, None)
     rho = V[0, 1] / V[1, 1]
     return PassingPoint(tan.source, tan.strain, tan.anisotropy, moduli, True,
-                        energy_factor(V, math.pi / 3) / V[1, 1], ex["strain_estimate"], ex["strain_plus"],
-                        ex["strain_minus"], concentration_factor(V, [[-rho, 0.0], [0.0, -1.0]]))
+                        energy_factor(V, math.pi / 3) / V[1, 1], ex["strain_estimate"], ex["strain_pair"],
+                        ex["strain_largest"], concentration_factor(V, [[-rho, 0.0], [0.0, -1.0]]))
 
 
 def _crossing(strains, values):
@@ -323,7 +324,7 @@ def anisotropic_passing(tangents_by_strain: dict, m: int, n: int, h_over_b: floa
     sc = {}
     for source in SOURCES:
         sc[source] = {}
-        for key in ("estimate", "plus", "minus"):
+        for key in ("estimate", "pair", "largest"):
             vals = [next((getattr(p, f"strain_{key}") for p in points if p.source == source and p.strain == e), None)
                     for e in strains]
             sc[source][key] = _crossing(strains, vals)
