@@ -83,8 +83,11 @@ class System:
     factor(x, p) -> object with solve(b) and n_negative (int or None); default: LDL^T of jacobian.
     norm: the residual norm of the convergence tests. weight: w of the inner product.
     fd_step: the displacement (units of x) of the central differences of J (psi_x); fd_step_p
-    the same for p.
+    the same for p. jvp(x, p, u) -> J u (default: jacobian(x, p) @ u).
     """
+
+    def jv(self, x, p, u):
+        return self.jvp(x, p, u) if self.jvp is not None else self.jacobian(x, p) @ u
 
     residual: Callable
     jacobian: Callable
@@ -94,6 +97,7 @@ class System:
     weight: float = 1.0
     fd_step: float = 1e-6
     fd_step_p: float = 1e-7
+    jvp: Callable | None = None
 
     def factorize(self, x, p):
         if self.factor is not None:
@@ -344,17 +348,24 @@ def refine_fold(system, cur, s_hi, *, tol=1e-10, max_iter=12, monitors=None):
 
 
 def _fold_between(system, cur, new, tol, tol_p, tol_res, monitors):
-    """The fold between two points whose t_p differ in sign: refined on the branch, then located
-    by the minimally augmented system from there; where that does not converge near the refined
-    point, the refined point itself (its error the last change of p)."""
-    ds = math.sqrt(system.weight * float((new.x - cur.x) @ (new.x - cur.x)) + (new.p - cur.p) ** 2)
-    ref, change = refine_fold(system, cur, ds, tol=tol, monitors=monitors)
-    start = ref if ref is not None else (cur if abs(cur.t_p) <= abs(new.t_p) else new)
-    sp = locate_singular(system, start.x, start.p, start.t_x, kind="fold", tol_p=tol_p,
-                         tol_res=tol_res)
-    if sp.converged and (ref is None or abs(sp.p - ref.p) < 1e-6):
+    """The fold between two points whose t_p differ in sign, located by the minimally augmented
+    system from the point with the smaller |t_p|; where that does not converge to a nearby point,
+    the fold is first refined on the branch (:func:`refine_fold`) and located from there, and
+    failing that the refined point itself is returned (its error the last change of p)."""
+    def dist(x, p, pt):
+        return math.sqrt(system.weight * float((x - pt.x) @ (x - pt.x)) + (p - pt.p) ** 2)
+    ds = dist(new.x, new.p, cur)
+    near = cur if abs(cur.t_p) <= abs(new.t_p) else new
+    sp = locate_singular(system, near.x, near.p, near.t_x, kind="fold", tol_p=tol_p,
+                         tol_res=tol_res, max_step=ds)
+    if sp.converged and dist(sp.x, sp.p, near) <= 2.0 * ds:  # converged, and to this fold
         return sp
+    ref, change = refine_fold(system, cur, ds, tol=tol, monitors=monitors)
     if ref is None:
+        return sp
+    sp = locate_singular(system, ref.x, ref.p, ref.t_x, kind="fold", tol_p=tol_p,
+                         tol_res=tol_res, max_step=ds)
+    if sp.converged and abs(sp.p - ref.p) < 1e-6:
         return sp
     v = ref.t_x / np.linalg.norm(ref.t_x)
     return Special("fold", ref.p, ref.x, ref.residual, max(change, abs(ref.t_p)), math.nan, v,
@@ -367,9 +378,9 @@ def fd_hessian_gradient(system):
     third derivatives): grad_x = d/ddelta J(x + delta v) v, by central differences."""
     def gradient(x, p, v):
         h = system.fd_step / max(float(np.max(np.abs(v))), 1e-300)
-        gx = (system.jacobian(x + h * v, p) @ v - system.jacobian(x - h * v, p) @ v) / (2 * h)
+        gx = (system.jv(x + h * v, p, v) - system.jv(x - h * v, p, v)) / (2 * h)
         hp = system.fd_step_p
-        gp = float(v @ (system.jacobian(x, p + hp) @ v - system.jacobian(x, p - hp) @ v)) / (2 * hp)
+        gp = float(v @ (system.jv(x, p + hp, v) - system.jv(x, p - hp, v))) / (2 * hp)
         return gx, gp
     return gradient
 
@@ -386,53 +397,90 @@ def bordered_test(matrix, border):
     return -float(sol[-1]), sol[:n]
 
 
+def _fold_step_factored(system, x, p, b, gradient):
+    """One Newton step of the fold system by block elimination with the factor of J (B = J):
+    J y = b gives psi = 1 / (b . y) and v = psi y (inverse iteration: accurate although J is
+    nearly singular); J a = F, J c = F_p, dp = (g_x . a - psi) / (g_p - g_x . c), dx = -a - c dp.
+    Returns (d (n + 1,), psi, v)."""
+    fac = system.factorize(x, p)
+    y = fac.solve(b)
+    psi = 1.0 / float(b @ y)
+    v = psi * y
+    gx, gp = gradient(x, p, v)
+    a = fac.solve(system.residual(x, p))
+    c = fac.solve(system.dfdp(x, p))
+    dp = (float(gx @ a) - psi) / (gp - float(gx @ c))
+    return np.concatenate([-a - c * dp, [dp]]), psi, v
+
+
+def _fold_step_bordered(system, x, p, b, gradient, matrix):
+    """One Newton step of the singular-point system with the bordered matrices assembled and
+    solved by sparse LU with pivoting (any symmetric test matrix B). Returns (d, psi, v)."""
+    n = len(x)
+    psi, v = bordered_test(matrix(x, p), b)
+    gx, gp = gradient(x, p, v)
+    jac = scipy.sparse.csc_matrix(system.jacobian(x, p))
+    fp = np.asarray(system.dfdp(x, p), float).reshape(n, 1)
+    k = scipy.sparse.bmat([[jac, fp], [np.asarray(gx, float).reshape(1, -1), [[gp]]]],
+                          format="csc")
+    rhs = -np.concatenate([system.residual(x, p), [psi]])
+    return scipy.sparse.linalg.splu(k).solve(rhs), psi, v
+
+
 def locate_singular(system, x, p, border, *, matrix=None, gradient=None, kind="fold",
-                    tol_p=1e-12, tol_res=1e-10, max_iter=30) -> Special:
+                    tol_p=1e-12, tol_res=1e-10, max_iter=30, max_step=None) -> Special:
     """Locate the point near (x, p) where F = 0 and the symmetric test matrix B(x, p) (default:
     the Jacobian, i.e. a fold) is singular, by the minimally augmented system (module docstring).
     ``gradient(x, p, v) -> (grad_x, d/dp)`` of v^T B v at fixed v (default
     :func:`fd_hessian_gradient`, valid for B = J). Converged when |dp| <= tol_p and the residual
-    norm <= tol_res."""
+    norm <= tol_res. ``max_step``: the largest Newton step (weighted norm) allowed, a trust region
+    that keeps a degenerate fold's first steps from leaving its neighbourhood.
+    A fold (B = J) with a factor of J is solved by block elimination with that factor (the
+    factorization the corrector uses); if that does not converge in max_iter / 2 iterations, and
+    for any other B, by sparse LU of the bordered matrices."""
+    factored = matrix is None and system.factor is not None
     matrix = matrix or system.jacobian
     gradient = gradient or fd_hessian_gradient(system)
-    x, p = np.array(x, float), float(p)
-    b = np.asarray(border, float) / np.linalg.norm(border)
-    hist = []
-    dp = math.inf
-    psi, v = math.nan, b
-    converged = False
-    n = len(x)
-    for it in range(1, max_iter + 1):
-        psi, v = bordered_test(matrix(x, p), b)
-        gx, gp = gradient(x, p, v)
-        jac = scipy.sparse.csc_matrix(system.jacobian(x, p))
-        fp = np.asarray(system.dfdp(x, p), float).reshape(n, 1)
-        k = scipy.sparse.bmat([[jac, fp], [np.asarray(gx, float).reshape(1, -1), [[gp]]]],
-                              format="csc")
-        r = system.residual(x, p)
-        try:
-            d = scipy.sparse.linalg.splu(k).solve(-np.concatenate([r, [psi]]))
-        except RuntimeError:  # an exactly singular augmented matrix: give up here
-            break
-        # damped: halve the step while the residual grows more than tenfold (a step out of
-        # Newton's basin near a degenerate fold)
-        res0 = system.norm(r)
-        for _ in range(8):
-            res = system.norm(system.residual(x + d[:n], p + d[n]))
-            if math.isfinite(res) and res <= 10.0 * res0 + tol_res:
+    x0, p0 = np.array(x, float), float(p)
+    b0 = np.asarray(border, float) / np.linalg.norm(border)
+    for fast in ((True, False) if factored else (False,)):
+        x, p, b = x0.copy(), p0, b0
+        hist, dp, converged = [], math.inf, False
+        n_iter = max_iter // 2 if fast and factored else max_iter
+        for _ in range(n_iter):
+            try:
+                if fast:
+                    d, psi, v = _fold_step_factored(system, x, p, b, gradient)
+                else:
+                    d, psi, v = _fold_step_bordered(system, x, p, b, gradient, matrix)
+            except (RuntimeError, np.linalg.LinAlgError, ZeroDivisionError):
+                break  # a singular factor or augmented matrix: give up on this path
+            if not np.all(np.isfinite(d)):
                 break
-            d = 0.5 * d
-        x = x + d[:n]
-        dp = float(d[n])
-        p = p + dp
-        b = v / np.linalg.norm(v)
-        hist.append((abs(dp), res))
-        if abs(dp) <= tol_p and res <= tol_res:
-            converged = True
+            if max_step is not None:  # a trust region: no step beyond the bracket of the fold
+                size = math.sqrt(system.weight * float(d[:-1] @ d[:-1]) + d[-1] ** 2)
+                if size > max_step:
+                    d = d * (max_step / size)
+            x = x + d[:-1]
+            dp = float(d[-1])
+            p = p + dp
+            b = v / np.linalg.norm(v)
+            res = system.norm(system.residual(x, p))
+            hist.append((abs(dp), res))
+            if abs(dp) <= tol_p and res <= tol_res:
+                converged = True
+                break
+        if converged:
             break
     if not hist:
         hist.append((math.inf, system.norm(system.residual(x, p))))
-    psi, v = bordered_test(matrix(x, p), b)
+    try:
+        if not factored:
+            raise np.linalg.LinAlgError
+        y = system.factorize(x, p).solve(b)
+        psi, v = 1.0 / float(b @ y), y
+    except (RuntimeError, np.linalg.LinAlgError):
+        psi, v = bordered_test(matrix(x, p), b)
     v = v / np.linalg.norm(v)
     x.flags.writeable = False
     return Special(kind, p, x, hist[-1][1], abs(dp), psi, v,

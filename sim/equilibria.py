@@ -37,7 +37,7 @@ from numba import njit
 
 from .contact import Law, wall_potential
 from .continuation import SymmetricLDL, System
-from .factor import PatternCache, hessian, lowest_mode
+from .factor import PatternCache, hessian, lowest_mode, triplet_matvec
 from .forcefield import energy_forces, energy_forces_piston, fmax
 from .neighbours import cell_list_pairs, needs_rebuild
 from .protocol import zero_mode_floor
@@ -67,23 +67,33 @@ def _regularized(csr):
 
 class HessianFactor:
     """The factor the continuation solves with at one state: the Cholesky of H when it succeeds
-    (index 0, certified), else QDLDL's LDL^T of H with the index from H - floor I.
-    ``solve(b)``, ``n_negative`` (Morse index), ``factor`` (the sim.factor.Factor)."""
+    (index 0, certified), else QDLDL's LDL^T of H; ``n_negative`` (the Morse index) is then
+    counted from H - floor I on first use only (a corrector iterate never needs it).
+    ``solve(b)``, ``factor`` (the sim.factor.Factor)."""
 
     def __init__(self, hess, floor, patterns):
+        self._hess, self._floor, self._patterns = hess, floor, patterns
         fac = hess.factor(patterns=patterns)
         if fac.positive_definite:
-            self.factor, self.n_negative = fac, 0
+            self.factor, self._n_negative = fac, 0
             return
         self.factor = hess.factor(inertia=True, patterns=patterns)
-        shifted = hess.factor(shift=-floor, patterns=patterns)
-        self.n_negative = 0 if shifted.positive_definite else hess.factor(
-            shift=-floor, inertia=True, patterns=patterns).n_negative
+        self._n_negative = None
+
+    @property
+    def n_negative(self):
+        if self._n_negative is None:
+            h, shift = self._hess, -self._floor
+            shifted = h.factor(shift=shift, patterns=self._patterns)
+            self._n_negative = 0 if shifted.positive_definite else h.factor(
+                shift=shift, inertia=True, patterns=self._patterns).n_negative
+        return self._n_negative
 
     def solve(self, b):
         x = self.factor.solve(b)
         if self.factor.kind == "ldl":  # no pivoting: one step of refinement
-            x = x + self.factor.solve(b - self.factor.matvec(x))
+            h = self._hess
+            x = x + self.factor.solve(b - triplet_matvec(h.rows, h.cols, h.vals, 0.0, x))
         return x
 
 
@@ -157,6 +167,11 @@ class Packing:
         a = scipy.sparse.coo_matrix((h.vals, (h.rows, h.cols)), shape=(h.n_dof, h.n_dof))
         return _regularized(a.tocsr())
 
+    def hessvec(self, x, eps, u):
+        """H u (rattlers' zero diagonals as 1), from the triplets: no matrix assembled."""
+        h = self.hessian(x, eps)
+        return triplet_matvec(h.rows, h.cols, h.vals, 0.0, np.ascontiguousarray(u, float))
+
     def dgrad_deps(self, x, eps):
         pos = np.ascontiguousarray(np.reshape(x, (-1, 2)), dtype=np.float64)
         return piston_strain_derivative(pos, self.height(eps), self.H0, self.law.R,
@@ -189,7 +204,8 @@ class Packing:
     def system(self, x0, fd_step=1e-7) -> System:
         """The full problem (all 2N dofs) as a :class:`sim.continuation.System`."""
         return System(self.gradient, self.jacobian, self.dgrad_deps, factor=self.factor,
-                      norm=self.residual_norm, weight=self.weight(x0), fd_step=fd_step)
+                      norm=self.residual_norm, weight=self.weight(x0), fd_step=fd_step,
+                      jvp=self.hessvec)
 
 
 def mirror_partner(pos_n2, W, tol=1e-6):

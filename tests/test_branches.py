@@ -120,3 +120,11 @@ def test_bifurcation_figure_draws_minima_solid_and_saddles_dashed(one_point):
     styles = {line.get_linestyle() for line in ax.get_lines() if len(line.get_xdata()) > 1}
     assert {"-", "--"} <= styles
     assert len(fig.axes) == 3                     # with the sqrt scaling panel
+
+
+def test_fold_benchmark_finds_the_fold_inside_the_bisection_bracket():
+    from validation.bench.fold import fold_benchmark
+    d = fold_benchmark("one-point", 8, repeat=1)
+    assert d["fold_in_bracket"]
+    assert d["continuation"]["error"] < 1e-9 and d["continuation"]["residual"] < 1e-10
+    assert d["bisection"]["error"] <= 0.5e-4
