@@ -1,6 +1,6 @@
 # Two commands do all the set-up on a fresh machine with only python3:
 #   make test    create .venv if missing, install, run the test suite (slow checks excluded)
-#   make report  create .venv if missing, install, regenerate report/
+#   make report  create .venv if missing, install, regenerate report/out/
 # and one more for the long checks and the benchmarks:
 #   make bench
 # The peers of `vacfrac bench peers` (LAMMPS, JAX-MD) live in their own venv, made by

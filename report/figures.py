@@ -1,5 +1,7 @@
 """Every figure of the report: one pure function per figure, taking analysis results (dicts of
-:func:`validation.analysis.analyse_scene`) or a scene and returning a matplotlib ``Figure``.
+:func:`validation.analysis.analyse_scene`), records of validation (``Story``, ``Table1Run``) or a
+scene and returning a matplotlib ``Figure``; :mod:`report.figure_list` says which figures the
+report draws.
 
 No pyplot and no global state: figures are built on ``matplotlib.figure.Figure`` (rendered by the
 Agg canvas when saved) inside one style context (``STYLE``), so they share fonts, sizes and colours.
@@ -21,7 +23,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.patches import Circle, Rectangle  # noqa: E402
 from matplotlib.ticker import NullFormatter  # noqa: E402
 
-from .markdown import EVENT_TITLES, EVENTS, glide_tracks  # noqa: E402
+from .format import EVENT_TITLES, EVENTS  # noqa: E402
 
 STYLE = {
     "font.size": 8.5, "axes.titlesize": 9, "axes.labelsize": 8.5, "legend.fontsize": 7.5,
@@ -57,34 +59,18 @@ def _box(ax, W, H, piston=True):
     ax.grid(False)
 
 
-def _story_items(result, labels=None):
-    """(label, story entry) in order of strain, one per distinct step."""
-    story = result.get("story") or {}
-    seen, out = set(), []
-    for lab in labels or list(story):
-        st = story.get(lab)
-        if st is None or st["step"] in seen:
-            continue
-        seen.add(st["step"])
-        out.append((lab, st))
-    return sorted(out, key=lambda t: t[1]["step"])
-
-
 # -- Fig. 1 ---------------------------------------------------------------------------------------
 @styled
 def fig_scene(scene) -> Figure:
-    """The paper's Fig. 1 drawn from ``scene`` (a :class:`sim.scene.Scene`): the box [0, W] x
-    [0, H0], the piston, the lattice as circles of radius R and the vacancies (dashed)."""
-    from sim.lattice import lattice_positions, site_position
-    pos, _ = lattice_positions(scene.m, scene.n, scene.vacancies, scene.R, scene.first_row_long)
+    """The paper's Fig. 1 drawn from ``scene`` (a :class:`validation.story.Layout`): the box
+    [0, W] x [0, H0], the piston, the lattice as circles of radius R and the vacancies (dashed)."""
     W, H = scene.W, scene.H0
     fig = Figure(figsize=(5.2, 5.2 * (H + 6) / (W + 4) + 0.5), layout="constrained")
     ax = fig.add_subplot()
-    ax.add_collection(PatchCollection([Circle(p, scene.R) for p in pos], facecolor="#c6dbef",
+    ax.add_collection(PatchCollection([Circle(p, scene.R) for p in scene.pos], facecolor="#c6dbef",
                                       edgecolor="#2b5d8a", linewidth=0.5))
-    vac = [site_position(k, j, scene.m, scene.R, scene.first_row_long) for k, j in scene.vacancies]
-    if vac:
-        ax.add_collection(PatchCollection([Circle(p, scene.R) for p in vac], facecolor="none",
+    if len(scene.vacancy_pos):
+        ax.add_collection(PatchCollection([Circle(p, scene.R) for p in scene.vacancy_pos], facecolor="none",
                                           edgecolor=C5, linewidth=1.0, linestyle="--"))
     _box(ax, W, H, piston=False)
     ax.add_patch(Rectangle((0, H), W, 0.6 * scene.R, color="#555555"))
@@ -103,79 +89,69 @@ def fig_scene(scene) -> Figure:
 
 
 # -- Delaunay and energy panels ------------------------------------------------------------------
-def _delaunay_panel(ax, scene, st, tracks=None):
-    from validation.defects import find_defects
-    pos = np.asarray(st["pos"], float)
-    d = find_defects(pos, scene["W"], st["H"], scene["R"])
-    tri = d.triangulation
-    seg = pos[tri.edge_e2]
-    ax.add_collection(LineCollection(seg, colors="#9a9a9a", linewidths=0.45))
-    q = d.disclination_q
-    ii = d.disclination_i
+def _delaunay_panel(ax, story, panel, tracks=()):
+    pos = panel.pos
+    ax.add_collection(LineCollection(pos[panel.edges], colors="#9a9a9a", linewidths=0.45))
+    q = panel.disclination_q
+    ii = panel.disclination_i
     ax.scatter(*pos[ii[q == 1]].T, s=16, color=C5, zorder=3, label="5-fold")
     ax.scatter(*pos[ii[q == -1]].T, s=16, color=C7, zorder=3, label="7-fold")
     if np.any(np.abs(q) >= 2):
         ax.scatter(*pos[ii[np.abs(q) >= 2]].T, s=16, color=COTHER, zorder=3, label="|q| ≥ 2")
-    ax.scatter(*pos[d.fourfold_boundary_i].T, s=7, color=C4, zorder=3, label="4-fold (wall)")
-    for k, t in enumerate(tracks or []):
-        pts = [p for p in t if p["step"] <= st["step"]]
+    ax.scatter(*pos[panel.fourfold_i].T, s=7, color=C4, zorder=3, label="4-fold (wall)")
+    for k, t in enumerate(tracks):
+        pts = [p for p in t.points if p.step <= panel.step]
         if len(pts) < 2:
             continue
-        xy = np.array([[p["x"], p["y"]] for p in pts])
+        xy = np.array([[p.x, p.y] for p in pts])
         col = TRACK_COLOURS[k % 2]
         ax.plot(*xy.T, color=col, lw=1.6, ls="-" if k % 2 == 0 else "--", zorder=4)
         ax.annotate("", xy=xy[-1], xytext=xy[-2],
                     arrowprops=dict(arrowstyle="-|>", color=col, lw=1.6), zorder=4)
-    _box(ax, scene["W"], st["H"])
-    ax.set_ylim(-0.05 * st["H"], 1.08 * st["H"])
-    return d
+    _box(ax, story.W, panel.H)
+    ax.set_ylim(-0.05 * panel.H, 1.08 * panel.H)
 
 
-def _energy_panel(fig, ax, scene, st):
-    pos = np.asarray(st["pos"], float)
-    e = np.asarray(st["e_n"], float)
+def _energy_panel(fig, ax, story, panel):
+    e = panel.e_n
     vmax = float(np.percentile(e, 99.5)) if e.size else 1.0
-    pc = PatchCollection([Circle(p, scene["R"]) for p in pos], cmap=ENERGY_CMAP, linewidths=0)
+    pc = PatchCollection([Circle(p, story.R) for p in panel.pos], cmap=ENERGY_CMAP, linewidths=0)
     pc.set_array(e)
     pc.set_clim(0.0, vmax if vmax > 0 else 1.0)
     ax.add_collection(pc)
-    _box(ax, scene["W"], st["H"])
-    ax.set_ylim(-0.05 * st["H"], 1.08 * st["H"])
+    _box(ax, story.W, panel.H)
+    ax.set_ylim(-0.05 * panel.H, 1.08 * panel.H)
     cb = fig.colorbar(pc, ax=ax, fraction=0.04, pad=0.02)
     cb.set_label("particle energy (E R²)", fontsize=7)
     cb.ax.tick_params(labelsize=6)
 
 
 @styled
-def fig_fractionalization(result, title: str | None = None, energy: bool = True) -> Figure:
-    """The paper's Fig. 2 (and Fig. 5) for one result: Delaunay triangulations (top row) and
-    per-particle energy maps (bottom row) at the story strains, with the glide paths of the
-    dislocations (tracked from the per-step data) drawn as arrows up to each panel's step."""
-    items = _story_items(result)
-    sc = result["scene"]
-    sc = dict(sc, W=2.0 * sc["R"] * sc["m"])
-    va = result.get("eps_vanish")
-    tracks = glide_tracks(result["steps"], upto_strain=va["bracket"][1] if va else None)
-    ncol = max(len(items), 1)
+def fig_fractionalization(story, title: str | None = None, energy: bool = True) -> Figure:
+    """The paper's Fig. 2 (and Fig. 5) for one :class:`validation.story.Story`: Delaunay
+    triangulations (top row) and per-particle energy maps (bottom row) at the story strains, with
+    the glide paths of the dislocations drawn as arrows up to each panel's step."""
+    panels, tracks = story.panels, story.tracks
+    ncol = max(len(panels), 1)
     nrow = 2 if energy else 1
-    aspect = (items[0][1]["H"] if items else sc["W"]) / sc["W"]
+    aspect = (panels[0].H if panels else story.W) / story.W
     fig = Figure(figsize=(2.75 * ncol, 2.75 * aspect * nrow + 0.9), layout="constrained")
     axes = fig.subplots(nrow, ncol, squeeze=False)
-    for c, (lab, st) in enumerate(items):
+    for c, panel in enumerate(panels):
         ax = axes[0, c]
-        _delaunay_panel(ax, sc, st, tracks)
-        ax.set_title(f"({chr(97 + c)}) {lab}, ε_y = {100 * st['strain']:.1f} %")
+        _delaunay_panel(ax, story, panel, tracks)
+        ax.set_title(f"({chr(97 + c)}) {panel.label}, ε_y = {100 * panel.strain:.1f} %")
         ax.set_xlabel("x / R")
         if c == 0:
             ax.set_ylabel("y / R")
         if energy:
             ax2 = axes[1, c]
-            _energy_panel(fig, ax2, sc, st)
-            ax2.set_title(f"({chr(97 + ncol + c)}) energy, ε_y = {100 * st['strain']:.1f} %")
+            _energy_panel(fig, ax2, story, panel)
+            ax2.set_title(f"({chr(97 + ncol + c)}) energy, ε_y = {100 * panel.strain:.1f} %")
             ax2.set_xlabel("x / R")
             if c == 0:
                 ax2.set_ylabel("y / R")
-    if items:
+    if panels:
         h, lab = axes[0, 0].get_legend_handles_labels()
         extra = []
         if tracks:
@@ -183,33 +159,29 @@ def fig_fractionalization(result, title: str | None = None, energy: bool = True)
             extra = [Line2D([], [], color=TRACK_COLOURS[0], lw=1.6), Line2D([], [], color=TRACK_COLOURS[1], lw=1.6, ls="--")]
         fig.legend(h + extra, lab + (["glide path", "glide path (partner)"] if extra else []),
                    loc="outside lower center", ncol=6, frameon=False)
-    fig.suptitle(title or f"{result['scene']['name']}, m = {result['scene']['m']}, "
-                          f"n = {result['scene']['n']}, alpha = {result['scene']['alpha']:g}")
+    fig.suptitle(title or f"{story.name}, m = {story.m}, n = {story.n}, alpha = {story.alpha:g}")
     return fig
 
 
 @styled
-def fig_delaunay_grid(results: dict, title: str = "") -> Figure:
-    """The paper's Fig. 4: for each result (row; ``results`` = {row title: result}) the Delaunay
-    triangulations at its story strains (columns), defects coloured as in Fig. 2."""
-    rows = [(k, r) for k, r in results.items() if r is not None and "error" not in r]
-    ncol = max([len(_story_items(r)) for _, r in rows] + [1])
-    r0 = rows[0][1] if rows else None
-    aspect = (r0["story"][next(iter(r0["story"]))]["H"] / (2 * r0["scene"]["m"] * r0["scene"]["R"])
-              if r0 else 0.8)
+def fig_delaunay_grid(stories: dict, title: str = "") -> Figure:
+    """The paper's Fig. 4: for each :class:`validation.story.Story` (row; ``stories`` = {row
+    title: Story}) the Delaunay triangulations at its story strains (columns), defects coloured as
+    in Fig. 2."""
+    rows = list(stories.items())
+    ncol = max([len(st.panels) for _, st in rows] + [1])
+    s0 = rows[0][1] if rows else None
+    aspect = s0.panels[0].H / s0.W if s0 and s0.panels else 0.8
     fig = Figure(figsize=(2.6 * ncol, 2.6 * aspect * max(len(rows), 1) + 1.0), layout="constrained")
     axes = fig.subplots(max(len(rows), 1), ncol, squeeze=False)
     for ax in axes.ravel():
         ax.set_visible(False)
-    for i, (name, r) in enumerate(rows):
-        sc = dict(r["scene"], W=2.0 * r["scene"]["R"] * r["scene"]["m"])
-        va = r.get("eps_vanish")
-        tracks = glide_tracks(r["steps"], upto_strain=va["bracket"][1] if va else None)
-        for c, (lab, st) in enumerate(_story_items(r)):
+    for i, (name, story) in enumerate(rows):
+        for c, panel in enumerate(story.panels):
             ax = axes[i, c]
             ax.set_visible(True)
-            _delaunay_panel(ax, sc, st, tracks)
-            ax.set_title(f"({chr(97 + i * ncol + c)}) {name}: {lab}, ε_y = {100 * st['strain']:.1f} %",
+            _delaunay_panel(ax, story, panel, story.tracks)
+            ax.set_title(f"({chr(97 + i * ncol + c)}) {name}: {panel.label}, ε_y = {100 * panel.strain:.1f} %",
                          fontsize=7.5)
             ax.set_xlabel("x / R")
             if c == 0:
@@ -294,9 +266,10 @@ def fig_gap_vs_size(results) -> Figure:
 
 
 # -- Fig. 6 ----------------------------------------------------------------------------------------
-def _errorbar_events(ax, xs_results, x_of, offset=0.0, events=EVENTS, label_suffix=""):
+def _errorbar_events(ax, xs_events, x_of, offset=0.0, events=EVENTS, label_suffix=""):
+    """Bracketed events against x: ``xs_events`` = [(x, {event name: {value, bracket} or None})]."""
     for k, e in enumerate(events):
-        pts = [(x_of(x), r[f"eps_{e}"]) for x, r in xs_results if r.get(f"eps_{e}")]
+        pts = [(x_of(x), evs[e]) for x, evs in xs_events if evs.get(e)]
         if not pts:
             continue
         xv = np.array([p[0] for p in pts]) * (1 + offset * (k - 1.5)) if offset else np.array([p[0] for p in pts])
@@ -316,7 +289,7 @@ def fig_critical_vs_size(results, passing_strain: float | None = None, paper=Non
     ser = _series(results)
     fig = Figure(figsize=(5.4, 3.8), layout="constrained")
     ax = fig.add_subplot()
-    _errorbar_events(ax, ser, float)
+    _errorbar_events(ax, [(m, {e: r.get(f"eps_{e}") for e in EVENTS}) for m, r in ser], float)
     lam = [(m, r["events"]["instability_lambda2"]) for m, r in ser
            if (r.get("events") or {}).get("instability_lambda2")]
     if lam:
@@ -342,37 +315,37 @@ def fig_table1(grid, references=(), paper_tau=None, paper_s=None) -> Figure:
     """The paper's Table 1 as two panels: the steepest descent's bisected split, vanish and
     instability strains (brackets as error bars) and its first push without the vacancy, against
     tau (at s = 0.001) and against s (at tau = 0.001), with the paper's values (stars) and the
-    converged newton runs of ``references`` = [(label, result)] as horizontal bands (brackets)."""
-    from .markdown import _first_push
+    converged newton runs as horizontal bands (brackets). ``grid``, ``references``:
+    :class:`validation.table1.Table1Run`."""
     fig = Figure(figsize=(7.2, 4.1), layout="constrained")
     axes = fig.subplots(1, 2, sharey=True)
-    panels = (("τ (relative force tolerance)", [(t, r) for t, s, r in grid if abs(s - 0.001) < 1e-12], paper_tau),
-              ("s (step size, R)", [(s, r) for t, s, r in grid if abs(t - 0.001) < 1e-12], paper_s))
+    panels = (("τ (relative force tolerance)", [(r.tau, r) for r in grid if abs(r.s - 0.001) < 1e-12], paper_tau),
+              ("s (step size, R)", [(r.s, r) for r in grid if abs(r.tau - 0.001) < 1e-12], paper_s))
     ls = ("--", ":")
     for ax, (xlabel, pts, paper) in zip(axes, panels):
-        ok = [(x, r) for x, r in pts if r is not None and "error" not in r]
-        _errorbar_events(ax, ok, float, events=("split", "vanish", "instability"), label_suffix=" (sd)")
-        fp = [(x, _first_push(r)) for x, r in ok]
-        fp = [(x, v) for x, v in fp if v is not None]
+        ok = [(x, r) for x, r in pts if r.ok]
+        _errorbar_events(ax, [(x, r.events) for x, r in ok], float, events=("split", "vanish", "instability"),
+                         label_suffix=" (sd)")
+        fp = [(x, r.first_push_gone) for x, r in ok if r.first_push_gone is not None]
         if fp:
             ax.plot([x for x, _ in fp], [100 * v for _, v in fp], "D", mfc="none", color="#17becf", ms=6,
                     label="first push without the vacancy (sd)")
-        bad = [x for x, r in pts if r is None or "error" in r]
+        bad = [x for x, r in pts if not r.ok]
         if bad:
             ax.plot(bad, [0.04] * len(bad), "x", color="k", ms=7, mew=1.5, label="run failed (no value)",
                     transform=ax.get_xaxis_transform(), clip_on=False)
         if paper:
             ax.plot(list(paper), [100 * v for v in paper.values()], "*", ms=10, color="#e377c2",
                     mec="k", mew=0.5, label="paper, Table 1")
-        for k, (label, ref) in enumerate(references):
-            if ref is None or "error" in ref:
+        for k, ref in enumerate(references):
+            if not ref.ok:
                 continue
             for e in ("split", "vanish"):
-                ev = ref.get(f"eps_{e}")
+                ev = ref.event(e)
                 if ev:
                     ax.axhspan(100 * ev["bracket"][0], 100 * ev["bracket"][1], color=EVENT_COLOURS[e], alpha=0.3)
                     ax.axhline(100 * ev["value"], color=EVENT_COLOURS[e], ls=ls[k % 2], lw=0.8,
-                               label=f"newton {e} ({label}): {100 * ev['value']:.3f} %")
+                               label=f"newton {e} ({ref.label}): {100 * ev['value']:.3f} %")
         ax.set_xscale("log")
         ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel(xlabel)
@@ -446,7 +419,7 @@ def fig_eigenvalues(results: dict, n_last: int = 6) -> Figure:
 # -- run time against error -----------------------------------------------------------------------
 @styled
 def fig_bench(accuracy: dict) -> Figure:
-    """Run time against error from ``report/bench/accuracy.json``: every setting on the file's
+    """Run time against error from the benchmark's ``accuracy.json``: every setting on the file's
     Pareto axes (run time, error; log-log), coloured by minimizer, the Pareto front joined.
     Errors of exactly 0 (the reference) are drawn at the axis floor 1e-16."""
     ax_t, ax_e = (accuracy.get("pareto_axes") or ["wall_s_median", "energy_rel_error_max"])[:2]

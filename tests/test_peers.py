@@ -106,7 +106,7 @@ def test_benchmark_with_missing_peers_renders(monkeypatch):
     assert [r["status"] for r in d["rows"]] == ["missing", "missing"]
     assert all(d["peers"][p]["status"] == "missing" for p in peers.PEERS)
     assert d["fastest_peer"] is None
-    from report.markdown import bench_markdown
+    from report.bench_text import bench_markdown
     md = "\n".join(bench_markdown({"peers": d}))
     assert "Peers on the identical scene" in md and md.count("| missing |") == 2
     assert "missing" in peers.peers_table(d)

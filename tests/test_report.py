@@ -11,10 +11,14 @@ from pathlib import Path
 
 import pytest
 
-from report import markdown as M
+from report import bench_text, format as M, tables
 from report.cli import main
 from report.html import inline, markdown_to_html
+from sim.entry import read_json_entry
+from sim.protocol import energy_drops
 from tests import tolerances as T
+from validation.glide import glide_summary, glide_tracks
+from validation.layering import layering
 
 SECTIONS = ("## 1. Headline", "## 2. The scene", "## 3. Fractionalization", "## 4. Energy against strain",
             "## 5. Other vacancies", "## 6. The paper's Table 1", "## 7. Theory against simulation",
@@ -58,7 +62,7 @@ def _cached_results(cache: Path) -> dict:
     for p in cache.glob("*.json"):
         if p.name.startswith("stress-") or p.name.endswith("-failed.json"):
             continue
-        r = json.loads(p.read_text())
+        r = read_json_entry(p)
         sc = r["scene"]
         if sc.get("seed", 0) != 0:
             continue
@@ -204,21 +208,22 @@ def test_glide_tracks_follow_60_degree_paths():
             _disl(c[0] + d * u[0], c[1] + d * u[1]),
             _disl(c[0] - d * u[0], c[1] - d * u[1], -1.0, -math.sqrt(3.0)),
             dict(position=[5.0, 5.0], burgers=[0.0, 0.0], b=0.0, angle_deg=None)]))
-    tracks = M.glide_tracks(steps)
-    assert len(tracks) == 2 and all(len(t) == 6 for t in tracks)
-    g = M.glide_summary(tracks)
-    assert g["move_mean"] == pytest.approx(60.0, abs=T.REPORT_GLIDE_ANGLE_ATOL)
-    assert g["burgers_mean"] == pytest.approx(60.0, abs=T.REPORT_GLIDE_ANGLE_ATOL)
-    assert g["max_length"] == pytest.approx(10.0, rel=1e-12)
+    tracks = glide_tracks(steps)
+    assert len(tracks) == 2 and all(len(t.points) == 6 for t in tracks)
+    g = glide_summary(tracks)
+    assert g.move_mean == pytest.approx(60.0, abs=T.REPORT_GLIDE_ANGLE_ATOL)
+    assert g.burgers_mean == pytest.approx(60.0, abs=T.REPORT_GLIDE_ANGLE_ATOL)
+    assert g.max_length == pytest.approx(10.0, rel=1e-12)
+    assert g.along_60 and g.to_json()["n_tracks"] == 2
     # a jump longer than max_jump starts a new track: no path survives the cut at 1 step
-    assert M.glide_tracks(steps, max_jump=1.0) == []
+    assert glide_tracks(steps, max_jump=1.0) == ()
 
 
 def test_step_readouts():
     """Energy drops are exactly the pushes after which U falls, with their size."""
     e = [0.0, 1.0, 2.0, 1.5, 2.5, 2.0]
-    steps = [dict(step=k + 1, strain=0.01 * (k + 1), energy=e[k]) for k in range(6)]
-    assert M.energy_drops(steps) == [(0.03, 0.04, 0.5), (0.05, 0.06, 0.5)]
+    strain = [0.01 * (k + 1) for k in range(6)]
+    assert energy_drops(strain, e) == [(0.03, 0.04, 0.5), (0.05, 0.06, 0.5)]
 
 
 def test_size_scaling_reads_the_layering_geometry():
@@ -231,7 +236,7 @@ def test_size_scaling_reads_the_layering_geometry():
     assert H0 * (1 - e_rows) == pytest.approx(2.0 + (n - 2) * math.sqrt(3.0), rel=1e-15)
     ev = {"value": e_rows, "bracket": [e_rows - 5e-5, e_rows + 5e-5]}
     r = {"scene": {"m": 20, "n": n, "R": 1.0}, "eps_split": ev, "eps_vanish": ev}
-    line = M.size_scaling_table([("m = 20", r)])[2]
+    line = tables.size_scaling_table([("m = 20", r, layering(r))])[2]
     assert "| 1.732 ± 0.002 |" in line and "| 1.000 ± 0.001 |" in line and M.pct(e_rows) in line
 
 
@@ -264,12 +269,12 @@ def test_default_setting_paragraph_quotes_the_measured_rows():
         dict(label="fire tol_abs=1e-06", wall_s_median=0.3, energy_rel_error_max=0.03, n_not_minima=7),
         dict(label="sd s=0.001 tau=0.1", wall_s_median=0.4, energy_rel_error_max=0.3, n_not_minima=40),
     ]
-    text = M.default_setting_paragraph(entries)[0]
+    text = bench_text.default_setting_paragraph(entries)[0]
     assert "tol_abs = 1e-9" in text and "verified" in text
     assert "20 % more time" in text and "does not move" in text
     assert "`fire tol_abs=1e-12 verified` at 2.4 s, 20x slower" in text
     assert "7 to 40 of them" in text
-    assert M.default_setting_paragraph(entries[2:]) == []
+    assert bench_text.default_setting_paragraph(entries[2:]) == []
 
 
 def test_size_series_with_the_papers_own_relaxation(built):
@@ -281,3 +286,28 @@ def test_size_series_with_the_papers_own_relaxation(built):
     assert "m=6:" in row[3] and "m=8:" in row[3]
     assert row[4].startswith("spread") and "bisected to" in row[4]
     assert row[5] in ("agrees", "differs")
+
+
+def test_progress_hears_every_scene_from_its_start(tmp_path):
+    """compute_scenes tells the progress display when each scene starts, after each of its
+    pushes and when it is done (in this order), and the bar shows the scenes started."""
+    import io
+
+    from report.progress import SceneProgress
+    from sim.scene import named_scene
+    from validation.plan import compute_scenes
+    scenes = {"small": named_scene("one-point", m=4), "same": named_scene("one-point", m=4)}
+    events = []
+    stream = io.StringIO()
+    bar = SceneProgress(1, stream)
+
+    def hear(event, label):
+        events.append((event, label))
+        bar(event, label)
+    results, computed = compute_scenes(scenes, tmp_path, jobs=1, progress=hear)
+    bar.close()
+    assert results["small"] is results["same"] and computed == {"small": True, "same": True}
+    names = [e for e, _ in events]
+    assert names[0] == "started" and names[-1] == "done" and names.count("done") == 1
+    assert names.count("step") > 0 and "step" not in names[:1]
+    assert "1/1 scenes done" in stream.getvalue() and "1 started" in stream.getvalue()

@@ -8,7 +8,6 @@ and the code version; a second call with the same inputs reads it back instead o
 """
 from __future__ import annotations
 
-import os
 import time
 from pathlib import Path
 
@@ -17,16 +16,16 @@ import numpy as np
 from sim.forcefield import evaluate
 from sim.contact import Law
 from sim.neighbours import cell_list_pairs
-from sim.protocol import run
+from sim.protocol import energy_drops, run
 from sim.entry import read_cache_entry, write_json_entry
 from sim.store import json_safe
 from sim.version import code_version
 
 from .critical import DEFAULT_RESOLUTION, EVENTS, critical_strains
 from .energetics import branch_fits
+from .paths import DEFAULT_CACHE
 from .sweep import describe_sweep
 
-DEFAULT_CACHE = Path(os.environ.get("VACFRAC_CACHE", ".cache/vacfrac"))
 
 
 def prepare(scene):
@@ -53,6 +52,10 @@ def rows_stop_rule(scene, after: int):
             memo["gone"] = state.step
         return "gone" in memo and state.step - memo["gone"] >= after
     return should_stop
+
+
+#: the story steps' labels, in the order the report names them (:func:`_story_steps`)
+STORY_LABELS = ("bound pair", "split", "before vanishing", "vanished", "end")
 
 
 def _story_steps(rows, events):
@@ -106,8 +109,7 @@ def analyse_scene(scene, *, resolution=DEFAULT_RESOLUTION, events=EVENTS, cache_
         by = {r["step"]: r for r in rows}
         if k in by and k - 1 in by:
             drop = by[k - 1]["energy"] - by[k]["energy"]
-    drops = [dict(strain=b["strain"], drop=a["energy"] - b["energy"])
-             for a, b in zip(rows, rows[1:]) if b["energy"] < a["energy"]]
+    drops = [dict(strain=after, drop=d) for _, after, d in energy_drops(strain, energy)]
     rows_before = rows[0].get("n_rows") if rows else None
     rows_after = rows[-1].get("n_rows") if rows else None
     law = Law.from_scene(sc)

@@ -20,6 +20,8 @@ import math
 
 from theory.summary import theory_numbers
 
+from .glide import glide_summary, tracks_before_vanishing
+from .story import belt
 from .table1 import PAPER_TABLE1_S, PAPER_TABLE1_TAU, table1_rows
 
 COLUMNS = ("claim", "paper", "theory", "suite", "bracket_or_error", "verdict", "reason")
@@ -246,13 +248,11 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0) -> list
         rows.append(_row("layering transition n -> n - 1 rows", f"{n} -> {n - 1}", None,
                          f"{rb} -> {ra}", "exact count", "agrees" if (rb, ra) == (n, n - 1) else "differs",
                          "rows counted by clustering y in vertical strips"))
-        sq = [s.get("n_square", 0) for s in main["steps"]]
-        va = main.get("eps_vanish")
-        after = [s.get("n_square", 0) for s in main["steps"] if va and s["strain"] > va["bracket"][1]]
+        bt = belt(main)
         rows.append(_row("square-lattice belt appears, then heals", "appears, heals", None,
-                         f"max {max(sq) if sq else 0} particles; last step {sq[-1] if sq else 0}",
-                         "particle count", "agrees" if after and max(after) > 0 and sq[-1] < max(after)
-                         else "differs", "particles in locally square order after the vanishing"))
+                         f"max {bt.max_square} particles; last step {bt.last_square}",
+                         "particle count", "agrees" if bt.heals else "differs",
+                         "particles in locally square order after the vanishing"))
         sb = main.get("eps_symmetry_break")
         rows.append(_row("mirror symmetry of the compressed vacancy", "not discussed", None,
                          None if sb is None else f"lost at {100 * sb['value']:.3f} %",
@@ -278,6 +278,37 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0) -> list
                              "agrees" if ok else "differs",
                              f"same push as the paper" if ok else
                              f"first push differs from the paper's; {r['capped']} relaxations hit the iteration cap"))
+    return rows
+
+
+GLIDE_CLAIM = "dislocations glide along ±60° (one-point)"
+
+
+def glide_claim(main) -> dict:
+    """The row of the paper's ±60° glide from the main one-point result: the line angle of each
+    traced dislocation path (first to last point) and of its Burgers vector
+    (:func:`validation.glide.glide_summary`), agreeing within max(2 std, 10°)."""
+    g = glide_summary(tracks_before_vanishing(main))
+    if g is None:
+        return _row(GLIDE_CLAIM, "±60°", "60° (b at π/3)", None, "no traced glide", "differs",
+                    "no dislocation with b ≠ 0 moved ≥ 1 R")
+    return _row(GLIDE_CLAIM, "±60°", "60° (b at π/3)",
+                f"{g.move_mean:.1f}° (path), {g.burgers_mean:.1f}° (b)",
+                f"± {g.move_std:.1f}° / ± {g.burgers_std:.1f}° (std over {g.n_tracks} tracks)",
+                "agrees" if g.along_60 else "differs",
+                "line angle of each traced dislocation path (first to last point) and of its Burgers "
+                "vector; agrees within max(2 std, 10°)")
+
+
+def headline_rows(results: dict, main_m: int, exclude=()) -> list[dict]:
+    """The report's headline table: :func:`claims_table` of the results (those that did not fail,
+    less the labels ``exclude``: the newton runs at the paper's 1 % pushes, which it would read as
+    size-series points), then the glide row of the main one-point result."""
+    ok = {k: v for k, v in results.items() if v is not None and "error" not in v and k not in exclude}
+    rows = claims_table(ok, main_m=main_m)
+    main = results.get("one-point")
+    if main is not None and "error" not in main and GLIDE_CLAIM not in {r["claim"] for r in rows}:
+        rows.append(glide_claim(main))
     return rows
 
 

@@ -8,6 +8,10 @@ also bisected (bracket below one push) to separate the push discretisation from 
 """
 from __future__ import annotations
 
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
 from sim.scene import named_scene
 
 #: The paper's Table 1 (m = 20, n = 19): tau (at s = 0.001) and s (at tau = 0.001) against eps_c.
@@ -72,19 +76,159 @@ def table1_rows(results: dict) -> list[dict]:
         if sc["name"] != "one-point" or abs(sc["strain_step"] - PAPER_PUSH) > 1e-12:
             continue
         tau, s = sc["tol_rel"], sc["step_size"]
-        paper = None
-        if sc["minimizer"] == "sd":
-            if s == 0.001 and tau in PAPER_TABLE1_TAU:
-                paper = PAPER_TABLE1_TAU[tau]
-            elif tau == 0.001 and s in PAPER_TABLE1_S:
-                paper = PAPER_TABLE1_S[s]
+        paper = paper_value(tau, s) if sc["minimizer"] == "sd" else None
         va = r.get("eps_vanish")
         rows.append(dict(
             minimizer=sc["minimizer"], tau=tau if sc["minimizer"] == "sd" else None,
             s=s if sc["minimizer"] == "sd" else None, tol_abs=sc["tol_abs"], push=sc["strain_step"],
             paper=paper, first_push_gone=first_push_gone(r),
             vanish_bracket=None if va is None else va["bracket"],
-            capped=sum(1 for x in r["steps"] if x.get("n_iter", 0) >= sc["max_iter"]),
+            capped=capped(r),
             n_steps=len(r["steps"])))
     rows.sort(key=lambda x: (x["minimizer"] != "sd", x["s"] or 0, x["tau"] or 0))
     return rows
+
+
+def paper_value(tau, s) -> float | None:
+    """The paper's eps_c at a (tau, s) point of its Table 1 (tau varied at s = 0.001, s varied at
+    tau = 0.001), or None."""
+    if abs(s - 0.001) < 1e-12 and tau in PAPER_TABLE1_TAU:
+        return PAPER_TABLE1_TAU[tau]
+    if abs(tau - 0.001) < 1e-12 and s in PAPER_TABLE1_S:
+        return PAPER_TABLE1_S[s]
+    return None
+
+
+def capped(result) -> int:
+    """How many relaxations of a result stopped at the iteration cap."""
+    return sum(1 for x in result["steps"] if x.get("n_iter", 0) >= result["scene"]["max_iter"])
+
+
+#: Table-1 events, in the order the rerun shows them.
+TABLE1_EVENTS = ("split", "vanish", "instability")
+ALL_EVENTS = ("symmetry_break", "split", "vanish", "instability")
+
+
+@dataclass(frozen=True)
+class Table1Run:
+    """One run of the Table-1 rerun: ``label``, ``tau``, ``s`` (None for a newton reference), the
+    paper's eps_c there (``paper``), ``error`` (text) when the run failed or is not in the report;
+    else its push, first push without the vacancy, the bisected events (``events``: name ->
+    {value, bracket} or None, for every event of ALL_EVENTS), and how many of its ``n_steps``
+    relaxations hit the iteration cap."""
+
+    label: str
+    tau: float | None
+    s: float | None
+    paper: float | None
+    error: str | None
+    push: float | None = None
+    first_push_gone: float | None = None
+    events: dict | None = None
+    capped: int | None = None
+    n_steps: int | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.error is None
+
+    def event(self, name):
+        return (self.events or {}).get(name)
+
+    def to_json(self) -> dict:
+        return asdict(self)
+
+
+def table1_run(label, result, tau=None, s=None) -> Table1Run:
+    """The :class:`Table1Run` of an analysis result (None: not computed)."""
+    paper = None if tau is None else paper_value(tau, s)
+    if result is None or "error" in result:
+        return Table1Run(label, tau, s, paper, "not computed" if result is None else f"failed: {result['error']}")
+    return Table1Run(label, tau, s, paper, None, push=result["scene"]["strain_step"],
+                     first_push_gone=first_push_gone(result),
+                     events={e: result.get(f"eps_{e}") for e in ALL_EVENTS},
+                     capped=capped(result), n_steps=len(result["steps"]))
+
+
+@dataclass(frozen=True)
+class EventSpan:
+    """How far one event moves over the grid: lowest and highest value, their spread, the widest
+    bracket, and ``moves`` = spread above two bracket widths."""
+
+    event: str
+    low: float
+    high: float
+    spread: float
+    width: float
+    moves: bool
+
+
+@dataclass(frozen=True)
+class ReferenceComparison:
+    """A converged newton reference against the grid: its split and vanish events, which of the two
+    lies closer to the text's "about 6 %" (None without either), and per event the range of
+    (steepest descent - newton) over the grid (``differences``: event -> (min, max))."""
+
+    label: str
+    split: dict | None
+    vanish: dict | None
+    closer_to_six: str | None
+    differences: dict
+
+
+@dataclass(frozen=True)
+class Table1Comparison:
+    """Which observable and event the paper's Table-1 numbers correspond to: ``n_points`` grid
+    points with a paper value and a result, ``n_same_push`` of them whose first push without the
+    vacancy equals the paper's value (within half a push of ``push``), ``deviations`` (event -> mean
+    |eps_sd - eps_paper| over the points, for events seen at every point) and the ``closest`` event,
+    ``spans`` of split and vanish, the ``failed`` points (tau, s, error) and the references."""
+
+    n_points: int
+    n_same_push: int
+    push: float | None
+    deviations: dict
+    closest: str | None
+    spans: tuple[EventSpan, ...]
+    failed: tuple
+    references: tuple[ReferenceComparison, ...]
+
+    def to_json(self) -> dict:
+        return asdict(self)
+
+
+def compare_table1(grid, references) -> Table1Comparison:
+    """The :class:`Table1Comparison` of the grid runs and reference runs (:class:`Table1Run`)."""
+    pairs = [r for r in grid if r.paper is not None and r.ok]
+    failed = tuple((r.tau, r.s, r.error.removeprefix("failed: ")) for r in grid
+                   if r.error is not None and r.error != "not computed")
+    same = sum(1 for r in pairs if r.first_push_gone is not None
+               and abs(r.first_push_gone - r.paper) <= 0.5 * r.push + 1e-12)
+    dev = {}
+    for e in ALL_EVENTS:
+        d = [abs(r.event(e)["value"] - r.paper) for r in pairs if r.event(e)]
+        if pairs and len(d) == len(pairs):
+            dev[e] = float(np.mean(d))
+    spans = []
+    for e in ("split", "vanish"):
+        got = [r.event(e) for r in pairs if r.event(e)]
+        if got:
+            vals = [x["value"] for x in got]
+            spread = max(vals) - min(vals)
+            width = max(x["bracket"][1] - x["bracket"][0] for x in got)
+            spans.append(EventSpan(e, min(vals), max(vals), spread, width, spread > 2 * width))
+    refs = []
+    for ref in references:
+        if not ref.ok:
+            continue
+        sp, va = ref.event("split"), ref.event("vanish")
+        near = [(abs(ev["value"] - 0.06), name) for name, ev in (("split", sp), ("vanish", va)) if ev]
+        diffs = {}
+        for e, ev in (("split", sp), ("vanish", va)):
+            d = [r.event(e)["value"] - ev["value"] for r in pairs if ev and r.event(e)]
+            if d:
+                diffs[e] = (min(d), max(d))
+        refs.append(ReferenceComparison(ref.label, sp, va, min(near)[1] if near else None, diffs))
+    return Table1Comparison(n_points=len(pairs), n_same_push=same, push=pairs[0].push if pairs else None,
+                            deviations=dev, closest=min(dev, key=dev.get) if dev else None,
+                            spans=tuple(spans), failed=failed, references=tuple(refs))

@@ -22,15 +22,16 @@ def register(sub) -> None:
     p.add_argument("--force", action="store_true", help="recompute every scene even if cached")
     p.add_argument("--jobs", type=_positive_int, default=None,
                    help="parallel processes, >= 1 (default: the number of CPUs)")
-    p.add_argument("--out", default=None, help="output folder (default: the report/ package folder)")
+    p.add_argument("--out", default=None, help="output folder (default report/out in the repository)")
     p.add_argument("--cache-dir", default=None, dest="cache_dir",
                    help="result cache (default $VACFRAC_CACHE or .cache/vacfrac in the repository)")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    from report.build import REPORT_DIR, build_report
-    info = build_report(args.out or REPORT_DIR, quick=args.quick, force=args.force, jobs=args.jobs,
+    from report.build import build_report
+    from validation.paths import OUT_DIR
+    info = build_report(args.out or OUT_DIR, quick=args.quick, force=args.force, jobs=args.jobs,
                         cache_dir=args.cache_dir)
     print(f"wrote {info['out']}/REPORT.md, index.html, TIMING.md and {len(info['figures'])} figures "
           f"({info['n_scenes']} scenes: {len(info['computed'])} computed, "

@@ -1,0 +1,237 @@
+"""Section 9 of the report from the benchmark files (``BENCH_DIR/*.json``, written by ``vacfrac
+bench``): accuracy against run time, one full sweep, scaling with N, the N = 1e5 push and the peers.
+Pure string builders over the parsed JSON; run times are as recorded by the benchmark."""
+from __future__ import annotations
+
+import math
+
+from .format import g as _g
+from .format import pct, table
+
+
+def default_setting_paragraph(entries) -> list[str]:
+    """Which setting the suite uses by default and why, from the accuracy entries: Newton with
+    verified minima at tol_abs = 1e-9 E R (the Scene default) lies between the measured 1e-8 and
+    1e-10 rows; the cheapest other method reaching the same energy error is named with its
+    time ratio, and the unverified rows' saddle counts are quoted."""
+    def find(label):
+        return next((e for e in entries if e.get("label") == label), None)
+    lo, hi = find("newton tol_abs=1e-08 verified"), find("newton tol_abs=1e-10 verified")
+    if not (lo and hi):
+        return []
+    err = hi.get("energy_rel_error_max")
+    others = [e for e in entries if not str(e.get("label", "")).startswith("newton")
+              and e.get("energy_rel_error_max") is not None and err is not None
+              and e["energy_rel_error_max"] <= max(err, 1e-300) * 10]
+    best = min(others, key=lambda e: e.get("wall_s_median") or math.inf) if others else None
+    unverified = [e for e in entries if "verified" not in str(e.get("label", ""))
+                  and (e.get("n_not_minima") or 0) > 0]
+    text = (f"**Default: Newton, tol_abs = 1e-9 E R, every minimum verified** (sim.scene defaults). It sits between "
+            f"the rows `newton tol_abs=1e-08 verified` ({_g(lo.get('wall_s_median'))} s, energy error "
+            f"{_g(lo.get('energy_rel_error_max'))}) and `newton tol_abs=1e-10 verified` ({_g(hi.get('wall_s_median'))} s, "
+            f"{_g(err)}), both on the Pareto front: tightening the force tolerance from 1e-8 to 1e-10 costs "
+            f"{100 * (hi['wall_s_median'] / lo['wall_s_median'] - 1):.0f} % more time and takes the energy "
+            f"error to round-off"
+            + (", and ε_vanish does not move." if lo.get("eps_vanish") == hi.get("eps_vanish") else "."))
+    if best is not None:
+        text += (f" The fastest other method within ten times that energy error is `{best['label']}` at "
+                 f"{_g(best.get('wall_s_median'))} s, {best['wall_s_median'] / hi['wall_s_median']:.0f}x slower.")
+    if unverified:
+        worst = max(unverified, key=lambda e: e.get("n_not_minima") or 0)
+        text += (f" Without verification every minimizer leaves some of the 100 recorded states on saddles "
+                 f"({min(e['n_not_minima'] for e in unverified)} to {worst['n_not_minima']} of them, e.g. "
+                 f"`{worst['label']}`), which is why the default verifies.")
+    return [text, ""]
+
+
+#: the main sweep's run-time target, seconds on one core
+SWEEP_TARGET_S = 0.09
+
+
+def bench_markdown(bench: dict) -> list[str]:
+    """Section 9 from the benchmark files: {file stem: parsed JSON}. Known files (accuracy,
+    sweep, scaling, peers) get their tables; any other file a list of its scalar fields. Run
+    times are as recorded by the benchmark (median of its repeats, wall seconds)."""
+    out = []
+    acc = bench.get("accuracy")
+    if isinstance(acc, dict) and isinstance(acc.get("entries"), list):
+        ax = acc.get("pareto_axes") or ["wall_s_median", "energy_rel_error_max"]
+        sc = acc.get("scene") or {}
+        out += [f"### Accuracy against run time (`accuracy.json`)", "",
+                f"One sweep of {sc.get('name', '?')}, m = {sc.get('m', '?')}, n = {sc.get('n', '?')} per setting, "
+                f"errors against the reference run; {acc.get('repeat', '?')} timed repeats (median). "
+                f"Pareto axes: {', '.join(ax)}.", ""]
+        rows = [[e.get("label"), _g(e.get("wall_s_median")), _g(e.get("energy_rel_error_max")),
+                 _g(e.get("energy_rel_error_fixed_max")), _g(e.get("position_error_max_same_branch")),
+                 ("—" if e.get("eps_vanish") is None else
+                  f"{pct(e['eps_vanish'], 1)} ± {100 * (e.get('eps_vanish_error') or 0):.1f}"),
+                 _g(e.get("n_unconverged")), _g(e.get("n_not_minima")),
+                 "yes" if e.get("pareto") else ("reference" if e.get("is_reference") else "")]
+                for e in acc["entries"]]
+        out += table(("setting", "run time (s)", "max rel. energy error", "rel. energy error at fixed strains",
+                      "max position error, same branch (R)", "ε_vanish", "unconverged", "not minima",
+                      "Pareto front"), rows) + [""]
+        out += default_setting_paragraph(acc["entries"])
+    sw = bench.get("sweep")
+    if isinstance(sw, dict) and sw and all(isinstance(v, dict) for v in sw.values()):
+        out += ["### One full sweep (`sweep.json`)", ""]
+        out += table(("configuration", "run time (s)", "steps", "iterations", "force evaluations", "ε_vanish",
+                      "all minima", "bit-identical repeats"),
+                     [[k, _g(v.get("wall_s_median")), _g(v.get("steps")), _g(v.get("iterations")),
+                       _g(v.get("force_evaluations")), pct(v.get("eps_vanish"), 1), _g(v.get("all_minima")),
+                       _g(v.get("bit_identical_repeats"))] for k, v in sw.items()]) + [""]
+        ver = sw.get("verify_blas_1") or {}
+        if ver.get("wall_s_median") is not None:
+            t = ver["wall_s_median"]
+            out += [f"Target (issue #3): the verified sweep of the main scene under {SWEEP_TARGET_S:g} s "
+                    f"on one core, ten times faster than LAMMPS FIRE's ~0.9 s: {_g(t)} s, "
+                    f"{'met' if t < SWEEP_TARGET_S and ver.get('all_minima') else 'not met'}.", ""]
+    scl = bench.get("scaling")
+    if isinstance(scl, dict) and isinstance(scl.get("rows"), list):
+        out += ["### Scaling with the number of particles (`scaling.json`)", ""]
+        rows = []
+        for r in scl["rows"]:
+            rel = r.get("relax") or {}
+            rows.append([_g(r.get("N")), _g(r.get("force_eval_s")), _g(r.get("cell_list_s"))]
+                        + [f"{_g((rel.get(k) or {}).get('wall_s'))} ({_g((rel.get(k) or {}).get('n_iter'))} it.)"
+                           for k in ("fire", "newton")])
+        out += table(("N", "force evaluation (s)", "cell list (s)", "relaxation, fire (s)", "relaxation, newton (s)"),
+                     rows) + [""]
+        fits = scl.get("fits") or {}
+        if fits:
+            out += table(("quantity", "exponent (time ∝ N^p)", "prefactor"),
+                         [[k, _g(v.get("exponent")), _g(v.get("prefactor"))] for k, v in fits.items()]) + [""]
+        big = scl.get("big_relaxation")
+        if isinstance(big, dict):
+            out += [f"Largest relaxation: N = {_g(big.get('N'))}, {big.get('minimizer')}, {_g(big.get('wall_s'))} s, "
+                    f"converged: {_g(big.get('converged'))} ({big.get('reason')}), max force {_g(big.get('fmax'))} "
+                    f"E R (target {_g(big.get('tol_abs'))}).", ""]
+            fac = big.get("newton_one_factorization")
+            if isinstance(fac, dict):
+                out += [f"One Newton factorization at this N ({fac.get('factorization', fac.get('kind'))}), "
+                        f"from scratch (Hessian assembly, ordering and symbolic analysis included): "
+                        f"{_g(fac.get('wall_s'))} s; the Hessian of the start has "
+                        f"{_g(fac.get('n_negative_eigenvalues'))} negative eigenvalues (counted by "
+                        f"{fac.get('inertia_by', 'LDL^T')} in {_g(fac.get('inertia_wall_s'))} s).", ""]
+        push = scl.get("big_push")
+        if isinstance(push, dict):
+            out += push_markdown(push)
+    prs = bench.get("peers")
+    if isinstance(prs, dict) and isinstance(prs.get("rows"), list):
+        out += peers_markdown(prs)
+    for stem, data in bench.items():
+        if stem in ("accuracy", "sweep", "scaling") or (stem == "peers" and isinstance(prs, dict)
+                                                         and isinstance(prs.get("rows"), list)):
+            continue
+        out += [f"### `{stem}.json`", ""]
+        if isinstance(data, dict):
+            items = []
+            for k, v in data.items():
+                if isinstance(v, dict) and "status" in v:
+                    items.append(f"- {k}: {v['status']}")
+                elif isinstance(v, (str, int, float, bool)) or v is None:
+                    items.append(f"- {k}: {_g(v)}")
+            out += (items or ["(no scalar fields)"]) + [""]
+        else:
+            out += ["(not a JSON object)", ""]
+    return out
+
+
+def push_markdown(p: dict) -> list[str]:
+    """The protocol's own relaxation at 2 % of the N = 1e5 scene (``big_push`` of scaling.json,
+    validation.benchmarks.quasi_static_push_record): the time of that push, beside the cost of the
+    sweep that led to it."""
+    pr = p.get("preparation") or {}
+    walls = pr.get("wall_s") or []
+    strains = pr.get("strain") or []
+    slow = sorted(zip(walls, strains), reverse=True)[:3]
+    out = [f"The relaxation at {pct(p.get('strain'), 1)} as the protocol performs it (N = {_g(p.get('N'))}, "
+           f"m = {_g(p.get('m'))}): start {p.get('start')}; Newton to a max force of {_g(p.get('tol_abs'))} E R, "
+           f"the minimum verified by Cholesky. Run time {_g(p.get('wall_s'))} s "
+           f"(target {_g(p.get('target_s'))} s: {'met' if p.get('meets_target') else 'not met'}), "
+           f"{_g(p.get('n_iter'))} iterations, {_g(p.get('force_evaluations'))} force evaluations, "
+           f"converged: {_g(p.get('converged'))}, minimum: {_g(p.get('is_minimum'))}, saddle escapes: "
+           f"{_g(p.get('saddle_escapes'))}. Its chord operator (the previous minimum's Hessian factor, which a "
+           f"running sweep has from verifying that minimum) took {_g(p.get('chord_factor_s'))} s, not counted.", ""]
+    re = p.get("rearrangement")
+    if isinstance(re, dict):
+        out += [f"What the push does: rows {_g(re.get('rows_before'))} → {_g(re.get('rows_after'))} "
+                f"({_g(re.get('rows_at_start'))} in the built lattice); of the {_g(p.get('N'))} particles "
+                f"{_g(re.get('moved_over_half_R'))} move more than R/2 and {_g(re.get('moved_over_tenth_R'))} "
+                f"more than R/10 (at most {_g(re.get('max_move_R'))} R); the energy goes from "
+                f"{_g(re.get('energy_before_push'))} at the previous minimum to {_g(p.get('energy'))} E R². A push "
+                f"that squeezes a row out is a collective rearrangement of the whole box.", ""]
+    if walls:
+        out += [f"The sweep to it ({_g(pr.get('steps'))} pushes of {pct(p.get('strain_step'), 1)}, all verified minima: "
+                f"{_g(pr.get('all_minima'))}): {_g(pr.get('wall_s_sum'))} s in all, median push "
+                f"{_g(pr.get('wall_s_median'))} s; the slowest pushes, at the rearrangements: "
+                + ", ".join(f"{pct(e, 1)} {_g(w)} s" for w, e in slow) + ".", ""]
+    return out
+
+
+def peers_markdown(d: dict) -> list[str]:
+    """The peers table from ``peers.json`` (validation.peers.peers_benchmark): one row per peer
+    run (or its status when missing), with the suite's own sweep in the first row."""
+    su = d.get("suite") or {}
+    tol = d.get("agree_rel", 1e-9)
+    out = ["### Peers on the identical scene (`peers.json`)", "",
+           f"The same scene, start coordinates, pushes and force tolerance ({_g((su.get('tolerances') or {}).get('tol_abs'))} "
+           f"E R, max force per particle) for every code; run time = median of {_g(su.get('repeat'))} timed sweeps "
+           f"(0 to 10 %) after a warm-up. Agreement: pushes whose relaxed energy is within {tol:g} (relative) of the "
+           "suite's.", ""]
+    rows = [[f"suite ({su.get('minimizer', '?')}, verified minima)", su.get("minimizer", "?"),
+             _g(su.get("wall_s_median")), _g(su.get("force_evaluations")), "1", "—", "—", "—"]]
+    for r in d["rows"]:
+        if r.get("status") != "ok":
+            rows.append([r.get("label"), _g(r.get("min_style")), r.get("status"), "—", "—",
+                         _g(r.get("note")), "—", "—"])
+            continue
+        fd = r.get("first_disagreement_strain")
+        rows.append([r.get("label"), r.get("min_style"), _g(r.get("wall_s_median")), _g(r.get("force_evaluations")),
+                     _g(r.get("ratio_to_suite")), f"{r.get('n_agree')}/{r.get('n_steps')}",
+                     _g(r.get("first_push_rel_diff"), 4),
+                     "none" if fd is None else f"{pct(fd, 1)} ({_g(r.get('first_disagreement_rel_diff'), 4)})"])
+    out += table(("code", "minimizer", "run time (s)", "force evaluations", "time / suite",
+                  "pushes agreeing", "first push: rel. energy difference", "first disagreement (rel. difference)"),
+                 rows) + [""]
+    notes = []
+    for peer, e in (d.get("peers") or {}).items():
+        if e.get("version"):
+            notes.append(f"- {peer}: " + ", ".join(f"{k} {v}" for k, v in e["version"].items()
+                                                   if not isinstance(v, (list, dict))) + ".")
+        tab = e.get("tabulation_error") or {}
+        scan = tab.get("table_pair_write_scan") or {}
+        if scan:
+            st = e.get("settings") or {}
+            notes.append(f"- {peer} tables: pair_style table spline {_g(st.get('pair_table_n'))} (RSQ, r from "
+                         f"{_g(st.get('pair_rlo'))} to 2R), fix wall/table spline {_g(st.get('wall_table_n'))}: "
+                         f"max pair force error {_g(scan.get('pair_force_abs_error_max'))} E R over "
+                         f"{_g(scan.get('pair_n_scan'))} distances (pair_write), max wall force error "
+                         f"{_g(scan.get('wall_force_abs_error_max'))} E R; below the tolerances: "
+                         f"{_g(tab.get('below_tolerance'))}.")
+        for style, v in tab.items():
+            if isinstance(v, dict) and "energy_rel_error_max" in v:
+                notes.append(f"- {peer} {style}: at the suite's minima the energy differs by at most "
+                             f"{_g(v['energy_rel_error_max'])} (relative) and a force component by "
+                             f"{_g(v['force_abs_error_max'])} E R.")
+        for r in e.get("runs") or []:
+            if r.get("status") != "ok":
+                continue
+            nu = r.get("n_unconverged") or 0
+            notes.append(f"- {r.get('label')}: " + (
+                "every push converged" if nu == 0 else
+                f"{nu} of {r.get('steps')} pushes ended above the tolerance (largest max force "
+                f"{_g(r.get('max_fmax'))} E R)") + f"; stop reasons: {', '.join(r.get('stop_reasons') or [])}; "
+                f"ε_vanish {pct((r.get('agreement') or {}).get('eps_vanish_peer'), 1)} (suite {pct(su.get('eps_vanish'), 1)}).")
+            for run in (r.get("agreement") or {}).get("disagreeing_runs") or []:
+                lam = run.get("peer_lowest_eigenvalue_at_start")
+                where = (f"push {run['from_step']} ({pct(run['from_strain'], 1)}) differs" if run["from_step"] == run["to_step"]
+                         else f"pushes {run['from_step']}-{run['to_step']} ({pct(run['from_strain'], 1)}-"
+                              f"{pct(run['to_strain'], 1)}) differ")
+                notes.append(f"  - {where} by up to {_g(run['rel_diff_max'], 4)} (peer "
+                             f"{'above' if run.get('peer_above_suite') else 'below'} the suite at its first push); "
+                             f"lowest Hessian eigenvalue of the peer's state there {_g(lam)}"
+                             f"{' (a saddle the suite left)' if lam is not None and lam < 0 else ''}.")
+    if notes:
+        out += notes + [""]
+    return out

@@ -1,0 +1,84 @@
+"""REPORT.md from the :class:`validation.findings.Findings` (pure: every input passed in). The
+prose is the template ``templates/REPORT.md.j2``; tables come from :mod:`report.tables`,
+:mod:`report.table1_text` and :mod:`report.bench_text`; every number from the findings."""
+from __future__ import annotations
+
+import re
+from functools import lru_cache
+from pathlib import Path
+
+import jinja2
+
+from validation.findings import ok
+from validation.plan import CASES
+
+from . import tables as T
+from .bench_text import bench_markdown
+from .format import demote_headings, event_cell, image, pct
+from .table1_text import table1_explanation, table1_markdown
+
+
+@lru_cache(maxsize=1)
+def _template() -> jinja2.Template:
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(Path(__file__).parent / "templates"),
+                             trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True,
+                             undefined=jinja2.StrictUndefined, autoescape=False)
+    return env.get_template("REPORT.md.j2")
+
+
+def _md(lines) -> str:
+    return "\n".join(lines).strip("\n")
+
+
+def _stress_block(f, stress_md) -> str:
+    """Section 7's stress part: the section's text under the report's heading (its own top heading
+    dropped, deeper ones demoted), or the failure."""
+    if f.stress_error is not None:
+        return f"The stress analysis failed: `{f.stress_error}`."
+    text = stress_md.strip()
+    first = text.splitlines()[0] if text else ""
+    if first.startswith("## ") and not first.startswith("### "):
+        return "\n".join(text.splitlines()[1:]).strip()
+    return demote_headings(text)
+
+
+def compose(f, figs: dict, theory_md: str, stress_md: str, bench: dict, machine: dict) -> str:
+    """REPORT.md. ``figs``: figure name -> caption of the figures that were written;
+    ``stress_md``, ``theory_md``: sections 7's texts; ``bench``: {file stem: parsed JSON}."""
+    plan, results, main = f.plan, f.results, f.main
+
+    def img(name):
+        return "\n".join(image(f"figures/{name}.png", figs[name])) if name in figs else ""
+    s = main["scene"] if main else None
+    story = f.stories.get("one-point")
+    lam_rows = []
+    for n in CASES:
+        r = results.get(n)
+        if ok(r):
+            ex = (r.get("events") or {}).get("instability_lambda2")
+            lam_rows.append([n, event_cell(r.get("eps_instability")),
+                             "—" if not ex else f"{100 * ex['value']:.3f} ± {100 * ex['error']:.3f} %"])
+    sizes = [(f"m = {m}", results.get(plan.size_label(m))) for m in plan.sizes]
+    text = _template().render(
+        f=f, plan=plan, main=main, s=s, g=f.glide, belt=f.belt, story=story, pct=pct, img=img,
+        vacancies=", ".join(map(str, map(tuple, s["vacancies"]))) if s else "",
+        story_steps=", ".join(f"{lab} (ε = {pct(strain, 1)})" for lab, _, strain in story.entries) if story else "",
+        headline=_md(T.headline_markdown(f.claims)),
+        fits=_md(T.fits_table(main)) if main else "",
+        events_cases=_md(T.events_table([(n, results.get(n)) for n in CASES])),
+        seeds=_md(T.seed_table([(n, {0: results.get(n)} | {sd: results.get(f"{n}-seed{sd}") for sd in plan.seeds})
+                                for n in CASES])),
+        events_sizes=_md(T.events_table(sizes)),
+        size_scaling=_md(T.size_scaling_table([(lab, r, f.layering.get(plan.size_label(m)))
+                                               for (lab, r), m in zip(sizes, plan.sizes)])),
+        events_stiff=_md(T.events_table([("stiff-one-point", results.get("stiff-one-point"))])),
+        push=next((r.push for r in f.table1_grid if r.ok), None),
+        table1=_md(table1_markdown(f.table1_grid, f.table1_refs)),
+        table1_explanation=_md(table1_explanation(f.table1)),
+        stress=_stress_block(f, stress_md), stress_figures=[k for k in figs if k.startswith("stress_")],
+        theory=demote_headings(theory_md).strip(),
+        eigen=_md(T.table(("case", "instability (bisected)", "λ² → 0 extrapolation"), lam_rows)),
+        bench=_md(bench_markdown(bench)) if bench else "",
+        parameters=_md(T.parameters_table([(lab, results.get(lab)) for lab in plan.scenes])),
+        libraries=", ".join(f"{k} {machine[k]}" for k in ("python", "numpy", "scipy", "numba", "matplotlib")))
+    return re.sub(r"\n{3,}", "\n\n", text).rstrip() + "\n"

@@ -1,0 +1,103 @@
+"""The report's figures, listed explicitly: for each, its file name, its caption and what it draws
+from the :class:`validation.findings.Findings` (one pure function of :mod:`report.figures` or
+:mod:`report.stress_section` each). A figure whose data are missing is left out."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+from validation.findings import ok
+from validation.plan import CASES
+from validation.table1 import PAPER_TABLE1_S, PAPER_TABLE1_TAU
+
+from . import figures as F
+from . import stress_section as S
+
+
+@dataclass(frozen=True)
+class FigureSpec:
+    """``draw(findings, bench)`` returns the Figure, or None when its data are missing."""
+
+    name: str
+    caption: str
+    draw: Callable
+
+
+def _story(case):
+    return lambda f, bench: (F.fig_fractionalization(f.stories[case]) if case in f.stories else None)
+
+
+def _sizes(f):
+    return [f.results.get(f.plan.size_label(m)) for m in f.plan.sizes]
+
+
+def _if_sizes(draw):
+    return lambda f, bench: draw(f, _sizes(f)) if any(ok(r) for r in _sizes(f)) else None
+
+
+def _multi(f, bench):
+    rows = {n: f.stories[n] for n in ("two-point", "three-point") if n in f.stories}
+    return F.fig_delaunay_grid(rows, "Two- and three-point vacancies") if rows else None
+
+
+def _eigenvalues(f, bench):
+    eig = {n: f.results[n] for n in CASES if ok(f.results.get(n))}
+    return F.fig_eigenvalues(eig) if eig else None
+
+
+def _bench(f, bench):
+    acc = bench.get("accuracy")
+    return F.fig_bench(acc) if isinstance(acc, dict) and acc.get("entries") else None
+
+
+def _stress(fn):
+    return lambda f, bench: None if f.stress is None else fn(f.stress)
+
+
+def _doc_caption(fn) -> str:
+    doc = " ".join((fn.__doc__ or fn.__name__).split())
+    return "Linear regime: " + doc.split(". ")[0].rstrip(".") + "."
+
+
+FIGURES = (
+    FigureSpec("fig1_scene", "Fig. 1. The scene: box, piston, the lattice as circles of radius R, the vacancy dashed.",
+               lambda f, bench: F.fig_scene(f.layout)),
+    FigureSpec("fig2_one_point", "Fig. 2. One-point vacancy: Delaunay triangulation (5-fold red, 7-fold blue, "
+               "4-fold wall vertices green; glide paths as arrows) and particle energies "
+               "(brighter = more energy) at the story strains.", _story("one-point")),
+    FigureSpec("fig3a_energy", "Fig. 3a. Energy against strain with the quadratic fits before and after the "
+               "vanishing; bands: split and vanish brackets.",
+               lambda f, bench: F.fig_energy_vs_strain(f.main) if f.main else None),
+    FigureSpec("fig3b_gap_vs_size", "Fig. 3b. Energy gap at the vanishing against size (n = m − 1), ± one "
+               "standard error of the fits.", _if_sizes(lambda f, rs: F.fig_gap_vs_size(rs))),
+    FigureSpec("fig6_critical_vs_size", "Fig. 6. Critical strains of the one-point vacancy against size "
+               "(n = m − 1); error bars are the bisection brackets; the λ² "
+               "extrapolation with its fit error; theory and paper for reference.",
+               _if_sizes(lambda f, rs: F.fig_critical_vs_size(rs, f.passing_strain, (20, 0.06)))),
+    FigureSpec("fig4_two_three_point", "Fig. 4. Two-point (top) and three-point (bottom) vacancies: Delaunay "
+               "triangulations at the story strains.", _multi),
+    FigureSpec("fig5_two_vacancies", "Fig. 5. Two one-point vacancies: triangulations and energies.",
+               _story("two-vacancies")),
+    FigureSpec("fig_stiff_one_point", "Stiffer contact (alpha = 7/2): triangulations and energies.",
+               _story("stiff-one-point")),
+    FigureSpec("fig_table1", "Table 1 rerun: steepest-descent events against τ and s (brackets as error bars), "
+               "the first push without the vacancy (diamonds), the paper's values (stars) and the "
+               "converged newton events (bands: dashed at the paper's pushes, dotted at 0.1 % steps).",
+               lambda f, bench: F.fig_table1(f.table1_grid, f.table1_refs, PAPER_TABLE1_TAU, PAPER_TABLE1_S)),
+    FigureSpec("fig8_eigenvalues", "Lowest Hessian eigenvalue against strain up to the instability, and the "
+               "λ² fit extrapolated to zero.", _eigenvalues),
+    *(FigureSpec(f"stress_{fn.__name__}", _doc_caption(fn), _stress(fn))
+      for fn in (S.fig_anisotropic_passing, S.fig_far_field, S.fig_ring_profiles, S.fig_stress_maps)),
+    FigureSpec("fig9_bench", "Run time against error of the minimizer settings (report/out/bench/accuracy.json); "
+               "the Pareto front joined.", _bench),
+)
+
+
+def make_figures(findings, bench: dict) -> dict:
+    """{name: (Figure, caption)} of every figure of FIGURES whose data are there, in that order."""
+    out = {}
+    for spec in FIGURES:
+        fig = spec.draw(findings, bench)
+        if fig is not None:
+            out[spec.name] = (fig, spec.caption)
+    return out

@@ -1,0 +1,40 @@
+"""The layering geometry of the vanishing: how far the piston has moved when the dislocations
+vanish, against the strain at which one row fewer fits the box stress-free.
+
+With n rows the stress-free height is H0 = 2 R + (n - 1) sqrt(3) R; n - 1 rows fit when the piston
+has come down by sqrt(3) R, at eps_rows = sqrt(3) R / H0. A size-independent critical strain keeps
+eps_vanish constant over sizes; a geometric (layering) one keeps eps_vanish / eps_rows constant.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+
+@dataclass(frozen=True)
+class Layering:
+    """``H0`` (R), ``eps_rows`` (exact), and at the vanishing (None if it is not seen) the piston
+    displacement ``displacement`` = eps_vanish H0 (R) and ``ratio`` = eps_vanish / eps_rows, each
+    with half its bisection bracket as error."""
+
+    H0: float
+    eps_rows: float
+    displacement: float | None
+    displacement_err: float | None
+    ratio: float | None
+    ratio_err: float | None
+
+    def to_json(self) -> dict:
+        return asdict(self)
+
+
+def layering(result) -> Layering:
+    """The :class:`Layering` of an analysis result."""
+    s = result["scene"]
+    H0 = 2.0 * s["R"] + (s["n"] - 1) * math.sqrt(3.0) * s["R"]
+    e_rows = math.sqrt(3.0) * s["R"] / H0
+    va = result.get("eps_vanish")
+    if not va:
+        return Layering(H0, e_rows, None, None, None, None)
+    half = 0.5 * (va["bracket"][1] - va["bracket"][0])
+    return Layering(H0, e_rows, va["value"] * H0, half * H0, va["value"] / e_rows, half / e_rows)
