@@ -151,7 +151,7 @@ def _scatter(slot, vals, indptr, shift):
     return data, n_zero
 
 
-class _Pattern:
+class SparsePattern:
     """The lower sparsity pattern of one pair list, its AMD ordering and a small pool of CHOLMOD
     symbolic analyses of it (supernodes for that ordering), reused while the pair list stays the
     same. CHOLMOD writes the numeric factor into its symbolic object, so each live
@@ -209,10 +209,12 @@ class PatternCache:
     def __init__(self):
         self._last = None
 
-    def pattern(self, i_p, j_p, n_particles) -> _Pattern:
+    def pattern(self, i_p, j_p, n_particles) -> SparsePattern:
+        """The pattern of the pair list (i_p, j_p) of ``n_particles``: the one kept if it is the
+        same list, else a new one, kept instead."""
         if self._last is not None and self._last.matches(i_p, j_p, n_particles):
             return self._last
-        self._last = _Pattern(i_p.copy(), j_p.copy(), n_particles)
+        self._last = SparsePattern(i_p.copy(), j_p.copy(), n_particles)
         return self._last
 
 
