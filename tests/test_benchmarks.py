@@ -53,7 +53,7 @@ def test_newton_on_the_sparse_path_reaches_the_banded_minimum(monkeypatch):
 def test_push_record_is_reported(tmp_path):
     """Section 9 and `vacfrac bench scaling` state the push's time, its target and its sweep."""
     from report.cli.bench import scaling_table
-    from report.markdown import push_markdown
+    from report.bench_text import push_markdown
     r = quasi_static_push_record(8, strain=0.004, step=1e-3, cache_dir=tmp_path)
     text = "\n".join(push_markdown(r))
     assert f"N = {r['N']}" in text and "target 30 s: met" in text
@@ -67,7 +67,7 @@ def test_push_record_is_reported(tmp_path):
 
 
 def test_sweep_section_states_the_target_and_whether_it_is_met():
-    from report.markdown import SWEEP_TARGET_S, bench_markdown
+    from report.bench_text import SWEEP_TARGET_S, bench_markdown
     row = dict(wall_s_median=0.5 * SWEEP_TARGET_S, all_minima=True, steps=100)
     text = "\n".join(bench_markdown({"sweep": {"verify_blas_1": row}}))
     assert f"under {SWEEP_TARGET_S:g} s" in text and ": 0.045 s, met." in text
