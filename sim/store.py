@@ -230,6 +230,8 @@ class RunFolder:
 
     def __enter__(self) -> "RunFolder":
         check_out_folder(self.folder)
+        if self.folder.is_dir():  # refuse before writing anything there (checked again, locked)
+            self._claim(dry=True)
         try:
             self.folder.mkdir(parents=True, exist_ok=True)
             self._fh = open(self.folder / LOCK, "a")
@@ -247,7 +249,7 @@ class RunFolder:
             raise
         return self
 
-    def _claim(self):
+    def _claim(self, dry=False):
         key = _folder_key(self.folder)
         hint = "give another output folder or add --force to replace it"
         if key is None:
@@ -256,10 +258,10 @@ class RunFolder:
                 raise RunFolderError(f"output folder {self.folder} is not empty and holds no vacfrac "
                                      f"run ({len(foreign)} entries); {hint}")
             return
-        if self.force:
+        if self.force and not dry:
             for n in (CHECKPOINT, LEGACY_CHECKPOINT) + OUTPUTS:
                 (self.folder / n).unlink(missing_ok=True)
-        elif key != self.scene.key():
+        elif key != self.scene.key() and not self.force:
             what = "an unreadable run" if key == "unreadable" else f"the run of another scene (key {key})"
             raise RunFolderError(f"output folder {self.folder} holds {what}; {hint}")
 
@@ -325,8 +327,12 @@ def write_steps_csv(path, state: SweepState) -> None:
 def xyz_frames(scene, state: SweepState) -> str:
     """Extended XYZ (ASE/OVITO) of the recorded frames, or of the final state if none.
 
-    Per particle: species X, pos (x, y, 0), energy (e_n) and stress (xx, yy, xy: the virial
-    divided by the area per particle of the stress-free lattice, 2 sqrt(3) R^2) where recorded.
+    Per particle: species X, pos (x, y, 0), ``energies`` (e_n: ASE's per-atom name, so
+    ``atoms.get_potential_energies()`` returns it) and ``particle_stress`` (xx, yy, xy: the virial
+    divided by the area per particle of the stress-free lattice, 2 sqrt(3) R^2; a name neither ASE
+    nor OVITO reserves, so both keep it as a per-atom (N, 3) array). The frame's total energy is the
+    ``energy`` key of the comment line. ASE reserves ``energy`` and ``stress`` for the frame's total
+    and the cell's stress: per-particle columns under those names would be lost or reshaped.
     """
     from .forcefield import evaluate
     from .contact import Law
@@ -344,7 +350,7 @@ def xyz_frames(scene, state: SweepState) -> str:
         strain = by_step[step].strain if step in by_step else 0.0
         out.write(f"{len(pos)}\n")
         out.write(f'Lattice="{scene.W:.12g} 0 0 0 {H:.12g} 0 0 0 1" '
-                  f'Properties=species:S:1:pos:R:3:energy:R:1:stress:R:3 '
+                  f'Properties=species:S:1:pos:R:3:energies:R:1:particle_stress:R:3 '
                   f'step={step} strain={strain:.10g} energy={ev.energy:.15g} pbc="F F F"\n')
         sig = np.asarray(ev.virial_n22) / cell_area
         for a in range(len(pos)):
