@@ -57,3 +57,31 @@ def test_layering_check_resolves_relative_imports(tmp_path):
     path.write_text("from .cli import main\nfrom . import figures\nfrom .. import sim\n")
     assert {"report.cli", "report.cli.main", "report.figures"} <= set(_imports(path, "report"))
     assert "report.cli" in set(_imports(path, "report.cli"))
+
+
+def _from_imports(path):
+    for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+        if isinstance(node, ast.ImportFrom) and not node.level and node.module:
+            yield node.module, [a.name for a in node.names]
+
+
+@pytest.mark.parametrize("pkg", sorted(OURS))
+def test_no_private_names_across_packages(pkg):
+    """A package uses only the public names of another (validation.bench only sim's public API)."""
+    for f in sorted((ROOT / pkg).rglob("*.py")):
+        for module, names in _from_imports(f):
+            top = module.split(".")[0]
+            if top in OURS and top != pkg:
+                private = [n for n in names if n.startswith("_")]
+                assert not private, f"{f.relative_to(ROOT)} imports {private} from {module}"
+
+
+def test_peer_worker_imports_nothing_of_the_suite():
+    """The peers' side runs in the peers' interpreter: of ours, only its own peer_* modules and
+    their package, whose __init__ imports nothing."""
+    bench = ROOT / "validation" / "bench"
+    assert not list(_imports(bench / "__init__.py"))
+    for f in sorted(bench.glob("peer_*.py")):
+        for mod in _imports(f):
+            if mod.split(".")[0] in OURS and mod != "validation.bench":
+                assert mod.startswith("validation.bench.peer_"), f"{f.relative_to(ROOT)} imports {mod}"
