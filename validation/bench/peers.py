@@ -53,6 +53,7 @@ from sim.factor import hessian, lowest_mode
 from sim.forcefield import evaluate
 from sim.neighbours import cell_list_pairs
 from sim.protocol import energy_drops, initial_state, run
+from validation.paths import REPO_ROOT
 
 from . import peer_worker as worker
 from .machine import header
@@ -67,8 +68,7 @@ CHECK_STEPS = (1, 2, 5, 10, 15, 20, 22, 23, 25, 30, 40, 50, 60, 66, 70, 80, 90, 
 #: LAMMPS pair and wall table lengths (pair_style table spline N, fix wall/table spline N): the
 #: pair force error measured by pair_write is 2.4e-10 at N = 1e5 and 8e-12 at 3e5 (ftol 1e-9).
 TABLE_N = 300_000
-REPO = Path(__file__).resolve().parents[2]
-PEERS_VENV = REPO / ".venv-peers"
+PEERS_VENV = REPO_ROOT / ".venv-peers"
 
 
 def peers_python() -> str:
@@ -137,7 +137,7 @@ def run_worker(req, python=None, progress=None, timeout=3600) -> dict:
     env["OMP_NUM_THREADS"] = "1"
     env.setdefault("JAX_PLATFORMS", "cpu")
     # the worker runs as a module of this repository's validation.bench package
-    env["PYTHONPATH"] = str(REPO) + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+    env["PYTHONPATH"] = str(REPO_ROOT) + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
     with tempfile.TemporaryDirectory(prefix="vacfrac-peers-") as d:
         rq, rs = Path(d) / "request.json", Path(d) / "result.json"
         rq.write_text(json.dumps(req))
