@@ -1,4 +1,4 @@
-"""validation.bench.scaling: the quasi-static push record (the issue's 'single relaxation at 2 %' as
+"""validation.bench.scaling: the quasi-static push record (the single relaxation at 2 % as
 the protocol performs it) is the protocol's own step, reuses its cached preparation and is
 deterministic; Newton on the supernodal sparse path reaches the banded path's minimum."""
 import numpy as np
