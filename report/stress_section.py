@@ -82,14 +82,16 @@ def _glide_lines(result) -> list[str]:
         return ["No dislocation with a non-zero Burgers vector was found at this strain."]
     lines = ["| core at ($R$) | $r$ from hole | angle of $b$ | $\\tau$ near core (disc "
              f"{result['params']['dislocation_disc']:g} $R$) | $\\tau$ far field | $\\tau$ Kirsch at core | "
-             f"theory $\\sqrt{{3}}(1-\\nu)P/4$ (signed, $\\nu = {nu:.4g}$) |", "|---|---|---|---|---|---|---|"]
+             "$\\tau$ anisotropic hole at core | anisotropic box $\\tau$ | "
+             f"theory $\\sqrt{{3}}(1-\\nu)P/4$ (signed, $\\nu = {nu:.4g}$) |", "|---|---|---|---|---|---|---|---|---|"]
     for d in g:
         t = d["tau_theory"]
+        rel = [_f(None if v is None else v / t, 3)
+               for v in (d["tau_kirsch"], d.get("tau_anisotropic"), d.get("tau_theory_anisotropic"))]
         lines.append(
             f"| ({d['position'][0]:.2f}, {d['position'][1]:.2f}) | {d['r_from_centre']:.2f} | "
             f"{d['angle_deg']:.1f}° | {d['tau_core'] / t:.3f} ± {d['tau_core_std'] / abs(t):.3f} | "
-            f"{d['tau_far'] / t:.3f} | {_f(None if d['tau_kirsch'] is None else d['tau_kirsch'] / t, 3)} | "
-            f"{t:.3e} (= 1) |")
+            f"{d['tau_far'] / t:.3f} | {rel[0]} | {rel[1]} | {rel[2]} | {t:.3e} (= 1) |")
     return ["Resolved shear $\\sigma_{x'y'}$ in the glide frame of each dislocation (rotation "
             "`theory.glide.rotate_stress` by the angle of $b$), in units of the theory's value:", ""] + lines
 

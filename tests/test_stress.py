@@ -406,3 +406,18 @@ def test_anisotropic_passing_strain_on_a_small_box():
         assert p.positive_definite == (p.source != "affine")
         if p.positive_definite:
             assert 0.005 < p.strain_estimate < 0.2
+
+
+def test_glide_table_has_the_anisotropic_shear(paper_result):
+    """Each dislocation's entry carries the anisotropic box's uniform sigma_x'y' (sigma_xx/sigma_yy =
+    C12/C22 of the vacancy far-field tangent) and, outside the fitted hole, the anisotropic hole
+    field's sigma_x'y' at the core; far from the hole the latter would tend to the former."""
+    from theory.anisotropic_glide import box_glide_frame
+    from validation.anisotropic_stress import symmetric_stiffness
+    a = paper_result["vacancy"]["anisotropic"]
+    tan = next(t for t in a["tangents"] if t["source"] == "vacancy")
+    V, _ = symmetric_stiffness(np.array(tan["C_2222"]).reshape(2, 2, 2, 2))
+    for d in paper_result["vacancy"]["glide"]:
+        want = box_glide_frame(V, math.radians(d["angle_deg"]))[0, 1] * paper_result["vacancy"]["P"]
+        assert d["tau_theory_anisotropic"] == pytest.approx(want, rel=1e-12)
+        assert d["tau_anisotropic"] is None or math.isfinite(d["tau_anisotropic"])

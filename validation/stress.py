@@ -24,12 +24,14 @@ from sim.neighbours import cell_list_pairs
 from sim.protocol import run
 from sim.scene import named_scene
 from theory.compressed_lattice import box_lattice_state, box_moduli
+from theory.anisotropic_glide import box_glide_frame, hole_resolved_shear
 from theory.glide import rotate_stress
 from theory.lattice_moduli import lattice_tangent
 from theory.passing import passing_strain, passing_stress_over_mu, resolved_shear_over_P
 from theory.uniform import uniform_stress
 
-from .anisotropic_stress import AnisotropicPassing, anisotropic_comparison, anisotropic_passing, measured_tangents
+from .anisotropic_stress import (AnisotropicPassing, anisotropic_comparison, anisotropic_passing, measured_tangents,
+                                 symmetric_stiffness)
 from .defects import find_defects
 from .hole_fit import (concentration_factor, fit_hole_radius, hole_field_n22, kirsch_field, kirsch_profiles,
                        ring_residuals)
@@ -100,14 +102,18 @@ def vacancy_centre(scene, pos_n2, H) -> np.ndarray:
 
 # ---------------------------------------------------------------- glide planes
 
-def glide_stresses(scene, pos_n2, virial_n22, area_n, H, P, sigma_far_22, nu, kirsch_args) -> list:
+def glide_stresses(scene, pos_n2, virial_n22, area_n, H, P, sigma_far_22, nu, kirsch_args,
+                   anisotropic=None) -> list:
     """For each dislocation (5-7 pair with b != 0, ``find_defects(mapping="bond")``: the open
     hole's pairs read b = 0 with the lattice mapping): the coarse-grained stress of the particles
     within DISLOCATION_DISC of the core rotated into its glide frame (phi = angle of b), the
     measured far field and the Kirsch field at the core (``kirsch_args`` = (centre, a, P1, P2))
     rotated the same way, and the theory's signed sigma_x'y' of the uniform box stress at that
     phi (magnitude sqrt(3)(1 - nu) P / 4; paper, the equation for sigma_x'y'). tau_core_std is
-    the spread of the particles' sigma_x'y' in the disc. Stresses in E, positions in R."""
+    the spread of the particles' sigma_x'y' in the disc. With ``anisotropic`` = (C_33, a) also the
+    anisotropic hole field at the core (tau_anisotropic, same loads) and the anisotropic box's
+    uniform sigma_x'y' (tau_theory_anisotropic, sigma_xx / sigma_yy = C12 / C22; None without).
+    Stresses in E, positions in R."""
     d = find_defects(pos_n2, scene.W, H, scene.R, mapping="bond")
     centre, a, P1, P2 = kirsch_args
     out = []
@@ -126,11 +132,19 @@ def glide_stresses(scene, pos_n2, virial_n22, area_n, H, P, sigma_far_22, nu, ki
         # polar -> Cartesian is the rotation by -theta; then into the glide frame
         g_k = None if np.isnan(kp).any() else float(
             rotate_stress(rotate_stress(kp, -tk[0]), phi)[0, 1])
+        g_a = g_ab = None
+        if anisotropic is not None:
+            C_33, a_an = anisotropic
+            if rk[0] >= a_an:
+                g_a = float(hole_resolved_shear(*(dis.position_2 - centre), a_an, [[-P1, 0.0], [0.0, -P2]],
+                                                C_33, phi))
+            g_ab = float(box_glide_frame(C_33, phi)[0, 1] * P)
         out.append(dict(position=[float(v) for v in dis.position_2], angle_deg=math.degrees(phi),
                         r_from_centre=float(rk[0]), n=n,
                         tau_core=float(g_core[0, 1]), tau_core_std=spread,
                         sigma_core_glide=g_core.tolist(), tau_far=float(g_far[0, 1]),
-                        tau_kirsch=g_k, tau_theory=float(g_th[0, 1]),
+                        tau_kirsch=g_k, tau_theory=float(g_th[0, 1]), tau_anisotropic=g_a,
+                        tau_theory_anisotropic=g_ab,
                         tau_theory_abs=float(resolved_shear_over_P(nu) * P)))
     return out
 
@@ -259,8 +273,6 @@ def stress_analysis(m=20, n=19, strains=(0.002, 0.005, 0.01), *, nu_theory=1.0 /
     del conc["kirsch"]
     P = sv["piston_force"] / W
     sigma_far = np.array([[ff["sxx"], ff["sxy"]], [ff["sxy"], ff["syy"]]])
-    glide = glide_stresses(vac, pos, vir, area, H, P, sigma_far, nu_theory, (centre, a_fit, P1, P2))
-
     r, th = polar_frame(pos, centre)
     sig = particle_stress(vir, area)
     pol = to_polar(sig, th)
@@ -277,6 +289,10 @@ def stress_analysis(m=20, n=19, strains=(0.002, 0.005, 0.01), *, nu_theory=1.0 /
                     kirsch_a1=_lst(k_a1), kirsch_a2=_lst(k_a2), components=["rr", "thth", "rth_folded"])
     tangents = measured_tangents({"perfect": st_p[float(map_strain)], "vacancy": sv}, law, W, centre, far_radius)
     aniso = anisotropic_comparison(bins, pos, area, centre, P1, P2, tangents, conc, kirsch_field(P1, P2))
+    pref = next((t for t in aniso.theories if t.label == aniso.preferred), None)
+    an_args = None if pref is None or pref.reason is not None else (
+        symmetric_stiffness(next(t for t in tangents if t.source == "vacancy").C)[0], pref.a)
+    glide = glide_stresses(vac, pos, vir, area, H, P, sigma_far, nu_theory, (centre, a_fit, P1, P2), an_args)
     vacancy = dict(strain=float(map_strain), centre=_lst(centre), P=float(P), P1=P1, P2=P2,
                    far_field=ff, profiles=profiles, fit=fit,
                    ring_residuals=ring_res, concentration=conc, glide=glide, maps=maps,
