@@ -44,7 +44,6 @@ import math
 
 import numpy as np
 import sympy as sp
-from scipy.optimize import minimize_scalar
 
 from theory import checks
 from theory.anisotropic import (C11, C12, C22, C66, characteristic_roots, hole_stress_cartesian,
@@ -218,7 +217,7 @@ def passing_stress(C_33, phi_value=GLIDE_ANGLE, h_over_b=1.0) -> dict:
     exceeds tau_pair = max over s > s* of sigma1(s) (isotropic: K / (8 pi h) at s = (1 + sqrt 2) h).
 
     Computed with the material turned into the glide frame, on a grid s in [-20 h, 20 h] refined
-    by bounded minimization. Returns dict: tau_pair, s_pair, s_stable (units of b); tau_largest, the
+    by three 100-fold zooms about the maximum. Returns dict: tau_pair, s_pair, s_stable (units of b); tau_largest, the
     largest |sigma1_x'y'| on the planes +-h (the largest lobe, any direction); tau_estimate =
     K(phi) / (8 pi h) (energy-factor form; None unless C is orthotropic)."""
     C = voigt_stiffness(C_33)
@@ -226,7 +225,7 @@ def passing_stress(C_33, phi_value=GLIDE_ANGLE, h_over_b=1.0) -> dict:
     Cg = rotate_stiffness(C, -float(phi_value))
 
     def shear(s):
-        return float(dislocation_stress(s, -h_value, [1.0, 0.0], Cg)[0, 1])
+        return dislocation_stress(s, -h_value, [1.0, 0.0], Cg)[..., 0, 1]
 
     grid = h_value * np.linspace(-20.0, 20.0, 1601)
     tau = dislocation_stress(grid, -h_value, [1.0, 0.0], Cg)[:, 0, 1]
@@ -238,13 +237,17 @@ def passing_stress(C_33, phi_value=GLIDE_ANGLE, h_over_b=1.0) -> dict:
         right = np.flatnonzero(tau[i0:] >= 0)
         start = i0 + int(right[0]) - 1 if right.size else len(grid) - 2
     i = start + int(np.argmax(tau[start:]))
-    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
-    res = minimize_scalar(lambda s: -shear(s), bounds=(lo, hi), method="bounded",
-                          options={"xatol": 1e-10 * h_value})
+    lo, hi = grid[max(i - 1, start)], grid[min(i + 1, len(grid) - 1)]
+    for _ in range(3):            # zoom: each pass narrows the bracket 100-fold (step 5e-9 h at the end)
+        fine = np.linspace(lo, hi, 201)
+        j = int(np.argmax(shear(fine)))
+        lo, hi = fine[max(j - 1, 0)], fine[min(j + 1, 200)]
+    s_pair = 0.5 * (lo + hi)
+    tau_pair = float(shear(s_pair))
     largest = float(np.abs(tau).max())
     ortho = C[0, 2] == 0.0 and C[1, 2] == 0.0
-    return dict(tau_pair=float(-res.fun), s_pair=float(res.x), s_stable=float(grid[start]),
-                tau_largest=max(largest, float(-res.fun)),
+    return dict(tau_pair=tau_pair, s_pair=float(s_pair), s_stable=float(grid[start]),
+                tau_largest=max(largest, tau_pair),
                 tau_estimate=energy_factor(C, phi_value) / (8 * math.pi * h_value) if ortho else None)
 
 
