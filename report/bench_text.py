@@ -3,49 +3,33 @@ bench``): accuracy against run time, one full sweep, scaling with N, the N = 1e5
 Pure string builders over the parsed JSON; run times are as recorded by the benchmark."""
 from __future__ import annotations
 
-import math
+from validation.bench.verdicts import SWEEP_TARGET_S, default_setting, sweep_target  # noqa: F401 (SWEEP_TARGET_S re-exported for tests)
 
 from .format import g as _g
 from .format import pct, table
 
 
-def default_setting_paragraph(entries) -> list[str]:
-    """Which setting the suite uses by default and why, from the accuracy entries: Newton with
-    verified minima at tol_abs = 1e-9 E R (the Scene default) lies between the measured 1e-8 and
-    1e-10 rows; the cheapest other method reaching the same energy error is named with its
-    time ratio, and the unverified rows' saddle counts are quoted."""
-    def find(label):
-        return next((e for e in entries if e.get("label") == label), None)
-    lo, hi = find("newton tol_abs=1e-08 verified"), find("newton tol_abs=1e-10 verified")
-    if not (lo and hi):
+def default_setting_paragraph(d) -> list[str]:
+    """Which setting the suite uses by default and why, from the
+    :class:`validation.bench.verdicts.DefaultSetting` ``d`` (nothing when it is None)."""
+    if d is None:
         return []
-    err = hi.get("energy_rel_error_max")
-    others = [e for e in entries if not str(e.get("label", "")).startswith("newton")
-              and e.get("energy_rel_error_max") is not None and err is not None
-              and e["energy_rel_error_max"] <= max(err, 1e-300) * 10]
-    best = min(others, key=lambda e: e.get("wall_s_median") or math.inf) if others else None
-    unverified = [e for e in entries if "verified" not in str(e.get("label", ""))
-                  and (e.get("n_not_minima") or 0) > 0]
+    lo, hi = d.lo, d.hi
     text = (f"**Default: Newton, tol_abs = 1e-9 E R, every minimum verified** (sim.scene defaults). It sits between "
             f"the rows `newton tol_abs=1e-08 verified` ({_g(lo.get('wall_s_median'))} s, energy error "
             f"{_g(lo.get('energy_rel_error_max'))}) and `newton tol_abs=1e-10 verified` ({_g(hi.get('wall_s_median'))} s, "
-            f"{_g(err)}), both on the Pareto front: tightening the force tolerance from 1e-8 to 1e-10 costs "
-            f"{100 * (hi['wall_s_median'] / lo['wall_s_median'] - 1):.0f} % more time and takes the energy "
-            f"error to round-off"
-            + (", and ε_vanish does not move." if lo.get("eps_vanish") == hi.get("eps_vanish") else "."))
-    if best is not None:
+            f"{_g(hi.get('energy_rel_error_max'))}), both on the Pareto front: tightening the force tolerance from 1e-8 "
+            f"to 1e-10 costs {100 * d.extra_time:.0f} % more time and takes the energy error to round-off"
+            + (", and ε_vanish does not move." if d.vanish_unchanged else "."))
+    if d.fastest_other is not None:
+        best = d.fastest_other
         text += (f" The fastest other method within ten times that energy error is `{best['label']}` at "
-                 f"{_g(best.get('wall_s_median'))} s, {best['wall_s_median'] / hi['wall_s_median']:.0f}x slower.")
-    if unverified:
-        worst = max(unverified, key=lambda e: e.get("n_not_minima") or 0)
+                 f"{_g(best.get('wall_s_median'))} s, {d.fastest_ratio:.0f}x slower.")
+    if d.saddles is not None:
+        few, most, label = d.saddles
         text += (f" Without verification every minimizer leaves some of the 100 recorded states on saddles "
-                 f"({min(e['n_not_minima'] for e in unverified)} to {worst['n_not_minima']} of them, e.g. "
-                 f"`{worst['label']}`), which is why the default verifies.")
+                 f"({few} to {most} of them, e.g. `{label}`), which is why the default verifies.")
     return [text, ""]
-
-
-#: the main sweep's run-time target, seconds on one core
-SWEEP_TARGET_S = 0.09
 
 
 def bench_markdown(bench: dict) -> list[str]:
@@ -71,7 +55,7 @@ def bench_markdown(bench: dict) -> list[str]:
         out += table(("setting", "run time (s)", "max rel. energy error", "rel. energy error at fixed strains",
                       "max position error, same branch (R)", "ε_vanish", "unconverged", "not minima",
                       "Pareto front"), rows) + [""]
-        out += default_setting_paragraph(acc["entries"])
+        out += default_setting_paragraph(default_setting(acc["entries"]))
     sw = bench.get("sweep")
     if isinstance(sw, dict) and sw and all(isinstance(v, dict) for v in sw.values()):
         out += ["### One full sweep (`sweep.json`)", ""]
@@ -80,12 +64,11 @@ def bench_markdown(bench: dict) -> list[str]:
                      [[k, _g(v.get("wall_s_median")), _g(v.get("steps")), _g(v.get("iterations")),
                        _g(v.get("force_evaluations")), pct(v.get("eps_vanish"), 1), _g(v.get("all_minima")),
                        _g(v.get("bit_identical_repeats"))] for k, v in sw.items()]) + [""]
-        ver = sw.get("verify_blas_1") or {}
-        if ver.get("wall_s_median") is not None:
-            t = ver["wall_s_median"]
-            out += [f"Target (issue #3): the verified sweep of the main scene under {SWEEP_TARGET_S:g} s "
-                    f"on one core, ten times faster than LAMMPS FIRE's ~0.9 s: {_g(t)} s, "
-                    f"{'met' if t < SWEEP_TARGET_S and ver.get('all_minima') else 'not met'}.", ""]
+        target = sweep_target(sw)
+        if target is not None:
+            out += [f"Target: the verified sweep of the main scene under {target.target_s:g} s "
+                    f"on one core, ten times faster than LAMMPS FIRE's ~0.9 s: {_g(target.wall_s)} s, "
+                    f"{'met' if target.met else 'not met'}.", ""]
     scl = bench.get("scaling")
     if isinstance(scl, dict) and isinstance(scl.get("rows"), list):
         out += ["### Scaling with the number of particles (`scaling.json`)", ""]

@@ -269,12 +269,13 @@ def test_default_setting_paragraph_quotes_the_measured_rows():
         dict(label="fire tol_abs=1e-06", wall_s_median=0.3, energy_rel_error_max=0.03, n_not_minima=7),
         dict(label="sd s=0.001 tau=0.1", wall_s_median=0.4, energy_rel_error_max=0.3, n_not_minima=40),
     ]
-    text = bench_text.default_setting_paragraph(entries)[0]
+    from validation.bench.verdicts import default_setting
+    text = bench_text.default_setting_paragraph(default_setting(entries))[0]
     assert "tol_abs = 1e-9" in text and "verified" in text
     assert "20 % more time" in text and "does not move" in text
     assert "`fire tol_abs=1e-12 verified` at 2.4 s, 20x slower" in text
     assert "7 to 40 of them" in text
-    assert bench_text.default_setting_paragraph(entries[2:]) == []
+    assert default_setting(entries[2:]) is None and bench_text.default_setting_paragraph(None) == []
 
 
 def test_size_series_with_the_papers_own_relaxation(built):
@@ -311,3 +312,14 @@ def test_progress_hears_every_scene_from_its_start(tmp_path):
     assert names[0] == "started" and names[-1] == "done" and names.count("done") == 1
     assert names.count("step") > 0 and "step" not in names[:1]
     assert "1/1 scenes done" in stream.getvalue() and "1 started" in stream.getvalue()
+
+
+def test_figure_list_is_explicit_and_each_name_once():
+    """Every figure of the report is listed once, with a caption; the stress figures are the
+    functions of report.stress_section, named after them."""
+    from report import stress_section
+    from report.figure_list import FIGURES
+    names = [f.name for f in FIGURES]
+    assert len(names) == len(set(names)) and all(f.caption.endswith(".") for f in FIGURES)
+    stress = [n for n in names if n.startswith("stress_")]
+    assert stress and all(callable(getattr(stress_section, n.removeprefix("stress_"))) for n in stress)
