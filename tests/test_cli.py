@@ -74,8 +74,8 @@ def test_run_seed_selects_the_jitter(capsys, tmp_path):
     assert "seed" in capsys.readouterr().err
     toml = tmp_path / "s.toml"
     toml.write_text('base = "one-point"\nm = 4\nn = 3\n')
-    with pytest.raises(SystemExit, match="--seed"):
-        main(["run", str(toml), "--seed", "1"])
+    assert main(["run", str(toml), "--seed", "1"]) == 2  # one exit code for bad input
+    assert "--seed" in capsys.readouterr().err
     assert main(["validate", str(toml), "--seed", "1"]) == 2
     assert "--seed" in capsys.readouterr().err
 

@@ -10,13 +10,14 @@ from __future__ import annotations
 import argparse
 
 from report.cli import bench, branches, report, run, sweep, theory, validate
+from report.cli.inputs import Parser, guarded, parse
 
 # the order of the commands in ``vacfrac --help``
 COMMANDS = (theory, run, validate, branches, sweep, report, bench)
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="vacfrac", description=__doc__.splitlines()[0])
+    p = Parser(prog="vacfrac", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
     for command in COMMANDS:
         command.register(sub)
@@ -24,5 +25,5 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    args = parser().parse_args(argv)
-    return int(args.func(args) or 0)
+    args, code = parse(parser(), argv)  # a usage error: one line, exit 2 (inputs.Parser)
+    return code if args is None else guarded(args.func, args)  # exit codes: report/cli/inputs.py

@@ -5,17 +5,15 @@ import json
 import math
 import sys
 
+from report.cli.inputs import add_scene_args, scene_from_args
+
 POINTS = ("fold_stable", "pitchfork", "fold_symmetric")
 
 
 def register(sub) -> None:
     b = sub.add_parser("branches", help="equilibrium branches by continuation: folds and the "
                                         "pitchfork, located exactly")
-    b.add_argument("scene_file", nargs="?", metavar="SCENE.toml")
-    b.add_argument("--scene", help="a built-in case (default one-point)")
-    b.add_argument("--m", type=int, default=None, help="size series: m per long row, n = m - 1")
-    b.add_argument("--seed", type=int, default=None,
-                   help="seed of the symmetry-breaking jitter, an integer >= 0 (default 0)")
+    add_scene_args(b, "a built-in case (default one-point)")
     b.add_argument("--ds", type=float, default=None,
                    help="continuation step (arclength, about sqrt(2) x strain), > 0 (default 0.004)")
     b.add_argument("--strain-max", type=float, default=0.6,
@@ -32,19 +30,12 @@ def _row(name, p):
 
 
 def run(args) -> int:
-    from sim.scene import load_scene_toml, named_scene
     from validation.branches import DEFAULT_STEP, check_strain_range, scene_branches
     try:
-        if args.scene_file and args.scene:
-            raise ValueError("give either SCENE.toml or --scene NAME, not both")
-        if args.scene_file and args.seed is not None:
-            raise ValueError("--seed applies to a built-in --scene; set seed in the TOML file")
         ds = DEFAULT_STEP if args.ds is None else args.ds
         if not (math.isfinite(ds) and ds > 0):
             raise ValueError(f"--ds (continuation step) must be finite and > 0, got {ds}")
-        seed = {} if args.seed is None else {"seed": args.seed}
-        scene = (load_scene_toml(args.scene_file) if args.scene_file
-                 else named_scene(args.scene or "one-point", m=args.m, **seed))
+        scene = scene_from_args(args, default="one-point")
         try:
             check_strain_range(scene.strain_step, args.strain_max)
         except ValueError as exc:

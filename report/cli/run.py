@@ -4,17 +4,17 @@ from __future__ import annotations
 import json
 import sys
 
+from report.cli.inputs import add_scene_args, restart_command, scene_from_args
+
 
 def register(sub) -> None:
     r = sub.add_parser("run", help="run one scene's quasi-static compression")
-    r.add_argument("scene_file", nargs="?", metavar="SCENE.toml")
-    r.add_argument("--scene", help="a built-in case: one-point, two-point, three-point, "
-                                   "two-vacancies, stiff-one-point, perfect")
-    r.add_argument("--m", type=int, default=None, help="size series: m particles per long row, n = m - 1")
-    r.add_argument("--seed", type=int, default=None,
-                   help="seed of the symmetry-breaking jitter, an integer >= 0 (default 0; the "
-                        "three-point vacancy takes one of two branches depending on it)")
-    r.add_argument("--out", help="output folder (default runs/NAME-KEY)")
+    add_scene_args(r)
+    r.add_argument("--out", help="output folder (default runs/NAME-KEY); refused when it holds "
+                                 "another scene's run, unless --force")
+    r.add_argument("--force", action="store_true",
+                   help="replace the run in --out (another scene's, or a checkpoint that cannot "
+                        "be resumed) and start afresh")
     r.add_argument("--json", action="store_true")
     r.add_argument("--quiet", action="store_true", help="no progress line")
     r.set_defaults(func=run)
@@ -36,32 +36,16 @@ def _progress_printer(stream=None):
     return show
 
 
-def _scene_from_args(args):
-    from sim.scene import load_scene_toml, named_scene
-    if args.scene_file and args.scene:
-        raise SystemExit("error: give either SCENE.toml or --scene NAME, not both")
-    if args.scene_file:
-        if args.seed is not None:
-            raise SystemExit("error: --seed applies to a built-in --scene; set seed in the TOML file")
-        return load_scene_toml(args.scene_file)
-    if args.scene:
-        return named_scene(args.scene, m=args.m, **({} if args.seed is None else {"seed": args.seed}))
-    raise SystemExit("error: give SCENE.toml or --scene NAME")
-
-
 def run(args) -> int:
     from pathlib import Path
     from sim.protocol import run as run_scene
-    from sim.store import Checkpoint, write_outputs
-    try:
-        scene = _scene_from_args(args)
-    except ValueError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    out = Path(args.out) if args.out else Path("runs") / f"{scene.name}-{scene.key()}"
-    state = run_scene(scene, checkpoint=Checkpoint(out, scene),
-                      progress=None if args.quiet else _progress_printer())
-    summ = write_outputs(out, scene, state)
+    from sim.store import RunFolder, safe_filename, write_outputs
+    scene = scene_from_args(args)  # bad input: ValueError, one line and exit 2 (inputs.guarded)
+    out = Path(args.out) if args.out else Path("runs") / f"{safe_filename(scene.name)}-{scene.key()}"
+    with RunFolder(out, scene, force=args.force, restart=restart_command(args, out)) as folder:
+        state = run_scene(scene, checkpoint=folder.checkpoint(),
+                          progress=None if args.quiet else _progress_printer())
+        summ = write_outputs(out, scene, state)
     if args.json:
         print(json.dumps({k: summ[k] for k in ("scene_key", "code_version", "finished",
                                                 "stop_reason", "n_steps", "wall_s_total")}

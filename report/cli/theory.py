@@ -4,11 +4,15 @@ from __future__ import annotations
 import json
 import sys
 
+from report.cli.inputs import real
+
 
 def register(sub) -> None:
     t = sub.add_parser("theory", help="print the theory's numbers (Kirsch, glide frame, passing strain)")
-    t.add_argument("--nu", type=float, default=1.0 / 3.0, help="Poisson's ratio, -1 < nu < 1 (default 1/3)")
-    t.add_argument("--h-over-b", type=float, default=1.0, dest="h_over_b",
+    t.add_argument("--nu", type=real("Poisson's ratio", -1.0, 1.0, True, True), default=1.0 / 3.0,
+                   help="Poisson's ratio, -1 < nu < 1 (default 1/3)")
+    t.add_argument("--h-over-b", type=real("dipole height over Burgers vector", 0.0, 1e6, True),
+                   default=1.0, dest="h_over_b",
                    help="dipole height over Burgers vector, > 0 (default 1)")
     t.add_argument("--moduli", default=None, metavar="CXXXX,CYYYY,CXXYY,CXYXY",
                    help="an orthotropic in-plane stiffness (units of E): the anisotropic hole and "

@@ -2,7 +2,8 @@
 from __future__ import annotations
 
 import json
-import sys
+
+from report.cli.inputs import RESOLUTION_RANGE, add_scene_args, real, scene_from_args
 
 KEYS = ("eps_symmetry_break", "eps_split", "eps_vanish", "eps_instability", "energy_drop",
         "rows_before", "rows_after")
@@ -10,13 +11,10 @@ KEYS = ("eps_symmetry_break", "eps_split", "eps_vanish", "eps_instability", "ene
 
 def register(sub) -> None:
     v = sub.add_parser("validate", help="critical strains of a scene, bracketed, and the claims table")
-    v.add_argument("scene_file", nargs="?", metavar="SCENE.toml")
-    v.add_argument("--scene", help="a built-in case (default one-point)")
-    v.add_argument("--m", type=int, default=None, help="size series: m per long row, n = m - 1")
-    v.add_argument("--seed", type=int, default=None,
-                   help="seed of the symmetry-breaking jitter, an integer >= 0 (default 0)")
-    v.add_argument("--resolution", type=float, default=1e-4,
-                   help="bisection resolution in strain (fraction), > 0 (default 1e-4)")
+    add_scene_args(v, "a built-in case (default one-point)")
+    v.add_argument("--resolution", type=real("bisection resolution in strain", *RESOLUTION_RANGE),
+                   default=1e-4, help="bisection resolution in strain (fraction), in "
+                                      f"[{RESOLUTION_RANGE[0]:g}, {RESOLUTION_RANGE[1]:g}] (default 1e-4)")
     v.add_argument("--force", action="store_true", help="recompute even if cached")
     v.add_argument("--json", action="store_true",
                    help="print one JSON object per scene (strains as fractions)")
@@ -30,22 +28,9 @@ def _fmt(ev):
 
 
 def run(args) -> int:
-    from sim.scene import load_scene_toml, named_scene
     from validation.analysis import analyse_scene
     from validation.claims import claims_table
-    try:
-        if args.scene_file and args.scene:
-            raise ValueError("give either SCENE.toml or --scene NAME, not both")
-        if not args.resolution > 0:
-            raise ValueError(f"resolution must be a strain > 0, got {args.resolution}")
-        if args.scene_file and args.seed is not None:
-            raise ValueError("--seed applies to a built-in --scene; set seed in the TOML file")
-        seed = {} if args.seed is None else {"seed": args.seed}
-        scene = (load_scene_toml(args.scene_file) if args.scene_file
-                 else named_scene(args.scene or "one-point", m=args.m, **seed))
-    except ValueError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    scene = scene_from_args(args, default="one-point")  # bad input: exit 2 (inputs.guarded)
     res = analyse_scene(scene, resolution=args.resolution, force=args.force)
     if args.json:
         out = {k: res[k] for k in KEYS}

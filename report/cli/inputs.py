@@ -1,0 +1,144 @@
+"""The command line's checks of its input, shared by every command, and its exit-code convention.
+
+Exit codes: 0 done; 2 bad input, refused before any work with one line on stderr naming the flag,
+field or path and its valid range (argparse usage errors included: :class:`Parser`); 1 work that
+ran and failed, one line saying what to change (a relaxation that did not converge, a file system
+that failed midway); 130 interrupted (a run resumes from its checkpoint). No traceback, unless
+``VACFRAC_DEBUG=1`` asks for one.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import shlex
+import sys
+
+BAD_INPUT, FAILED, INTERRUPTED = 2, 1, 130
+#: Bisection resolution of the critical strains: at least 1e-9 (the strain of a push is exact to
+#: ~1e-15, and each halving costs a relaxation), at most 1e-2 (coarser than a push: no bisection).
+RESOLUTION_RANGE = (1e-9, 1e-2)
+
+
+class InputError(ValueError):
+    """Bad input found by the command line itself (one line)."""
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with the suite's convention: a usage error is one line and exit code 2."""
+
+    def error(self, message):
+        self.exit(BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def integer(what, lo, hi=None):
+    """An argparse type: an integer in [lo, hi] (hi None: no bound); the error names the range."""
+    rng = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
+
+    def parse(text):
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be an integer {rng} ({what}), got {text!r}") from None
+        if v < lo or (hi is not None and v > hi):
+            raise argparse.ArgumentTypeError(f"must be an integer {rng} ({what}), got {v}")
+        return v
+    parse.__name__ = "integer"
+    return parse
+
+
+def real(what, lo, hi, lo_open=False, hi_open=False):
+    """An argparse type: a finite real number in the interval; the error names it."""
+    rng = f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
+
+    def parse(text):
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a real number in {rng} ({what}), got {text!r}") from None
+        ok = math.isfinite(v) and (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
+        if not ok:
+            raise argparse.ArgumentTypeError(f"must be finite and in {rng} ({what}), got {text}")
+        return v
+    parse.__name__ = "real"
+    return parse
+
+
+def add_scene_args(p, default_help="a built-in case") -> None:
+    """SCENE.toml, --scene, --m and --seed, one definition for every command that takes a scene."""
+    from sim.scene import MAX_SITES, NAMED
+    p.add_argument("scene_file", nargs="?", metavar="SCENE.toml", help="a scene file (TOML)")
+    p.add_argument("--scene", metavar="NAME", help=f"{default_help}: {', '.join(NAMED)}")
+    p.add_argument("--m", type=integer("particles per long row; n = m - 1", 2, MAX_SITES), default=None,
+                   help="size series: m particles per long row, n = m - 1 (an integer >= 2)")
+    p.add_argument("--seed", type=integer("the jitter's seed", 0, 2 ** 63 - 1), default=None,
+                   help="seed of the symmetry-breaking jitter, an integer >= 0 (default 0; the "
+                        "three-point vacancy takes one of two branches depending on it)")
+
+
+def scene_from_args(args, default=None):
+    """The scene the arguments name, checked (fields, file, and that this machine can hold it);
+    InputError or ValueError (one line) otherwise."""
+    from sim.scene import load_scene_toml, named_scene
+    if args.scene_file and args.scene:
+        raise InputError("give either SCENE.toml or --scene NAME, not both")
+    if args.scene_file:
+        if args.seed is not None:
+            raise InputError("--seed applies to a built-in --scene; set seed in the TOML file")
+        if args.m is not None:
+            raise InputError("--m applies to a built-in --scene; set m and n in the TOML file")
+        scene = load_scene_toml(args.scene_file)
+    elif args.scene or default:
+        seed = {} if args.seed is None else {"seed": args.seed}
+        scene = named_scene(args.scene or default, m=args.m, **seed)
+    else:
+        raise InputError("give SCENE.toml or --scene NAME")
+    scene.check_memory()
+    return scene
+
+
+def restart_command(args, out) -> str:
+    """The command that runs ``args``'s scene afresh into ``out``."""
+    words = ["vacfrac", args.command]
+    if args.scene_file:
+        words.append(args.scene_file)
+    else:
+        words += ["--scene", args.scene]
+        words += [] if args.m is None else ["--m", str(args.m)]
+        words += [] if args.seed is None else ["--seed", str(args.seed)]
+    return shlex.join(words + ["--out", str(out), "--force"])
+
+
+def parse(parser, argv):
+    """``(args, None)``, or ``(None, exit code)`` when argparse stopped (--help: 0, usage: 2)."""
+    try:
+        return parser.parse_args(argv), None
+    except SystemExit as exc:
+        return None, exc.code if isinstance(exc.code, int) else BAD_INPUT
+
+
+def guarded(func, args) -> int:
+    """Run a command: its refusals and failures become one line on stderr and an exit code."""
+    if os.environ.get("VACFRAC_DEBUG") == "1":
+        return int(func(args) or 0)
+    try:
+        return int(func(args) or 0)
+    except RuntimeError as exc:
+        protocol = sys.modules.get("sim.protocol")  # not imported: no ConvergenceError (and no numba)
+        if protocol is None or not isinstance(exc, protocol.ConvergenceError):
+            raise
+        return _fail(FAILED, f"{exc}")
+    except ValueError as exc:  # the suite's refusals: a field, a file, a checkpoint, a folder
+        return _fail(BAD_INPUT, f"{exc}")
+    except MemoryError:
+        return _fail(FAILED, "out of memory; use a smaller scene (m, n)")
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        return _fail(FAILED, f"{where}{exc.strerror or exc}")
+    except KeyboardInterrupt:
+        return _fail(INTERRUPTED, "interrupted; `vacfrac run` resumes from its checkpoint when run again")
+
+
+def _fail(code, text) -> int:
+    print("error: " + " ".join(str(text).split()), file=sys.stderr)
+    return code
