@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from sim.continuation import (System, bordered_test, continue_branch, corrector,
-                              locate_singular, point_at)
+from sim.continuation import System, continue_branch, corrector, point_at
+from sim.singular import bordered_test, locate_singular
 
 
 def manufactured(eta=0.0):

@@ -3,7 +3,8 @@ the exact strain derivative, the mirror subspace, and the stable branch against 
 import numpy as np
 import pytest
 
-from sim.continuation import bordered_test, continue_branch, point_at
+from sim.continuation import continue_branch, point_at
+from sim.singular import bordered_test
 from sim.equilibria import Mirror, Packing, mirror_partner
 from sim.lattice import lattice_positions
 from sim.protocol import run

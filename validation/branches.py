@@ -1,13 +1,13 @@
 """Every equilibrium branch the quasi-static path of a scene runs on, and its special points.
 
-The protocol's path (sim.protocol, verified minima) is a chain of stable segments. A segment ends
-where the next push lands far from the affine map of the last state (a jump of more than
-JUMP_DISTANCE R: a fold, the branch of minima ends), or where a minimum check met a saddle and
-left it (a pitchfork: the mirror-symmetric state turned unstable and the path went on along the
-asymmetric branch). Each segment is continued (sim.continuation on sim.equilibria) from its first
-verified minimum to its fold, which is located exactly; ``folds`` lists them, ``fold_stable`` is
-the one where the vacancy vanishes (the last fold at or before the push after which the packing has
-fewer rows than at the start, as validation.critical's eps_vanish).
+The protocol's path (sim.protocol, verified minima) is a chain of stable segments, each ending in
+a fold (the branch of minima ends and the protocol jumps, however little) or in a branch point
+(the mirror-symmetric state turned into a saddle and the minimum check left it). From a verified
+minimum of the protocol the branch is continued (sim.continuation on sim.equilibria) until it
+folds, where the fold is located exactly, or meets a branch point; then the continuation starts
+again from the protocol's first minimum beyond that strain (:func:`stable_path`). ``folds`` lists
+the folds met, ``fold_stable`` is the last one at or before the push after which the packing has
+fewer rows than at the start (the vanishing of the vacancy, validation.critical's eps_vanish).
 
 The scene's jitter breaks the mirror symmetry of the start only: the energy is mirror symmetric, so
 the symmetric branch is an exact branch of equilibria and its loss of stability is a true
@@ -24,13 +24,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.continuation import continue_branch, locate_singular, newton_fixed, point_at
+from sim.continuation import continue_branch, corrector, newton_fixed, point_at
 from sim.equilibria import Mirror, Packing, mirror_partner
 from sim.lattice import lattice_positions
 from sim.minimize import relax
+from sim.singular import locate_singular
 from sim.protocol import blas_threads, run
 
-from .critical import JUMP_DISTANCE
 from .order import count_rows
 
 #: the strain range continuation may explore (fractions)
@@ -143,58 +143,51 @@ def _records(packing, branch, to_x, index, eigenvalues):
     return tuple(out)
 
 
-def path_segments(scene, state):
-    """The stable segments of a finished sweep (positions recorded): lists of step indices, split
-    where a push jumped (some particle more than JUMP_DISTANCE R from the affine map of the state
-    before) or a saddle was left. Returns (segments, jump_after) with jump_after[i] True when
-    segment i ends in a jump."""
+def _sweep_steps(scene, state):
+    """The recorded steps with positions, their positions, and the index of the first step whose
+    packing has fewer rows than at the start (the vacancy has vanished), or None."""
     frames = {f.step: f.pos_n2 for f in state.frames if f.pos_n2 is not None}
     steps = [s for s in state.steps if s.step in frames]
-    segs, jumps, cur = [], [], [0]
-    for k in range(1, len(steps)):
-        prev = frames[steps[k - 1].step].copy()
-        prev[:, 1] *= steps[k].H / steps[k - 1].H
-        moved = float(np.max(np.hypot(*(frames[steps[k].step] - prev).T)))
-        jump = moved > JUMP_DISTANCE * scene.R
-        if jump or steps[k].saddle_escapes > 0:
-            segs.append(cur)
-            jumps.append(jump)
-            cur = []
-        cur.append(k)
-    segs.append(cur)
-    jumps.append(False)
-    return steps, frames, segs, jumps
-
-
-def stable_path(scene, packing, state, *, ds=DEFAULT_STEP, strain_max=None, eigenvalues=True):
-    """Continue every stable segment of the sweep ``state`` from its first minimum to its fold.
-    Returns (branch records, folds, fold_stable, its eigenvalue scaling or None)."""
-    steps, frames, segs, jumps = path_segments(scene, state)
     rows0 = count_rows(frames[steps[0].step], scene.R)
     vanish = next((k for k in range(len(steps)) if count_rows(frames[steps[k].step], scene.R)
                    < rows0), None)
+    return steps, frames, vanish
+
+
+def stable_path(scene, packing, state, *, ds=DEFAULT_STEP, strain_max=None, eigenvalues=True):
+    """The quasi-static path of the sweep ``state`` as a chain of continued branches: from a
+    verified minimum of the protocol, continue until the branch folds (or loses stability at a
+    branch point, where the protocol left a saddle), then start again from the protocol's first
+    minimum beyond that strain; a jump of the protocol of any size is found this way. Returns
+    (branch records, folds, fold_stable = the last fold at or before the vanishing, its eigenvalue
+    scaling or None)."""
+    steps, frames, vanish = _sweep_steps(scene, state)
+    p_end = steps[-1].strain if strain_max is None else min(steps[-1].strain, strain_max)
     records, folds, fold_stable, scaling = [], [], None, None
-    for seg, jump in zip(segs, jumps):
-        first, last = seg[0], seg[-1]
-        if last + 1 >= len(steps):
-            continue  # the last segment: the sweep ends on it
-        x0 = frames[steps[first].step].ravel()
-        p_hi = steps[last + 1].strain + scene.strain_step
-        if strain_max is not None:
-            p_hi = min(p_hi, strain_max)
+    k = 0
+    while k < len(steps) - 1 and steps[k].strain < p_end:
+        x0 = frames[steps[k].step].ravel()
         sysm = packing.system(x0)
-        br = continue_branch(sysm, x0, steps[first].strain, ds=ds,
-                             p_max=p_hi, max_folds=1, steps_after_fold=3, tol=RESIDUAL_TOL)
+        br = continue_branch(sysm, x0, steps[k].strain, ds=ds, p_max=p_end, max_folds=1,
+                             steps_after_fold=3, tol=RESIDUAL_TOL, stop_at_branch_point=True)
         located = tuple(_special(packing, f) for f in br.folds if f is not None)
         records.append(BranchRecord(_records(packing, br, lambda x: x, lambda pt: pt.n_negative,
                                              eigenvalues), False, located, br.stop_reason))
-        if jump:
-            folds.extend(located)
-            if vanish is not None and last + 1 <= vanish and located:
+        if located:
+            end = located[0].value
+            folds.append(located[0])
+            if vanish is not None and end <= steps[vanish].strain:
                 fold_stable = located[0]
-                raw = br.folds[0]
-                if eigenvalues and raw is not None:
-                    scaling = fold_scaling(packing, sysm, raw)
+                if eigenvalues and br.folds[0] is not None:
+                    scaling = fold_scaling(packing, sysm, br.folds[0])
+        elif br.stop_reason.startswith("p left"):
+            break  # the branch reaches the end of the sweep
+        else:  # a branch point, or the corrector gave up (a contact change): start again
+            end = max(p.p for p in br.points)
+        nxt = next((j for j in range(k + 1, len(steps)) if steps[j].strain > end), None)
+        if nxt is None:
+            break
+        k = nxt
     return tuple(records), tuple(folds), fold_stable, scaling
 
 
@@ -271,7 +264,6 @@ def fold_scaling(packing, system, fold, arclengths=SCALING_ARCLENGTHS) -> dict |
     ``arclengths``; on the stable side (Hessian positive definite) log lambda_min is fitted against
     log(eps_c - eps) by least squares. Returns {"slope", "error" (standard error), "n_points",
     "distances", "eigenvalues"} or None (fewer than 4 points)."""
-    from sim.continuation import corrector
     t_x = fold.null_vector / (math.sqrt(system.weight) * np.linalg.norm(fold.null_vector))
     best = None
     for sign in (1.0, -1.0):
