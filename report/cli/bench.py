@@ -6,6 +6,8 @@
     vacfrac bench scaling  [--json] [--max-m M] [--out DIR]      -> DIR/scaling.json (N 1e2..1e6)
     vacfrac bench peers    [--json] [--repeat K] [--out DIR] [--peers P,..] [--lepton]
                                                                  -> DIR/peers.json (LAMMPS, JAX-MD)
+    vacfrac bench fold     [--scene NAME] [--m M] [--repeat K] [--json]  -> the fold by continuation
+                                                                    against the bisection
     vacfrac bench all      [--out DIR]                           -> sweep.json, accuracy.json,
                                                                     scaling.json, peers.json and a table
 
@@ -222,6 +224,20 @@ def cmd_all(args) -> int:
     return 0
 
 
+def cmd_fold(args) -> int:
+    from validation.bench.fold import fold_benchmark, fold_line
+    try:
+        data = fold_benchmark(args.scene, args.m, repeat=args.repeat, progress=_say)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if args.json:
+        _dump(data)
+    else:
+        print(fold_line(data))
+    return 0
+
+
 def _blas_arg(p, default):
     p.add_argument("--blas-threads", type=int, default=default, dest="blas_threads",
                    help="limit BLAS/LAPACK threads (threadpoolctl); "
@@ -291,6 +307,14 @@ def register(sub) -> None:
     pe.add_argument("--out", default=None, help="default report/bench/")
     pe.add_argument("--json", action="store_true")
     pe.set_defaults(func=cmd_peers)
+
+    fo = bs.add_parser("fold", help="the vanishing fold by continuation (1e-9) against the "
+                                    "bisection (1e-4), timed from the same state")
+    fo.add_argument("--scene", default="one-point", help="a built-in case (default one-point)")
+    fo.add_argument("--m", type=int, default=None, help="size series: m per long row, n = m - 1")
+    fo.add_argument("--repeat", type=int, default=3, help="timed runs of each (default 3)")
+    fo.add_argument("--json", action="store_true", help="print one JSON object")
+    fo.set_defaults(func=cmd_fold)
 
     al = bs.add_parser("all", help="sweep, accuracy, scaling and peers; writes the JSONs, prints a table")
     al.add_argument("--repeat", type=int, default=3)
