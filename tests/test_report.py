@@ -323,3 +323,27 @@ def test_figure_list_is_explicit_and_each_name_once():
     assert len(names) == len(set(names)) and all(f.caption.endswith(".") for f in FIGURES)
     stress = [n for n in names if n.startswith("stress_")]
     assert stress and all(callable(getattr(stress_section, n.removeprefix("stress_"))) for n in stress)
+
+
+def test_table1_comparison_reads_the_observable():
+    """Two grid points whose first push without the vacancy is the paper's value and one that is
+    one push off: 2 of 3 agree; the split strain closest to the paper's values is named; a
+    reference run gives the sd - newton ranges."""
+    from validation.table1 import Table1Run, compare_table1
+    ev = lambda v: {"value": v, "bracket": [v - 1e-4, v + 1e-4]}  # noqa: E731
+
+    def run(tau, s, paper, first, split, vanish):
+        return Table1Run(f"{tau}-{s}", tau, s, paper, None, push=0.01, first_push_gone=first,
+                         events={"symmetry_break": None, "split": ev(split), "vanish": ev(vanish),
+                                 "instability": ev(vanish)}, capped=0, n_steps=10)
+    grid = (run(0.001, 0.001, 0.07, 0.07, 0.068, 0.072), run(0.005, 0.001, 0.08, 0.08, 0.079, 0.083),
+            run(0.01, 0.001, 0.09, 0.10, 0.085, 0.095))
+    ref = Table1Run("1 % pushes", None, None, None, None, push=0.01, first_push_gone=0.07,
+                    events={"split": ev(0.064), "vanish": ev(0.066)})
+    c = compare_table1(grid, (ref,))
+    assert (c.n_points, c.n_same_push, c.push) == (3, 2, 0.01)
+    assert c.closest == "split" and c.deviations["split"] == pytest.approx((0.002 + 0.001 + 0.005) / 3)
+    (sp, va) = c.spans
+    assert sp.event == "split" and sp.moves and sp.spread == pytest.approx(0.017)
+    (r,) = c.references
+    assert r.closer_to_six == "split" and r.differences["split"] == pytest.approx((0.004, 0.021))
