@@ -128,3 +128,26 @@ def test_fold_benchmark_finds_the_fold_inside_the_bisection_bracket():
     assert d["fold_in_bracket"]
     assert d["continuation"]["error"] < 1e-9 and d["continuation"]["residual"] < 1e-10
     assert d["bisection"]["error"] <= 0.5e-4
+
+
+def test_unchecked_newton_from_the_symmetric_start_rides_the_saddle_branch(one_point):
+    """Without the minimum check, from the exactly symmetric start, the suite's Newton stays on
+    the mirror-symmetric branch past the pitchfork (its states there are saddles of that branch:
+    same energies as the continuation's) until round-off asymmetry grows, then falls to the
+    stable branch and vanishes at its fold."""
+    from sim.continuation import point_at
+    from validation.branches import unchecked_symmetric_run
+    scene, b = one_point
+    run = unchecked_symmetric_run(scene, "newton", strain_max=0.15)
+    lo, hi = run["left_symmetry"]
+    assert lo >= b.pitchfork.value                  # symmetric as long as the symmetric state is stable
+    assert run["first_drop"][0] < b.fold_stable.value <= run["first_drop"][1]
+    packing = Packing.from_scene(scene, force_tol=RESIDUAL_TOL)
+    _, _, _, mirror, br = symmetric_branch(scene, packing, strain_max=lo + 0.005,
+                                           eigenvalues=False)
+    sysm = mirror.system(packing, br.points[0].x)
+    saddles = [s for s in run["steps"] if b.pitchfork.value < s[0] <= lo]
+    assert saddles
+    for strain, energy, asym in saddles:
+        z = point_at(sysm, br, strain, tol=RESIDUAL_TOL)
+        assert abs(packing.energy_piston(mirror.to_x(z), strain)[0] - energy) < 1e-9

@@ -324,3 +324,63 @@ def scene_branches(scene, *, ds=DEFAULT_STEP, strain_max=0.6, symmetric=None,
             records = records + (rec,)
     return Branches(scene.name, scene.m, scene.seed, fold_stable, pitchfork, fold_sym, folds,
                     records, scaling, time.perf_counter() - t0)
+
+
+#: a state has left the mirror symmetry when its asymmetry exceeds this (units of R), as the
+#: symmetry_break event of validation.critical
+def _asymmetry_threshold():
+    from .sweep import ASYMMETRY_THRESHOLD
+    return ASYMMETRY_THRESHOLD
+
+
+def unchecked_symmetric_run(scene, minimizer="newton", strain_max=0.2, **overrides) -> dict:
+    """The mechanism test of the saddle branch: the scene's protocol from the exactly symmetric
+    start (jitter 0) relaxed by ``minimizer`` *without* the minimum check (verify off), as the
+    peers and the paper relax. Returns {"minimizer", "left_symmetry": [lo, hi] (the pushes between
+    which the state's mirror asymmetry first exceeds the threshold) or None, "first_drop": [lo, hi]
+    (the first energy drop) or None, "steps": [(strain, energy, asymmetry)]}. A minimizer that stays
+    on the symmetric branch past the pitchfork ends there at the branch's fold (fold_symmetric)."""
+    from sim.protocol import energy_drops
+    pos, _ = lattice_positions(scene.m, scene.n, scene.vacancies, scene.R, scene.first_row_long)
+    sigma = mirror_partner(pos, scene.W)
+    if sigma is None:
+        raise ValueError(f"symmetric: scene {scene.name!r} has no mirror symmetry x -> W - x")
+    check_strain_range(scene.strain_step, strain_max)
+    mirror = Mirror(sigma, scene.W)
+    sc = scene.replace(jitter=0.0, verify=False, minimizer=minimizer, observables=("positions",),
+                       stop="after_drop", stop_after=1, strain_max=strain_max, **overrides)
+    state = run(sc)
+    frames = {f.step: f.pos_n2 for f in state.frames}
+    steps = [(s.strain, s.energy, mirror.asymmetry(frames[s.step].ravel())) for s in state.steps]
+    thr = _asymmetry_threshold()
+    left = next(([a[0], b[0]] for a, b in zip(steps, steps[1:]) if b[2] > thr >= a[2]), None)
+    drops = energy_drops([s[0] for s in steps], [s[1] for s in steps])
+    return dict(minimizer=minimizer, left_symmetry=left,
+                first_drop=[drops[0][0], drops[0][1]] if drops else None, steps=steps)
+
+
+def mechanism(paper_value, record, push=None, rel_tol=None) -> dict:
+    """Which special point of ``record`` (Branches.to_json()) produces the paper's ``paper_value``
+    (a strain): every fold of the path, fold_stable, the pitchfork, fold_symmetric and, with the
+    paper's ``push`` (its strain resolution, e.g. 0.01), the first push after each of them (a
+    protocol of pushes records an event at the first push beyond it). Returns the nearest as
+    {"candidate", "value", "relative_distance", "explains": within rel_tol (default the claims'
+    10 %)}, and all candidates."""
+    from .claims import ABOUT_RTOL
+    rel_tol = ABOUT_RTOL if rel_tol is None else rel_tol
+    cands = {}
+    for key in ("fold_stable", "pitchfork", "fold_symmetric"):
+        if record.get(key):
+            cands[key] = record[key]["value"]
+    for k, f in enumerate(record.get("folds", [])):
+        cands.setdefault(f"fold {k + 1} of the path", f["value"])
+    if push:
+        for key, v in list(cands.items()):
+            cands[f"first {100 * push:g} % push after {key}"] = push * math.floor(v / push + 1.0)
+    if not cands:
+        return dict(candidate=None, value=None, relative_distance=None, explains=False,
+                    candidates={})
+    best = min(cands, key=lambda k: abs(cands[k] - paper_value))
+    dist = abs(cands[best] - paper_value) / abs(paper_value)
+    return dict(candidate=best, value=cands[best], relative_distance=dist,
+                explains=bool(dist <= rel_tol), candidates=cands)
