@@ -105,11 +105,11 @@ def _read_bytes(path) -> bytes | None:
 
 
 def write_json_entry(path, data, *, key, version) -> None:
-    """Write ``data`` (JSON-ready: no NaN, no numpy scalars; see :func:`json_safe`) as a
-    checksummed JSON entry for ``key`` and ``version``, atomically."""
-    head = _head(key, version, json.loads(_canonical(data, False)))
-    entry = dict(head, sha256=_digest(head, {}, False))
-    atomic_write_bytes(path, _canonical(entry, False))
+    """Write ``data`` (JSON-ready: no numpy scalars; NaN and inf as Python's json writes them) as
+    a checksummed JSON entry for ``key`` and ``version``, atomically."""
+    head = _head(key, version, json.loads(_canonical(data, True)))
+    entry = dict(head, sha256=_digest(head, {}, True))
+    atomic_write_bytes(path, _canonical(entry, True))
 
 
 def read_json_entry(path, *, key=None, version=None):
@@ -123,7 +123,7 @@ def read_json_entry(path, *, key=None, version=None):
     except (UnicodeDecodeError, ValueError, RecursionError) as exc:
         raise EntryError(path, "unreadable", f"not valid JSON ({type(exc).__name__}; truncated "
                                              f"or not a {ENTRY_FORMAT} file)") from None
-    return _check_head(path, entry, key, version, {}, False)
+    return _check_head(path, entry, key, version, {}, True)
 
 
 def write_npz_entry(path, data, arrays, *, key, version) -> None:

@@ -351,3 +351,16 @@ def test_a_damaged_cache_entry_is_reported_and_recomputed(cache_entry, tmp_path,
     assert ran > 0 and again["eps_split"] == res["eps_split"]
     assert len(err) == 1 and "recomputing" in err[0] and path.name in err[0], err
     assert read_json_entry(cache / path.name)["eps_split"] == res["eps_split"]  # rewritten
+
+
+def test_a_damaged_failure_record_is_recomputed(tmp_path, capsys):
+    """The report's record of a failed scene is a checksummed entry too: garbage there is
+    reported and the scene analysed again, not shown as its error."""
+    from sim.scene import named_scene
+    from validation.plan import _failure_path, analyse_one
+    scene = named_scene("one-point", **CACHE_SCENE)
+    fail = _failure_path(tmp_path, scene)
+    fail.write_text('{"error": "ValueError: made up"}')
+    res, computed = analyse_one(scene, tmp_path, False)
+    assert computed and "error" not in res and not fail.exists()
+    assert "recomputing" in capsys.readouterr().err

@@ -11,7 +11,6 @@ not retry it; ``force`` does).
 from __future__ import annotations
 
 import concurrent.futures as cf
-import json
 import multiprocessing
 import os
 import queue
@@ -98,10 +97,14 @@ def analyse_one(scene, cache_dir, force: bool, on_step=None):
     """``analyse_scene`` of one scene. Returns (result or {"error": text}, computed), computed =
     the sweep ran in this call (not a cache hit). A failure is stored beside the cache for this
     code version. ``on_step()`` is called after every push of a sweep that runs."""
+    from sim.entry import read_cache_entry, write_json_entry
+    from sim.version import code_version
+
     from .analysis import analyse_scene
     fail = _failure_path(cache_dir, scene)
-    if fail.exists() and not force:
-        return json.loads(fail.read_text()), False
+    failed = None if force else read_cache_entry(fail, key=scene.key(), version=code_version())
+    if failed is not None:  # checksummed and keyed like the results
+        return failed, False
     ran = [0]
 
     def tick(_state):
@@ -113,8 +116,7 @@ def analyse_one(scene, cache_dir, force: bool, on_step=None):
     except Exception as exc:  # noqa: BLE001 -- shown in the report, not swallowed
         err = {"error": f"{type(exc).__name__}: {exc}", "scene": scene.to_dict(),
                "scene_key": scene.key()}
-        fail.parent.mkdir(parents=True, exist_ok=True)
-        fail.write_text(json.dumps(err))
+        write_json_entry(fail, err, key=scene.key(), version=code_version())
         return err, True
     if fail.exists():
         fail.unlink()
@@ -204,6 +206,7 @@ def stress_result(main_result, stress_m: int, cache_dir, force: bool):
     """``validation.stress.stress_analysis`` at m = ``stress_m``, n = m - 1, cached beside the
     scenes by code version; ``main_result`` (an analyse_scene result of the same size) adds the
     critical load. Returns the analysis dict, or ``{"error": text}`` when it fails."""
+    from sim.entry import read_cache_entry, write_json_entry
     from sim.version import code_version
 
     from .stress import stress_analysis
@@ -211,12 +214,13 @@ def stress_result(main_result, stress_m: int, cache_dir, force: bool):
                            and main_result["scene"]["m"] == stress_m) else None
     key = (crit or {}).get("scene_key", "none")
     path = Path(cache_dir) / f"stress-m{stress_m}-{code_version()}-{key}.json"
-    if path.exists() and not force:
-        return json.loads(path.read_text())
+    tag = f"stress-m{stress_m}-{key}"
+    cached = None if force else read_cache_entry(path, key=tag, version=code_version())
+    if cached is not None:  # checksummed and keyed like the results
+        return cached
     try:
         res = stress_analysis(m=stress_m, n=stress_m - 1, critical=crit)
     except ValueError as exc:
         return {"error": str(exc)}
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(res))
+    write_json_entry(path, res, key=tag, version=code_version())
     return res

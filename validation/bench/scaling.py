@@ -183,7 +183,7 @@ def quasi_static_push_record(m=317, strain=0.02, step=1e-3, *, cache_dir=None,
     if cache_dir is not None:
         folder = Path(cache_dir) / f"push-{prep.key()}"
         folder.mkdir(parents=True, exist_ok=True)
-        ck = Checkpoint(folder, prep)
+        ck = Checkpoint(folder, prep, stale="restart")  # a cache: a stale one is recomputed
     done = ck.load() if ck is not None else None
     cached = done is not None and done.finished
     say(f"quasi-static push at N = {prep.n_particles}: preparation sweep to "
