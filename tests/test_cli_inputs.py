@@ -137,7 +137,9 @@ def test_another_scenes_run_folder_is_refused_unless_forced(capsys, tmp_path):
     assert main(["run", str(scene), "--out", str(out), "--quiet"]) == 0
     key = json.loads((out / "summary.json").read_text())["scene_key"]
     capsys.readouterr()
-    argv = ["run", "--scene", "one-point", "--m", "4", "--out", str(out), "--quiet"]
+    other = tmp_path / "other.toml"
+    other.write_text(TINY + "seed = 1\n")
+    argv = ["run", str(other), "--out", str(out), "--quiet"]
     _one_line(capsys, main(argv), 2, ["holds the run of another scene", key, "--force"])
     assert json.loads((out / "summary.json").read_text())["scene_key"] == key  # untouched
     assert main(argv + ["--force"]) == 0
@@ -189,3 +191,16 @@ def test_garbage_bytes_as_a_scene_file_never_give_a_traceback(no_work, capsys, t
         return
     err = capsys.readouterr().err
     assert rc == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+
+
+@pytest.mark.parametrize("flag", ["--out", "--cache-dir"])
+def test_report_refuses_an_unusable_folder_before_any_work(capsys, tmp_path, flag, monkeypatch):
+    import report.build
+
+    def boom(*a, **k):
+        raise _Work
+    monkeypatch.setattr(report.build, "build_report", boom)
+    f = tmp_path / "f"
+    f.write_text("x")
+    _one_line(capsys, main(["report", "--quick", flag, str(f / "sub")]), 2,
+              [flag, "is a file, not a folder"])

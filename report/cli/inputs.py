@@ -97,6 +97,16 @@ def scene_from_args(args, default=None):
     return scene
 
 
+def writable_folder(path, flag) -> None:
+    """Refuse (InputError, before any work) a folder that is a file, lies under a file or cannot
+    be written; the message names ``flag``."""
+    from sim.store import RunFolderError, check_out_folder
+    try:
+        check_out_folder(path)
+    except RunFolderError as exc:
+        raise InputError(f"{flag}: {exc}") from None
+
+
 def restart_command(args, out) -> str:
     """The command that runs ``args``'s scene afresh into ``out``."""
     words = ["vacfrac", args.command]

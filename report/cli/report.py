@@ -30,7 +30,10 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from report.build import build_report
-    from validation.paths import OUT_DIR
+    from report.cli.inputs import writable_folder
+    from validation.paths import DEFAULT_CACHE, OUT_DIR
+    writable_folder(args.out or OUT_DIR, "--out")  # before any work; refused: exit 2
+    writable_folder(args.cache_dir or DEFAULT_CACHE, "--cache-dir")
     info = build_report(args.out or OUT_DIR, quick=args.quick, force=args.force, jobs=args.jobs,
                         cache_dir=args.cache_dir)
     print(f"wrote {info['out']}/REPORT.md, index.html, TIMING.md and {len(info['figures'])} figures "
