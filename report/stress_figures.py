@@ -217,8 +217,8 @@ def fig_far_field(result) -> Figure:
 @styled
 def fig_anisotropic_passing(result) -> Figure:
     """The passing strain e_P of the vacancy's dislocation pair with the packing's own tangent at
-    each strain of the sweep (energy-factor estimate, symmetric part; perfect lattice and vacancy
-    far field), against the strain itself: the self-consistent estimate is the crossing with the
+    each strain of the sweep (energy-factor estimate and the exact field along the pair's path,
+    symmetric part; perfect lattice and vacancy far field), against the strain itself: the self-consistent estimate is the crossing with the
     diagonal; the paper's sqrt(3)/(8 pi), the isotropic 2D value and the measured split strain
     for reference. Right: C_xxxx / C_yyyy of the same tangents."""
     p = result.get("passing") or {}
@@ -230,6 +230,8 @@ def fig_anisotropic_passing(result) -> Figure:
         eps = np.array([q["strain"] for q in sel]) * 100
         ax.plot(eps, _nan([q["strain_estimate"] for q in sel]) * 100, mk + "-", color=colour,
                 label=f"$e_P$, {source} tangent")
+        ax.plot(eps, _nan([q["strain_pair"] for q in sel]) * 100, mk + "--", color=colour, mfc="none",
+                label=f"exact, pair's path, {source}")
         ax2.plot(eps, [q["anisotropy"] for q in sel], mk + "-", color=colour, label=f"{source}")
     aff = [q for q in pts if q["source"] == "affine"]
     ax2.plot(np.array([q["strain"] for q in aff]) * 100, [q["anisotropy"] for q in aff], "k^--",
