@@ -15,7 +15,7 @@ BLAS threads: sweep leaves them as loaded unless --blas-threads is given; accura
 use 1 (Newton's small banded Cholesky calls are 5-200x slower with 2 OpenBLAS threads on a busy
 2-core machine); all measures the sweep both ways. Every JSON records what was used.
 
-DIR defaults to report/bench/ (``report.build.BENCH_DIR``, where the report reads them).
+DIR defaults to report/out/bench/ (``validation.paths.BENCH_DIR``, where the report reads them).
 Progress goes to stderr; with --json, stdout holds exactly one JSON object.
 """
 from __future__ import annotations
@@ -33,7 +33,7 @@ def _out_dir(args) -> Path:
     """``--out``, or the folder the report reads the benchmarks from."""
     if args.out is not None:
         return Path(args.out)
-    from report.build import BENCH_DIR
+    from validation.paths import BENCH_DIR
     return BENCH_DIR
 
 
@@ -104,7 +104,7 @@ def cmd_accuracy(args) -> int:
 
 
 def _default_cache():
-    from report.build import DEFAULT_CACHE
+    from validation.paths import DEFAULT_CACHE
     return DEFAULT_CACHE
 
 
@@ -272,7 +272,7 @@ def register(sub) -> None:
 
     a = bs.add_parser("accuracy", help="run time against error, main scene; writes accuracy.json")
     a.add_argument("--repeat", type=int, default=3)
-    a.add_argument("--out", default=None, help="default report/bench/")
+    a.add_argument("--out", default=None, help="default report/out/bench/")
     a.add_argument("--json", action="store_true")
     _blas_arg(a, 1)
     a.set_defaults(func=cmd_accuracy)
@@ -291,7 +291,7 @@ def register(sub) -> None:
     c.add_argument("--cache-dir", default=None, dest="cache_dir",
                    help="where that preparation sweep is checkpointed (default $VACFRAC_CACHE or "
                         ".cache/vacfrac)")
-    c.add_argument("--out", default=None, help="default report/bench/")
+    c.add_argument("--out", default=None, help="default report/out/bench/")
     c.add_argument("--json", action="store_true")
     _blas_arg(c, 1)
     c.set_defaults(func=cmd_scaling)
@@ -304,7 +304,7 @@ def register(sub) -> None:
                     help="also LAMMPS with pair_style lepton / fix wall/lepton (exact formula, ~20x slower)")
     pe.add_argument("--jax-dense", action="store_true", dest="jax_dense",
                     help="also JAX-MD over all N^2 pairs (energy.soft_sphere_pair; ~3 min a sweep)")
-    pe.add_argument("--out", default=None, help="default report/bench/")
+    pe.add_argument("--out", default=None, help="default report/out/bench/")
     pe.add_argument("--json", action="store_true")
     pe.set_defaults(func=cmd_peers)
 
@@ -318,5 +318,5 @@ def register(sub) -> None:
 
     al = bs.add_parser("all", help="sweep, accuracy, scaling and peers; writes the JSONs, prints a table")
     al.add_argument("--repeat", type=int, default=3)
-    al.add_argument("--out", default=None, help="default report/bench/")
+    al.add_argument("--out", default=None, help="default report/out/bench/")
     al.set_defaults(func=cmd_all)
