@@ -10,6 +10,7 @@ import pytest
 import sympy as sp
 from hypothesis import given, settings, strategies as st
 
+from tests.strategies import loads
 from tests.tolerances import ANISO_DEGENERATE_ATOL, ANISO_FD_ATOL, ANISO_FIELD_ATOL
 from theory import anisotropic as an
 from theory.kirsch import kirsch_cartesian, kirsch_polar
@@ -36,7 +37,7 @@ def general(draw):
     return an.rotate_stiffness(draw(orthotropic()), draw(st.floats(0.0, math.pi)))
 
 
-LOAD = st.floats(-2.0, 2.0).map(lambda p: 0.0 if abs(p) < 1e-100 else p)
+LOAD = loads(-2.0, 2.0)
 
 
 def _points(seed, n=12, r_max=6.0):

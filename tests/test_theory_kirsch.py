@@ -7,6 +7,7 @@ import pytest
 import sympy as sp
 from hypothesis import given, settings, strategies as st
 
+from tests.strategies import loads
 from tests.reference import sympy_eval
 from tests.tolerances import THEORY_IDENTITY_RTOL, THEORY_SYMPY_ATOL_SCALE, THEORY_SYMPY_RTOL
 from theory import kirsch
@@ -14,10 +15,7 @@ from theory.frames import rotate_tensor_expr
 from theory.symbols import P, P1, P2, a, nu, r, theta, x, y
 from theory.uniform import uniform_stress_expr
 
-#: loads in [-5, 5]; magnitudes below 1e-100 become 0: the stresses are the load times factors
-#: down to (a / r)^4 ~ 1e-7, so a load near 1e-305 underflows into subnormals midway and loses
-#: digits (a float-range artefact, not physics; hypothesis found p2 = 1.8e-305)
-LOAD = st.floats(-5.0, 5.0, allow_subnormal=False).map(lambda p: 0.0 if abs(p) < 1e-100 else p)
+LOAD = loads(-5.0, 5.0)
 ANGLE = st.floats(-2 * math.pi, 2 * math.pi)
 RADIUS = st.floats(0.1, 10.0)
 FACTOR = st.floats(1.0, 50.0)

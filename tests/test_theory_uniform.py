@@ -4,13 +4,14 @@ import pytest
 import sympy as sp
 from hypothesis import given, settings, strategies as st
 
+from tests.strategies import loads
 from tests.reference import sympy_eval
 from tests.tolerances import THEORY_SYMPY_RTOL
 from theory import uniform
 from theory.symbols import E, P, nu
 
 NU = st.floats(-0.99, 0.99)
-LOAD = st.floats(-10.0, 10.0)
+LOAD = loads(-10.0, 10.0)
 
 
 def test_stress_from_boundary_conditions_is_the_papers():
