@@ -66,12 +66,16 @@ def _canonical(obj, allow_nan) -> bytes:
     return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=allow_nan).encode()
 
 
-def _digest(head: dict, arrays: dict, allow_nan: bool) -> str:
-    h = hashlib.sha256(_canonical(head, allow_nan))
+def _hash_arrays(h, arrays: dict) -> None:
     for name in sorted(arrays):
         a = np.ascontiguousarray(arrays[name])
         h.update(_canonical([name, a.dtype.str, list(a.shape)], False))
         h.update(a.tobytes())
+
+
+def _digest(head: dict, arrays: dict, allow_nan: bool) -> str:
+    h = hashlib.sha256(_canonical(head, allow_nan))
+    _hash_arrays(h, arrays)
     return h.hexdigest()
 
 
@@ -133,8 +137,12 @@ def write_npz_entry(path, data, arrays, *, key, version) -> None:
     for k, a in arrays.items():
         if k.startswith("__") or a.dtype.kind not in _ARRAY_KINDS:
             raise ValueError(f"array {k!r}: names must not start with '__', dtypes must be numeric")
-    head = _head(key, version, json.loads(_canonical(data, True)))
-    header = _canonical(dict(head, sha256=_digest(head, arrays, True)), True)
+    head = _head(key, version, data)  # JSON-native with string keys: it reads back the same
+    body = _canonical(head, True)
+    h = hashlib.sha256(body)
+    _hash_arrays(h, arrays)
+    # canonical(head + sha256) without a second dump: "sha256" sorts after every key of head
+    header = body[:-1] + b',"sha256":"' + h.hexdigest().encode() + b'"}'
     buf = io.BytesIO()
     np.savez(buf, **arrays, **{_HEADER: np.frombuffer(header, dtype=np.uint8)})
     atomic_write_bytes(path, buf.getvalue())

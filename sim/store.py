@@ -62,6 +62,7 @@ FRAME_ARRAYS = ("pos_n2", "e_n", "virial_n22")
 def encode_state(state: SweepState):
     """``(data, arrays)`` of a sweep state: every number exactly, arrays as they are."""
     arrays = {"pos_n2": state.pos_n2}
+    names = [f.name for f in fields(Step)]  # Step holds scalars only: no deep copy (asdict) needed
     if state.mode_v is not None:
         arrays["mode_v"] = state.mode_v
     chord = None
@@ -78,7 +79,7 @@ def encode_state(state: SweepState):
         frames.append({"step": int(f.step), "has": [n for n in FRAME_ARRAYS if getattr(f, n) is not None]})
     data = {"step": int(state.step), "last_drop": _plain(state.last_drop),
             "finished": bool(state.finished), "stop_reason": state.stop_reason, "chord": chord,
-            "frames": frames, "steps": [{k: _plain(v) for k, v in asdict(s).items()} for s in state.steps]}
+            "frames": frames, "steps": [{k: _plain(getattr(s, k)) for k in names} for s in state.steps]}
     return data, arrays
 
 
