@@ -14,7 +14,8 @@ import pytest
 
 from report.cli import main
 from sim import lattice
-from validation.scan import PointStore, ScanTable, load_sweep, run_scan, scan_claims, sweep_from_dict
+from validation.scan import PointStore, ScanTable, load_sweep, run_scan, sweep_from_dict
+from validation.scan_claims import scan_claims
 
 distributed = pytest.importorskip("distributed")
 
@@ -136,6 +137,9 @@ def test_cli_joins_a_scheduler_and_prints_json(sweep, serial, client, tmp_path, 
                                    "eps_vanish", "wall_s"}
     assert set(out["rows"][0]["eps_vanish"]) == {"value", "bracket"}
     assert (store_s / "scan" / "grid.csv").read_text().startswith("name,base,m,seed,scene_key,")
+    from validation.scan import table_from_record
+    record = json.loads((store_s / "scan" / "grid.json").read_text())
+    assert [r.physics() for r in table_from_record(record).rows] == _physics(serial[1])
 
 
 def _free_port():
@@ -153,6 +157,7 @@ def _free_port():
     (GRID.replace("resolution = 1e-3", "resolution = 0"), "resolution"),
     (GRID.replace("[grid]", "[grid"), "TOML"),
     ("", "nothing to scan"),
+    (GRID + "[claim]\nclaim = 'x'\nkey = 'eps_foo'\n", "claim.key"),
 ])
 def test_bad_sweep_file_refused_before_work(text, named, tmp_path, capsys):
     path = tmp_path / "bad.toml"

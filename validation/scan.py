@@ -29,7 +29,6 @@ import csv
 import io
 import itertools
 import json
-import math
 import time
 import tomllib
 from dataclasses import dataclass, fields
@@ -44,7 +43,9 @@ from .critical import DEFAULT_RESOLUTION
 
 #: The events of a table row, as ``vacfrac validate --json`` names them.
 EVENT_KEYS = ("eps_symmetry_break", "eps_split", "eps_vanish")
-SWEEP_KEYS = ("name", "description", "base", "resolution", "grid", "scenes")
+SWEEP_KEYS = ("name", "description", "base", "resolution", "grid", "scenes", "claim")
+#: The ``[claim]`` table of a SWEEP.toml: the arguments of :func:`validation.scan_claims.scan_claims`.
+CLAIM_KEYS = ("claim", "paper", "key", "also", "by")
 SCENE_FIELDS = tuple(f.name for f in fields(Scene))
 #: Tasks a cluster retries after an exception in them (a worker that dies is retried by the
 #: scheduler itself, up to its ``allowed-failures``).
@@ -67,6 +68,7 @@ class Sweep:
     points: tuple
     resolution: float = DEFAULT_RESOLUTION
     description: str = ""
+    claim: dict | None = None
 
 
 def _fields_table(where, table):
@@ -130,7 +132,32 @@ def sweep_from_dict(data: dict, name: str = "sweep") -> Sweep:
                 raise ValueError(f"point {len(points) + 1} ({shown or 'the base'}): {exc}") from None
             points.append(Point(params, scene))
     desc = data.get("description", "")
-    return Sweep(name=name, points=tuple(points), resolution=float(res), description=str(desc))
+    return Sweep(name=name, points=tuple(points), resolution=float(res), description=str(desc),
+                 claim=_claim_table(data.get("claim")))
+
+
+def _claim_table(claim):
+    """The ``[claim]`` table checked: ``claim`` (its text), optional ``paper`` (a strain), ``key``
+    and ``also`` (events of a row), ``by`` (``name`` or a grid/scene field to group by)."""
+    if claim is None:
+        return None
+    if not isinstance(claim, dict):
+        raise ValueError(f"claim must be a table, got {claim!r}")
+    unknown = sorted(set(claim) - set(CLAIM_KEYS))
+    if unknown:
+        raise ValueError(f"claim: unknown key(s) {unknown}; valid: {list(CLAIM_KEYS)}")
+    if not isinstance(claim.get("claim"), str):
+        raise ValueError("claim.claim must be the claim's text")
+    paper = claim.get("paper")
+    if paper is not None and (isinstance(paper, bool) or not isinstance(paper, (int, float))
+                              or not 0 < paper < 1):
+        raise ValueError(f"claim.paper must be a strain in (0, 1), got {paper!r}")
+    for k in ("key", "also"):
+        if k in claim and claim[k] not in EVENT_KEYS:
+            raise ValueError(f"claim.{k} must be one of {EVENT_KEYS}, got {claim[k]!r}")
+    if not isinstance(claim.get("by", "name"), str):
+        raise ValueError(f"claim.by must be a field name, got {claim['by']!r}")
+    return dict(claim)
 
 
 def load_sweep(path) -> Sweep:
@@ -195,6 +222,11 @@ class ScanTable:
         return {"rows": [r.to_json() for r in self.rows], "n_computed": self.n_computed,
                 "n_reused": self.n_reused}
 
+    def to_record(self) -> dict:
+        """Everything of the table, JSON-ready (read back by :func:`table_from_record`)."""
+        return {"name": self.name, "rows": [r.entry() for r in self.rows],
+                "n_computed": self.n_computed, "n_reused": self.n_reused}
+
     def to_csv(self) -> str:
         """One line per point: the name, the params (JSON text for lists), the scene key, each
         event's value and bracket (floats written exactly, empty when not seen), wall_s, the code
@@ -213,6 +245,12 @@ class ScanTable:
                 line += ["", "", ""] if ev is None else [repr(ev["value"]), *map(repr, ev["bracket"])]
             w.writerow(line + [repr(r.wall_s), r.code_version])
         return buf.getvalue()
+
+
+def table_from_record(record: dict) -> ScanTable:
+    """The inverse of :meth:`ScanTable.to_record`."""
+    return ScanTable(name=record["name"], rows=tuple(PointResult(**r) for r in record["rows"]),
+                     n_computed=record["n_computed"], n_reused=record["n_reused"])
 
 
 def _cell(v):
@@ -252,10 +290,17 @@ class PointStore:
         write_json_entry(self.path(scene, row.resolution), json_safe(row.entry()),
                          key=self.key(scene, row.resolution), version=row.code_version)
 
-    def write_table(self, table: ScanTable) -> Path:
-        path = self.folder / "scan" / f"{table.name}.csv"
-        atomic_write_text(path, table.to_csv())
-        return path
+    def write_table(self, table: ScanTable, claims=None, folder=None) -> Path:
+        """NAME.csv and NAME.json (and NAME-claims.csv, .json with ``claims`` rows) in the store's
+        scan folder or ``folder``; returns the CSV's path."""
+        from .claims import claims_csv, claims_json
+        out = Path(folder) if folder is not None else self.folder / "scan"
+        atomic_write_text(out / f"{table.name}.json", json.dumps(json_safe(table.to_record()), indent=1))
+        if claims is not None:
+            atomic_write_text(out / f"{table.name}-claims.csv", claims_csv(claims))
+            atomic_write_text(out / f"{table.name}-claims.json", claims_json(claims))
+        atomic_write_text(out / f"{table.name}.csv", table.to_csv())
+        return out / f"{table.name}.csv"
 
 
 # -- one point -----------------------------------------------------------------------------------
@@ -284,14 +329,8 @@ def compute_point(point: Point, resolution: float, store, version: str, force: b
                            f"start the workers from the same source")
     ran = []
     t0 = time.perf_counter()
-    try:
-        res = analyse_scene(point.scene, resolution=resolution, cache_dir=store, force=force,
-                            progress=lambda _state: ran.append(1))
-    except ValueError:  # an unreadable cached analysis: recompute it, never read it as a result
-        if force:
-            raise
-        res = analyse_scene(point.scene, resolution=resolution, cache_dir=store, force=True,
-                            progress=lambda _state: ran.append(1))
+    res = analyse_scene(point.scene, resolution=resolution, cache_dir=store, force=force,
+                        progress=lambda _state: ran.append(1))
     timing = _get(res, "timing") or {}
     wall = timing.get("total_s") if isinstance(timing, dict) else getattr(timing, "total_s", None)
     row = PointResult(params=point.params, name=point.scene.name, scene_key=point.scene.key(),
@@ -376,75 +415,14 @@ def run_scan(sweep: Sweep, store, *, client=None, force=False, retries=RETRIES, 
                 continue
             finish(key, p, row, computed)
     if failed:
-        names = "; ".join(f"{unique[k].params or unique[k].scene.name}: {e}" for k, e in failed.items())
-        raise ScanError(f"{len(failed)} of {total} points failed ({names}); the other points are stored")
+        why = {}
+        for k, e in failed.items():
+            why.setdefault(e, []).append(json.dumps(unique[k].params) if unique[k].params else unique[k].scene.name)
+        text = "; ".join(f"{e} ({len(ps)}: {', '.join(ps[:3])}{', ...' if len(ps) > 3 else ''})"
+                         for e, ps in why.items())
+        raise ScanError(f"{len(failed)} of {total} points failed: {text}; the {len(done)} finished "
+                        f"points are stored")
     rows = tuple(done[p.scene.key()][0] for p in sweep.points)
     n_comp = sum(1 for row, c in done.values() if c)
     return ScanTable(name=sweep.name, rows=rows, n_computed=n_comp, n_reused=total - n_comp)
 
-
-# -- claims from a table -------------------------------------------------------------------------
-def _group_label(row: PointResult, by: str):
-    v = row.name if by == "name" else row.params.get(by)
-    return json.dumps(v) if isinstance(v, (list, dict)) else str(v)
-
-
-def _pct_range(vals):
-    if not vals:
-        return "event not seen"
-    lo, hi = min(vals), max(vals)
-    return f"{100 * lo:.3f} %" if lo == hi else f"{100 * lo:.3f} .. {100 * hi:.3f} %"
-
-
-def scan_claims(table: ScanTable, claim: str, *, paper: float | None = None, key: str = "eps_split",
-                also: str = "eps_vanish", by: str = "name") -> list[dict]:
-    """Claims rows (``validation.claims.COLUMNS``) from a scan's table: one per group of rows
-    (``by``: the scene name or a params field, e.g. one orientation over its seeds) with the range
-    and spread of ``key``, then one over all groups. With ``paper`` (a strain), a group agrees when
-    every value lies within the claims' tolerance of it (``partly``: some do); the last row says
-    which groups give the paper's value (agrees: all, partly: some, differs: none). Without
-    ``paper`` the claim is that the event happens: a group agrees when every point shows it."""
-    from .claims import ABOUT_RTOL, COLUMNS, _about
-    groups = {}
-    for r in table.rows:
-        groups.setdefault(_group_label(r, by), []).append(r)
-
-    def values(rows, k):
-        return [getattr(r, k)["value"] for r in rows if getattr(r, k) is not None]
-
-    def verdict(rows):
-        vals = [None if getattr(r, key) is None else getattr(r, key)["value"] for r in rows]
-        ok = [v is not None and (paper is None or _about(paper, v)) for v in vals]
-        return "agrees" if all(ok) else ("partly" if any(ok) else "differs")
-
-    def spread(vals):
-        return f"spread {100 * (max(vals) - min(vals)):.3f} %" if vals else "no value"
-    rule = (f"{key} within {int(100 * ABOUT_RTOL)} % of the paper's value for every seed" if paper
-            is not None else f"{key} seen (the vacancy's dislocations leave it) for every seed")
-    paper_text = None if paper is None else f"~{100 * paper:g} %"
-    out, verdicts = [], {}
-    for label, rows in groups.items():
-        vals = values(rows, key)
-        verdicts[label] = verdict(rows)
-        seeds = [r.params.get("seed", "?") for r in rows]
-        out.append(dict(claim=f"{claim}: {label}", paper=paper_text or "happens", theory=None,
-                        suite=_pct_range(vals),
-                        bracket_or_error=f"{spread(vals)} over {len(rows)} points (seeds {seeds})",
-                        verdict=verdicts[label],
-                        reason=f"{rule}; {len(vals)} of {len(rows)} show {key}; {also} "
-                               f"{_pct_range(values(rows, also))}"))
-    all_vals = values(table.rows, key)
-    good = [g for g, v in verdicts.items() if v == "agrees"]
-    some = [g for g, v in verdicts.items() if v == "partly"]
-    overall = ("agrees" if len(good) == len(groups) else
-               "partly" if good or some else "differs")
-    gives = "gives the paper's value" if paper is not None else "shows the event"
-    reason = (f"{len(good)} of {len(groups)} {gives} for every seed"
-              + (f" ({', '.join(good)})" if good and len(good) < len(groups) else "")
-              + (f"; for some seeds: {', '.join(some)}" if some else "")
-              + f"; {also} over all: {_pct_range(values(table.rows, also))}")
-    out.append(dict(claim=f"{claim}: all {len(groups)}", paper=paper_text or "happens", theory=None,
-                    suite=_pct_range(all_vals),
-                    bracket_or_error=f"{spread(all_vals)} over {len(table.rows)} points",
-                    verdict=overall, reason=reason))
-    return [{k: r.get(k) for k in COLUMNS} for r in out]

@@ -15,26 +15,25 @@ import sys
 
 
 def register(sub) -> None:
+    from report.cli.inputs import integer, real
     p = sub.add_parser("sweep", help="a scan of scenes (SWEEP.toml) on a dask cluster, stored")
     p.add_argument("sweep_file", metavar="SWEEP.toml")
     p.add_argument("--scheduler", metavar="ADDRESS", default=None,
                    help="join this dask scheduler (e.g. tcp://127.0.0.1:8786); default: start a "
                         "LocalCluster on loopback")
-    p.add_argument("--workers", type=int, default=None,
+    p.add_argument("--workers", type=integer("worker processes", 1), default=None,
                    help="worker processes of the LocalCluster, >= 1 (default: the number of cores)")
     p.add_argument("--store", metavar="DIR", default=None,
                    help="where points and the table are kept (default: the report's cache)")
-    p.add_argument("--timeout", type=float, default=5.0,
-                   help="seconds to reach the scheduler and its first worker, > 0 (default 5)")
+    p.add_argument("--out", metavar="DIR", default=None,
+                   help="also write the table (NAME.csv, NAME.json) and its claims here")
+    p.add_argument("--timeout", type=real("seconds", 0, 3600, lo_open=True), default=5.0,
+                   help="seconds to reach the scheduler and its first worker, in (0, 3600] "
+                        "(default 5)")
     p.add_argument("--force", action="store_true", help="recompute every point")
     p.add_argument("--json", action="store_true",
                    help='print {"rows": [...], "n_computed": k, "n_reused": j}')
     p.set_defaults(func=run)
-
-
-def _error(text) -> int:
-    print(f"error: {text}", file=sys.stderr)
-    return 2
 
 
 class _Bar:
@@ -96,25 +95,15 @@ def _dashboard(client) -> str:
 
 
 def run(args) -> int:
-    from validation.analysis import DEFAULT_CACHE
+    from report.cli.inputs import writable_folder
+    from validation.paths import DEFAULT_CACHE
     from validation.scan import PointStore, ScanError, load_sweep, run_scan
-    try:
-        sweep = load_sweep(args.sweep_file)
-    except ValueError as exc:
-        return _error(exc)
-    if args.workers is not None and args.workers < 1:
-        return _error(f"--workers must be an integer >= 1, got {args.workers}")
-    if not args.timeout > 0:
-        return _error(f"--timeout must be > 0 seconds, got {args.timeout}")
+    sweep = load_sweep(args.sweep_file)  # refusals are ValueErrors: one line, exit 2 (inputs.guarded)
     store = PointStore(args.store or DEFAULT_CACHE)
-    try:
-        store.points.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        return _error(f"--store {store.folder}: cannot be created ({exc.strerror or exc})")
-    try:
-        client, cluster, what = _cluster(args)
-    except ValueError as exc:
-        return _error(exc)
+    writable_folder(store.folder, "--store")
+    if args.out:
+        writable_folder(args.out, "--out")
+    client, cluster, what = _cluster(args)
     n_distinct = len({p.scene.key() for p in sweep.points})
     print(f"sweep {sweep.name}: {len(sweep.points)} points ({n_distinct} distinct) on {what} "
           f"(scheduler {client.scheduler.address}, {len(client.scheduler_info()['workers'])} "
@@ -123,7 +112,7 @@ def run(args) -> int:
     try:
         table = run_scan(sweep, store.folder, client=client, force=args.force, progress=bar,
                          warn=lambda text: print(f"warning: {text}", file=sys.stderr))
-    except ScanError as exc:
+    except ScanError as exc:  # work that ran and failed: exit 1
         bar.close()
         print(f"error: {exc}", file=sys.stderr)
         return 1
@@ -132,7 +121,11 @@ def run(args) -> int:
         if cluster is not None:
             cluster.close()
     bar.close()
-    path = store.write_table(table)
+    from validation.scan_claims import scan_claims
+    claims = scan_claims(table, **sweep.claim) if sweep.claim else None
+    path = store.write_table(table, claims)
+    if args.out:
+        path = store.write_table(table, claims, folder=args.out)
     if args.json:
         print(json.dumps(table.to_json()))
         return 0
@@ -143,5 +136,7 @@ def run(args) -> int:
         pct = [("-" if getattr(r, k) is None else f"{100 * getattr(r, k)['value']:.3f} %")
                for k in ("eps_split", "eps_vanish")]
         print(f"{label[:48]:48s} {pct[0]:>10s} {pct[1]:>10s} {r.wall_s:8.2f}")
+    for c in claims or ():
+        print(f"{c['verdict']:8s} {c['claim']}: {c['suite']} ({c['bracket_or_error']})")
     print(f"{table.n_computed} computed, {table.n_reused} reused; table {path}")
     return 0
