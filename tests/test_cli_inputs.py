@@ -101,6 +101,12 @@ ARGS = [
     (["theory", "--nu", "1.5"], ["argument --nu", "(-1, 1)"]),
     (["theory", "--nu", "inf"], ["argument --nu"]),
     (["theory", "--h-over-b", "0"], ["argument --h-over-b", "(0, 1e+06]"]),
+    (["bench", "sweep", "--m", "1"], ["argument --m", ">= 2"]),
+    (["bench", "sweep", "--repeat", "0"], ["argument --repeat", ">= 1"]),
+    (["bench", "sweep", "--blas-threads", "0"], ["argument --blas-threads", ">= 1"]),
+    (["bench", "sweep", "--tol-abs", "1e300"], ["tol_abs", "[1e-18, 1e-05]"]),
+    (["bench", "accuracy", "--out", "/proc/vacfrac-test"], ["--out", "not writable"]),
+    (["bench", "peers", "--out", "/proc/vacfrac-test"], ["--out", "not writable"]),
 ]
 
 

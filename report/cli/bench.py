@@ -24,17 +24,23 @@ import json
 import sys
 from pathlib import Path
 
+from report.cli.inputs import integer, writable_folder
+
+M_ARG = integer("particles per long row", 2)
+REPEAT_ARG = integer("timed runs", 1)
+
 
 def _say(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
 def _out_dir(args) -> Path:
-    """``--out``, or the folder the report reads the benchmarks from."""
-    if args.out is not None:
-        return Path(args.out)
+    """``--out``, or the folder the report reads the benchmarks from; refused (exit 2) when it
+    is a file, lies under a file or cannot be written (each command asks first, before any work)."""
     from validation.paths import BENCH_DIR
-    return BENCH_DIR
+    out = Path(args.out) if args.out is not None else BENCH_DIR
+    writable_folder(out, "--out")
+    return out
 
 
 def _write(out_dir, name, data) -> Path:
@@ -76,10 +82,9 @@ def _sweep(args, progress=_say) -> dict:
 
 
 def cmd_sweep(args) -> int:
-    from sim.protocol import ConvergenceError
     try:
         data = _sweep(args)
-    except (ValueError, ConvergenceError) as exc:
+    except ValueError as exc:  # a ConvergenceError: one line and exit 1 (report.cli.inputs)
         print(f"error: {exc}", file=sys.stderr)
         return 2
     if args.json:
@@ -99,6 +104,7 @@ def _sweep_line(d) -> str:
 
 def cmd_accuracy(args) -> int:
     from validation.bench.accuracy import accuracy_benchmark
+    _out_dir(args)
     data = accuracy_benchmark(repeat=args.repeat, blas=args.blas_threads, progress=_say)
     return _emit(args, "accuracy.json", data, accuracy_table)
 
@@ -111,6 +117,8 @@ def _default_cache():
 def cmd_scaling(args) -> int:
     if args.cache_dir is None:
         args.cache_dir = _default_cache()
+    _out_dir(args)
+    writable_folder(args.cache_dir, "--cache-dir")
     from validation.bench.scaling import SCALING_MS, scaling_benchmark
     ms = tuple(m for m in SCALING_MS if m <= args.max_m)
     if len(ms) < 2:
@@ -137,6 +145,7 @@ def _peers(args, progress=_say) -> dict:
 
 def cmd_peers(args) -> int:
     from validation.bench.peers import peers_table
+    _out_dir(args)
     try:
         data = _peers(args)
     except ValueError as exc:
@@ -239,7 +248,8 @@ def cmd_fold(args) -> int:
 
 
 def _blas_arg(p, default):
-    p.add_argument("--blas-threads", type=int, default=default, dest="blas_threads",
+    p.add_argument("--blas-threads", type=integer("BLAS threads", 1), default=default,
+                   dest="blas_threads",
                    help="limit BLAS/LAPACK threads (threadpoolctl); "
                         + ("default: as loaded" if default is None else f"default {default}"))
 
@@ -251,7 +261,7 @@ def register(sub) -> None:
 
     s = bs.add_parser("sweep", help="time one scene's quasi-static sweep (0 to 10 %%)")
     s.add_argument("--scene", default="one-point", help="a built-in case (default one-point)")
-    s.add_argument("--m", type=int, default=None, help="size series: m per long row, n = m - 1")
+    s.add_argument("--m", type=M_ARG, default=None, help="size series: m per long row, n = m - 1")
     s.add_argument("--minimizer", choices=("newton", "fire", "sd"), default=None,
                    help="default: the Scene default (newton)")
     s.add_argument("--tol-abs", type=float, default=None, dest="tol_abs",
@@ -261,9 +271,9 @@ def register(sub) -> None:
                    help="relative tolerance tau in (0, 1) (the paper's)")
     s.add_argument("--step-size", type=float, default=None, dest="step_size",
                    help="steepest-descent step s, units R")
-    s.add_argument("--max-iter", type=int, default=None, dest="max_iter")
+    s.add_argument("--max-iter", type=integer("iterations", 1), default=None, dest="max_iter")
     s.add_argument("--allow-unconverged", action="store_true", dest="allow_unconverged")
-    s.add_argument("--repeat", type=int, default=3, help="timed runs after the warm-up (default 3)")
+    s.add_argument("--repeat", type=REPEAT_ARG, default=3, help="timed runs after the warm-up (default 3)")
     s.add_argument("--no-verify", action="store_true", dest="no_verify",
                    help="skip the Hessian check of every state")
     s.add_argument("--json", action="store_true", help="print one JSON object")
@@ -271,19 +281,19 @@ def register(sub) -> None:
     s.set_defaults(func=cmd_sweep)
 
     a = bs.add_parser("accuracy", help="run time against error, main scene; writes accuracy.json")
-    a.add_argument("--repeat", type=int, default=3)
+    a.add_argument("--repeat", type=REPEAT_ARG, default=3)
     a.add_argument("--out", default=None, help="default report/out/bench/")
     a.add_argument("--json", action="store_true")
     _blas_arg(a, 1)
     a.set_defaults(func=cmd_accuracy)
 
     c = bs.add_parser("scaling", help="cost against N = 1e2..1e6; writes scaling.json")
-    c.add_argument("--max-m", type=int, default=1000, dest="max_m",
+    c.add_argument("--max-m", type=M_ARG, default=1000, dest="max_m",
                    help="largest lattice width of the series (default 1000: N = 1e6, kernels only)")
-    c.add_argument("--big-m", type=int, default=317, dest="big_m")
+    c.add_argument("--big-m", type=M_ARG, default=317, dest="big_m")
     c.add_argument("--big-minimizer", choices=("newton", "fire", "sd"), default="fire",
                    dest="big_minimizer")
-    c.add_argument("--big-max-iter", type=int, default=20000, dest="big_max_iter",
+    c.add_argument("--big-max-iter", type=integer("iterations", 1), default=20000, dest="big_max_iter",
                    help="iteration cap of the N = 1e5 relaxation (default 20000)")
     c.add_argument("--no-push", action="store_true", dest="no_push",
                    help="skip the protocol's own relaxation at 2 %% of the --big-m scene (its "
@@ -298,7 +308,7 @@ def register(sub) -> None:
 
     pe = bs.add_parser("peers", help="LAMMPS and JAX-MD on the main scene beside the suite; "
                                      "writes peers.json")
-    pe.add_argument("--repeat", type=int, default=3, help="timed sweeps per code (default 3)")
+    pe.add_argument("--repeat", type=REPEAT_ARG, default=3, help="timed sweeps per code (default 3)")
     pe.add_argument("--peers", default=None, help="comma-separated subset of lammps,jax-md")
     pe.add_argument("--lepton", action="store_true",
                     help="also LAMMPS with pair_style lepton / fix wall/lepton (exact formula, ~20x slower)")
@@ -311,12 +321,12 @@ def register(sub) -> None:
     fo = bs.add_parser("fold", help="the vanishing fold by continuation (1e-9) against the "
                                     "bisection (1e-4), timed from the same state")
     fo.add_argument("--scene", default="one-point", help="a built-in case (default one-point)")
-    fo.add_argument("--m", type=int, default=None, help="size series: m per long row, n = m - 1")
-    fo.add_argument("--repeat", type=int, default=3, help="timed runs of each (default 3)")
+    fo.add_argument("--m", type=M_ARG, default=None, help="size series: m per long row, n = m - 1")
+    fo.add_argument("--repeat", type=REPEAT_ARG, default=3, help="timed runs of each (default 3)")
     fo.add_argument("--json", action="store_true", help="print one JSON object")
     fo.set_defaults(func=cmd_fold)
 
     al = bs.add_parser("all", help="sweep, accuracy, scaling and peers; writes the JSONs, prints a table")
-    al.add_argument("--repeat", type=int, default=3)
+    al.add_argument("--repeat", type=REPEAT_ARG, default=3)
     al.add_argument("--out", default=None, help="default report/out/bench/")
     al.set_defaults(func=cmd_all)
