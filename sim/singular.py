@@ -51,44 +51,53 @@ class Special:
     history: tuple
 
 
-def refine_fold(system, cur, s_hi, *, tol=1e-10, max_iter=12, monitors=None):
-    """The point of the branch through ``cur`` where t_p = 0, by regula falsi (Illinois) on
-    s -> t_p(s), s the arclength from ``cur`` (t_p(0) and t_p(s_hi) of opposite signs), each
-    evaluation a corrector step from ``cur``. Well conditioned where Newton on the fold system
-    may not be (a sharply curved fold): p(s) is quadratic in s - s* there, so p is found to the
-    square of the bracket. Returns (point, |p change of the last iteration|)."""
+def refine_zero(system, cur, s_hi, value, *, tol=1e-10, max_iter=12, monitors=None,
+                value_tol=1e-10):
+    """The point of the branch through ``cur`` where the scalar ``value(point)`` vanishes, by
+    regula falsi (Illinois) on s -> value(point(s)), s the arclength from ``cur`` along its tangent
+    (value(cur) and value(point(s_hi)) of opposite signs), each point a corrector step from
+    ``cur``. Returns (point, |p change of the last iteration|) or (None, inf)."""
     def at(s):
         x, p, hist, ok = _c.corrector(system, cur.x + s * cur.t_x, cur.p + s * cur.t_p, cur.t_x,
-                                   cur.t_p, tol=tol, max_iter=12)
+                                      cur.t_p, tol=tol, max_iter=12)
         if not ok:
             return None
         return _c.make_point(system, x, p, hist, (cur.t_x, cur.t_p), monitors)
     lo, hi = 0.0, float(s_hi)
-    g_lo, g_hi = cur.t_p, None
+    g_lo = value(cur)
     pt_hi = at(hi)
     if pt_hi is None:
         return None, math.inf
-    g_hi = pt_hi.t_p
+    g_hi = value(pt_hi)
     best, change, side = pt_hi, math.inf, 0
     for _ in range(max_iter):
         s = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
         pt = at(s)
         if pt is None:
             break
+        g = value(pt)
         change, best = abs(pt.p - best.p), pt
-        if (pt.t_p < 0.0) == (g_lo < 0.0):
-            lo, g_lo = s, pt.t_p
+        if (g < 0.0) == (g_lo < 0.0):
+            lo, g_lo = s, g
             if side == -1:
                 g_hi *= 0.5
             side = -1
         else:
-            hi, g_hi = s, pt.t_p
+            hi, g_hi = s, g
             if side == 1:
                 g_lo *= 0.5
             side = 1
-        if abs(pt.t_p) < 1e-10 or hi - lo < 1e-12 * s_hi:
+        if abs(g) < value_tol or hi - lo < 1e-12 * s_hi:
             break
     return best, change
+
+
+def refine_fold(system, cur, s_hi, *, tol=1e-10, max_iter=12, monitors=None):
+    """:func:`refine_zero` of t_p: the fold on the branch through ``cur``. Well conditioned where
+    Newton on the fold system may not be (a sharply curved fold): p(s) is quadratic in s - s*
+    there, so p is found to the square of the bracket."""
+    return refine_zero(system, cur, s_hi, lambda pt: pt.t_p, tol=tol, max_iter=max_iter,
+                       monitors=monitors)
 
 
 def fold_between(system, cur, new, tol, tol_p, tol_res, monitors):

@@ -28,6 +28,7 @@ def test_fold_lies_in_the_bisected_vanish_bracket(one_point, bisected):
     assert lo < b.fold_stable.value <= hi
     assert b.fold_stable.error < 1e-9 and b.fold_stable.residual < 1e-10
     assert b.folds and b.folds[-1] == b.fold_stable
+    assert b.vanish_pushes[0] < b.fold_stable.value <= b.vanish_pushes[1]
 
 
 def test_pitchfork_lies_in_the_bisected_symmetry_break_bracket(one_point, bisected):
@@ -151,3 +152,14 @@ def test_unchecked_newton_from_the_symmetric_start_rides_the_saddle_branch(one_p
     for strain, energy, asym in saddles:
         z = point_at(sysm, br, strain, tol=RESIDUAL_TOL)
         assert abs(packing.energy_piston(mirror.to_x(z), strain)[0] - energy) < 1e-9
+
+
+def test_perfect_lattice_pitchfork_lies_in_its_bisected_bracket():
+    """The perfect lattice's symmetric branch is crossed in one long continuation step; the
+    pitchfork is refined on the branch before it is located, so it lands in the bracket."""
+    scene = named_scene("perfect", m=8)
+    packing = Packing.from_scene(scene, force_tol=RESIDUAL_TOL)
+    _, pf, _, _, _ = symmetric_branch(scene, packing, strain_max=0.05, eigenvalues=False)
+    lo, hi = analyse_scene(scene, cache_dir=None,
+                           events=("symmetry_break",))["eps_symmetry_break"]["bracket"]
+    assert lo < pf.value <= hi and pf.residual < 1e-10

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -28,7 +28,7 @@ from sim.continuation import continue_branch, corrector, newton_fixed, point_at
 from sim.equilibria import Mirror, Packing, mirror_partner
 from sim.lattice import lattice_positions
 from sim.minimize import relax
-from sim.singular import locate_singular
+from sim.singular import locate_singular, refine_zero
 from sim.protocol import blas_threads, run
 
 from .order import count_rows
@@ -90,7 +90,9 @@ class BranchRecord:
 
 @dataclass(frozen=True)
 class Branches:
-    """The special points and branches of one scene (strains as fractions)."""
+    """The special points and branches of one scene (strains as fractions). ``vanish_pushes``:
+    the protocol's pushes (lo, hi) across which the rows dropped; fold_stable is None when no
+    fold lies there (the rows then drop continuously along a stable branch, no instability)."""
 
     scene: str
     m: int
@@ -101,6 +103,7 @@ class Branches:
     folds: tuple
     branches: tuple
     fold_scaling: dict | None
+    vanish_pushes: tuple | None
     wall_s: float
 
     def to_json(self) -> dict:
@@ -109,7 +112,9 @@ class Branches:
                     pitchfork=j(self.pitchfork), fold_symmetric=j(self.fold_symmetric),
                     folds=[f.to_json() for f in self.folds],
                     branches=[b.to_json() for b in self.branches],
-                    fold_scaling=self.fold_scaling, wall_s=self.wall_s)
+                    fold_scaling=self.fold_scaling,
+                    vanish_pushes=None if self.vanish_pushes is None else list(self.vanish_pushes),
+                    wall_s=self.wall_s)
 
 
 def check_strain_range(lo, hi):
@@ -159,11 +164,12 @@ def stable_path(scene, packing, state, *, ds=DEFAULT_STEP, strain_max=None, eige
     verified minimum of the protocol, continue until the branch folds (or loses stability at a
     branch point, where the protocol left a saddle), then start again from the protocol's first
     minimum beyond that strain; a jump of the protocol of any size is found this way. Returns
-    (branch records, folds, fold_stable = the last fold at or before the vanishing, its eigenvalue
-    scaling or None)."""
+    (branch records, folds, fold_stable, its eigenvalue scaling or None). fold_stable is the fold between the last minimum before the vanishing and
+    the push after it, from the chain or, where the chain missed it, by continuation from that
+    last minimum."""
     steps, frames, vanish = _sweep_steps(scene, state)
     p_end = steps[-1].strain if strain_max is None else min(steps[-1].strain, strain_max)
-    records, folds, fold_stable, scaling = [], [], None, None
+    records, found = [], []  # found: (SpecialPoint, the located point, its system)
     k = 0
     while k < len(steps) - 1 and steps[k].strain < p_end:
         x0 = frames[steps[k].step].ravel()
@@ -175,11 +181,7 @@ def stable_path(scene, packing, state, *, ds=DEFAULT_STEP, strain_max=None, eige
                                              eigenvalues), False, located, br.stop_reason))
         if located:
             end = located[0].value
-            folds.append(located[0])
-            if vanish is not None and end <= steps[vanish].strain:
-                fold_stable = located[0]
-                if eigenvalues and br.folds[0] is not None:
-                    scaling = fold_scaling(packing, sysm, br.folds[0])
+            found.append((located[0], br.folds[0], sysm))
         elif br.stop_reason.startswith("p left"):
             break  # the branch reaches the end of the sweep
         else:  # a branch point, or the corrector gave up (a contact change): start again
@@ -188,7 +190,22 @@ def stable_path(scene, packing, state, *, ds=DEFAULT_STEP, strain_max=None, eige
         if nxt is None:
             break
         k = nxt
-    return tuple(records), tuple(folds), fold_stable, scaling
+    fold_stable = scaling = None
+    if vanish is not None and vanish > 0:
+        lo, hi = steps[vanish - 1].strain, steps[vanish].strain
+        hit = [f for f in found if lo < f[0].value <= hi]
+        if not hit:  # the chain missed the vanishing fold: continue from the last minimum before
+            x0 = frames[steps[vanish - 1].step].ravel()
+            sysm = packing.system(x0)
+            br = continue_branch(sysm, x0, lo, ds=ds / 8, p_max=hi + scene.strain_step,
+                                 max_folds=1, tol=RESIDUAL_TOL)
+            hit = [(_special(packing, f), f, sysm) for f in br.folds[:1] if f is not None]
+            found = sorted(found + hit, key=lambda f: f[0].value)
+        if hit:
+            fold_stable = hit[-1][0]
+            if eigenvalues:
+                scaling = fold_scaling(packing, hit[-1][2], hit[-1][1])
+    return tuple(records), tuple(f[0] for f in found), fold_stable, scaling
 
 
 def symmetric_start(scene, packing, eps0):
@@ -210,10 +227,29 @@ def symmetric_start(scene, packing, eps0):
     return mirror, z0
 
 
-def _anti_border(mirror, packing, z, eps):
-    """The lowest eigenvector of the antisymmetric block (dense: the block is small)."""
-    _, vec = np.linalg.eigh(mirror.anti_block(packing, z, eps).toarray())
-    return vec[:, 0]
+def _anti_lowest(mirror, packing, z, eps):
+    """The lowest eigenpair of the antisymmetric block (dense: the block is small)."""
+    lam, vec = np.linalg.eigh(mirror.anti_block(packing, z, eps).toarray())
+    return float(lam[0]), vec[:, 0]
+
+
+def _locate_pitchfork(packing, mirror, sysm, a, b):
+    """The pitchfork between the symmetric-branch points a (antisymmetric block positive definite)
+    and b (not): the zero of the block's lowest eigenvalue refined on the branch (regula falsi),
+    then located by the minimally augmented system from there; kept only if it lands between a
+    and b (else the refined point, its error the last change of the strain)."""
+    ds = math.sqrt(sysm.weight * float((b.x - a.x) @ (b.x - a.x)) + (b.p - a.p) ** 2)
+    ref, change = refine_zero(sysm, a, ds, lambda pt: _anti_lowest(mirror, packing, pt.x, pt.p)[0],
+                              tol=RESIDUAL_TOL, value_tol=1e-12)
+    start = ref or a
+    sp = locate_singular(sysm, start.x, start.p, _anti_lowest(mirror, packing, start.x, start.p)[1],
+                         matrix=lambda z, e: mirror.anti_block(packing, z, e),
+                         gradient=mirror.anti_gradient(packing), kind="pitchfork",
+                         tol_res=RESIDUAL_TOL, max_step=ds)
+    lo, hi = min(a.p, b.p), max(a.p, b.p)
+    if (sp.converged and lo - 1e-12 <= sp.p <= hi + 1e-12) or ref is None:
+        return sp
+    return replace(sp, p=ref.p, x=ref.x, residual=ref.residual, error=change, converged=False)
 
 
 def symmetric_branch(scene, packing, *, ds=DEFAULT_STEP, strain_start=None, strain_max=0.6,
@@ -234,13 +270,9 @@ def symmetric_branch(scene, packing, *, ds=DEFAULT_STEP, strain_start=None, stra
     br = continue_branch(sysm, z0, eps0, ds=ds, p_max=strain_max, max_folds=1, steps_after_fold=3,
                          tol=RESIDUAL_TOL, monitors={"anti": monitor})
     pitchfork = None
-    for name, i, _ in br.crossings:
+    for name, i, j in br.crossings:
         if name == "anti" and br.points[i].monitors["anti"] > 0:
-            near = br.points[i]
-            sp = locate_singular(sysm, near.x, near.p, _anti_border(mirror, packing, near.x, near.p),
-                                 matrix=lambda z, e: mirror.anti_block(packing, z, e),
-                                 gradient=mirror.anti_gradient(packing), kind="pitchfork",
-                                 tol_res=RESIDUAL_TOL)
+            sp = _locate_pitchfork(packing, mirror, sysm, br.points[i], br.points[j])
             pitchfork = _special(packing, sp, mirror.to_x)
             break
     fold = _special(packing, br.folds[0], mirror.to_x) if br.folds else None
@@ -316,6 +348,8 @@ def scene_branches(scene, *, ds=DEFAULT_STEP, strain_max=0.6, symmetric=None,
         sc, state = sweep_for_branches(scene)
         records, folds, fold_stable, scaling = stable_path(
             sc, packing, state, ds=ds, strain_max=strain_max, eigenvalues=eigenvalues)
+        steps, _, vanish = _sweep_steps(sc, state)
+        pushes = (steps[vanish - 1].strain, steps[vanish].strain) if vanish else None
         pitchfork = fold_sym = None
         if symmetric:
             rec, pitchfork, fold_sym, _, _ = symmetric_branch(scene, packing, ds=ds,
@@ -323,7 +357,7 @@ def scene_branches(scene, *, ds=DEFAULT_STEP, strain_max=0.6, symmetric=None,
                                                               eigenvalues=eigenvalues)
             records = records + (rec,)
     return Branches(scene.name, scene.m, scene.seed, fold_stable, pitchfork, fold_sym, folds,
-                    records, scaling, time.perf_counter() - t0)
+                    records, scaling, pushes, time.perf_counter() - t0)
 
 
 #: a state has left the mirror symmetry when its asymmetry exceeds this (units of R), as the
