@@ -124,8 +124,8 @@ def check_state(scene, state: SweepState) -> str | None:
         i_p, j_p = cell_list_pairs(state.pos_n2, scene.W, H, 2 * scene.R + scene.skin_length)
         e = energy_forces(state.pos_n2, i_p, j_p, scene.W, H, *Law.from_scene(scene).args(),
                           np.empty_like(state.pos_n2))
-        last = state.steps[-1].energy
-        if not abs(e - last) <= 1e-9 * abs(last):
+        last = state.steps[-1].energy  # a non-finite one (allow_unconverged) cannot be compared
+        if math.isfinite(last) and not abs(e - last) <= 1e-9 * abs(last):
             return f"the stored positions have energy {e!r}, step {state.step} recorded {last!r}"
     return None
 
