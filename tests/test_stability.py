@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, event, given, settings
+from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
 from sim.forcefield import evaluate
@@ -348,7 +348,12 @@ def _check_small_scene(s):
         assert math.isfinite(r.energy) and (r.converged or r.reason in ("stalled", "max_iter"))
     f_res = max(a.fmax, b.fmax)
     lo, hi = _spectrum_ends(s, a.pos_n2, last.H)
-    if lo > tol.STAB_SOFT_MODE_RTOL * hi and len(start) >= 10:
+    if not (a.converged and b.converged):
+        # a relaxation without the protocol's check may stall, with its reason stated, near a
+        # saddle it has not left (seen: the permuted run at max force 3e-10 beside a lowest
+        # eigenvalue of -4e-4, a big 1.7 % push of m = 6); there is no minimum to compare
+        _event("a relaxation stalled (stated): order-independence not asserted")
+    elif lo > tol.STAB_SOFT_MODE_RTOL * hi and len(start) >= 10:
         # (boxes of a few particles, m = 3, have near-free sliding rows: excluded)
         # a well-conditioned minimum is unique near the start: order cannot matter
         assert abs(a.energy - b.energy) <= (tol.MIN_SAME_ENERGY_RTOL * abs(a.energy)
@@ -367,8 +372,16 @@ def _check_small_scene(s):
     return n_marginal
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+#: a big push (1.7 %) of m = 6 after which the permuted relaxation stalls near a saddle
+STALLED_PERMUTED = Scene(m=6, n=5, vacancies=((2, 1),), seed=25274,
+                         strain_step=0.01723340730375261, strain_max=0.03446681460750522,
+                         tol_abs=tol.STAB_TOL_ABS, observables=("eigenvalues", "positions"))
+
+
+@settings(max_examples=25, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
 @given(small_scenes())
+@example(STALLED_PERMUTED)
 def test_random_small_scenes(s):
     """Hypothesis: random small scenes either stop with a ConvergenceError naming the reason
     (seen: Newton "stalled" at ~1e-10 while slowly leaving the mirror-symmetric saddle of a
@@ -378,7 +391,8 @@ def test_random_small_scenes(s):
     floppy packings (vacancies let them unjam: energies ~1e-24, eigenvalues ~ -1e-16 from the
     residual forces), which the protocol records with is_minimum=False after 8 escape attempts.
     Relaxing with permuted particle order gives the same energy and positions (to the bound the
-    residual force and lowest eigenvalue allow); a rerun is bit-identical."""
+    residual force and lowest eigenvalue allow) when both relaxations converge; a rerun is
+    bit-identical. Derandomized: the same examples on every machine."""
     _check_small_scene(s)
 
 
