@@ -29,9 +29,10 @@ from sim.equilibria import Mirror, Packing, mirror_partner
 from sim.lattice import lattice_positions
 from sim.minimize import relax
 from sim.singular import locate_singular, refine_zero
-from sim.protocol import blas_threads, run
+from sim.protocol import blas_threads, energy_drops, run
 
 from .order import count_rows
+from .sweep import ASYMMETRY_THRESHOLD
 
 #: the strain range continuation may explore (fractions)
 STRAIN_LIMITS = (0.0, 0.9)
@@ -208,16 +209,23 @@ def stable_path(scene, packing, state, *, ds=DEFAULT_STEP, strain_max=None, eige
     return tuple(records), tuple(f[0] for f in found), fold_stable, scaling
 
 
-def symmetric_start(scene, packing, eps0):
-    """The exactly mirror-symmetric relaxed state at strain eps0 from the unjittered lattice:
-    relaxed by the scene's own Newton, projected on the symmetric subspace and corrected there.
-    Returns (mirror, z0) or raises ValueError when the scene has no mirror symmetry."""
+def scene_mirror(scene) -> Mirror:
+    """The mirror x -> W - x of the scene's lattice; ValueError naming ``symmetric`` when its
+    vacancies break the symmetry (no symmetric branch then)."""
     pos, _ = lattice_positions(scene.m, scene.n, scene.vacancies, scene.R, scene.first_row_long)
     sigma = mirror_partner(pos, scene.W)
     if sigma is None:
         raise ValueError(f"symmetric: scene {scene.name!r} has no mirror symmetry x -> W - x "
                          f"(vacancies {list(scene.vacancies)}); its symmetric branch does not exist")
-    mirror = Mirror(sigma, scene.W)
+    return Mirror(sigma, scene.W)
+
+
+def symmetric_start(scene, packing, eps0):
+    """The exactly mirror-symmetric relaxed state at strain eps0 from the unjittered lattice:
+    relaxed by the scene's own Newton, projected on the symmetric subspace and corrected there.
+    Returns (mirror, z0) or raises ValueError when the scene has no mirror symmetry."""
+    mirror = scene_mirror(scene)
+    pos, _ = lattice_positions(scene.m, scene.n, scene.vacancies, scene.R, scene.first_row_long)
     H = packing.height(eps0)
     start = pos.copy()
     start[:, 1] *= H / scene.H0
@@ -336,12 +344,12 @@ def scene_branches(scene, *, ds=DEFAULT_STEP, strain_max=0.6, symmetric=None,
     if not (isinstance(ds, (int, float)) and math.isfinite(ds) and ds > 0):
         raise ValueError(f"ds (continuation step) must be finite and > 0, got {ds!r}")
     check_strain_range(scene.strain_step, strain_max)
-    pos, _ = lattice_positions(scene.m, scene.n, scene.vacancies, scene.R, scene.first_row_long)
-    has_mirror = mirror_partner(pos, scene.W) is not None
-    if symmetric and not has_mirror:
-        raise ValueError(f"symmetric: scene {scene.name!r} has no mirror symmetry x -> W - x "
-                         f"(vacancies {list(scene.vacancies)}); its symmetric branch does not exist")
-    symmetric = has_mirror if symmetric is None else bool(symmetric)
+    if symmetric is None:
+        pos, _ = lattice_positions(scene.m, scene.n, scene.vacancies, scene.R,
+                                   scene.first_row_long)
+        symmetric = mirror_partner(pos, scene.W) is not None
+    elif symmetric:
+        scene_mirror(scene)  # refused here, before any work, when there is no mirror
     t0 = time.perf_counter()
     with blas_threads(1):
         packing = Packing.from_scene(scene, force_tol=RESIDUAL_TOL)
@@ -360,13 +368,6 @@ def scene_branches(scene, *, ds=DEFAULT_STEP, strain_max=0.6, symmetric=None,
                     records, scaling, pushes, time.perf_counter() - t0)
 
 
-#: a state has left the mirror symmetry when its asymmetry exceeds this (units of R), as the
-#: symmetry_break event of validation.critical
-def _asymmetry_threshold():
-    from .sweep import ASYMMETRY_THRESHOLD
-    return ASYMMETRY_THRESHOLD
-
-
 def unchecked_symmetric_run(scene, minimizer="newton", strain_max=0.2, **overrides) -> dict:
     """The mechanism test of the saddle branch: the scene's protocol from the exactly symmetric
     start (jitter 0) relaxed by ``minimizer`` *without* the minimum check (verify off), as the
@@ -374,19 +375,14 @@ def unchecked_symmetric_run(scene, minimizer="newton", strain_max=0.2, **overrid
     which the state's mirror asymmetry first exceeds the threshold) or None, "first_drop": [lo, hi]
     (the first energy drop) or None, "steps": [(strain, energy, asymmetry)]}. A minimizer that stays
     on the symmetric branch past the pitchfork ends there at the branch's fold (fold_symmetric)."""
-    from sim.protocol import energy_drops
-    pos, _ = lattice_positions(scene.m, scene.n, scene.vacancies, scene.R, scene.first_row_long)
-    sigma = mirror_partner(pos, scene.W)
-    if sigma is None:
-        raise ValueError(f"symmetric: scene {scene.name!r} has no mirror symmetry x -> W - x")
+    mirror = scene_mirror(scene)
     check_strain_range(scene.strain_step, strain_max)
-    mirror = Mirror(sigma, scene.W)
     sc = scene.replace(jitter=0.0, verify=False, minimizer=minimizer, observables=("positions",),
                        stop="after_drop", stop_after=1, strain_max=strain_max, **overrides)
     state = run(sc)
     frames = {f.step: f.pos_n2 for f in state.frames}
     steps = [(s.strain, s.energy, mirror.asymmetry(frames[s.step].ravel())) for s in state.steps]
-    thr = _asymmetry_threshold()
+    thr = ASYMMETRY_THRESHOLD
     left = next(([a[0], b[0]] for a, b in zip(steps, steps[1:]) if b[2] > thr >= a[2]), None)
     drops = energy_drops([s[0] for s in steps], [s[1] for s in steps])
     return dict(minimizer=minimizer, left_symmetry=left,
