@@ -49,7 +49,7 @@ def machine() -> dict:
 
 
 def build_report(out_dir=OUT_DIR, *, quick=False, force=False, jobs=None, cache_dir=None,
-                 stream=None) -> dict:
+                 stream=None, client=None) -> dict:
     """Compute (or read) every scene, draw the figures, write the report's files into ``out_dir``.
     Returns a summary dict: out, n_scenes, computed (labels computed in this build), failed
     (label -> error), figures, wall_s."""
@@ -59,7 +59,8 @@ def build_report(out_dir=OUT_DIR, *, quick=False, force=False, jobs=None, cache_
     plan = report_plan(quick)
     bar = SceneProgress(len({sc.key() for sc in plan.scenes.values()}), stream)
     try:
-        results, computed = compute_scenes(plan.scenes, cache, force=force, jobs=jobs, progress=bar)
+        results, computed = compute_scenes(plan.scenes, cache, force=force, jobs=jobs, progress=bar,
+                                           client=client)
     finally:
         bar.close()
     stress = stress_result(results.get("one-point"), plan.stress_m, cache, force)

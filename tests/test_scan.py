@@ -179,6 +179,9 @@ def test_unreachable_scheduler_refused_quickly(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert err.startswith(f"error: --scheduler {address}") and "\n" not in err
     assert not list((tmp_path / "store").rglob("*.json"))
+    assert main(["report", "--quick", "--scheduler", address, "--out", str(tmp_path / "out"),
+                 "--cache-dir", str(tmp_path / "cache")]) == 2               # report: the same refusal
+    assert capsys.readouterr().err.strip().startswith(f"error: --scheduler {address}")
 
 
 def test_scan_files_in_the_repository():
@@ -257,3 +260,20 @@ def test_two_scans_on_one_store_at_once(sweep, serial, tmp_path):
     assert len(tables) == 2 and all(_physics(t) == _physics(serial[1]) for t in tables)
     assert not list((tmp_path / "scan" / "points").glob(".*.tmp"))
     assert run_scan(sweep, tmp_path).n_computed == 0
+
+
+def test_report_scenes_on_the_cluster(client, tmp_path):
+    """vacfrac report --scheduler: validation.plan.compute_scenes on the cluster's workers gives
+    the analyses of the process pool's path, number for number."""
+    from sim.scene import named_scene
+    from validation.plan import compute_scenes
+    scenes = {"a": named_scene("one-point", m=6, strain_step=0.005),
+              "b": named_scene("one-point", m=6, strain_step=0.005)}       # one scene, two labels
+    on_cluster, comp = compute_scenes(scenes, tmp_path / "c", client=client)
+    local, _ = compute_scenes(scenes, tmp_path / "s", jobs=1)
+    assert comp == {"a": True, "b": True}
+    for k in ("eps_split", "eps_vanish"):
+        assert on_cluster["a"][k] == local["a"][k] == on_cluster["b"][k]
+    energies = [[(s["strain"], s["energy"], s["piston_force"]) for s in r["steps"]]
+                for r in (on_cluster["a"], local["a"])]
+    assert energies[0] == energies[1]

@@ -143,7 +143,7 @@ def _cost(scene) -> float:
         1.5 if scene.alpha > 3 else 1.0)
 
 
-def compute_scenes(scenes: dict, cache_dir, force=False, jobs=None, progress=None):
+def compute_scenes(scenes: dict, cache_dir, force=False, jobs=None, progress=None, client=None):
     """Every scene of ``scenes`` (label -> Scene) through :func:`analyse_one`, each distinct scene
     once (labels sharing a scene key share the result), in ``jobs`` processes (default
     os.cpu_count(); 1 = in this process). Returns (results: label -> dict, computed: label ->
@@ -151,7 +151,9 @@ def compute_scenes(scenes: dict, cache_dir, force=False, jobs=None, progress=Non
 
     ``progress(event, label)`` hears ``"started"`` and ``"done"`` of every distinct scene (its first
     label), ``"step"`` after each push of a running sweep and ``"tick"`` (label None) at least once a
-    second while waiting, so a display can keep its clock running."""
+    second while waiting, so a display can keep its clock running. ``client``: a
+    ``distributed.Client`` whose workers run the scenes instead (as ``vacfrac sweep`` does; a task
+    lost with its worker is retried); ``cache_dir`` must then be a folder they can write."""
     jobs = jobs or os.cpu_count() or 1
     if jobs < 1:
         raise ValueError(f"jobs must be an integer >= 1, got {jobs}")
@@ -168,7 +170,16 @@ def compute_scenes(scenes: dict, cache_dir, force=False, jobs=None, progress=Non
         for lab in by_key[key]:
             out[lab], computed[lab] = res, comp
         say("done", by_key[key][0])
-    if jobs == 1 or len(order) == 1:
+    if client is not None:
+        from distributed import as_completed
+        futs = {}
+        for i, key in enumerate(order):
+            say("started", by_key[key][0])
+            futs[client.submit(analyse_one, scenes[by_key[key][0]], cache_dir, force, retries=2,
+                               priority=-i, pure=False)] = key
+        for fu in as_completed(list(futs)):
+            store(futs[fu], *fu.result())
+    elif jobs == 1 or len(order) == 1:
         for key in order:
             label = by_key[key][0]
             say("started", label)

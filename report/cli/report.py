@@ -23,6 +23,8 @@ def register(sub) -> None:
     p.add_argument("--jobs", type=_positive_int, default=None,
                    help="parallel processes, >= 1 (default: the number of CPUs)")
     p.add_argument("--out", default=None, help="output folder (default report/out in the repository)")
+    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="run the scenes on the workers of this dask scheduler (as vacfrac sweep)")
     p.add_argument("--cache-dir", default=None, dest="cache_dir",
                    help="result cache (default $VACFRAC_CACHE or .cache/vacfrac in the repository)")
     p.set_defaults(func=run)
@@ -34,8 +36,16 @@ def run(args) -> int:
     from validation.paths import DEFAULT_CACHE, OUT_DIR
     writable_folder(args.out or OUT_DIR, "--out")  # before any work; refused: exit 2
     writable_folder(args.cache_dir or DEFAULT_CACHE, "--cache-dir")
-    info = build_report(args.out or OUT_DIR, quick=args.quick, force=args.force, jobs=args.jobs,
-                        cache_dir=args.cache_dir)
+    client = None
+    if args.scheduler:
+        from report.cli.sweep import connect
+        client = connect(args.scheduler, timeout=5.0)  # unreachable: one line, exit 2
+    try:
+        info = build_report(args.out or OUT_DIR, quick=args.quick, force=args.force, jobs=args.jobs,
+                            cache_dir=args.cache_dir, client=client)
+    finally:
+        if client is not None:
+            client.close()
     print(f"wrote {info['out']}/REPORT.md, index.html, TIMING.md and {len(info['figures'])} figures "
           f"({info['n_scenes']} scenes: {len(info['computed'])} computed, "
           f"{info['n_scenes'] - len(info['computed'])} from the cache) in {info['wall_s']:.1f} s")

@@ -60,22 +60,29 @@ class _Bar:
             self.bar.close()
 
 
+def connect(address, timeout):
+    """A client of the dask scheduler at ``address`` with at least one worker, or ValueError
+    (one line naming --scheduler) within about ``timeout`` seconds."""
+    from distributed import Client
+    try:
+        client = Client(address, timeout=timeout)
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:
+        raise ValueError(f"--scheduler {address}: no dask scheduler reachable within "
+                         f"{timeout:g} s ({type(exc).__name__}: {exc})") from None
+    try:
+        client.wait_for_workers(1, timeout=timeout)
+    except (OSError, TimeoutError) as exc:
+        client.close()
+        raise ValueError(f"--scheduler {address}: no worker joined within {timeout:g} s "
+                         f"({type(exc).__name__})") from None
+    return client
+
+
 def _cluster(args):
     """(client, cluster or None, description) or raise ValueError naming the option."""
     from distributed import Client, LocalCluster
     if args.scheduler:
-        try:
-            client = Client(args.scheduler, timeout=args.timeout)
-        except (OSError, TimeoutError, ValueError, TypeError) as exc:
-            raise ValueError(f"--scheduler {args.scheduler}: no dask scheduler reachable within "
-                             f"{args.timeout:g} s ({type(exc).__name__}: {exc})") from None
-        try:
-            client.wait_for_workers(1, timeout=args.timeout)
-        except (OSError, TimeoutError) as exc:
-            client.close()
-            raise ValueError(f"--scheduler {args.scheduler}: no worker joined within "
-                             f"{args.timeout:g} s ({type(exc).__name__})") from None
-        return client, None, f"the cluster at {args.scheduler}"
+        return connect(args.scheduler, args.timeout), None, f"the cluster at {args.scheduler}"
     n = args.workers or os.cpu_count() or 1
     # no memory limit: a large sweep needs what it needs (Scene.check_memory refused the ones
     # that cannot fit), and a nanny killing it at a fraction of the machine would retry it forever
