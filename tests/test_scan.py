@@ -277,3 +277,19 @@ def test_report_scenes_on_the_cluster(client, tmp_path):
     energies = [[(s["strain"], s["energy"], s["piston_force"]) for s in r["steps"]]
                 for r in (on_cluster["a"], local["a"])]
     assert energies[0] == energies[1]
+
+
+def test_interrupted_scan_reruns_without_recomputing(sweep, serial, tmp_path):
+    """A scan stopped after its first point (here by an exception in the progress hook, as a
+    kill would) keeps that point: the rerun computes the other three only."""
+    class Stop(Exception):
+        pass
+
+    def stop_after_one(done, total, point):
+        if point is not None:
+            raise Stop
+    with pytest.raises(Stop):
+        run_scan(sweep, tmp_path, progress=stop_after_one)
+    table = run_scan(sweep, tmp_path)
+    assert (table.n_computed, table.n_reused) == (3, 1)
+    assert _physics(table) == _physics(serial[1])
