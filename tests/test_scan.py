@@ -157,6 +157,7 @@ def _free_port():
     (GRID.replace("resolution = 1e-3", "resolution = 0"), "resolution"),
     (GRID.replace("[grid]", "[grid"), "TOML"),
     ("", "nothing to scan"),
+    (GRID.replace('name = "grid"', 'name = "../grid"'), "name"),
     (GRID + "[claim]\nclaim = 'x'\nkey = 'eps_foo'\n", "claim.key"),
 ])
 def test_bad_sweep_file_refused_before_work(text, named, tmp_path, capsys):

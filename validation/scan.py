@@ -35,8 +35,8 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 
 from sim.entry import EntryError, read_json_entry, write_json_entry
-from sim.scene import Scene, scene_from_dict
-from sim.store import atomic_write_text, json_safe
+from sim.scene import NAME_RE, Scene, scene_from_dict
+from sim.store import atomic_write_text, json_safe, safe_filename
 from sim.version import code_version
 
 from .critical import DEFAULT_RESOLUTION
@@ -99,8 +99,9 @@ def sweep_from_dict(data: dict, name: str = "sweep") -> Sweep:
     if unknown:
         raise ValueError(f"unknown key(s) {unknown}; valid: {list(SWEEP_KEYS)}")
     name = data.get("name", name)
-    if not isinstance(name, str):
-        raise ValueError(f"name must be a string, got {name!r}")
+    if not isinstance(name, str) or not NAME_RE.fullmatch(name):
+        raise ValueError(f"name must be 1 to 64 characters from A-Z a-z 0-9 . _ + - starting with a "
+                         f"letter or digit (it names the table's files), got {name!r}")
     base = data.get("base", {})
     base = {"base": base} if isinstance(base, str) else _fields_table("base", base)
     res = data.get("resolution", DEFAULT_RESOLUTION)
@@ -166,7 +167,7 @@ def load_sweep(path) -> Sweep:
     try:
         text = path.read_text(encoding="utf-8")
         data = tomllib.loads(text)
-        return sweep_from_dict(data, name=path.stem)
+        return sweep_from_dict(data, name=safe_filename(path.stem, "sweep"))
     except FileNotFoundError:
         raise ValueError(f"{path}: no such file") from None
     except (OSError, UnicodeDecodeError) as exc:

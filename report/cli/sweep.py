@@ -17,7 +17,8 @@ import sys
 def register(sub) -> None:
     from report.cli.inputs import integer, real
     p = sub.add_parser("sweep", help="a scan of scenes (SWEEP.toml) on a dask cluster, stored")
-    p.add_argument("sweep_file", metavar="SWEEP.toml")
+    p.add_argument("sweep_file", metavar="SWEEP.toml",
+                   help="the scan: a base scene, a [grid] and/or [[scenes]] (see scans/*.toml)")
     p.add_argument("--scheduler", metavar="ADDRESS", default=None,
                    help="join this dask scheduler (e.g. tcp://127.0.0.1:8786); default: start a "
                         "LocalCluster on loopback")
@@ -86,9 +87,12 @@ def _cluster(args):
     n = args.workers or os.cpu_count() or 1
     # no memory limit: a large sweep needs what it needs (Scene.check_memory refused the ones
     # that cannot fit), and a nanny killing it at a fraction of the machine would retry it forever
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address="127.0.0.1:0", memory_limit=0,
-                           silence_logs=logging.ERROR)
+    try:
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address="127.0.0.1:0", memory_limit=0,
+                               silence_logs=logging.ERROR)
+    except Exception as exc:  # noqa: BLE001 -- ports, processes: the machine's, not the input's
+        raise OSError(f"could not start a LocalCluster of {n} workers: {exc}") from None
     return Client(cluster), cluster, f"a LocalCluster of {n} worker process(es)"
 
 
