@@ -218,7 +218,8 @@ def make_point(system, x, p, hist, ref, monitors):
 def continue_branch(system, x0, p0, *, ds, direction=1, p_min=-math.inf, p_max=math.inf,
                     ds_min=None, ds_max=None, max_steps=400, max_folds=1, steps_after_fold=0,
                     tol=1e-10, max_iter=8, cos_min=0.98, monitors=None, locate=True,
-                    fold_tol_p=1e-12, fold_tol_res=None, stop_at_branch_point=False) -> Branch:
+                    fold_tol_p=1e-12, fold_tol_res=None, stop_at_branch_point=False,
+                    fold_window=None) -> Branch:
     """Follow the branch through the equilibrium (x0, p0) (first corrected at fixed p0) in the
     direction of p's sign ``direction``, until p leaves [p_min, p_max], ``max_folds`` folds were
     passed (then ``steps_after_fold`` more points), ``max_steps`` points, or the step falls below
@@ -226,6 +227,9 @@ def continue_branch(system, x0, p0, *, ds, direction=1, p_min=-math.inf, p_max=m
     sign changes are listed in ``crossings``. ``locate``: locate each fold
     (:func:`sim.singular.fold_between`).
     ``stop_at_branch_point``: stop where the index changes without a fold (a branch point).
+    ``fold_window``: stop ``fold_window`` points after a fold unless a fold back to a forward,
+    stable (index 0) branch comes first (then go on, up to ``max_folds``): a fold pair of a small
+    hysteresis loop (a contact switching) is passed, the branch's end is not.
     ds (default bounds ds / 4096 and 8 ds) is arclength in the weighted norm; a sharply curved
     fold may need the small lower bound."""
     ds_min = ds / 4096.0 if ds_min is None else ds_min
@@ -280,8 +284,13 @@ def continue_branch(system, x0, p0, *, ds, direction=1, p_min=-math.inf, p_max=m
                                            fold_tol_res or tol, monitors))
             else:
                 folds.append(None)
-            if len(folds) >= max_folds and after is None:
-                after = steps_after_fold
+            if len(folds) >= max_folds:
+                after = steps_after_fold if after is None else min(after, steps_after_fold)
+            elif fold_window is not None:
+                # a fold back to a forward, stable branch closes a small loop: go on; any other
+                # fold ends the branch unless such a fold follows within the window
+                back = new.t_p * (1 if direction > 0 else -1) > 0 and new.n_negative == 0
+                after = None if back else fold_window
         if not p_min <= new.p <= p_max:
             reason = f"p left [{p_min}, {p_max}]"
             break

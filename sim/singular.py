@@ -111,14 +111,21 @@ def fold_between(system, cur, new, tol, tol_p, tol_res, monitors):
     near = cur if abs(cur.t_p) <= abs(new.t_p) else new
     sp = locate_singular(system, near.x, near.p, near.t_x, kind="fold", tol_p=tol_p,
                          tol_res=tol_res, max_step=ds)
-    if sp.converged and dist(sp.x, sp.p, near) <= 2.0 * ds:  # converged, and to this fold
+    # this fold: a turn from increasing p (t_p > 0) lies beyond both points, one from decreasing
+    # p below both (p is extremal there), and near them (a Newton step may reach another fold)
+    def ours(sp):
+        slack = 1e-9 + abs(new.p - cur.p)  # a nearly degenerate turn is flat over the pair
+        side = (sp.p >= max(cur.p, new.p) - slack) if cur.t_p > 0 else (
+            sp.p <= min(cur.p, new.p) + slack)
+        return sp.converged and side and dist(sp.x, sp.p, near) <= 2.0 * ds
+    if ours(sp):
         return sp
     ref, change = refine_fold(system, cur, ds, tol=tol, monitors=monitors)
     if ref is None:
         return sp
     sp = locate_singular(system, ref.x, ref.p, ref.t_x, kind="fold", tol_p=tol_p,
                          tol_res=tol_res, max_step=ds)
-    if sp.converged and abs(sp.p - ref.p) < 1e-6:
+    if ours(sp) and abs(sp.p - ref.p) < 1e-6:
         return sp
     v = ref.t_x / np.linalg.norm(ref.t_x)
     return Special("fold", ref.p, ref.x, ref.residual, max(change, abs(ref.t_p)), math.nan, v,

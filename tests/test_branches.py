@@ -163,3 +163,28 @@ def test_perfect_lattice_pitchfork_lies_in_its_bisected_bracket():
     lo, hi = analyse_scene(scene, cache_dir=None,
                            events=("symmetry_break",))["eps_symmetry_break"]["bracket"]
     assert lo < pf.value <= hi and pf.residual < 1e-10
+
+
+def test_a_small_hysteresis_loop_is_passed_and_a_terminal_fold_ends_the_branch():
+    """U'(x; p) = x^3 - 3 c^2 x - (p - p0): the branch p = p0 + x^3 - 3 c^2 x folds at
+    x = -c (p0 + 2 c^3) and back at x = c (p0 - 2 c^3), stable again after: a loop, no end.
+    With U'(x; p) = x^2 - (p0 - p) the fold at p0 ends the branch of minima."""
+    import numpy as np
+    import scipy.sparse as sp
+
+    from sim.continuation import System, continue_branch
+    from validation.branches import FOLD_WINDOW, branch_end
+    c, p0 = 0.1, 0.5
+    loop = System(lambda x, p: np.array([x[0] ** 3 - 3 * c * c * x[0] - (p - p0)]),
+                  lambda x, p: sp.csr_matrix([[3 * x[0] ** 2 - 3 * c * c]]),
+                  lambda x, p: np.array([-1.0]))
+    x0 = np.array([-0.5])
+    br = continue_branch(loop, x0, p0 + x0[0] ** 3 - 3 * c * c * x0[0], ds=0.02, p_max=1.0,
+                         max_folds=4, fold_window=FOLD_WINDOW)
+    assert [round(f.p, 9) for f in br.folds] == [round(p0 + 2 * c ** 3, 9), round(p0 - 2 * c ** 3, 9)]
+    assert branch_end(br) is None and br.points[-1].n_negative == 0
+    end = System(lambda x, p: np.array([x[0] ** 2 - (p0 - p)]),
+                 lambda x, p: sp.csr_matrix([[2 * x[0]]]), lambda x, p: np.array([1.0]))
+    br = continue_branch(end, np.array([0.5]), p0 - 0.25, ds=0.02, max_folds=4,
+                         fold_window=FOLD_WINDOW)
+    assert branch_end(br) == 0 and abs(br.folds[0].p - p0) < 1e-12

@@ -260,6 +260,31 @@ def _locate_pitchfork(packing, mirror, sysm, a, b):
     return replace(sp, p=ref.p, x=ref.x, residual=ref.residual, error=change, converged=False)
 
 
+#: the symmetric branch is followed through up to this many folds, each a window of points
+#: apart at most (a contact switching makes a pair of folds 1e-5 apart in strain: a tiny
+#: hysteresis loop after which the branch goes on, stable again)
+SYMMETRIC_MAX_FOLDS = 8
+FOLD_WINDOW = 12
+
+
+def branch_end(branch):
+    """Index into branch.folds of the fold where the branch of minima really ends: the first fold
+    after which the branch does not turn forward again at a later fold to become stable (index
+    0) again; a fold pair that does is a small hysteresis loop, passed by a quasi-static path with a
+    tiny jump. None if the branch has no such fold."""
+    pts = branch.points
+    flips = [k for k in range(1, len(pts)) if (pts[k].t_p < 0.0) != (pts[k - 1].t_p < 0.0)]
+    flips = flips[:len(branch.folds)]
+    j = 0
+    while j < len(flips):
+        back = j + 1 < len(flips) and pts[flips[j + 1]].t_p > 0.0 \
+            and pts[flips[j + 1]].n_negative == 0
+        if not back:
+            return j if branch.folds[j] is not None else None
+        j += 2
+    return None
+
+
 def symmetric_branch(scene, packing, *, ds=DEFAULT_STEP, strain_start=None, strain_max=0.6,
                      eigenvalues=True):
     """The mirror-symmetric branch from the exactly symmetric start to its fold, with its
@@ -275,21 +300,24 @@ def symmetric_branch(scene, packing, *, ds=DEFAULT_STEP, strain_start=None, stra
         anti[eps] = (k, fac.n_negative)
         return 0.5 - k  # > 0 while the antisymmetric block is positive definite
 
-    br = continue_branch(sysm, z0, eps0, ds=ds, p_max=strain_max, max_folds=1, steps_after_fold=3,
-                         tol=RESIDUAL_TOL, monitors={"anti": monitor})
+    br = continue_branch(sysm, z0, eps0, ds=ds, p_max=strain_max, max_folds=SYMMETRIC_MAX_FOLDS,
+                         steps_after_fold=3, fold_window=FOLD_WINDOW, tol=RESIDUAL_TOL,
+                         monitors={"anti": monitor})
     pitchfork = None
     for name, i, j in br.crossings:
         if name == "anti" and br.points[i].monitors["anti"] > 0:
             sp = _locate_pitchfork(packing, mirror, sysm, br.points[i], br.points[j])
             pitchfork = _special(packing, sp, mirror.to_x)
             break
-    fold = _special(packing, br.folds[0], mirror.to_x) if br.folds else None
+    end = branch_end(br)
+    fold = _special(packing, br.folds[end], mirror.to_x) if end is not None else None
 
     def index(pt):
         k, n_s = anti[pt.p]
         return None if n_s is None else k + n_s
     rec = BranchRecord(_records(packing, br, mirror.to_x, index, eigenvalues), True,
-                       (fold,) if fold else (), br.stop_reason)
+                       tuple(_special(packing, f, mirror.to_x) for f in br.folds if f is not None),
+                       br.stop_reason)
     return rec, pitchfork, fold, mirror, br
 
 
