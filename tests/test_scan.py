@@ -51,6 +51,11 @@ def client(serial):  # after the serial run, so the workers find the numba cache
                                        host="127.0.0.1", dashboard_address=None, memory_limit=0,
                                        silence_logs=logging.ERROR)
     cl = distributed.Client(cluster)
+    from sim.version import code_version
+    if set(cl.run(code_version).values()) != {code_version()}:  # the guard of compute_point
+        cl.close()
+        cluster.close()
+        pytest.skip("the source changed on disk during this session: new workers run other code")
     yield cl
     cl.close()
     cluster.close()
@@ -121,7 +126,9 @@ def test_killed_worker_costs_only_its_task(sweep, serial, client, tmp_path):
     assert killed, "no worker was busy after the first point"
     with pytest.raises(ProcessLookupError):
         os.kill(killed[0], 0)
-    assert (table.n_computed, table.n_reused) == (4, 0)
+    # the killed worker's point ran again elsewhere: from scratch, or from the analysis it had
+    # stored just before it died (then counted as reused)
+    assert table.n_computed + table.n_reused == 4 and table.n_computed >= 3
     assert _physics(table) == _physics(serial[1])
 
 
