@@ -112,10 +112,38 @@ def test_benchmark_with_missing_peers_renders(monkeypatch):
     assert "missing" in peers.peers_table(d)
 
 
+def test_peers_are_tried_at_every_setting():
+    """Each peer at its best: LAMMPS FIRE at every time step, CG with forcezero and the default
+    line search, JAX-MD at every dt_start; the fastest setting is chosen among converged ones."""
+    from validation.bench.peer_lammps import lammps_settings, setting_label
+    st = peers.default_settings(_scene(), 1)
+    labels = [setting_label(s) for s in lammps_settings(st["lammps"])]
+    assert labels == [f"fire dt={dt:g}" for dt in peers.LAMMPS_TIMESTEPS] + ["cg line=forcezero", "cg"]
+    assert [v["dt_start"] for v in st["jax"]["variants"]] == list(peers.JAX_DT_STARTS)
+    assert all(v["dt_max"] == 4 * v["dt_start"] for v in st["jax"]["variants"])
+    # the old form (one run per min_style at one time step) still reads
+    old = dict(st["lammps"], runs=None)
+    assert [setting_label(s) for s in lammps_settings(old)] == ["fire dt=" + format(st["lammps"]["timestep"], "g"), "cg"]
+    rows = [dict(status="ok", label="a", wall_s_median=1.0, all_converged=False),
+            dict(status="ok", label="b", wall_s_median=2.0, all_converged=True),
+            dict(status="ok", label="c", wall_s_median=3.0, all_converged=True),
+            dict(status="missing", label="d")]
+    assert peers.fastest_converging(rows)["label"] == "b"
+    assert peers.fastest_converging(rows[:1]) is None
+
+
+def test_peer_scene_size_and_sweep():
+    sc = peers.sweep_scene("one-point", 30, strain_max=0.03)
+    req = peers.build_request("lammps", sc, peers.default_settings(sc, 1))
+    assert sc.m == 30 and len(req["scene"]["heights"]) == 31
+    assert req["settings"]["jax"]["neighbor_list"]["disable_cell_list"] is True  # 845 particles
+
+
 def _one_push(peer):
     """The first push 0 -> 0.1 % by the peer (FIRE) and by the suite, from the same start."""
     sc = _scene()
-    st = peers.default_settings(sc, 1, min_styles=("fire",))
+    dt0 = peers.default_settings(sc, 1)["lammps"]["timestep"]  # the suite's FIRE time step
+    st = peers.default_settings(sc, 1, min_styles=("fire",), timesteps=(dt0,), jax_dt_starts=(0.1,))
     suite = advance(sc, initial_state(sc))
     check = [dict(step=1, H=suite.steps[0].H, pos=suite.pos_n2.tolist())]
     res = peers.run_worker(peers.build_request(peer, sc, st, check, n_push=1))

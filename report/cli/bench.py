@@ -5,7 +5,11 @@
     vacfrac bench accuracy [--json] [--repeat K] [--out DIR]     -> DIR/accuracy.json
     vacfrac bench scaling  [--json] [--max-m M] [--out DIR]      -> DIR/scaling.json (N 1e2..1e6)
     vacfrac bench peers    [--json] [--repeat K] [--out DIR] [--peers P,..] [--lepton]
-                                                                 -> DIR/peers.json (LAMMPS, JAX-MD)
+                           [--m M] [--strain-max E] [--budget S]
+                                                                 -> DIR/peers.json (LAMMPS, JAX-MD
+                                                                    at each of their settings;
+                                                                    another size or sweep:
+                                                                    peers-mM-Epct.json)
     vacfrac bench fold     [--scene NAME] [--m M] [--repeat K] [--json]  -> the fold by continuation
                                                                     against the bisection
     vacfrac bench all      [--out DIR]                           -> sweep.json, accuracy.json,
@@ -24,7 +28,7 @@ import json
 import sys
 from pathlib import Path
 
-from report.cli.inputs import integer, writable_folder
+from report.cli.inputs import integer, real, writable_folder
 
 M_ARG = integer("particles per long row", 2)
 REPEAT_ARG = integer("timed runs", 1)
@@ -137,7 +141,8 @@ def _peers(args, progress=_say) -> dict:
     unknown = sorted(set(peers) - set(PEERS))
     if unknown:
         raise ValueError(f"--peers: unknown peer(s) {unknown}; known: {list(PEERS)}")
-    return peers_benchmark(repeat=args.repeat, peers=peers,
+    return peers_benchmark(repeat=args.repeat, peers=peers, m=args.m, strain_max=args.strain_max,
+                           budget_s=args.budget,
                            pair_styles=("table", "lepton") if args.lepton else ("table",),
                            jax_pairs=("neighbor_list", "dense") if args.jax_dense else ("neighbor_list",),
                            progress=progress)
@@ -151,7 +156,9 @@ def cmd_peers(args) -> int:
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    return _emit(args, "peers.json", data, peers_table)
+    default = args.m in (None, 20) and args.strain_max == 0.10
+    name = "peers.json" if default else f"peers-m{data['m']}-{100 * data['strain_max']:g}pct.json"
+    return _emit(args, name, data, peers_table)
 
 
 def accuracy_table(d) -> str:
@@ -310,6 +317,13 @@ def register(sub) -> None:
                                      "writes peers.json")
     pe.add_argument("--repeat", type=REPEAT_ARG, default=3, help="timed sweeps per code (default 3)")
     pe.add_argument("--peers", default=None, help="comma-separated subset of lammps,jax-md")
+    pe.add_argument("--m", type=M_ARG, default=None,
+                    help="one-point scene of m particles per long row, n = m - 1 (default 20)")
+    pe.add_argument("--strain-max", type=real("the sweep's last strain", 0.0, 0.9, lo_open=True),
+                    default=0.10, dest="strain_max", help="sweep 0 to this strain (default 0.10)")
+    pe.add_argument("--budget", type=real("seconds per peer setting's sweep", 0.0, 1e6, lo_open=True),
+                    default=None, help="a peer setting whose sweep takes longer stops there and "
+                                       "is reported as not converged (default: no limit)")
     pe.add_argument("--lepton", action="store_true",
                     help="also LAMMPS with pair_style lepton / fix wall/lepton (exact formula, ~20x slower)")
     pe.add_argument("--jax-dense", action="store_true", dest="jax_dense",

@@ -139,12 +139,19 @@ def run_jax(req, progress):
                      f_n2=(-np.asarray(grad(jnp.asarray(c["pos"]), c["H"], allocate(c["pos"])))).tolist())
                 for c in req["check_states"]]
 
+        budget = js.get("budget_s")
+
         def sweep(record):
             pos = pos0.copy()
             nbrs = allocate(pos)
             steps = []
             reallocs = 0
+            t_start = time.perf_counter()
             for k in range(1, n_push + 1):
+                if record and budget is not None and time.perf_counter() - t_start > budget:
+                    progress(f"jax-md dt_start={dt_start:g}: over the budget of {budget:g} s "
+                             f"at push {k - 1}/{n_push}")
+                    break
                 pos[:, 1] *= heights[k] / heights[k - 1]
                 for attempt in range(1, 11):
                     p, nb, n, fm, e = relax(jnp.asarray(pos), nbrs, heights[k])
@@ -175,9 +182,10 @@ def run_jax(req, progress):
         t0 = time.perf_counter()
         steps, reallocs = sweep(True)
         warm_s = time.perf_counter() - t0
-        walls = []
-        identical = True
-        for r in range(int(variant.get("repeat", repeat))):
+        over = len(steps) < n_push and all(np.isfinite(s["energy"]) for s in steps)
+        walls = [warm_s] if over else []
+        identical = not over
+        for r in range(0 if over else int(variant.get("repeat", repeat))):
             t0 = time.perf_counter()
             es, _ = sweep(False)
             walls.append(time.perf_counter() - t0)
@@ -196,6 +204,7 @@ def run_jax(req, progress):
                                     f"max_i |f_i| <= {ftol:g} or {js['max_steps']} steps",
                           note=variant.get("note", "")),
             compile_s=float(compile_s), warm_up_s=float(warm_s), bit_identical_repeats=bool(identical),
+            dt_start=dt_start, dt_max=dt_max, over_budget=bool(over), pushes_done=len(steps),
             neighbor_reallocations=int(reallocs),
             **run_summary(steps, walls))
         progress(f"{label}: median {res['wall_s_median']:.3f} s, "

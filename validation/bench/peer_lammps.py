@@ -44,7 +44,8 @@ def _preload_mpi():
 class LammpsScene:
     """One LAMMPS instance holding the scene; ``push(k)`` does push k and its minimization."""
 
-    def __init__(self, req, min_style, pair_style, workdir, log_path=None):
+    def __init__(self, req, min_style, pair_style, workdir, log_path=None, timestep=None,
+                 line=None):
         import lammps
         sc = req["scene"]
         st = req["settings"]["lammps"]
@@ -93,8 +94,8 @@ thermo_style custom step pe fmax fnorm
 thermo_modify norm no
 thermo 0
 min_style {min_style}
-min_modify norm max
-timestep {float(st['timestep']):.17g}
+min_modify norm max{f" line {line}" if line else ""}
+timestep {float(st['timestep'] if timestep is None else timestep):.17g}
 """)
         ids = np.asarray(L.numpy.extract_atom("id")[:n])
         if not (np.array_equal(ids, np.arange(1, n + 1)) and np.array_equal(self._x()[:, :2], pos)):
@@ -293,10 +294,11 @@ def run_lammps(req, progress):
                     ls.close()
                 out.setdefault("check_states", {})[pair_style] = [
                     dict(step=c["step"], energy=e, f_n2=f.tolist()) for c, (e, f) in zip(checks, ev)]
-            for min_style in st["min_styles"]:
-                label = f"lammps {pair_style} {min_style}"
+            for setting in lammps_settings(st):
+                min_style = setting["min_style"]
+                label = f"lammps {pair_style} {setting_label(setting)}"
                 try:
-                    out["runs"].append(_lammps_run(req, wd, pair_style, min_style, label, n_push,
+                    out["runs"].append(_lammps_run(req, wd, pair_style, setting, label, n_push,
                                                    repeat, progress))
                 except Exception as exc:  # a LAMMPS error: say so, go on with the next run
                     out["runs"].append(dict(peer="lammps", label=label, pair_style=pair_style,
@@ -306,33 +308,59 @@ def run_lammps(req, progress):
     return out
 
 
-def _lammps_run(req, wd, pair_style, min_style, label, n_push, repeat, progress):
-    """One LAMMPS sweep setting: an untimed, logged warm-up sweep, then ``repeat`` timed ones."""
+def lammps_settings(st):
+    """The minimizer settings a LAMMPS peer is run with: ``st["runs"]`` (dicts of min_style,
+    timestep, line), else one per ``st["min_styles"]`` at ``st["timestep"]``."""
+    if st.get("runs"):
+        return [dict(min_style=r["min_style"], timestep=float(r.get("timestep", st["timestep"])),
+                     line=r.get("line")) for r in st["runs"]]
+    return [dict(min_style=m, timestep=float(st["timestep"]), line=None) for m in st["min_styles"]]
+
+
+def setting_label(setting):
+    """``fire dt=0.1``, ``cg line=forcezero``, ``cg`` (LAMMPS's default line search)."""
+    if setting["min_style"] == "fire":
+        return f"fire dt={setting['timestep']:g}"
+    return setting["min_style"] + (f" line={setting['line']}" if setting.get("line") else "")
+
+
+def _lammps_run(req, wd, pair_style, setting, label, n_push, repeat, progress):
+    """One LAMMPS sweep setting: a logged warm-up sweep (its time ``warm_up_s``), then ``repeat``
+    timed ones. A warm-up that passes the settings' ``budget_s`` stops at that push: the run is
+    reported with the pushes done, ``over_budget`` and its warm-up time, no timed repeats."""
     st = req["settings"]["lammps"]
-    # untimed warm-up sweep, logged: force evaluations, stop reasons, states
+    min_style = setting["min_style"]
+    kw = dict(timestep=setting["timestep"], line=setting.get("line"))
+    budget = st.get("budget_s")
+    # warm-up sweep, logged: force evaluations, stop reasons, states
     log = os.path.join(wd, f"warm-{pair_style}-{min_style}.log")
-    ls = LammpsScene(req, min_style, pair_style, wd, log_path=log)
+    ls = LammpsScene(req, min_style, pair_style, wd, log_path=log, **kw)
     steps = []
+    over = False
     try:
         t0 = time.perf_counter()
         for k in range(1, n_push + 1):
             ls.push(k)
             e, f, x = ls.state()
             steps.append(dict(step=k, energy=e, fmax=fmax(f), pos=x.tolist()))
+            if budget is not None and time.perf_counter() - t0 > budget and k < n_push:
+                over = True
+                progress(f"{label}: over the budget of {budget:g} s at push {k}/{n_push}")
+                break
         warm_s = time.perf_counter() - t0
     finally:
         ls.close()
     its, crit = _parse_min_log(log)
-    if len(its) != n_push:
-        raise RuntimeError(f"{label}: parsed {len(its)} minimization stats, expected {n_push}")
+    if len(its) != len(steps):
+        raise RuntimeError(f"{label}: parsed {len(its)} minimization stats, expected {len(steps)}")
     for s, (it, ne), c in zip(steps, its, crit):
         s.update(n_iter=it, n_force_evals=ne, reason=c,
                  converged=bool(s["fmax"] <= req["settings"]["ftol"]))
     # timed sweeps: fresh instance each, no log, only the push loop timed
-    walls = []
+    walls = [warm_s] if over else []
     identical = True
-    for r in range(repeat):
-        ls = LammpsScene(req, min_style, pair_style, wd)
+    for r in range(0 if over else repeat):
+        ls = LammpsScene(req, min_style, pair_style, wd, **kw)
         try:
             es = []
             t0 = time.perf_counter()
@@ -346,7 +374,8 @@ def _lammps_run(req, wd, pair_style, min_style, label, n_push, repeat, progress)
         progress(f"{label}: run {r + 1}/{repeat} {walls[-1]:.3f} s")
     settings = dict(pair_style=pair_style, min_style=min_style,
                     minimize=f"minimize 0.0 {req['settings']['ftol']:g} {st['maxiter']} {st['maxeval']}",
-                    min_modify="norm max", timestep=st["timestep"], skin=st["skin"])
+                    min_modify="norm max" + (f" line {kw['line']}" if kw["line"] else ""),
+                    timestep=kw["timestep"], skin=st["skin"])
     if pair_style == "table":
         settings.update(pair=f"pair_style table spline {st['pair_table_n']} (RSQ spacing, "
                              f"r from {st['pair_rlo']} to 2R, FPRIME)",
@@ -357,8 +386,9 @@ def _lammps_run(req, wd, pair_style, min_style, label, n_push, repeat, progress)
                         wall="fix wall/lepton: c_pw*(R-r)^alpha")
     res = dict(
         peer="lammps", label=label, pair_style=pair_style, min_style=min_style,
-        status="ok", settings=settings, warm_up_s=float(warm_s),
-        bit_identical_repeats=bool(identical),
+        status="ok", settings=settings, warm_up_s=float(warm_s), timestep=kw["timestep"],
+        line=kw["line"], over_budget=over, pushes_done=len(steps),
+        bit_identical_repeats=bool(identical) and not over,
         **run_summary(steps, walls))
     progress(f"{label}: median {res['wall_s_median']:.3f} s, "
              f"{res['force_evaluations']} force evaluations")

@@ -84,25 +84,43 @@ def _missing(peer, why):
     return dict(status="missing", error=why, install=INSTALL_HINT[peer])
 
 
+#: LAMMPS FIRE time steps tried (lj units, unit masses), CG line searches (None: LAMMPS's
+#: default, quadratic) and JAX-MD dt_start values (dt_max = 4 dt_start, its default ratio)
+LAMMPS_TIMESTEPS = (0.05, 0.1, 0.2, 0.5)
+CG_LINES = ("forcezero", None)
+JAX_DT_STARTS = (0.05, 0.1, 0.2, 0.5)
+
+
 def default_settings(scene, repeat=3, *, min_styles=("fire", "cg"), pair_styles=("table",),
-                     table_n=TABLE_N, jax_pairs=("neighbor_list",)) -> dict:
-    """The peers' settings for ``scene`` (its tol_abs as ftol; LAMMPS's FIRE time step the
-    suite's FIRE dt0 = 0.1 sqrt(m / k0), k0 = c_pp R^(alpha - 2), see sim.minimize.FIRE_DEFAULTS;
-    JAX-MD's fire_descent with its own default dt_start = 0.1, dt_max = 0.4: tried with the
-    suite's dt_start = dt0, dt_max = 10 dt0, which its FIRE, having no cap on the step length,
-    did not survive: no convergence in 2e5 steps at 2.4 %, NaN at 2.5 %)."""
+                     table_n=TABLE_N, jax_pairs=("neighbor_list",), timesteps=LAMMPS_TIMESTEPS,
+                     cg_lines=CG_LINES, jax_dt_starts=JAX_DT_STARTS, budget_s=None) -> dict:
+    """The peers' settings for ``scene``, each peer at its best: its tol_abs as ftol; LAMMPS FIRE
+    at every time step of ``timesteps`` and CG with every line search of ``cg_lines``; JAX-MD's
+    fire_descent at every dt_start of ``jax_dt_starts`` (dt_max = 4 dt_start, its default ratio
+    0.4 / 0.1; the suite's own dt0 = 0.1 sqrt(m / k0) with dt_max = 10 dt0 did not survive:
+    no convergence in 2e5 steps at 2.4 %, NaN at 2.5 %). ``budget_s``: a setting's sweep that
+    takes longer stops at that push and is reported so (None: no limit)."""
     law = Law.from_scene(scene)
     dt0 = 0.1 * math.sqrt(1.0 / (law.c_pp * scene.R ** (scene.alpha - 2.0)))
+    runs = []
+    for ms in min_styles:
+        if ms == "fire":
+            runs += [dict(min_style="fire", timestep=float(dt)) for dt in timesteps]
+        else:
+            runs += [dict(min_style=ms, timestep=float(dt0), line=ln) for ln in cg_lines]
+    # JAX-MD's cell list needs no N^2 distance matrix; below ~2000 particles the dense build is faster
+    dense_build = scene.n_particles < 2000
     return dict(
         ftol=float(scene.tol_abs), repeat=int(repeat),
-        lammps=dict(pair_styles=list(pair_styles), min_styles=list(min_styles), maxiter=100000,
-                    maxeval=1000000, timestep=float(dt0), skin=float(scene.skin),
+        lammps=dict(pair_styles=list(pair_styles), min_styles=list(min_styles), runs=runs,
+                    maxiter=100000, maxeval=1000000, timestep=float(dt0), skin=float(scene.skin),
                     pair_table_n=int(table_n), pair_rlo=1.5 * scene.R, wall_table_n=int(table_n),
-                    wall_hlo=0.5 * scene.R),
-        jax=dict(max_steps=int(scene.max_iter), skin=float(scene.skin),
-                 neighbor_list=dict(disable_cell_list=True, capacity_multiplier=1.25),
-                 variants=[dict(dt_start=0.1, dt_max=0.4, pairs=p, note="JAX-MD's default time steps")
-                           for p in jax_pairs]),
+                    wall_hlo=0.5 * scene.R, budget_s=budget_s),
+        jax=dict(max_steps=int(scene.max_iter), skin=float(scene.skin), budget_s=budget_s,
+                 neighbor_list=dict(disable_cell_list=dense_build, capacity_multiplier=1.25),
+                 variants=[dict(dt_start=float(dt), dt_max=4.0 * float(dt), pairs=p,
+                                note="JAX-MD's default time steps" if dt == 0.1 else "")
+                           for p in jax_pairs for dt in jax_dt_starts]),
     )
 
 
@@ -267,20 +285,36 @@ def compare_run(scene, law, run, suite_steps, suite_frames) -> dict:
     return out
 
 
+def fastest_converging(rows):
+    """The row of the fastest peer setting (median wall time) whose every push converged, or None."""
+    ok = [r for r in rows if r.get("status") == "ok" and r.get("all_converged")]
+    return min(ok, key=lambda r: r["wall_s_median"]) if ok else None
+
+
+def _nanmax(v):
+    a = np.asarray(v, dtype=float)
+    return float(np.nanmax(a)) if a.size and not np.all(np.isnan(a)) else None
+
+
 def _eps_vanish(energies, strains):
     drops = energy_drops(strains, energies)
     return drops[0][1] if drops else None
 
 
 # -- the benchmark -------------------------------------------------------------------------------
-def peers_benchmark(repeat=3, peers=PEERS, *, min_styles=("fire", "cg"), pair_styles=("table",),
-                    table_n=TABLE_N, jax_pairs=("neighbor_list",), python=None, progress=None) -> dict:
-    """``vacfrac bench peers``: the suite's sweep (time_sweep, ``repeat`` runs) and each peer's, in
-    one run; one JSON-safe dict (header, suite, per peer: status, version, settings, tabulation
-    error, and per run wall_s_median/min, repeats, force_evaluations, steps, agreement, ratio)."""
+def peers_benchmark(repeat=3, peers=PEERS, *, m=None, strain_max=0.10, min_styles=("fire", "cg"),
+                    pair_styles=("table",), table_n=TABLE_N, jax_pairs=("neighbor_list",),
+                    timesteps=LAMMPS_TIMESTEPS, cg_lines=CG_LINES, jax_dt_starts=JAX_DT_STARTS,
+                    budget_s=None, python=None, progress=None) -> dict:
+    """``vacfrac bench peers``: the suite's sweep (time_sweep, ``repeat`` runs) and each peer's at
+    every setting (:func:`default_settings`), in one run, on the one-point scene of size ``m``
+    (None: 20) from 0 to ``strain_max``; one JSON-safe dict (header, suite, per peer: status,
+    version, settings, tabulation error, and per run wall_s_median/min, repeats,
+    force_evaluations, steps, agreement, ratio; ``fastest_peer`` the fastest setting whose every
+    push converged)."""
     say = progress or (lambda msg: None)
     head = header()
-    scene = sweep_scene("one-point")
+    scene = sweep_scene("one-point", m, strain_max=strain_max)
     law = Law.from_scene(scene)
     say(f"suite: reference sweep of {scene.name} m={scene.m} ({scene.minimizer}, tol_abs {scene.tol_abs:g})")
     ref = run(scene.replace(observables=("positions",)))
@@ -291,10 +325,13 @@ def peers_benchmark(repeat=3, peers=PEERS, *, min_styles=("fire", "cg"), pair_st
     suite.update(energies=suite_E, strains=[s.strain for s in suite_steps],
                  all_minima_verified=bool(all(s.is_minimum for s in suite_steps)),
                  saddle_escape_steps=[s.step for s in suite_steps if s.saddle_escapes])
+    n_push = len(suite_steps)
+    check_steps = sorted({k for k in CHECK_STEPS if k <= n_push} | {n_push})
     checks = [dict(step=s.step, H=s.H, pos=f.pos_n2.tolist())
-              for s, f in zip(suite_steps, suite_frames) if s.step in CHECK_STEPS]
+              for s, f in zip(suite_steps, suite_frames) if s.step in check_steps]
     settings = default_settings(scene, repeat, min_styles=min_styles, pair_styles=pair_styles,
-                                table_n=table_n, jax_pairs=jax_pairs)
+                                table_n=table_n, jax_pairs=jax_pairs, timesteps=timesteps,
+                                cg_lines=cg_lines, jax_dt_starts=jax_dt_starts, budget_s=budget_s)
     python = python or peers_python()
     out_peers = {}
     rows = []
@@ -331,9 +368,10 @@ def peers_benchmark(repeat=3, peers=PEERS, *, min_styles=("fire", "cg"), pair_st
             cmp_ = compare_run(scene, law, r, suite_steps, suite_frames)
             ratio = r["wall_s_median"] / suite["wall_s_median"]
             item = {k: v for k, v in r.items() if k != "steps"}
+            converged = bool(len(r["steps"]) == n_push and all(s["converged"] for s in r["steps"]))
             item.update(
                 steps=len(r["steps"]), ratio_to_suite=float(ratio),
-                all_converged=bool(all(s["converged"] for s in r["steps"])),
+                all_converged=converged,
                 n_unconverged=int(sum(not s["converged"] for s in r["steps"])),
                 max_fmax=float(max(s["fmax"] for s in r["steps"])),
                 energies=[s["energy"] for s in r["steps"]],
@@ -347,6 +385,8 @@ def peers_benchmark(repeat=3, peers=PEERS, *, min_styles=("fire", "cg"), pair_st
                 wall_s_median=item["wall_s_median"], wall_s_min=item["wall_s_min"],
                 repeats=item["repeats"], force_evaluations=item["force_evaluations"],
                 ratio_to_suite=item["ratio_to_suite"], all_converged=item["all_converged"],
+                over_budget=bool(r.get("over_budget")), pushes_done=len(r["steps"]),
+                rel_energy_deviation_max=_nanmax(cmp_["rel_diff"]),
                 n_agree=cmp_["n_agree"], n_steps=cmp_["n_steps"],
                 first_push_rel_diff=cmp_["first_push"]["rel_diff"],
                 first_disagreement_strain=None if fd is None else fd["strain"],
@@ -359,11 +399,11 @@ def peers_benchmark(repeat=3, peers=PEERS, *, min_styles=("fire", "cg"), pair_st
                 f"{item['force_evaluations']} force evaluations, agree on {cmp_['n_agree']}/{cmp_['n_steps']} "
                 f"pushes, split at {None if sp is None else sp['strain']}")
         out_peers[peer] = entry
-    ok = [r for r in rows if r.get("status") == "ok"]
-    fastest = min(ok, key=lambda r: r["wall_s_median"]) if ok else None
+    fastest = fastest_converging(rows)
     return head | dict(
         benchmark="peers", scene=scene.to_dict(), scene_key=scene.key(), n_particles=scene.n_particles,
-        agree_rel=AGREE_REL, check_steps=list(CHECK_STEPS), peers_python=python,
+        m=scene.m, strain_max=scene.strain_max, budget_s=budget_s,
+        agree_rel=AGREE_REL, check_steps=check_steps, peers_python=python,
         suite=suite, peers=out_peers, rows=rows,
         fastest_peer=None if fastest is None else dict(label=fastest["label"],
                                                        wall_s_median=fastest["wall_s_median"],
@@ -373,19 +413,29 @@ def peers_benchmark(repeat=3, peers=PEERS, *, min_styles=("fire", "cg"), pair_st
 
 
 def peers_table(d) -> str:
-    """Plain-text table of :func:`peers_benchmark`'s rows (stdout of ``vacfrac bench peers``)."""
+    """Plain-text table of :func:`peers_benchmark`'s rows (stdout of ``vacfrac bench peers``): every
+    setting, converged or not, its largest energy deviation from the suite's minima, and the
+    fastest setting that converged."""
     s = d["suite"]
-    lines = [f"suite ({s['minimizer']}, verify={s['verify']}): median {s['wall_s_median']:.3f} s, "
+    lines = [f"m = {d.get('m', s['scene']['m'])} (N = {d['n_particles']}), 0-{100 * d.get('strain_max', 0.1):g} %: "
+             f"suite ({s['minimizer']}, verify={s['verify']}): median {s['wall_s_median']:.3f} s, "
              f"{s['force_evaluations']} force evaluations, eps_vanish {s['eps_vanish']}",
-             f"{'peer run':<44s} {'time s':>8s} {'evals':>9s} {'x suite':>8s} {'agree':>7s} "
-             f"{'1st push dE/E':>13s} {'split at':>9s} {'dE/E there':>10s}"]
+             f"{'peer setting':<40s} {'time s':>8s} {'evals':>9s} {'x suite':>8s} {'conv':>5s} "
+             f"{'max dE/E':>9s} {'agree':>7s} {'split at':>9s}"]
     for r in d["rows"]:
         if r.get("status") != "ok":
-            lines.append(f"{r['label']:<44s} {r['status']}: {r.get('note')}")
+            lines.append(f"{r['label']:<40s} {r['status']}: {r.get('note')}")
             continue
         sp = r["split_strain"]
-        lines.append(f"{r['label']:<44s} {r['wall_s_median']:8.3f} {r['force_evaluations']:9d} "
-                     f"{r['ratio_to_suite']:8.1f} {r['n_agree']:>3d}/{r['n_steps']:<3d} "
-                     f"{r['first_push_rel_diff']:13.2e} {'-' if sp is None else f'{100 * sp:.1f} %':>9s} "
-                     f"{'-' if r['split_rel_diff'] is None else format(r['split_rel_diff'], '.2e'):>10s}")
+        dev = r.get("rel_energy_deviation_max")
+        conv = ("yes" if r["all_converged"] else
+                f"{r.get('pushes_done', r['n_steps'])}p" if r.get("over_budget") else "no")
+        lines.append(f"{r['label']:<40s} {r['wall_s_median']:8.3f} {r['force_evaluations']:9d} "
+                     f"{r['ratio_to_suite']:8.1f} {conv:>5s} "
+                     f"{'-' if dev is None else format(dev, '.1e'):>9s} {r['n_agree']:>3d}/{r['n_steps']:<3d} "
+                     f"{'-' if sp is None else f'{100 * sp:.1f} %':>9s}")
+    f = d.get("fastest_peer")
+    lines.append("fastest converging peer setting: " + (
+        "none" if f is None else f"{f['label']}, {f['wall_s_median']:.3f} s, "
+                                 f"{f['ratio_to_suite']:.1f}x the suite's time"))
     return "\n".join(lines)
