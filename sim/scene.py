@@ -325,11 +325,12 @@ def _vacancy_sites(case: str, m: int, n: int, first_row_long: bool) -> tuple:
     raise ValueError(f"scene name must be one of {NAMED}, got {case!r}")
 
 
-def named_scene(name: str, m: int | None = None, **overrides) -> Scene:
+def named_scene(name: str, /, m: int | None = None, **overrides) -> Scene:
     """The paper's cases by name: one-point, two-point, three-point, two-vacancies,
     stiff-one-point (alpha = 7/2) and perfect (no vacancy). Default m = 20, n = 19; giving ``m``
     selects the size series n = m - 1. The sweep goes up to 25 % and stops 10 steps after the
-    energy drop (the vanishing). Other fields may be overridden.
+    energy drop (the vanishing). Other fields may be overridden, ``name`` among them (the case is
+    positional only, so a TOML scene's ``base`` and ``name`` both apply).
 
     >>> s = named_scene("one-point")
     >>> (s.m, s.n, s.vacancies, s.n_particles)

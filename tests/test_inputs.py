@@ -103,3 +103,14 @@ def test_garbage_scene_files_give_a_scene_or_one_line(tmp_path, raw):
         load_scene_toml(p)
     except ValueError as exc:
         assert "\n" not in str(exc) and str(p) in str(exc)
+
+
+def test_a_toml_scene_may_name_itself_beside_its_base(tmp_path):
+    """``base`` picks the built-in case, ``name`` renames it: both apply (named_scene takes the case
+    positionally, so a ``name`` field is an ordinary override)."""
+    from sim.scene import load_scene_toml, named_scene
+    p = tmp_path / "mine.toml"
+    p.write_text('base = "one-point"\nname = "mine"\nm = 8\nn = 7\n')
+    s = load_scene_toml(p)
+    ref = named_scene("one-point", m=8)
+    assert s.name == "mine" and s.vacancies == ref.vacancies and s.stop_after == ref.stop_after
