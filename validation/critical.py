@@ -37,10 +37,10 @@ import numpy as np
 from sim.contact import Law
 from sim.protocol import blas_threads, relax_verified
 
+from .resolution import DEFAULT_RESOLUTION
 from .sweep import ASYMMETRY_THRESHOLD, describe_state, mirror_permutation
 
 EVENTS = ("symmetry_break", "split", "vanish", "instability")
-DEFAULT_RESOLUTION = 1e-4
 SPLIT_SPACINGS = 3.0
 JUMP_DISTANCE = 0.2
 

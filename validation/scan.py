@@ -39,7 +39,7 @@ from sim.scene import NAME_RE, Scene, scene_from_dict
 from sim.store import atomic_write_text, json_safe, safe_filename
 from sim.version import code_version
 
-from .critical import DEFAULT_RESOLUTION
+from .resolution import DEFAULT_RESOLUTION, check_resolution
 
 #: The events of a table row, as ``vacfrac validate --json`` names them.
 EVENT_KEYS = ("eps_symmetry_break", "eps_split", "eps_vanish")
@@ -104,9 +104,7 @@ def sweep_from_dict(data: dict, name: str = "sweep") -> Sweep:
                          f"letter or digit (it names the table's files), got {name!r}")
     base = data.get("base", {})
     base = {"base": base} if isinstance(base, str) else _fields_table("base", base)
-    res = data.get("resolution", DEFAULT_RESOLUTION)
-    if isinstance(res, bool) or not isinstance(res, (int, float)) or not (0 < res < 0.1):
-        raise ValueError(f"resolution must be a strain in (0, 0.1), got {res!r}")
+    res = check_resolution(data.get("resolution", DEFAULT_RESOLUTION))
     grid = _fields_table("grid", data.get("grid", {}))
     for k, v in grid.items():
         if not isinstance(v, list):

@@ -15,9 +15,6 @@ import shlex
 import sys
 
 BAD_INPUT, FAILED, INTERRUPTED = 2, 1, 130
-#: Bisection resolution of the critical strains: at least 1e-9 (the strain of a push is exact to
-#: ~1e-15, and each halving costs a relaxation), at most 1e-2 (coarser than a push: no bisection).
-RESOLUTION_RANGE = (1e-9, 1e-2)
 
 
 class InputError(ValueError):

@@ -3,7 +3,8 @@ from __future__ import annotations
 
 import json
 
-from report.cli.inputs import RESOLUTION_RANGE, add_scene_args, real, scene_from_args
+from report.cli.inputs import add_scene_args, real, scene_from_args
+from validation.resolution import RESOLUTION_RANGE
 
 KEYS = ("eps_symmetry_break", "eps_split", "eps_vanish", "eps_instability", "energy_drop",
         "rows_before", "rows_after")
