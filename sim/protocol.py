@@ -5,8 +5,13 @@ height (predictor, below), relaxes to the nearest minimum with the scene's minim
 the state is a minimum (positive-definite Hessian; a saddle is left along its unstable mode, with a
 direction fixed by the scene's seed, and relaxed again) and records only what the scene asks for.
 
-Predictor: every y is rescaled affinely by H_new / H_old (the affine predictor). Only the start
-of each relaxation depends on it; the minimum reached is the one of the basin it lands in.
+Predictor (``Scene.predictor``): every y is rescaled affinely by H_new / H_old ("affine", the
+default), or the previous minimum x is moved along the branch's tangent, x - deps H^-1 dG/deps
+("tangent": one solve with the previous minimum's factor, exact to first order in the step;
+dG/deps from the piston wall, :func:`sim.equilibria.piston_strain_derivative`), falling back to
+the affine start where no factor is kept or the tangent step is far longer than the affine one
+(near a fold, where H is nearly singular). Only the start of each relaxation depends on it; the
+minimum reached is the one of the basin it lands in.
 
 Stop rules: ``strain_max``; or ``after_drop``: ``stop_after`` steps after the last energy drop
 (:func:`energy_drops`: energy falling while the piston goes down only happens at a
@@ -297,6 +302,28 @@ def chord_factor(scene, state, law, cache: SweepCache | None = None):
     return fac if fac.positive_definite else None
 
 
+#: the tangent start is used only when its largest particle move is at most this many times
+#: the affine one's (|H_new - H_old|)
+TANGENT_MAX_RATIO = 10.0
+
+
+def predict(scene, pos_n2, H_old, H, law, factor=None):
+    """The start of the relaxation at height H from the minimum ``pos_n2`` at H_old (see the
+    module docstring; ``factor``: the positive-definite factor of the Hessian at pos_n2, None
+    gives the affine start). Returns new positions (N, 2)."""
+    pos = pos_n2.copy()
+    if scene.predictor == "tangent" and factor is not None and factor.positive_definite:
+        from .equilibria import piston_strain_derivative  # equilibria imports this module
+        deps = (H_old - H) / scene.H0
+        g = piston_strain_derivative(pos_n2, H_old, scene.H0, law.R, law.alpha, law.c_pw)
+        d = (-deps * factor.solve(g)).reshape(-1, 2)
+        if np.all(np.isfinite(d)) and (np.max(np.hypot(d[:, 0], d[:, 1]))
+                                       <= TANGENT_MAX_RATIO * abs(H - H_old)):
+            return pos + d
+    pos[:, 1] *= H / H_old
+    return pos
+
+
 def advance(scene, state: SweepState, law: Law | None = None,
             cache: SweepCache | None = None) -> SweepState:
     """Do one push and relaxation from ``state``; returns the new state (the input is unchanged).
@@ -309,9 +336,8 @@ def advance(scene, state: SweepState, law: Law | None = None,
     eps = k * scene.strain_step
     H_old = scene.height(state.step * scene.strain_step)
     H = scene.height(eps)
-    pos = state.pos_n2.copy()
-    pos[:, 1] *= H / H_old
     chord = chord_factor(scene, state, law, cache)
+    pos = predict(scene, state.pos_n2, H_old, H, law, chord)
     rel, check = relax_verified(scene, pos, H, law, k, state.mode_v, chord=chord,
                                 patterns=cache.patterns)
     if scene.verify:

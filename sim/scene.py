@@ -25,6 +25,9 @@ from . import lattice
 MINIMIZERS = ("newton", "fire", "sd")
 OBSERVABLES = ("energy_per_particle", "virial", "positions", "eigenvalues", "piston_force")
 STOP_RULES = ("strain_max", "after_drop")
+#: where each push starts: every y scaled by H_new / H_old ("affine"), or the previous minimum
+#: moved along the branch's tangent dx/deps = -H^-1 dG/deps ("tangent", sim.protocol)
+PREDICTORS = ("affine", "tangent")
 NAMED = ("one-point", "two-point", "three-point", "two-vacancies", "stiff-one-point", "perfect")
 
 #: Ranges of the fields that are not plain "> 0" (each with its reason).
@@ -117,6 +120,7 @@ class Scene:
     [1e-12, 0.1]) times the max force at the start of that relaxation (the paper's tau);
     at least one must be set; ``max_iter`` iterations at most; ``step_size`` is the paper's s (sd),
     in R, and so is the Verlet ``skin``.
+    ``predictor``: the start of each push's relaxation, one of PREDICTORS (sim.protocol).
     ``verify``: check every recorded state is a minimum (Hessian positive definite) and leave saddles.
     ``observables``: what to record besides energy and strain, a subset of OBSERVABLES.
     ``allow_unconverged``: record and go on instead of stopping with an error.
@@ -143,6 +147,7 @@ class Scene:
     max_iter: int = 200000
     step_size: float = 1e-3
     skin: float = 0.3
+    predictor: str = "affine"
     verify: bool = True
     observables: tuple = ()
     allow_unconverged: bool = False
@@ -212,6 +217,8 @@ class Scene:
         s(self, "max_iter", _integer("max_iter", self.max_iter, 1, 10 ** 9))
         s(self, "step_size", _finite("step_size", self.step_size, 0.0, 1.0, lo_open=True))
         s(self, "skin", _finite("skin", self.skin, 0.0, 2.0, lo_open=True))
+        if self.predictor not in PREDICTORS:
+            raise ValueError(f"predictor must be one of {PREDICTORS}, got {self.predictor!r}")
         if not isinstance(self.verify, bool):
             raise ValueError(f"verify must be true or false, got {self.verify!r}")
         if not isinstance(self.allow_unconverged, bool):
@@ -301,6 +308,8 @@ class Scene:
         d = dataclasses.asdict(self)
         d["vacancies"] = [list(v) for v in self.vacancies]
         d["observables"] = list(self.observables)
+        if d["predictor"] == "affine":  # the default is left out: scene keys from before it stay
+            del d["predictor"]
         return d
 
     def key(self) -> str:
