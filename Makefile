@@ -13,7 +13,7 @@ PEERS_VENV  := .venv-peers
 PEERS_STAMP := $(PEERS_VENV)/.installed-stamp
 PYTEST := $(BIN)/python -m pytest theory sim validation report tests
 
-.PHONY: test report bench venv peers clean
+.PHONY: test report bench venv peers clean sizes
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -40,6 +40,12 @@ report: $(STAMP)
 bench: $(STAMP)
 	$(PYTEST) -q -m slow
 	$(BIN)/vacfrac bench all
+
+# The size law's scans (validation.size_law reads their tables from scans/results): one worker
+# process; ~10 min on 2 cores for m <= 80, the large boxes longer (see scans/sizes-large.toml)
+sizes: $(STAMP)
+	$(BIN)/vacfrac sweep scans/sizes.toml --workers 1 --out scans/results
+	$(BIN)/vacfrac sweep scans/sizes-large.toml --workers 1 --out scans/results
 
 clean:
 	rm -rf $(VENV) $(PEERS_VENV) .pytest_cache .hypothesis
