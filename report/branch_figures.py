@@ -48,8 +48,10 @@ def _runs(points, key):
 def _draw_marks(ax, marks):
     for k, (label, m) in enumerate((marks or {}).items()):
         c = MARK_COLOURS[k % len(MARK_COLOURS)]
-        if isinstance(m, (tuple, list)):
-            ax.axvspan(100 * m[0], 100 * m[1], color=c, alpha=0.25, lw=0, label=label)
+        if isinstance(m, (tuple, list)):  # a bisected bracket: narrower than a line at this scale
+            ax.axvspan(100 * m[0], 100 * m[1], color=c, alpha=0.25, lw=0)
+            ax.axvline(50 * (m[0] + m[1]), color=c, lw=0.9, ls="-.",
+                       label=f"{label} [{100 * m[0]:.3f}, {100 * m[1]:.3f}] %")
         elif m is not None:
             ax.axvline(100 * m, color=c, lw=0.8, ls=":", label=label)
 

@@ -1,5 +1,5 @@
-"""Build the report: compute (or read from the cache) the scenes of :func:`validation.plan.report_plan`,
-read the findings off them (:func:`validation.findings.findings`), draw the figures and write
+"""Build the report: compute (or read from the cache) the scenes of :func:`validation.plan.report_plan`
+and the branch study (:func:`validation.branch_study.compute_branch_study`), read the findings off them (:func:`validation.findings.findings`), draw the figures and write
 REPORT.md, index.html, figures/*.png, claims.csv/json and the run-time note TIMING.md /
 timing.json into the output folder (default :data:`validation.paths.OUT_DIR`, report/out).
 
@@ -12,6 +12,8 @@ import json
 import time
 from pathlib import Path
 
+from validation.branch_claims import branch_findings
+from validation.branch_study import compute_branch_study
 from validation.claims import claims_csv, claims_json
 from validation.findings import findings
 from validation.paths import BENCH_DIR, DEFAULT_CACHE, OUT_DIR
@@ -64,7 +66,8 @@ def build_report(out_dir=OUT_DIR, *, quick=False, force=False, jobs=None, cache_
     finally:
         bar.close()
     stress = stress_result(results.get("one-point"), plan.stress_m, cache, force)
-    found = findings(plan, results, stress)
+    study = compute_branch_study(plan, cache, force=force, jobs=jobs)
+    found = findings(plan, results, stress, branch_findings(plan, results, study))
     bench = bench_data()
     mach = machine()
     figs = make_figures(found, bench)

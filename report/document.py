@@ -51,13 +51,17 @@ def compose(f, figs: dict, theory_md: str, stress_md: str, bench: dict, machine:
         return "\n".join(image(f"figures/{name}.png", figs[name])) if name in figs else ""
     s = main["scene"] if main else None
     story = f.stories.get("one-point")
+    br = f.branches
     lam_rows = []
     for n in CASES:
         r = results.get(n)
         if ok(r):
-            ex = (r.get("events") or {}).get("instability_lambda2")
-            lam_rows.append([n, event_cell(r.get("eps_instability")),
-                             "—" if not ex else f"{100 * ex['value']:.3f} ± {100 * ex['error']:.3f} %"])
+            rec = None if br is None else br.records.get(n)
+            fs = (rec or {}).get("fold_stable")
+            sc = (rec or {}).get("fold_scaling")
+            lam_rows.append([n, event_cell(r.get("eps_instability")), event_cell(r.get("eps_vanish")),
+                             "—" if not fs else pct(fs["value"], 7),
+                             "—" if not sc else f"{sc['slope']:.4f} ± {sc['error']:.4f} ({sc['n_points']} points)"])
     sizes = [(f"m = {m}", results.get(plan.size_label(m))) for m in plan.sizes]
     text = _template().render(
         f=f, plan=plan, main=main, s=s, g=f.glide, belt=f.belt, story=story, pct=pct, img=img,
@@ -77,7 +81,13 @@ def compose(f, figs: dict, theory_md: str, stress_md: str, bench: dict, machine:
         table1_explanation=_md(table1_explanation(f.table1)),
         stress=_stress_block(f, stress_md), stress_figures=[k for k in figs if k.startswith("stress_")],
         theory=demote_headings(theory_md).strip(),
-        eigen=_md(T.table(("case", "instability (bisected)", "λ² → 0 extrapolation"), lam_rows)),
+        eigen=_md(T.table(("case", "instability (bisected)", "vanish (bisected)",
+                           "fold_stable (continuation)", "slope of log λ_min against log(ε_c − ε)"),
+                          lam_rows)),
+        br=br, branch_figures=[k for k in figs if k.startswith("fig_branches_")],
+        branch_points=_md(T.branch_points_table(br.checks)) if br else "",
+        branch_sizes=_md(T.size_branches_table(br.sizes)) if br and br.sizes else "",
+        branch_errors=br.errors if br else {},
         bench=_md(bench_markdown(bench)) if bench else "",
         parameters=_md(T.parameters_table([(lab, results.get(lab)) for lab in plan.scenes])),
         libraries=", ".join(f"{k} {machine[k]}" for k in ("python", "numpy", "scipy", "numba", "matplotlib")))

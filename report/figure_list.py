@@ -10,8 +10,11 @@ from validation.findings import ok
 from validation.plan import CASES
 from validation.table1 import PAPER_TABLE1_S, PAPER_TABLE1_TAU
 
+from validation.branch_study import DIAGRAM_SCENES
+
 from . import figures as F
 from . import stress_section as S
+from .branch_figures import fig_bifurcation
 
 
 @dataclass(frozen=True)
@@ -42,7 +45,25 @@ def _multi(f, bench):
 
 def _eigenvalues(f, bench):
     eig = {n: f.results[n] for n in CASES if ok(f.results.get(n))}
-    return F.fig_eigenvalues(eig) if eig else None
+    sc = {} if f.branches is None else {n: f.branches.scaling(n) for n in CASES}
+    return F.fig_eigenvalues(eig, sc) if eig else None
+
+
+def _size_folds(f):
+    if f.branches is None:
+        return None
+    return [(m, (r.get("fold_stable") or {}).get("value"), (r.get("fold_symmetric") or {}).get("value"))
+            for m, r in f.branches.sizes]
+
+
+def _bifurcation(name):
+    def draw(f, bench):
+        b = f.branches
+        if b is None or name not in b.records:
+            return None
+        return fig_bifurcation(b.records[name], b.marks.get(name),
+                               f"{name}, m = {b.main_m}: branches of equilibria")
+    return draw
 
 
 def _bench(f, bench):
@@ -71,9 +92,10 @@ FIGURES = (
     FigureSpec("fig3b_gap_vs_size", "Fig. 3b. Energy gap at the vanishing against size (n = m − 1), ± one "
                "standard error of the fits.", _if_sizes(lambda f, rs: F.fig_gap_vs_size(rs))),
     FigureSpec("fig6_critical_vs_size", "Fig. 6. Critical strains of the one-point vacancy against size "
-               "(n = m − 1); error bars are the bisection brackets; the λ² "
-               "extrapolation with its fit error; theory and paper for reference.",
-               _if_sizes(lambda f, rs: F.fig_critical_vs_size(rs, f.passing_strain, (20, 0.06)))),
+               "(n = m − 1); error bars are the bisection brackets; crosses: the folds located by "
+               "continuation; theory and paper for reference.",
+               _if_sizes(lambda f, rs: F.fig_critical_vs_size(rs, f.passing_strain, (20, 0.06),
+                                                              _size_folds(f)))),
     FigureSpec("fig4_two_three_point", "Fig. 4. Two-point (top) and three-point (bottom) vacancies: Delaunay "
                "triangulations at the story strains.", _multi),
     FigureSpec("fig5_two_vacancies", "Fig. 5. Two one-point vacancies: triangulations and energies.",
@@ -84,8 +106,16 @@ FIGURES = (
                "the first push without the vacancy (diamonds), the paper's values (stars) and the "
                "converged newton events (bands: dashed at the paper's pushes, dotted at 0.1 % steps).",
                lambda f, bench: F.fig_table1(f.table1_grid, f.table1_refs, PAPER_TABLE1_TAU, PAPER_TABLE1_S)),
-    FigureSpec("fig8_eigenvalues", "Lowest Hessian eigenvalue against strain up to the instability, and the "
-               "λ² fit extrapolated to zero.", _eigenvalues),
+    *(FigureSpec(f"fig_branches_{n.replace('-', '_')}",
+                 f"Bifurcation diagram, {n}: (a) piston force of every continued branch (minima solid, "
+                 "saddles dashed; blue the stable path, red the mirror-symmetric branch) with the "
+                 "located folds and pitchfork, the paper's value (dotted) and the bisected brackets "
+                 "(bands); (b) the lowest Hessian eigenvalue along them; (c) λ_min below the stable "
+                 "fold against the distance to it, slope 1/2 for a fold.", _bifurcation(n))
+      for n in DIAGRAM_SCENES),
+    FigureSpec("fig8_eigenvalues", "Lowest Hessian eigenvalue against strain up to the instability, and "
+               "the continuation's check of each located fold: log λ_min against log(ε_c − ε), slope "
+               "1/2 with its fit error.", _eigenvalues),
     *(FigureSpec(f"stress_{fn.__name__}", _doc_caption(fn), _stress(fn))
       for fn in (S.fig_anisotropic_passing, S.fig_far_field, S.fig_ring_profiles, S.fig_stress_maps)),
     FigureSpec("fig9_bench", "Run time against error of the minimizer settings (report/out/bench/accuracy.json); "

@@ -281,21 +281,24 @@ def _errorbar_events(ax, xs_events, x_of, offset=0.0, events=EVENTS, label_suffi
 
 
 @styled
-def fig_critical_vs_size(results, passing_strain: float | None = None, paper=None) -> Figure:
+def fig_critical_vs_size(results, passing_strain: float | None = None, paper=None,
+                         folds=None) -> Figure:
     """The paper's Fig. 6: every bracketed critical strain against system size (n = m - 1), the
     bracket as error bar (it is the bisection resolution, often smaller than the marker), the
-    lambda^2 extrapolation of the instability with its fit error, the theory's passing strain and
-    the paper's value (``paper`` = (m, strain))."""
+    folds located by continuation (``folds``: [(m, fold_stable, fold_symmetric or None)]), the
+    theory's passing strain and the paper's value (``paper`` = (m, strain))."""
     ser = _series(results)
     fig = Figure(figsize=(5.4, 3.8), layout="constrained")
     ax = fig.add_subplot()
     _errorbar_events(ax, [(m, {e: r.get(f"eps_{e}") for e in EVENTS}) for m, r in ser], float)
-    lam = [(m, r["events"]["instability_lambda2"]) for m, r in ser
-           if (r.get("events") or {}).get("instability_lambda2")]
-    if lam:
-        ax.errorbar([m + 0.3 for m, _ in lam], [100 * l["value"] for _, l in lam],
-                    yerr=[100 * l["error"] for _, l in lam], fmt="x", color="#8c564b", capsize=2.5,
-                    label="λ² → 0 extrapolation (±1 s.e.)")
+    fs = [(m, a) for m, a, _ in folds or () if a is not None]
+    if fs:
+        ax.plot([m + 0.3 for m, _ in fs], [100 * a for _, a in fs], "x", color="#8c564b",
+                label="fold of the stable path (continuation)")
+    fy = [(m, b) for m, _, b in folds or () if b is not None]
+    if fy:
+        ax.plot([m + 0.3 for m, _ in fy], [100 * b for _, b in fy], "+", color="#d62728",
+                label="fold of the symmetric branch")
     if passing_strain is not None:
         ax.axhline(100 * passing_strain, color="#2ca02c", ls="--",
                    label=f"theory: passing strain {100 * passing_strain:.2f} %")
@@ -363,10 +366,11 @@ def fig_table1(grid, references=(), paper_tau=None, paper_s=None) -> Figure:
 
 # -- the lowest eigenvalue -----------------------------------------------------------------------
 @styled
-def fig_eigenvalues(results: dict, n_last: int = 6) -> Figure:
+def fig_eigenvalues(results: dict, scalings: dict | None = None) -> Figure:
     """The lowest Hessian eigenvalue against strain up to each scene's instability (left, log
-    scale) and lambda^2 over the last ``n_last`` points before it with the linear fit
-    lambda^2 = A (eps_c - eps) extrapolated to zero (right; the saddle-node's square root)."""
+    scale) and the continuation's check of the fold (right): lambda_min on the stable side of the
+    located fold against eps_c - eps, log-log, with the fitted slope and its standard error beside
+    the saddle-node's 1/2 (``scalings``: scene -> validation.branches.fold_scaling dict)."""
     fig = Figure(figsize=(7.4, 3.4), layout="constrained")
     a1, a2 = fig.subplots(1, 2)
     k = 0
@@ -377,42 +381,34 @@ def fig_eigenvalues(results: dict, n_last: int = 6) -> Figure:
         lim = inst["bracket"][0] + 1e-12 if inst else math.inf
         pts = [(s["strain"], s["lowest_eigenvalue"]) for s in r["steps"]
                if s.get("lowest_eigenvalue") is not None and s["strain"] <= lim]
-        if not pts:
-            continue
         col = SCENE_COLOURS[k % len(SCENE_COLOURS)]
         k += 1
-        x = np.array([p[0] for p in pts])
-        lam = np.array([p[1] for p in pts])
-        pos = lam > 0
-        a1.semilogy(100 * x[pos], lam[pos], "-", color=col, label=name)
-        if inst:
-            a1.axvline(100 * inst["value"], color=col, ls=":", lw=0.8)
-        sb = r.get("eps_symmetry_break")
-        if sb:
-            a1.plot([100 * sb["value"]], [lam[pos].min()], "s", mfc="none", color=col, ms=5)
-        xs, ls = x[pos][-n_last:], lam[pos][-n_last:]
-        if len(xs) >= 3:
-            norm = ls[0] ** 2
-            a2.plot(100 * xs, ls ** 2 / norm, "o", color=col, ms=3.5)
-            ex = (r.get("events") or {}).get("instability_lambda2")
-            coef = np.polyfit(xs, ls ** 2 / norm, 1)
-            if coef[0] < 0:
-                xe = -coef[1] / coef[0]
-                xx = np.linspace(xs.min(), xe, 50)
-                lab = (f"{name}: ε_c = {100 * ex['value']:.2f} ± {100 * ex['error']:.2f} %" if ex
-                       else f"{name}: ε_c = {100 * xe:.2f} %")
-                a2.plot(100 * xx, np.polyval(coef, xx), "-", color=col, lw=0.9, label=lab)
+        if pts:
+            x = np.array([p[0] for p in pts])
+            lam = np.array([p[1] for p in pts])
+            pos = lam > 0
+            a1.semilogy(100 * x[pos], lam[pos], "-", color=col, label=name)
             if inst:
-                a2.axvspan(100 * inst["bracket"][0], 100 * inst["bracket"][1], color=col, alpha=0.3)
+                a1.axvline(100 * inst["value"], color=col, ls=":", lw=0.8)
+            sb = r.get("eps_symmetry_break")
+            if sb and pos.any():
+                a1.plot([100 * sb["value"]], [lam[pos].min()], "s", mfc="none", color=col, ms=5)
+        sc = (scalings or {}).get(name)
+        if sc:
+            d, ev = np.array(sc["distances"]), np.array(sc["eigenvalues"])
+            a2.loglog(100 * d, ev, "o", color=col, ms=3.5,
+                      label=f"{name}: slope {sc['slope']:.4f} ± {sc['error']:.4f}")
+            coef = np.polyfit(np.log(d), np.log(ev), 1)
+            a2.loglog(100 * d, np.exp(np.polyval(coef, np.log(d))), "-", color=col, lw=0.8)
     a1.set_xlabel("strain ε_y (%)")
     a1.set_ylabel("lowest Hessian eigenvalue λ (E)")
     a1.set_title("(a) λ up to the instability (dotted; square: symmetry lost)", fontsize=8)
     a1.legend(fontsize=6.5)
-    a2.set_xlabel("strain ε_y (%)")
-    a2.set_ylabel("λ² / λ² at the window's first point")
-    a2.axhline(0.0, color="k", lw=0.6)
-    a2.set_title(f"(b) λ² over the last {n_last} points, linear fit to zero", fontsize=8)
-    a2.legend(fontsize=6.5)
+    a2.set_xlabel("distance to the located fold ε_c − ε (%)")
+    a2.set_ylabel("λ_min (E)")
+    a2.set_title("(b) λ_min ∝ (ε_c − ε)^(1/2) near the fold: fitted slopes", fontsize=8)
+    if a2.lines:
+        a2.legend(fontsize=6.5)
     return fig
 
 

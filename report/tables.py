@@ -10,12 +10,13 @@ from __future__ import annotations
 from .format import EVENTS, event_cell, pct, table, value_err
 
 #: Headline-table columns (validation.claims.COLUMNS).
-COLUMNS = ("claim", "paper", "theory", "suite", "bracket_or_error", "verdict", "reason")
+COLUMNS = ("claim", "paper", "theory", "suite", "bracket_or_error", "verdict", "reason", "mechanism")
 
 
 def headline_markdown(rows, note: str | None = None) -> list[str]:
     """The headline table from claim rows (dicts with the keys of ``COLUMNS``); generic over rows."""
-    header = ("claim", "paper", "theory", "this suite", "bracket or error", "verdict", "reason")
+    header = ("claim", "paper", "theory", "this suite", "bracket or error", "verdict", "reason",
+              "mechanism (branches)")
     body = [[r.get(k) for k in COLUMNS] for r in rows]
     out = table(header, body)
     counts = {}
@@ -36,23 +37,21 @@ def scene_label(result) -> str:
 
 
 def events_row(label: str, r) -> list[str]:
-    """One row of the events table (label, size, the four events, lambda^2 extrapolation, energy
-    drop, rows before -> after, all minima)."""
+    """One row of the events table (label, size, the four events, energy drop, rows before ->
+    after, all minima)."""
     if r is None or "error" in r:
         err = "not computed" if r is None else f"failed: {r['error']}"
-        return [label, "—"] + [err] + ["—"] * 7
+        return [label, "—"] + [err] + ["—"] * 6
     s = r["scene"]
-    lam = (r.get("events") or {}).get("instability_lambda2")
-    lam_s = "—" if not lam else f"{100 * lam['value']:.2f} ± {100 * lam['error']:.2f} %"
     drop = r.get("energy_drop")
     drop_s = "—" if drop is None else f"{drop:.5g} (exact difference)"
     return [label, f"{s['m']} × {s['n']}"] + [event_cell(r.get(f"eps_{e}")) for e in EVENTS] + [
-        lam_s, drop_s, f"{r.get('rows_before')} → {r.get('rows_after')}",
+        drop_s, f"{r.get('rows_before')} → {r.get('rows_after')}",
         "yes" if r.get("all_minima") else "NO"]
 
 
 EVENTS_HEADER = ("case", "m × n", "symmetry lost", "split", "vanish", "instability",
-                 "λ² extrapolation", "energy drop (E R²)", "rows", "all minima")
+                 "energy drop (E R²)", "rows", "all minima")
 
 
 def events_table(items) -> list[str]:
@@ -97,6 +96,41 @@ def size_scaling_table(items) -> list[str]:
                      "—" if lay.ratio is None else f"{lay.ratio:.3f} ± {lay.ratio_err:.3f}"])
     return table(("case", "m × n", "split", "vanish", "ε_vanish H0 (R)", "ε_rows = √3 R / H0",
                   "ε_vanish / ε_rows"), rows)
+
+
+POINT_TITLES = {"fold_stable": "fold (stable path)", "pitchfork": "pitchfork",
+                "fold_symmetric": "fold (symmetric branch)"}
+
+
+def branch_points_table(checks) -> list[str]:
+    """The special points of every scene beside the bisected brackets (validation.branch_claims
+    BracketChecks): value (%, 7 digits), error and residual of the located point, the bracket and
+    the verdict validation gave."""
+    rows = []
+    for c in checks:
+        if c.value is None:
+            if c.point == "fold_stable":
+                rows.append([c.scene, POINT_TITLES[c.point], "none", "—", "—",
+                             "—" if c.bracket is None else f"{c.event} [{100 * c.bracket[0]:.5f}, "
+                             f"{100 * c.bracket[1]:.5f}] %", c.note])
+            continue
+        inside = {True: "inside", False: f"outside: {c.note}", None: c.note}[c.inside]
+        rows.append([c.scene, POINT_TITLES.get(c.point, c.point), f"{100 * c.value:.7f} %",
+                     f"{100 * c.error:.1g} %", f"{c.residual:.1g}",
+                     "—" if c.bracket is None else f"{c.event} [{100 * c.bracket[0]:.5f}, "
+                     f"{100 * c.bracket[1]:.5f}] %", inside])
+    return table(("scene", "point", "strain", "error", "residual (E R)", "bisected bracket",
+                  "inside?"), rows)
+
+
+def size_branches_table(sizes) -> list[str]:
+    """fold_stable, pitchfork and fold_symmetric of the size series: ``sizes`` = ((m, record), ...)."""
+    rows = [[f"m = {m}", f"{r['m']} × {r['m'] - 1}"]
+            + [pct((r.get(k) or {}).get("value"), 4) for k in POINT_TITLES]
+            + ["—" if not r.get("fold_scaling") else
+               value_err(r["fold_scaling"]["slope"], r["fold_scaling"]["error"])]
+            for m, r in sizes]
+    return table(("size", "m × n", *POINT_TITLES.values(), "slope of log λ (1/2 at a fold)"), rows)
 
 
 def fits_table(r) -> list[str]:

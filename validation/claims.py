@@ -24,7 +24,7 @@ from .glide import glide_summary, tracks_before_vanishing
 from .story import belt
 from .table1 import PAPER_TABLE1_S, PAPER_TABLE1_TAU, table1_rows
 
-COLUMNS = ("claim", "paper", "theory", "suite", "bracket_or_error", "verdict", "reason")
+COLUMNS = ("claim", "paper", "theory", "suite", "bracket_or_error", "verdict", "reason", "mechanism")
 
 #: "about x %" read as x within 10 % of itself (the paper quotes one or two digits).
 ABOUT_RTOL = 0.10
@@ -85,9 +85,9 @@ def _size_spread(values):
     return spread, "agrees" if spread <= 0.2 * (sum(values) / len(values)) else "differs"
 
 
-def _row(claim, paper, theory, suite, err, verdict, reason):
+def _row(claim, paper, theory, suite, err, verdict, reason, mechanism=None):
     return dict(claim=claim, paper=paper, theory=theory, suite=suite, bracket_or_error=err,
-                verdict=verdict, reason=reason)
+                verdict=verdict, reason=reason, mechanism=mechanism)
 
 
 def seed_values(results, key="eps_split", **kw):
@@ -149,14 +149,23 @@ def _strain_claim(claim, paper, r, key="eps_split", theory=None, also="eps_vanis
                 reason)
 
 
-def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0) -> list[dict]:
-    """Rows of the comparison table (see the module docstring)."""
+def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0,
+                 mechanisms=None) -> list[dict]:
+    """Rows of the comparison table (see the module docstring). ``mechanisms``
+    (validation.branch_claims.Mechanisms): ``mechanisms(scene, paper_strain, push=None)`` gives
+    each strain row its mechanism column, ``mechanisms.size_text()`` the size rows'; without it
+    the column stays empty."""
     th = theory_numbers(nu)
     rows = []
+    def mech(scene, paper, push=None, row=None):
+        if mechanisms is None or (row is not None and row["verdict"] == "not computed"):
+            return None
+        return mechanisms(scene, paper) if push is None else mechanisms(scene, paper, push)
     main = _find(results, name="one-point", m=main_m, alpha=2.5)
     tp = f"{100 * th['passing_strain']:.2f} % (passing strain)"
     r = _strain_claim("eps_c, one-point vacancy (alpha = 5/2)", 0.06, main, theory=tp,
                       seeds=seed_values(results, name="one-point", m=main_m, alpha=2.5))
+    r["mechanism"] = mech("one-point", 0.06, row=r)
     if main is not None and main.get("eps_split"):
         d = main["eps_split"]["value"] - th["passing_strain"]
         r["reason"] += f"; suite - theory = {100 * d:+.2f} % (theory is an order-of-magnitude estimate)"
@@ -166,6 +175,7 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0) -> list
                                ("two-vacancies", 0.04, "eps_c, two one-point vacancies")):
         rows.append(_strain_claim(label, paper, _find(results, name=name, m=main_m),
                                   seeds=seed_values(results, name=name, m=main_m)))
+        rows[-1]["mechanism"] = mech(name, paper, row=rows[-1])
     tv = _find(results, name="two-vacancies", m=main_m)
     if tv is not None:
         d = tv.get("energy_drops") or []
@@ -182,6 +192,8 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0) -> list
     rows.append(_strain_claim("eps_c, stiffer contact alpha = 7/2", 0.10,
                               _find(results, name="stiff-one-point", m=main_m),
                               seeds=seed_values(results, name="stiff-one-point", m=main_m)))
+    rows[-1]["mechanism"] = mech("stiff-one-point", 0.10, row=rows[-1])
+    size_mech = None if mechanisms is None else mechanisms.size_text()
     # size dependence
     by_m = {}
     for r in results.values():  # the size series: default protocol (0.1 % pushes), one per m
@@ -197,7 +209,7 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0) -> list
         rows.append(_row("eps_c depends weakly on size (n = m - 1)", "weakly dependent", None,
                          f"{100 * min(v):.2f} .. {100 * max(v):.2f} % over m = {vals[0][0]}..{vals[-1][0]}",
                          f"spread {100 * spread:.2f} %", verdict,
-                         "weak = spread below 20 % of the mean"))
+                         "weak = spread below 20 % of the mean", size_mech))
     # the same series relaxed by the paper's protocol (validation.table1.paper_protocol_scene)
     sd_by_m = {}
     for r in results.values():
@@ -216,7 +228,7 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0) -> list
                          f"{100 * max(r['eps_vanish']['bracket'][1] - r['eps_vanish']['bracket'][0] for r in sd_by_m.values()):.2f} %",
                          verdict,
                          "vanishing strain (the paper's eps_c); the strong size dependence does not come "
-                         "from the minimizer or from verifying minima"))
+                         "from the minimizer or from verifying minima", size_mech))
     gaps = [(m, r["fits"]["gap"], r["fits"]["gap_err"]) for m, r in sizes if r.get("fits")]
     if len(gaps) >= 2:
         g = [x[1] for x in gaps]
@@ -277,8 +289,49 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0) -> list
                              None if br is None else f"bisected [{100 * br[0]:.2f}, {100 * br[1]:.2f}] %",
                              "agrees" if ok else "differs",
                              f"same push as the paper" if ok else
-                             f"first push differs from the paper's; {r['capped']} relaxations hit the iteration cap"))
+                             f"first push differs from the paper's; {r['capped']} relaxations hit the iteration cap",
+                             mech("one-point", paper, r["push"])))
     return rows
+
+
+PASSING_CLAIM = "passing-strain estimate of eps_c (h = b)"
+
+
+def passing_claim(passing, main) -> dict | None:
+    """The passing-strain row: the paper's sqrt(3)/(8 pi) beside the isotropic 2D value with the
+    right energy factor and the anisotropic estimates with the packing's own tangent
+    (``passing``: validation.stress.anisotropic_passing_strain's JSON), against the one-point
+    vacancy's eps_split and eps_vanish. The paper puts the 2D nu = 1/3 into the plane-strain
+    energy factor mu / (1 - nu); for a 2D solid it is mu (1 + nu) = mu / (1 - nu') (nu' the
+    plane-strain ratio), 9/8 smaller at nu = 1/3. Verdict: the paper's value against the
+    isotropic value with the right factor (within 10 %)."""
+    if not passing:
+        return None
+    paper, iso = passing["paper"], passing["isotropic_2d"]
+    vac = (passing.get("self_consistent") or {}).get("vacancy") or {}
+    est, pair = vac.get("estimate"), vac.get("pair")
+    aniso = "; ".join(f"{lab} {100 * v:.2f} %" for lab, v in
+                      (("anisotropic, energy factor K(60°)", est), ("anisotropic, exact pair field", pair))
+                      if v is not None) or "anisotropic: no self-consistent crossing"
+    sp = (main or {}).get("eps_split")
+    va = (main or {}).get("eps_vanish")
+    suite = ", ".join(f"{k} {100 * e['value']:.3f} %" for k, e in (("eps_split", sp), ("eps_vanish", va))
+                      if e) or None
+    near = [(lab, v) for lab, v in (("isotropic 2D", iso), ("energy factor", est), ("exact field", pair))
+            if v is not None]
+    dist = "" if not (sp and near) else "; eps_split lies " + ", ".join(
+        f"{100 * (sp['value'] - v) / v:+.1f} % from the {lab} value" for lab, v in near)
+    return _row(PASSING_CLAIM, f"sqrt(3)/(8 pi) = {100 * paper:.2f} %",
+                f"isotropic 2D, K = mu (1 + nu): 1/(3 sqrt(3) pi) = {100 * iso:.2f} %; {aniso} "
+                f"(m = {passing['m']}, symmetric part of the tangent)", suite, "estimates, no error bar",
+                "agrees" if _about(iso, paper) else "differs",
+                f"the paper's value against the isotropic one with the 2D energy factor (within "
+                f"{int(ABOUT_RTOL * 100)} %): paper / isotropic = {paper / iso:.4f}" + dist,
+                "the edge energy factor of a 2D isotropic solid is K = mu (1 + nu) with the 2D Poisson "
+                "ratio nu, i.e. mu / (1 - nu') with the plane-strain ratio nu'; the paper puts the 2D "
+                "nu = 1/3 into mu / (1 - nu) and so "
+                f"overstates K by 9/8 = {paper / iso:.4f}: with the right K the isotropic passing strain "
+                f"is {100 * iso:.2f} %, not {100 * paper:.2f} %")
 
 
 GLIDE_CLAIM = "dislocations glide along ±60° (one-point)"
@@ -300,15 +353,21 @@ def glide_claim(main) -> dict:
                 "vector; agrees within max(2 std, 10°)")
 
 
-def headline_rows(results: dict, main_m: int, exclude=()) -> list[dict]:
+def headline_rows(results: dict, main_m: int, exclude=(), mechanisms=None, extra=()) -> list[dict]:
     """The report's headline table: :func:`claims_table` of the results (those that did not fail,
     less the labels ``exclude``: the newton runs at the paper's 1 % pushes, which it would read as
-    size-series points), then the glide row of the main one-point result."""
+    size-series points), the glide row of the main one-point result, then the rows ``extra``
+    (the branch study's and the passing strain's, decided elsewhere in validation)."""
     ok = {k: v for k, v in results.items() if v is not None and "error" not in v and k not in exclude}
-    rows = claims_table(ok, main_m=main_m)
+    rows = claims_table(ok, main_m=main_m, mechanisms=mechanisms)
     main = results.get("one-point")
     if main is not None and "error" not in main and GLIDE_CLAIM not in {r["claim"] for r in rows}:
         rows.append(glide_claim(main))
+    rows += [dict({k: None for k in COLUMNS}, **r) for r in extra if r is not None]
+    if mechanisms is not None:
+        for r in rows:
+            if r["verdict"] == "differs" and not r.get("mechanism"):
+                r["mechanism"] = "not a critical strain: no branch to trace"
     return rows
 
 

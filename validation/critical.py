@@ -20,8 +20,8 @@ instability
     beyond the affine map). Earlier jumps (the reconfigurations of a two- or three-point hole) are
     listed as ``reconfigurations``; the instability is the last jump at or before the vanishing
     (or the first jump if nothing vanishes).
-    The lowest Hessian eigenvalue on the branch behaves as lambda ~ sqrt(eps_c - eps), so a
-    linear fit of lambda^2 over the last points before it extrapolates eps_c independently.
+    The fold itself is located exactly by continuation (validation.branches), whose check of
+    lambda ~ sqrt(eps_c - eps) near it replaces an extrapolation from the sweep's eigenvalues.
 
 Each event is first seen between two recorded steps, then refined by bisection on strain from the
 last state before it (each trial pushes that state to the mid strain and relaxes it with the scene's
@@ -101,30 +101,10 @@ def _bisect(scene, event, pos_lo, eps_lo, eps_hi, rows0, resolution, split_dista
     return lo, hi, trials
 
 
-def lambda_squared_extrapolation(strain, lam, n_last=6):
-    """eps_c from lambda^2 = A (eps_c - eps) fitted to the last ``n_last`` points (least squares),
-    with its standard error from the fit covariance. Returns (eps_c, err) or (nan, nan)."""
-    strain = np.asarray(strain, float)
-    lam = np.asarray(lam, float)
-    ok = np.isfinite(lam) & (lam > 0)
-    strain, lam = strain[ok][-n_last:], lam[ok][-n_last:]
-    if len(strain) < 3:
-        return math.nan, math.nan
-    coef, cov = np.polyfit(strain, lam ** 2, 1, cov=True)
-    slope, icpt = coef
-    if slope >= 0:
-        return math.nan, math.nan
-    eps_c = -icpt / slope
-    # delta method on eps_c = -b/a
-    g = np.array([icpt / slope ** 2, -1.0 / slope])
-    err = float(math.sqrt(max(g @ cov @ g, 0.0)))
-    return float(eps_c), err
-
-
 def critical_strains(scene, state, rows, *, resolution=DEFAULT_RESOLUTION, events=EVENTS,
                      split_distance=None, law=None) -> dict:
-    """Every event of ``events`` as {"value", "bracket": [lo, hi], "seen_at_step"} or None, plus
-    "instability_lambda2" (extrapolation from the eigenvalues, when recorded).
+    """Every event of ``events`` as {"value", "bracket": [lo, hi], "seen_at_step"} or None (the
+    fold where the branch of minima ends is located exactly by validation.branches).
 
     ``state``: the finished sweep (with positions); ``rows``: :func:`describe_sweep` of it.
     """
@@ -168,13 +148,4 @@ def critical_strains(scene, state, rows, *, resolution=DEFAULT_RESOLUTION, event
     if "split" in events and out.get("split") is None and out.get("vanish") is not None:
         # the dislocations reached the walls within one push: the split is the vanishing
         out["split"] = dict(out["vanish"], coincides_with="vanish")
-    inst = out.get("instability")
-    lam_rows = [r for r in rows if r.get("lowest_eigenvalue") is not None]
-    if inst is not None and lam_rows:
-        before = [r for r in lam_rows if r["strain"] <= inst["bracket"][0] + 1e-12]
-        eps_c, err = lambda_squared_extrapolation([r["strain"] for r in before],
-                                                  [r["lowest_eigenvalue"] for r in before])
-        out["instability_lambda2"] = None if math.isnan(eps_c) else {"value": eps_c, "error": err}
-    else:
-        out["instability_lambda2"] = None
     return out

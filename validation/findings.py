@@ -9,7 +9,8 @@ from dataclasses import dataclass
 
 from theory.summary import theory_numbers
 
-from .claims import headline_rows
+from .branch_claims import BranchFindings, unchecked_row
+from .claims import headline_rows, passing_claim
 from .glide import GlideSummary, glide_summary, tracks_before_vanishing
 from .layering import Layering, layering
 from .plan import CASES, Plan
@@ -32,7 +33,8 @@ class Findings:
     case -> Story of the cases that finished; ``belt``: the main scene's square belt; ``layering``:
     size label -> Layering of the size series; ``table1_grid`` / ``table1_refs``: the Table-1 runs and
     the newton references, ``table1`` their comparison; ``stress``: the stress analysis (or None
-    when it failed, with ``stress_error``); ``passing_strain``: the theory's at nu = 1/3, h = b."""
+    when it failed, with ``stress_error``); ``passing_strain``: the theory's at nu = 1/3, h = b;
+    ``branches``: the branch study (validation.branch_claims), None when not computed."""
 
     plan: Plan
     layout: Layout
@@ -49,6 +51,7 @@ class Findings:
     stress_error: str | None
     passing_strain: float
     code_version: str
+    branches: BranchFindings | None = None
 
     @property
     def main(self):
@@ -61,7 +64,8 @@ class Findings:
                     glide=None if self.glide is None else self.glide.to_json(),
                     belt=None if self.belt is None else self.belt.to_json(),
                     layering={k: v.to_json() for k, v in self.layering.items()},
-                    table1=self.table1.to_json(), passing_strain=self.passing_strain)
+                    table1=self.table1.to_json(), passing_strain=self.passing_strain,
+                    branches=None if self.branches is None else self.branches.to_json())
 
 
 def _reference_label(label, result):
@@ -71,9 +75,9 @@ def _reference_label(label, result):
     return f"{100 * result['scene']['strain_step']:g} % pushes"
 
 
-def findings(plan: Plan, results: dict, stress) -> Findings:
-    """The :class:`Findings` of a plan's results and its stress analysis (``{"error": text}`` when
-    that failed)."""
+def findings(plan: Plan, results: dict, stress, branches: BranchFindings | None = None) -> Findings:
+    """The :class:`Findings` of a plan's results, its stress analysis (``{"error": text}`` when
+    that failed) and its branch study (validation.branch_claims.branch_findings, or None)."""
     main = results.get("one-point")
     grid = tuple(table1_run(lab, results.get(lab), tau=t, s=s) for t, s, lab in plan.grid)
     refs = tuple(table1_run(_reference_label(lab, results.get(lab)), results.get(lab))
@@ -83,12 +87,18 @@ def findings(plan: Plan, results: dict, stress) -> Findings:
     stress_error = stress.get("error") if isinstance(stress, dict) and set(stress) == {"error"} else None
     return Findings(
         plan=plan, layout=scene_layout(plan.scenes["one-point"]), results=results,
-        claims=tuple(headline_rows(results, plan.main_m,
-                                   exclude=[lab for lab in plan.table1_refs if lab != "one-point"])),
+        claims=tuple(headline_rows(
+            results, plan.main_m, exclude=[lab for lab in plan.table1_refs if lab != "one-point"],
+            mechanisms=None if branches is None else branches.mechanisms,
+            extra=(None if branches is None else
+                   unchecked_row(branches.unchecked, branches.records.get("one-point")),
+                   passing_claim(None if stress_error or not isinstance(stress, dict)
+                                 else stress.get("passing"), main if ok(main) else None)))),
         glide=glide_summary(tracks_before_vanishing(main)) if ok(main) else None,
         stories={n: scene_story(results[n]) for n in STORY_CASES if ok(results.get(n))},
         belt=belt(main) if ok(main) else None,
         layering={lab: layering(r) for lab, r in sizes.items() if ok(r)},
         table1_grid=grid, table1_refs=refs, table1=compare_table1(grid, refs),
         stress=None if stress_error else stress, stress_error=stress_error,
-        passing_strain=theory_numbers(1.0 / 3.0)["passing_strain"], code_version=code)
+        passing_strain=theory_numbers(1.0 / 3.0)["passing_strain"], code_version=code,
+        branches=branches)

@@ -1,0 +1,144 @@
+"""validation.branch_claims on synthetic branch records: a located point inside, above and below
+its bisected bracket; the mechanism of a paper's strain (a special point, the first push after
+one, or none within 10 %); the claims table's mechanism column; the unchecked-minimizer row;
+the passing-strain row with the 2D energy factor; the report lists the bifurcation figures."""
+import math
+
+import pytest
+
+from validation.branch_claims import (Mechanisms, bracket_check, diagram_marks, mechanism_text,
+                                      unchecked_row)
+from validation.claims import claims_table, headline_rows, passing_claim
+
+
+def _sp(value):
+    return dict(value=value, error=1e-16, energy=0.4, residual=3e-15, piston_force=0.42)
+
+
+def _record(fold_stable=0.0655987, pitchfork=0.0224600, fold_symmetric=0.0878622, m=20):
+    return dict(scene="one-point", m=m, seed=0, fold_stable=_sp(fold_stable),
+                pitchfork=None if pitchfork is None else _sp(pitchfork),
+                fold_symmetric=None if fold_symmetric is None else _sp(fold_symmetric),
+                folds=[_sp(fold_stable)], branches=[], fold_scaling=None)
+
+
+def _event(lo, hi):
+    return dict(value=0.5 * (lo + hi), bracket=[lo, hi])
+
+
+def test_point_inside_its_bracket():
+    c = bracket_check("one-point", "fold_stable", _record(),
+                      dict(eps_vanish=_event(0.0655625, 0.065625)))
+    assert c.inside is True and c.offset == 0.0 and c.event == "eps_vanish"
+
+
+def test_point_just_above_the_bracket_is_outside_with_its_distance_and_reason():
+    """The perfect lattice: fold 5.6189663 %, rows counted as dropped in [5.6125, 5.61875] %."""
+    c = bracket_check("perfect", "fold_stable", _record(fold_stable=0.056189663),
+                      dict(eps_vanish=_event(0.056125, 0.0561875)))
+    assert c.inside is False
+    assert c.offset == pytest.approx(0.056189663 - 0.0561875, rel=1e-9)
+    assert "above the bracket" in c.note and "geometric threshold" in c.note
+
+
+def test_point_below_the_bracket_and_missing_counterparts():
+    c = bracket_check("x", "pitchfork", _record(), dict(eps_symmetry_break=_event(0.03, 0.031)))
+    assert c.inside is False and c.offset < 0 and "below" in c.note
+    assert bracket_check("x", "fold_symmetric", _record(), {}).inside is None
+    none = bracket_check("x", "pitchfork", _record(pitchfork=None), {})
+    assert none.inside is None and none.value is None and none.note == "no such point"
+    assert bracket_check("x", "fold_stable", _record(), None).note == "eps_vanish not bisected"
+
+
+def test_mechanism_names_the_first_push_after_a_fold_with_its_distance():
+    rec = _record()
+    text = mechanism_text(0.09, rec, push=0.01)  # the first 1 % push after 8.786 % is 9 %
+    assert text.startswith("first 1 % push after fold_symmetric = 9.000 %")
+    assert "lies 0.0 % from it" in text and "no branch" not in text
+    text = mechanism_text(0.07, rec, push=0.01)
+    assert text.startswith("first 1 % push after fold_stable = 7.000 %")
+
+
+def test_no_branch_explains_a_value_far_from_every_point():
+    text = mechanism_text(0.04, _record(fold_stable=0.0551533, pitchfork=None, fold_symmetric=None))
+    assert text.startswith("no branch explains it: nearest ")
+    # nearest: the first 1 % push after the fold at 5.52 % is 6 %, 50 % off; the fold 37.9 % off
+    assert "fold_stable = 5.515 %" in text and "37.9 %" in text
+    assert mechanism_text(0.04, None) is None and mechanism_text(0.04, {"error": "x"}) is None
+
+
+def _result(name, split, vanish, m=20, alpha=2.5):
+    return dict(scene=dict(name=name, m=m, n=m - 1, alpha=alpha, minimizer="newton", seed=0,
+                           strain_step=1e-3, tol_rel=None, step_size=1e-3),
+                eps_split=_event(split - 1e-5, split + 1e-5),
+                eps_vanish=_event(vanish - 1e-5, vanish + 1e-5), steps=[])
+
+
+def test_claims_rows_carry_the_mechanism_of_their_scene():
+    res = {"a": _result("two-point", 0.05903, 0.06297), "b": _result("one-point", 0.06366, 0.0656),
+           "c": _result("one-point", 0.11, 0.112, m=10)}
+    mech = Mechanisms({"two-point": _record(fold_stable=0.0629873, pitchfork=None,
+                                            fold_symmetric=None),
+                       "one-point": _record()},
+                      {10: _record(fold_stable=0.112, m=10), 20: _record()})
+    rows = {r["claim"]: r for r in claims_table(res, mechanisms=mech)}
+    two = rows["eps_c, two-point vacancy"]
+    assert two["verdict"] == "differs" and two["mechanism"].startswith("no branch explains it")
+    assert "6.299 %" in two["mechanism"]
+    assert rows["eps_c, one-point vacancy (alpha = 5/2)"]["mechanism"].startswith("fold_stable")
+    size = rows["eps_c depends weakly on size (n = m - 1)"]
+    assert "6.56 .. 11.20 % over m = 10..20" in size["mechanism"]
+    assert all(r["mechanism"] is None for r in claims_table(res))  # without branches: empty
+
+
+def test_headline_names_non_strain_rows_that_differ_and_appends_extra_rows():
+    res = {"b": _result("one-point", 0.06366, 0.0656)}
+    extra = dict(claim="x", verdict="new", reason="r")
+    rows = headline_rows(res, 20, mechanisms=Mechanisms({"one-point": _record()}), extra=(extra, None))
+    assert rows[-1]["claim"] == "x" and rows[-1]["mechanism"] is None and len(rows[-1]) == 8
+    assert all(r["mechanism"] for r in rows if r["verdict"] == "differs")
+
+
+def _run(left, drop, minimizer="newton"):
+    return dict(minimizer=minimizer, left_symmetry=left, first_drop=drop, steps=[],
+                scene=dict(m=20, strain_step=0.001))
+
+
+def test_unchecked_row_contradicts_the_expectation_when_they_leave_early():
+    """Measured at m = 20: they leave the symmetric branch ~1 % after the pitchfork and vanish in
+    the push across fold_stable, far below fold_symmetric."""
+    row = unchecked_row({"newton": _run([0.029, 0.030], [0.065, 0.066]),
+                         "sd": _run([0.023, 0.024], [0.065, 0.066], "sd")}, _record())
+    assert row["verdict"] == "new"
+    assert "newton: leaves the symmetric branch in [2.9, 3.0] %" in row["suite"]
+    assert "0.2-0.8 % after the pitchfork" in row["reason"]
+    assert "fold_stable = 6.560 %" in row["reason"] and "contradicted" in row["reason"]
+
+
+def test_unchecked_row_holds_when_they_ride_the_saddle_to_its_fold():
+    row = unchecked_row({"fire": _run(None, [0.087, 0.088], "fire")}, _record())
+    assert "the expectation holds" in row["reason"] and "never" in row["suite"]
+    assert unchecked_row({}, _record()) is None
+    assert unchecked_row({"fire": _run(None, None)}, _record(pitchfork=None)) is None
+
+
+def test_passing_row_has_the_anisotropic_estimate_and_the_energy_factor():
+    paper, iso = math.sqrt(3) / (8 * math.pi), 1 / (3 * math.sqrt(3) * math.pi)
+    passing = dict(m=20, paper=paper, isotropic_2d=iso,
+                   self_consistent=dict(vacancy=dict(estimate=0.074, pair=0.075, largest=None)))
+    row = passing_claim(passing, _result("one-point", 0.06366, 0.0656))
+    assert paper / iso == pytest.approx(9 / 8, rel=1e-12)
+    assert row["paper"] == "sqrt(3)/(8 pi) = 6.89 %" and "6.13 %" in row["theory"]
+    assert "energy factor K(60°) 7.40 %" in row["theory"] and "exact pair field 7.50 %" in row["theory"]
+    assert row["verdict"] == "differs" and "9/8" in row["mechanism"]  # 12.5 % > 10 %
+    assert "eps_split 6.366 %" in row["suite"] and passing_claim(None, None) is None
+
+
+def test_diagram_marks_and_figure_list():
+    marks = diagram_marks("one-point", dict(eps_vanish=_event(0.0655625, 0.065625)))
+    assert marks["paper ~6 %"] == 0.06 and marks["bisected: vanish"] == (0.0655625, 0.065625)
+    assert diagram_marks("perfect", None) == {}
+    from report.figure_list import FIGURES
+    names = {f.name for f in FIGURES}
+    assert {"fig_branches_one_point", "fig_branches_stiff_one_point",
+            "fig_branches_perfect"} <= names

@@ -1,0 +1,94 @@
+"""The report's branch study, computed once and cached: the special points (validation.branches)
+of every paper case and the perfect lattice at the main size and of the one-point size series, the
+perfect lattice's bisected events (the other scenes' are in the report's plan), and the
+demonstration of the saddle-branch mechanism: the suite's minimizers without the minimum check from
+the exactly symmetric start (:func:`validation.branches.unchecked_symmetric_run`).
+
+Each task is a checksummed cache entry (sim.entry) keyed by its scene and the code version, as the
+scenes' analyses are; a task that fails is recorded as ``{"error": text}`` and shown as such.
+"""
+from __future__ import annotations
+
+import concurrent.futures as cf
+import multiprocessing
+import os
+from pathlib import Path
+
+from .plan import CASES, Plan
+
+#: scenes whose branches the report computes at the main size (mirror-symmetric or not)
+BRANCH_CASES = CASES + ("perfect",)
+#: the mirror-symmetric scenes drawn as bifurcation diagrams
+DIAGRAM_SCENES = ("one-point", "stiff-one-point", "perfect")
+#: the suite's minimizers run without the minimum check from the symmetric start
+UNCHECKED_MINIMIZERS = ("newton", "fire", "sd")
+UNCHECKED_STRAIN_MAX = 0.2
+
+
+def branch_tasks(plan: Plan) -> dict:
+    """label -> (kind, Scene, minimizer or None): ``branches-NAME`` for every case and the perfect
+    lattice at the main size, ``branches-size-mM`` for the size series (the main size is the
+    one-point case), ``analysis-perfect`` (its bisected events) and ``unchecked-MINIMIZER`` for the
+    one-point vacancy at the main size."""
+    from sim.scene import named_scene
+    out = {}
+    for name in BRANCH_CASES:
+        sc = plan.scenes.get(name) or named_scene(name, m=plan.main_m)
+        out[f"branches-{name}"] = ("branches", sc, None)
+    for m in plan.sizes:
+        if m != plan.main_m:
+            out[f"branches-size-m{m}"] = ("branches", plan.scenes[plan.size_label(m)], None)
+    out["analysis-perfect"] = ("analysis", out["branches-perfect"][1], None)
+    for mz in UNCHECKED_MINIMIZERS:
+        out[f"unchecked-{mz}"] = ("unchecked", plan.scenes["one-point"], mz)
+    return out
+
+
+def _cost(task) -> float:
+    kind, sc, mz = task
+    return sc.n_particles ** 1.5 * (8.0 if mz == "sd" else 1.0) * (0.2 if kind == "analysis" else 1.0)
+
+
+def run_task(task, cache_dir, force: bool) -> dict:
+    """One task of :func:`branch_tasks`, read from or written to the cache. Returns its JSON
+    record, or {"error": text}."""
+    from sim.entry import read_cache_entry, write_json_entry
+    from sim.store import json_safe
+    from sim.version import code_version
+    kind, sc, mz = task
+    if kind == "analysis":
+        from .plan import analyse_one
+        return analyse_one(sc, cache_dir, force)[0]
+    tag = f"{kind}-{mz or ''}-{sc.key()}-{code_version()}"
+    path = Path(cache_dir) / f"{kind}-{sc.name}-{tag}.json"
+    cached = None if force else read_cache_entry(path, key=tag, version=code_version())
+    if cached is not None:
+        return cached
+    try:
+        if kind == "branches":
+            from .branches import scene_branches
+            res = scene_branches(sc).to_json()
+        else:
+            from .branches import unchecked_symmetric_run
+            res = unchecked_symmetric_run(sc, minimizer=mz, strain_max=UNCHECKED_STRAIN_MAX)
+            res["scene"] = sc.to_dict()
+    except Exception as exc:  # noqa: BLE001 -- shown in the report, not swallowed
+        return {"error": f"{type(exc).__name__}: {exc}"}
+    res = json_safe(res)
+    write_json_entry(path, res, key=tag, version=code_version())
+    return res
+
+
+def compute_branch_study(plan: Plan, cache_dir, force=False, jobs=None) -> dict:
+    """label -> record of every task of :func:`branch_tasks`, in ``jobs`` processes (default
+    os.cpu_count()), the costliest first."""
+    tasks = branch_tasks(plan)
+    order = sorted(tasks, key=lambda lab: -_cost(tasks[lab]))
+    jobs = jobs or os.cpu_count() or 1
+    if jobs == 1:
+        return {lab: run_task(tasks[lab], cache_dir, force) for lab in order}
+    methods = multiprocessing.get_all_start_methods()
+    ctx = multiprocessing.get_context("fork" if "fork" in methods else None)
+    with cf.ProcessPoolExecutor(max_workers=min(jobs, len(order)), mp_context=ctx) as pool:
+        futs = {lab: pool.submit(run_task, tasks[lab], cache_dir, force) for lab in order}
+        return {lab: futs[lab].result() for lab in order}
