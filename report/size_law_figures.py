@@ -1,10 +1,11 @@
 """The size law of the critical strains: one pure figure function and one table, a
 :class:`validation.size_law.SizeLaw` (or its ``to_json()`` dict) in.
 
-Figure panels: (a) the strains against m, log-log: the one-point vacancy's eps_vanish and
-eps_split and the perfect lattice's first instability, each size's seeds as dots and their mean
-with its error, each event's chosen law solid and the other laws thin, eps_rows = sqrt(3) R / H0
-dashed, the crossover m* marked; (b) eps / eps_rows against m (a law of layering keeps it flat).
+Figure panels: (a) the strains against 1/m, so that m -> infinity is the left edge: the one-point
+vacancy's eps_vanish and eps_split and the perfect lattice's first instability, each size's seeds
+as dots and their mean with its error, each event's chosen law solid down to 1/m = 0 (its limit
+marked there with its error) and the other laws dotted, eps_rows = sqrt(3) R / H0 dashed, the
+crossover m* marked; (b) eps / eps_rows against m, log m (a law of layering keeps it flat).
 Strains in percent.
 """
 from __future__ import annotations
@@ -37,7 +38,7 @@ def fig_size_law(law, title=None) -> Figure:
     ms = sorted({p["m"] for key, *_ in EVENTS for p in d[key]["points"]})
     if not ms:
         return None
-    grid = np.geomspace(ms[0], ms[-1] * 2.0, 200)
+    grid = 1.0 / np.linspace(1e-6, 1.0 / ms[0], 300)
     rows = np.array([eps_rows(float(m)) for m in grid])
     for key, label, colour, marker in EVENTS:
         ev = d[key]
@@ -48,9 +49,10 @@ def fig_size_law(law, title=None) -> Figure:
         mean = np.array([p["mean"] for p in pts])
         err = np.array([p["error"] for p in pts])
         for p in pts:
-            ax.plot([p["m"]] * len(p["values"]), 100 * np.array(p["values"]), marker, ms=3,
+            ax.plot([1.0 / p["m"]] * len(p["values"]), 100 * np.array(p["values"]), marker, ms=3,
                     color=colour, alpha=0.35, mfc="none")
-        ax.errorbar(m, 100 * mean, 100 * err, fmt=marker, color=colour, ms=5, capsize=2, label=label)
+        ax.errorbar(1.0 / m, 100 * mean, 100 * err, fmt=marker, color=colour, ms=5, capsize=2,
+                    label=label)
         er = np.array([eps_rows(float(v)) for v in m])
         bx.errorbar(m, mean / er, err / er, fmt=marker + "-", color=colour, ms=5, capsize=2,
                     label=label)
@@ -59,18 +61,22 @@ def fig_size_law(law, title=None) -> Figure:
             y = law_value(fit["form"], fit["params"], grid)
             lab = (f"{fit['form']}: eps_inf = {100 * fit['eps_inf']:.2f} +- "
                    f"{100 * fit['eps_inf_error']:.2f} %") if chosen else None
-            ax.plot(grid, 100 * y, color=colour, lw=1.6 if chosen else 0.6,
+            ax.plot(1.0 / grid, 100 * y, color=colour, lw=1.6 if chosen else 0.6,
                     ls="-" if chosen else ":", label=lab)
-    ax.plot(grid, 100 * rows, "k--", lw=1, label="eps_rows = sqrt(3) R / H0")
+            if chosen:
+                ax.errorbar([0.0], [100 * fit["eps_inf"]], [100 * fit["eps_inf_error"]], fmt="*",
+                            color=colour, ms=9, capsize=3)
+    ax.plot(1.0 / grid, 100 * rows, "k--", lw=1, label="eps_rows = sqrt(3) R / H0")
     m_star = d["crossover"]["m_star"]
-    if m_star is not None and grid[0] <= m_star <= grid[-1]:
-        ax.axvline(m_star, color="#7f7f7f", lw=0.8, ls="-.", label=f"crossover m* = {m_star:.1f}")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("m (columns; n = m - 1 rows)")
+    if m_star is not None and grid[-1] <= m_star:
+        ax.axvline(1.0 / m_star, color="#7f7f7f", lw=0.8, ls="-.",
+                   label=f"crossover m* = {m_star:.1f}")
+    ax.set_xlim(-0.002, 1.05 / ms[0])
+    ax.set_ylim(bottom=min(0.0, ax.get_ylim()[0]))
+    ax.set_xlabel("1 / m (m columns, n = m - 1 rows; m -> infinity at 0)")
     ax.set_ylabel("critical strain (%)")
     ax.set_title("(a) critical strains and their laws")
-    ax.legend(fontsize=6.5, loc="lower left")
+    ax.legend(fontsize=6.5, loc="upper left")
     bx.axhline(1.0, color="k", lw=0.8, ls="--")
     bx.set_xscale("log")
     bx.set_xlabel("m")

@@ -136,7 +136,21 @@ def test_size_law_figure_and_table():
     law = _manufactured_law()
     fig = fig_size_law(law)
     assert len(fig.axes) == 2
-    assert fig_size_law(law.to_json()).axes[0].get_xscale() == "log"
+    assert fig_size_law(law.to_json()).axes[1].get_xscale() == "log"  # (b): log m; (a): 1/m
     lines = size_law_table(law)
     assert len(lines) == 2 + len(M) + 3 + sum(len(e.fits) for e in (law.vanish, law.split,
                                                                      law.perfect))
+
+
+def test_a_negative_limit_is_not_chosen():
+    # data of a pure power law with a curvature the offset law turns into a negative limit
+    m = np.array(M, float)
+    y = 0.7 * m ** -0.8 * (1 + 0.3 / m)
+    rows = [{"params": {"base": "one-point", "m": int(k), "seed": 0}, "name": "one-point",
+             "eps_vanish": {"value": float(v), "bracket": [v - 1e-6, v + 1e-6]}}
+            for k, v in zip(m, y)]
+    ev = event_law(rows, "eps_vanish", "one-point")
+    chosen = ev.fit()
+    assert chosen.eps_inf + 2 * chosen.eps_inf_error >= 0
+    if ev.fit("power").eps_inf + 2 * ev.fit("power").eps_inf_error < 0:
+        assert ev.chosen != "power"

@@ -13,7 +13,9 @@ to the means, weighted by those errors, each with a limit eps_inf for m -> infin
                   zero, as eps_rows does, at its own rate p)
 
 and the law is chosen by its residuals: the smallest weighted residual per degree of freedom,
-sqrt(chi^2 / (k - q)) for k sizes and q parameters. Parameter errors are the fit's covariance,
+sqrt(chi^2 / (k - q)) for k sizes and q parameters, among the laws whose limit is a strain
+(eps_inf >= 0 within two errors; a law that extrapolates to a negative strain is reported, not
+chosen). Parameter errors are the fit's covariance,
 scaled up by chi^2 / (k - q) where that exceeds 1 (a law that misses the points by more than their
 errors gets errors as large as its misses), never scaled down.
 
@@ -179,7 +181,7 @@ class EventLaw:
 
 def event_law(rows, key, base, forms=FORMS, m_min=0) -> EventLaw:
     """The fits of ``forms`` to ``size_points(rows, key, base)`` at m >= ``m_min`` (every point
-    is kept in ``points``); chosen: the smallest score."""
+    is kept in ``points``); chosen: the smallest score among the physical limits."""
     pts = size_points(rows, key, base)
     use = [p for p in pts if p.m >= m_min]
     m = [p.m for p in use]
@@ -190,7 +192,8 @@ def event_law(rows, key, base, forms=FORMS, m_min=0) -> EventLaw:
         except (ValueError, RuntimeError):  # too few sizes, or no convergence: that form is absent
             continue
     scored = [f for f in fits if f.score is not None]
-    chosen = min(scored, key=lambda f: f.score).form if scored else None
+    physical = [f for f in scored if f.eps_inf + 2 * f.eps_inf_error >= 0] or scored
+    chosen = min(physical, key=lambda f: f.score).form if physical else None
     return EventLaw(base, key, pts, tuple(fits), chosen, m_min)
 
 
