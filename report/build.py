@@ -66,7 +66,9 @@ def build_report(out_dir=OUT_DIR, *, quick=False, force=False, jobs=None, cache_
     finally:
         bar.close()
     stress = stress_result(results.get("one-point"), plan.stress_m, cache, force)
+    t_study = time.perf_counter()
     study = compute_branch_study(plan, cache, force=force, jobs=jobs)
+    t_study = time.perf_counter() - t_study
     found = findings(plan, results, stress, branch_findings(plan, results, study))
     bench = bench_data()
     mach = machine()
@@ -91,7 +93,7 @@ def build_report(out_dir=OUT_DIR, *, quick=False, force=False, jobs=None, cache_
     info = dict(out=str(out), quick=quick, n_scenes=len(plan.scenes),
                 computed=sorted(k for k, v in computed.items() if v),
                 failed={k: v["error"] for k, v in results.items() if v is not None and "error" in v},
-                figures=sorted(figs), wall_s=wall, machine=mach,
+                figures=sorted(figs), wall_s=wall, machine=mach, branch_study_s=t_study,
                 scene_s={lab: (r or {}).get("timing", {}).get("total_s") for lab, r in items})
     (out / "timing.json").write_text(json.dumps(info, indent=1, sort_keys=True))
     return info

@@ -142,3 +142,27 @@ def test_diagram_marks_and_figure_list():
     names = {f.name for f in FIGURES}
     assert {"fig_branches_one_point", "fig_branches_stiff_one_point",
             "fig_branches_perfect"} <= names
+
+
+def test_branch_findings_from_a_synthetic_study():
+    """Records by scene, every scene's checks (the size series labelled by m), the diagrams'
+    marks, the unchecked runs and the failures."""
+    from types import SimpleNamespace
+
+    from validation.branch_claims import branch_findings
+    plan = SimpleNamespace(main_m=20, sizes=(10, 20), size_label=lambda m: "one-point" if m == 20
+                           else f"size-m{m}")
+    results = {"one-point": dict(eps_vanish=_event(0.0655625, 0.065625),
+                                 eps_symmetry_break=_event(0.0224375, 0.0225)),
+               "size-m10": dict(eps_vanish=_event(0.1123, 0.1125))}
+    study = {"branches-one-point": _record(), "branches-size-m10": _record(fold_stable=0.1124, m=10),
+             "branches-perfect": {"error": "ConvergenceError: x"},
+             "unchecked-newton": _run([0.029, 0.030], [0.065, 0.066]), "analysis-perfect": None}
+    b = branch_findings(plan, results, study)
+    assert set(b.records) == {"one-point"} and [m for m, _ in b.sizes] == [10, 20]
+    assert b.errors == {"branches-perfect": "ConvergenceError: x", "analysis-perfect": "not computed"}
+    checks = {(c.scene, c.point): c for c in b.checks}
+    assert checks[("one-point", "fold_stable")].inside and checks[("one-point", "pitchfork")].inside
+    assert checks[("one-point m = 10", "fold_stable")].inside
+    assert set(b.marks) == {"one-point"} and "bisected: vanish" in b.marks["one-point"]
+    assert set(b.unchecked) == {"newton"} and b.mechanisms.size_text().startswith("the branch")

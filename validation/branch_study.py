@@ -5,7 +5,7 @@ demonstration of the saddle-branch mechanism: the suite's minimizers without the
 the exactly symmetric start (:func:`validation.branches.unchecked_symmetric_run`).
 
 Each task is a checksummed cache entry (sim.entry) keyed by its scene and the code version, as the
-scenes' analyses are; a task that fails is recorded as ``{"error": text}`` and shown as such.
+scenes' analyses are, in the cache's ``branches/`` folder; a task that fails is recorded as ``{"error": text}`` and shown as such.
 """
 from __future__ import annotations
 
@@ -60,7 +60,9 @@ def run_task(task, cache_dir, force: bool) -> dict:
         from .plan import analyse_one
         return analyse_one(sc, cache_dir, force)[0]
     tag = f"{kind}-{mz or ''}-{sc.key()}-{code_version()}"
-    path = Path(cache_dir) / f"{kind}-{sc.name}-{tag}.json"
+    folder = Path(cache_dir) / "branches"  # apart from the scenes' analyses
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"{kind}-{sc.name}-{tag}.json"
     cached = None if force else read_cache_entry(path, key=tag, version=code_version())
     if cached is not None:
         return cached
