@@ -154,3 +154,25 @@ def test_a_negative_limit_is_not_chosen():
     assert chosen.eps_inf + 2 * chosen.eps_inf_error >= 0
     if ev.fit("power").eps_inf + 2 * ev.fit("power").eps_inf_error < 0:
         assert ev.chosen != "power"
+
+
+def test_the_scans_brackets_hold_the_continuations_exact_folds():
+    # two independent measurements of eps_vanish: the scan's bisected bracket (validation.scan,
+    # scans/results/sizes.json) and the continuation's located fold (MEASURED)
+    from pathlib import Path
+
+    from validation.size_law import size_rows
+    folder = Path(__file__).resolve().parent.parent / "scans" / "results"
+    rows = [r for r in size_rows(folder) if r["params"]["base"] == "one-point"]
+    if not rows:
+        pytest.skip("scans/results/sizes.json is not there (make sizes)")
+    checked = 0
+    for r in rows:
+        m = r["params"]["m"]
+        if m in MEASURED:
+            lo, hi = r["eps_vanish"]["bracket"]
+            assert lo <= MEASURED[m][0] <= hi, (m, r["params"]["seed"], lo, hi)
+            checked += 1
+    assert checked >= 8  # m = 10, 20, 40 with their seeds
+    law = size_law(size_rows(folder))
+    assert law.vanish.chosen is not None and law.perfect.chosen is not None

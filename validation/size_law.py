@@ -203,13 +203,15 @@ class Crossover:
     equal there (None if they do not cross within ``search``); ``sign_change``: consecutive
     measured sizes between which (vacancy - perfect) changes sign; ``agree_from``: the smallest
     measured size from which on every measured difference is within its combined error
-    (None: none such); ``gaps``: per common size, (m, vacancy - perfect, combined error)."""
+    (None: none such); ``gaps``: per common size, (m, vacancy - perfect, combined error);
+    ``ratios``: per common size, (m, vacancy / perfect)."""
 
     m_star: float | None
     sign_change: tuple
     agree_from: int | None
     gaps: tuple
     search: tuple
+    ratios: tuple = ()
 
     def to_json(self) -> dict:
         return asdict(self)
@@ -237,7 +239,8 @@ def crossover(vac: EventLaw, perf: EventLaw, search=(4.0, 1e6)) -> Crossover:
             if v0 == 0 or v0 * v1 < 0:
                 m_star = float(brentq(d, x0, x1)) if v0 != 0 else float(x0)
                 break
-    return Crossover(m_star, signs, agree, gaps, tuple(search))
+    ratios = tuple((m, pv[m].mean / pp[m].mean) for m in common)
+    return Crossover(m_star, signs, agree, gaps, tuple(search), ratios)
 
 
 @dataclass(frozen=True)
@@ -335,6 +338,8 @@ def size_law_claims(law: SizeLaw) -> list[dict]:
                     + ("; measured within errors from m = " + str(c.agree_from)
                        if c.agree_from is not None else "; never within errors"),
                     verdict="new",
-                    reason=f"vacancy - perfect per size: {gaps}; m* from the chosen laws "
-                           f"({law.vanish.chosen}, {law.perfect.chosen})"))
+                    reason=f"vacancy - perfect per size: {gaps}; vacancy / perfect: "
+                           + ", ".join(f"{r:.3f}" for _, r in c.ratios)
+                           + f"; m* from the chosen laws ({law.vanish.chosen}, "
+                             f"{law.perfect.chosen})"))
     return [{k: r.get(k) for k in COLUMNS} for r in out]
