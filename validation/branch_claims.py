@@ -154,8 +154,8 @@ def unchecked_row(records: dict, main: dict | None) -> dict | None:
                     f"{100 * fst:.3f} %" if fst is not None and all(
                         r.get("first_drop") and r["first_drop"][0] <= fst <= r["first_drop"][1]
                         for r in runs.values()) else "")
-                 + "; none reaches fold_symmetric: the expectation is contradicted (round-off "
-                 "breaks the exact symmetry and the saddle's unstable mode grows within a push)")
+                 + "; none reaches fold_symmetric: the expectation is contradicted (jitter 0: "
+                 "only round-off breaks the symmetry, and it suffices)")
     return dict(claim=f"the suite's minimizers without the minimum check, from the exactly "
                 f"symmetric start (one-point, m = {m}, {100 * step:g} % pushes)",
                 paper="not discussed", theory=None, suite="; ".join(parts),
@@ -228,8 +228,9 @@ def branch_findings(plan, results: dict, study: dict) -> BranchFindings:
         if _ok(r):
             sizes.append((m, r))
             if m != plan.main_m:
-                checks += [bracket_check(f"one-point m = {m}", p, r,
-                                         results.get(plan.size_label(m))) for p in POINTS]
+                checks += [bracket_check(f"one-point m = {m}", p, r,  # fold_symmetric: in sizes
+                                         results.get(plan.size_label(m))) for p in POINTS
+                           if BISECTED[p]]
     marks = {n: diagram_marks(n, analyses.get(n)) for n in DIAGRAM_SCENES if n in records}
     unchecked = {mz: study.get(f"unchecked-{mz}") for mz in UNCHECKED_MINIMIZERS
                  if _ok(study.get(f"unchecked-{mz}"))}
