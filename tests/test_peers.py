@@ -165,3 +165,21 @@ def test_one_relaxation_agrees_with_suite(peer):
     # table: to its measured tabulation error)
     (chk,) = res["check_states"].values()
     assert math.isclose(chk[0]["energy"], e_suite, rel_tol=1e-12 if peer == "jax-md" else 1e-10)
+
+
+def test_size_summary_ratios_and_exponents():
+    """Two sizes whose per-push costs grow as N^2 (suite) and N^1.5 (peer): the exponents come
+    back, the ratio and whether it meets the 10x target per size."""
+    def rec(m, n, pushes, suite_s, peer_s):
+        return dict(scene=dict(m=m, strain_max=0.01 * pushes), n_particles=n,
+                    suite=dict(steps=pushes, wall_s_median=suite_s),
+                    fastest_peer=dict(label="lammps table fire dt=0.1", wall_s_median=peer_s),
+                    machine=dict(load_average=[1.0, 1.0, 1.0]))
+    d = peers.size_summary([rec(100, 10000, 30, 30 * 1e-8 * 1e8, 30 * 1e-6 * 1e6),
+                            rec(20, 400, 100, 100 * 1e-8 * 1.6e5, 100 * 1e-6 * 8e3)])
+    assert [r["m"] for r in d["rows"]] == [20, 100]
+    assert math.isclose(d["fits"]["suite_per_push"]["exponent"], 2.0, rel_tol=1e-9)
+    assert math.isclose(d["fits"]["peer_per_push"]["exponent"], 1.5, rel_tol=1e-9)
+    r20, r100 = d["rows"]
+    assert math.isclose(r20["ratio"], 8e-3 / 1.6e-3) and r20["met"] is False
+    assert math.isclose(r100["ratio"], 1.0 / 1.0) and r100["met"] is False

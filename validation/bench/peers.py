@@ -412,6 +412,35 @@ def peers_benchmark(repeat=3, peers=PEERS, *, m=None, strain_max=0.10, min_style
     )
 
 
+#: the suite's whole verified sweep should be at least this many times faster than the fastest
+#: converging peer setting, at every size
+TARGET_RATIO = 10.0
+
+
+def size_summary(records) -> dict:
+    """The comparison across sizes from :func:`peers_benchmark` records (one per m): per size N,
+    the sweep, the suite's median time, the fastest converging peer setting and its time, their
+    ratio against TARGET_RATIO; and how the cost per push grows with N (least-squares exponent
+    of log(wall / pushes) on log N, suite and fastest peer, over the sizes given)."""
+    rows = []
+    for d in sorted(records, key=lambda d: d["n_particles"]):
+        su, f = d["suite"], d.get("fastest_peer")
+        ratio = None if f is None else f["wall_s_median"] / su["wall_s_median"]
+        rows.append(dict(m=d["scene"]["m"], N=d["n_particles"], strain_max=d["scene"]["strain_max"],
+                         pushes=su["steps"], suite_s=su["wall_s_median"], peer=None if f is None else f["label"],
+                         peer_s=None if f is None else f["wall_s_median"], ratio=ratio,
+                         target=TARGET_RATIO, met=None if ratio is None else bool(ratio >= TARGET_RATIO),
+                         load_average=(d.get("machine") or {}).get("load_average")))
+    fits = {}
+    for key in ("suite_s", "peer_s"):
+        pts = [(r["N"], r[key] / r["pushes"]) for r in rows if r[key] is not None]
+        if len(pts) >= 2:
+            x, y = np.log([p[0] for p in pts]), np.log([p[1] for p in pts])
+            fits[key.replace("_s", "_per_push")] = dict(exponent=float(np.polyfit(x, y, 1)[0]),
+                                                         sizes=[int(p[0]) for p in pts])
+    return dict(benchmark="peers_sizes", target_ratio=TARGET_RATIO, rows=rows, fits=fits)
+
+
 def peers_table(d) -> str:
     """Plain-text table of :func:`peers_benchmark`'s rows (stdout of ``vacfrac bench peers``): every
     setting, converged or not, its largest energy deviation from the suite's minima, and the
