@@ -115,4 +115,8 @@ def size_law_table(law) -> list[str]:
             score = "-" if f["score"] is None else f"{f['score']:.3g}"
             out.append(f"| {label} | {f['form']}{mark} | {par} | {100 * f['eps_inf']:.3f} +- "
                        f"{100 * f['eps_inf_error']:.3f} | {100 * f['rms_residual']:.4f} | {score} |")
+    out += ["", "Local exponents p = -d ln eps / d ln m between consecutive sizes:", ""]
+    for key, label, *_ in EVENTS:
+        lp = d[key].get("local_p") or []
+        out.append(f"- {label}: " + ", ".join(f"{p:.3f} (m ~ {m:.0f})" for m, p in lp))
     return out

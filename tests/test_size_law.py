@@ -139,7 +139,7 @@ def test_size_law_figure_and_table():
     assert fig_size_law(law.to_json()).axes[1].get_xscale() == "log"  # (b): log m; (a): 1/m
     lines = size_law_table(law)
     assert len(lines) == 2 + len(M) + 3 + sum(len(e.fits) for e in (law.vanish, law.split,
-                                                                     law.perfect))
+                                                                     law.perfect)) + 3 + 3
 
 
 def test_a_negative_limit_is_not_chosen():
@@ -176,3 +176,11 @@ def test_the_scans_brackets_hold_the_continuations_exact_folds():
     assert checked >= 8  # m = 10, 20, 40 with their seeds
     law = size_law(size_rows(folder))
     assert law.vanish.chosen is not None and law.perfect.chosen is not None
+
+
+def test_local_exponents_of_a_power_law_and_of_a_finite_limit():
+    pure = event_law(_rows("one-point", lambda m: 0.5 * m ** -0.8), "eps_vanish", "one-point")
+    assert all(p == pytest.approx(0.8, rel=1e-9) for _, p in pure.local_p)
+    fin = event_law(_rows("one-point", lambda m: 0.01 + 0.5 / m), "eps_vanish", "one-point")
+    ps = [p for _, p in fin.local_p]
+    assert all(b < a for a, b in zip(ps, ps[1:]))  # falling toward 0: the limit shows

@@ -169,6 +169,7 @@ class EventLaw:
     fits: tuple
     chosen: str | None
     m_min: int = 0
+    local_p: tuple = ()
 
     def fit(self, form=None) -> LawFit | None:
         form = form or self.chosen
@@ -176,7 +177,8 @@ class EventLaw:
 
     def to_json(self) -> dict:
         return dict(base=self.base, key=self.key, points=[p.to_json() for p in self.points],
-                    fits=[f.to_json() for f in self.fits], chosen=self.chosen, m_min=self.m_min)
+                    fits=[f.to_json() for f in self.fits], chosen=self.chosen, m_min=self.m_min,
+                    local_p=[list(x) for x in self.local_p])
 
 
 def event_law(rows, key, base, forms=FORMS, m_min=0) -> EventLaw:
@@ -194,7 +196,15 @@ def event_law(rows, key, base, forms=FORMS, m_min=0) -> EventLaw:
     scored = [f for f in fits if f.score is not None]
     physical = [f for f in scored if f.eps_inf + 2 * f.eps_inf_error >= 0] or scored
     chosen = min(physical, key=lambda f: f.score).form if physical else None
-    return EventLaw(base, key, pts, tuple(fits), chosen, m_min)
+    return EventLaw(base, key, pts, tuple(fits), chosen, m_min, local_exponents(pts))
+
+
+def local_exponents(points) -> tuple:
+    """The local exponent p = -d ln eps / d ln m between consecutive sizes, at their geometric
+    mean: ((sqrt(m1 m2), p), ...). A pure power law keeps it constant; a finite limit drives it
+    to 0 (a + b/m: p = (b/m) / (a + b/m), falling from near 1 toward 0 as m grows)."""
+    return tuple((math.sqrt(a.m * b.m), -math.log(b.mean / a.mean) / math.log(b.m / a.m))
+                 for a, b in zip(points, points[1:]))
 
 
 @dataclass(frozen=True)
