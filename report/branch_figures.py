@@ -90,7 +90,8 @@ def fig_bifurcation(record, marks=None, title=None) -> Figure:
     ax_l.set_yscale("symlog", linthresh=1e-5)
     handles, labels = ax_f.get_legend_handles_labels()
     uniq = dict(zip(labels, handles))
-    ax_f.legend(uniq.values(), uniq.keys(), loc="upper left", frameon=False, fontsize=6.5)
+    ax_f.legend(uniq.values(), uniq.keys(), loc="upper left", fontsize=6.5, frameon=True,
+                framealpha=0.9, edgecolor="none")  # the marks' lines run under it
     ax_f.set_title("(a) branches of equilibria")
     ax_l.set_title("(b) stability along them")
     if scaling:

@@ -202,6 +202,9 @@ def stable_path(scene, packing, state, *, ds=DEFAULT_STEP, strain_max=None, eige
                                  max_folds=1, tol=RESIDUAL_TOL)
             hit = [(_special(packing, f), f, sysm) for f in br.folds[:1] if f is not None]
             found = sorted(found + hit, key=lambda f: f[0].value)
+            records.append(BranchRecord(  # drawn with the others: the fold lies on it
+                _records(packing, br, lambda x: x, lambda pt: pt.n_negative, eigenvalues), False,
+                tuple(h[0] for h in hit), br.stop_reason))
         if hit:
             fold_stable = hit[-1][0]
             if eigenvalues:
