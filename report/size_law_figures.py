@@ -5,7 +5,8 @@ Figure panels: (a) the strains against 1/m, so that m -> infinity is the left ed
 vacancy's eps_vanish and eps_split and the perfect lattice's first instability, each size's seeds
 as dots and their mean with its error, each event's chosen law solid down to 1/m = 0 (its limit
 marked there with its error) and the other laws dotted, eps_rows = sqrt(3) R / H0 dashed, the
-crossover m* marked; (b) eps / eps_rows against m, log m (a law of layering keeps it flat).
+crossover m* marked; (b) eps / eps_rows against m, log m, with the chosen laws from their
+smallest fitted size and, for a layering law, its limit k with its error as a band.
 Strains in percent.
 """
 from __future__ import annotations
@@ -38,7 +39,7 @@ def fig_size_law(law, title=None) -> Figure:
     ms = sorted({p["m"] for key, *_ in EVENTS for p in d[key]["points"]})
     if not ms:
         return None
-    grid = 1.0 / np.linspace(1e-6, 1.0 / ms[0], 300)
+    grid = 1.0 / np.linspace(1e-4, 1.0 / ms[0], 400)
     rows = np.array([eps_rows(float(m)) for m in grid])
     for key, label, colour, marker in EVENTS:
         ev = d[key]
@@ -59,13 +60,24 @@ def fig_size_law(law, title=None) -> Figure:
         for fit in ev["fits"]:
             chosen = fit["form"] == ev["chosen"]
             y = law_value(fit["form"], fit["params"], grid)
-            lab = (f"{fit['form']}: eps_inf = {100 * fit['eps_inf']:.2f} +- "
-                   f"{100 * fit['eps_inf_error']:.2f} %") if chosen else None
+            lab = None
+            if chosen:
+                lab = (f"{fit['form']}, m >= {fit['m'][0]}: eps_inf = {100 * fit['eps_inf']:.2f} +- "
+                       f"{100 * fit['eps_inf_error']:.2f} %")
+                if "a" not in fit["params"]:
+                    lab = f"{fit['form']}, m >= {fit['m'][0]}: eps_inf = 0 by the form"
             ax.plot(1.0 / grid, 100 * y, color=colour, lw=1.6 if chosen else 0.6,
                     ls="-" if chosen else ":", label=lab)
             if chosen:
                 ax.errorbar([0.0], [100 * fit["eps_inf"]], [100 * fit["eps_inf_error"]], fmt="*",
                             color=colour, ms=9, capsize=3)
+                big = grid[grid >= fit["m"][0]]
+                bx.plot(big, law_value(fit["form"], fit["params"], big)
+                        / np.array([eps_rows(float(v)) for v in big]), color=colour, lw=1.2)
+                if fit["form"] == "layering":
+                    k, dk = fit["params"]["k"], fit["errors"]["k"]
+                    bx.axhspan(k - dk, k + dk, color=colour, alpha=0.15, lw=0)
+                    bx.axhline(k, color=colour, lw=0.8, ls=":", label=f"k = {k:.3f} +- {dk:.3f}")
     ax.plot(1.0 / grid, 100 * rows, "k--", lw=1, label="eps_rows = sqrt(3) R / H0")
     m_star = d["crossover"]["m_star"]
     if m_star is not None and grid[-1] <= m_star:

@@ -34,6 +34,7 @@ def test_eps_rows_is_the_layering_strain():
     ("rows", lambda m: 0.002 + 1.3 * eps_rows(m)),
     ("power", lambda m: 0.003 + 2.0 * m ** -1.4),
     ("power0", lambda m: 0.4 * m ** -0.8),
+    ("layering", lambda m: eps_rows(m) * (1.6 - 3.0 * m ** -0.8)),
 ])
 def test_fit_recovers_a_manufactured_law_and_is_chosen(form, law):
     rows = _rows("one-point", law, noise=2e-5, rng=np.random.default_rng(1))
@@ -42,6 +43,8 @@ def test_fit_recovers_a_manufactured_law_and_is_chosen(form, law):
     truth = law(1e12)
     assert abs(fit.eps_inf - truth) < 4 * fit.eps_inf_error + 1e-6
     assert fit.eps_inf_error < 2e-3
+    if form == "layering":  # the ratio's limit, k = 1.6
+        assert abs(fit.params["k"] - 1.6) < 4 * fit.errors["k"] + 1e-6
     assert ev.chosen == form or ev.fit(ev.chosen).score <= fit.score
     # the exact law is at least as good as the others within the noise
     assert fit.score < 3.0
@@ -97,12 +100,12 @@ def test_measured_folds_follow_a_law_with_a_stated_limit():
     m = np.array(sorted(MEASURED), float)
     y = np.array([MEASURED[int(k)][0] for k in m])
     err = np.full(len(m), 1e-9)  # the values carry 8-9 digits
-    fits = {f: fit_law(m, y, err, f) for f in ("inverse_m", "rows", "power", "power0")}
+    fits = {f: fit_law(m, y, err, f) for f in ("inverse_m", "rows", "power", "power0", "layering")}
     best = min(fits.values(), key=lambda f: f.score)
     # the vanishing strain falls more slowly than 1/m over these sizes: a power law with an
     # exponent below 1 fits best, its residuals far below the straight lines in 1/m and eps_rows
-    assert best.form in ("power", "power0")
-    assert 0.3 < best.params["p"] < 1.0
+    assert best.form in ("power", "power0", "layering")
+    assert 0.3 < fits["power0"].params["p"] < 1.0
     assert best.rms_residual < 0.3 * min(fits["inverse_m"].rms_residual, fits["rows"].rms_residual)
     assert math.isfinite(best.eps_inf) and math.isfinite(best.eps_inf_error)
     # eps_vanish / eps_rows climbs with m (1.03 at m = 10 up to 1.4 at m = 40)

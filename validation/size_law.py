@@ -11,6 +11,9 @@ to the means, weighted by those errors, each with a limit eps_inf for m -> infin
 - ``power``:      eps = a + c m^-p                (eps_inf = a; p free)
 - ``power0``:     eps = c m^-p                    (eps_inf = 0 by the form: the strain tends to
                   zero, as eps_rows does, at its own rate p)
+- ``layering``:   eps = eps_rows(m) (k + d m^-q)  (eps_inf = 0 by the form: the strain tends to
+                  zero as the row-squeezing strain does, eps / eps_rows -> k; the law of a
+                  critical strain set by the layering geometry, with a finite-size correction)
 
 and the law is chosen by its residuals: the smallest weighted residual per degree of freedom,
 sqrt(chi^2 / (k - q)) for k sizes and q parameters, among the laws whose limit is a strain
@@ -34,7 +37,7 @@ from scipy.optimize import brentq, curve_fit
 
 from .layering import layering
 
-FORMS = ("inverse_m", "rows", "power", "power0")
+FORMS = ("inverse_m", "rows", "power", "power0", "layering")
 
 
 def eps_rows(m, R=1.0):
@@ -112,6 +115,8 @@ def law_value(form, params, m):
         return params["a"] + params["c"] * m ** -params["p"]
     if form == "power0":
         return params["c"] * m ** -params["p"]
+    if form == "layering":
+        return np.vectorize(eps_rows)(m) * (params["k"] + params["d"] * m ** -params["q"])
     raise ValueError(f"form must be one of {FORMS}, got {form!r}")
 
 
@@ -134,6 +139,14 @@ def fit_law(m, y, err, form) -> LawFit:
         p_, lc = np.polyfit(np.log(m), np.log(np.abs(y)), 1)  # start: the log-log line
         p0 = (math.exp(lc), -p_)
         f = lambda x, c, p: c * x ** -p  # noqa: E731
+    elif form == "layering":
+        names = ("k", "d", "q")
+        er = np.vectorize(eps_rows)(m)
+        table = dict(zip(m.tolist(), er.tolist()))
+        r = y / er  # start: the ratio's last value, its change over the sizes as 1/m
+        p0 = (float(r[-1]), float((r[0] - r[-1]) * m[0]), 1.0)
+        f = lambda x, k, d, q: (np.array([table[v] for v in np.atleast_1d(x)])  # noqa: E731
+                                * (k + d * x ** -q))
     else:
         names = ("a", "b")
         g = (1.0 / m) if form == "inverse_m" else np.vectorize(eps_rows)(m)
@@ -279,7 +292,9 @@ def size_law(rows, vacancy="one-point", perfect="perfect", m_min=0) -> SizeLaw:
 
 # -- the scan tables and the claims rows ---------------------------------------------------------
 #: The committed size scans (validation.scan tables, NAME.json in scans/results).
-SIZE_TABLES = ("sizes", "sizes-large")
+SIZE_TABLES = ("sizes", "sizes-large", "sizes-317")
+#: The laws are fitted at m >= SIZE_LAW_M_MIN (every size is kept in the points and the table).
+SIZE_LAW_M_MIN = 28
 #: The paper's fractionalization strain ("about 6 %"), at its one size.
 PAPER_SPLIT = 0.06
 
@@ -308,6 +323,15 @@ def _law_text(ev: EventLaw) -> str:
             f"residual per degree of freedom ({others}); rms residual {100 * fit.rms_residual:.3f} %")
 
 
+def _limit_text(fit: LawFit) -> str:
+    if fit.form == "power0":
+        return f"-> 0 as c m^-p, p = {fit.params['p']:.3f} +- {fit.errors['p']:.3f}"
+    if fit.form == "layering":
+        return (f"-> 0 as eps_rows does: eps / eps_rows -> k = {fit.params['k']:.3f} +- "
+                f"{fit.errors['k']:.3f}")
+    return _pm(fit.eps_inf, fit.eps_inf_error)
+
+
 def size_law_claims(law: SizeLaw) -> list[dict]:
     """Claims rows (``validation.claims.COLUMNS``) of the size law: the limits of eps_vanish,
     eps_split and the perfect lattice's first instability for m -> infinity, and the crossover."""
@@ -323,8 +347,7 @@ def size_law_claims(law: SizeLaw) -> list[dict]:
         seeds = sorted({len(p.seeds) for p in ev.points})
         row = dict(claim=f"{what} for m -> infinity (size law, m = {ms[0]}..{ms[-1]})",
                    paper="not discussed (one size)", theory=None,
-                   suite=(_pm(fit.eps_inf, fit.eps_inf_error) if fit.form != "power0"
-                          else f"0 (c m^-p, p = {fit.params['p']:.3f} +- {fit.errors['p']:.3f})"),
+                   suite=_limit_text(fit),
                    bracket_or_error=f"{len(ms)} sizes, {'-'.join(map(str, seeds))} seeds each",
                    verdict="new", reason=_law_text(ev))
         if ev is law.split:  # the paper's fission strain is a property of the vacancy, ~6 %
@@ -335,6 +358,13 @@ def size_law_claims(law: SizeLaw) -> list[dict]:
                               f"errors) of the paper's value; " + _law_text(ev))
         out.append(row)
     c = law.crossover
+    fv, fp = law.vanish.fit(), law.perfect.fit()
+    limit = ""
+    if fv is not None and fp is not None and fv.form == fp.form == "layering":
+        q = fv.params["k"] / fp.params["k"]
+        limit = (f"; for m -> infinity eps_vanish / (perfect) -> {q:.3f} +- "
+                 f"{q * math.hypot(fv.errors['k'] / fv.params['k'], fp.errors['k'] / fp.params['k']):.3f}"
+                 f" (the two layering laws' k)")
     gaps = ", ".join(f"m = {m}: {100 * g:+.3f} %" for m, g, _ in c.gaps)
     suite = (f"laws equal at m* = {c.m_star:.1f}" if c.m_star is not None
              else "the laws do not cross")
@@ -346,10 +376,18 @@ def size_law_claims(law: SizeLaw) -> list[dict]:
                                       + ", ".join(f"{a} and {b}" for a, b in c.sign_change)
                                       if c.sign_change else "no sign change measured")
                     + ("; measured within errors from m = " + str(c.agree_from)
-                       if c.agree_from is not None else "; never within errors"),
+                       if c.agree_from is not None else "; never within errors") + limit,
                     verdict="new",
                     reason=f"vacancy - perfect per size: {gaps}; vacancy / perfect: "
                            + ", ".join(f"{r:.3f}" for _, r in c.ratios)
                            + f"; m* from the chosen laws ({law.vanish.chosen}, "
                              f"{law.perfect.chosen})"))
     return [{k: r.get(k) for k in COLUMNS} for r in out]
+
+
+def committed_size_law(folder=None, m_min=SIZE_LAW_M_MIN) -> SizeLaw | None:
+    """The :class:`SizeLaw` of the committed size scans (``scans/results``; ``make sizes``), or
+    None when their tables are not there."""
+    from .paths import REPO_ROOT
+    rows = size_rows(REPO_ROOT / "scans" / "results" if folder is None else folder)
+    return size_law(rows, m_min=m_min) if rows else None
