@@ -187,3 +187,11 @@ def test_local_exponents_of_a_power_law_and_of_a_finite_limit():
     fin = event_law(_rows("one-point", lambda m: 0.01 + 0.5 / m), "eps_vanish", "one-point")
     ps = [p for _, p in fin.local_p]
     assert all(b < a for a, b in zip(ps, ps[1:]))  # falling toward 0: the limit shows
+
+
+def test_the_fit_window_of_an_exact_law_is_flat():
+    law = lambda m: eps_rows(m) * (1.6 - 3.0 * m ** -0.8)  # noqa: E731
+    ev = event_law(_rows("one-point", law, half=1e-8), "eps_vanish", "one-point", m_min=20)
+    assert ev.chosen == "layering"
+    assert [m0 for m0, _, _ in ev.window] == [20, 28, 40, 57]  # each leaves >= 1 dof
+    assert all(v == pytest.approx(1.6, abs=1e-4) for _, v, _ in ev.window)

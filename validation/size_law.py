@@ -183,6 +183,7 @@ class EventLaw:
     chosen: str | None
     m_min: int = 0
     local_p: tuple = ()
+    window: tuple = ()
 
     def fit(self, form=None) -> LawFit | None:
         form = form or self.chosen
@@ -191,7 +192,8 @@ class EventLaw:
     def to_json(self) -> dict:
         return dict(base=self.base, key=self.key, points=[p.to_json() for p in self.points],
                     fits=[f.to_json() for f in self.fits], chosen=self.chosen, m_min=self.m_min,
-                    local_p=[list(x) for x in self.local_p])
+                    local_p=[list(x) for x in self.local_p],
+                    window=[list(x) for x in self.window])
 
 
 def event_law(rows, key, base, forms=FORMS, m_min=0) -> EventLaw:
@@ -209,7 +211,34 @@ def event_law(rows, key, base, forms=FORMS, m_min=0) -> EventLaw:
     scored = [f for f in fits if f.score is not None]
     physical = [f for f in scored if f.eps_inf + 2 * f.eps_inf_error >= 0] or scored
     chosen = min(physical, key=lambda f: f.score).form if physical else None
-    return EventLaw(base, key, pts, tuple(fits), chosen, m_min, local_exponents(pts))
+    return EventLaw(base, key, pts, tuple(fits), chosen, m_min, local_exponents(pts),
+                    fit_window(pts, chosen, m_min) if chosen else ())
+
+
+def limit_of(fit: LawFit):
+    """The fit's prediction for m -> infinity: (name, value, error): eps_inf, or for the
+    layering law the limit k of eps / eps_rows."""
+    if fit.form == "layering":
+        return "k", fit.params["k"], fit.errors["k"]
+    return "eps_inf", fit.eps_inf, fit.eps_inf_error
+
+
+def fit_window(points, form, m_min) -> tuple:
+    """The systematic error of the fit window: ``form`` refitted from each measured size at or
+    above ``m_min`` on while one degree of freedom is left: ((m_min', value, error), ...) of
+    :func:`limit_of`."""
+    out = []
+    q = 3 if form in ("power", "layering") else 2
+    for m0 in [p.m for p in points if p.m >= m_min]:
+        use = [p for p in points if p.m >= m0]
+        if len(use) < q + 1:
+            break
+        try:
+            f = fit_law([p.m for p in use], [p.mean for p in use], [p.error for p in use], form)
+        except (ValueError, RuntimeError):
+            continue
+        out.append((m0, *limit_of(f)[1:]))
+    return tuple(out)
 
 
 def local_exponents(points) -> tuple:
@@ -323,13 +352,18 @@ def _law_text(ev: EventLaw) -> str:
             f"residual per degree of freedom ({others}); rms residual {100 * fit.rms_residual:.3f} %")
 
 
-def _limit_text(fit: LawFit) -> str:
+def _limit_text(ev: EventLaw) -> str:
+    fit = ev.fit()
+    vals = [v for _, v, _ in ev.window]
+    sys_ = (0.5 * (max(vals) - min(vals))) if len(vals) > 1 else None
+    win = ("" if sys_ is None else f" (fit) +- {sys_:.3f} (window: "
+           + ", ".join(f"{v:.3f} at m >= {m0}" for m0, v, _ in ev.window) + ")")
     if fit.form == "power0":
         return f"-> 0 as c m^-p, p = {fit.params['p']:.3f} +- {fit.errors['p']:.3f}"
     if fit.form == "layering":
         return (f"-> 0 as eps_rows does: eps / eps_rows -> k = {fit.params['k']:.3f} +- "
-                f"{fit.errors['k']:.3f}")
-    return _pm(fit.eps_inf, fit.eps_inf_error)
+                f"{fit.errors['k']:.3f}" + win)
+    return _pm(fit.eps_inf, fit.eps_inf_error) + (win and win.replace(" (window", " (window, fraction"))
 
 
 def size_law_claims(law: SizeLaw) -> list[dict]:
@@ -347,7 +381,7 @@ def size_law_claims(law: SizeLaw) -> list[dict]:
         seeds = sorted({len(p.seeds) for p in ev.points})
         row = dict(claim=f"{what} for m -> infinity (size law, m = {ms[0]}..{ms[-1]})",
                    paper="not discussed (one size)", theory=None,
-                   suite=_limit_text(fit),
+                   suite=_limit_text(ev),
                    bracket_or_error=f"{len(ms)} sizes, {'-'.join(map(str, seeds))} seeds each",
                    verdict="new", reason=_law_text(ev))
         if ev is law.split:  # the paper's fission strain is a property of the vacancy, ~6 %
