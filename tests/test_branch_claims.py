@@ -43,7 +43,7 @@ def test_point_just_above_the_bracket_is_outside_with_its_distance_and_reason():
 
 def test_point_below_the_bracket_and_missing_counterparts():
     c = bracket_check("x", "pitchfork", _record(), dict(eps_symmetry_break=_event(0.03, 0.031)))
-    assert c.inside is False and c.offset < 0 and "below" in c.note
+    assert c.inside is False and c.offset < 0 and "below" in c.note and "past this fold" in c.note
     assert bracket_check("x", "fold_symmetric", _record(), {}).inside is None
     none = bracket_check("x", "pitchfork", _record(pitchfork=None), {})
     assert none.inside is None and none.value is None and none.note == "no such point"

@@ -72,7 +72,8 @@ def bracket_check(scene: str, point: str, record: dict, analysis) -> BracketChec
     note = (f"{off:.2g} above the bracket: the bisection's event is read off a geometric "
             "threshold (rows counted by clustering y), which the stable branch crosses just "
             "before it ends" if val > hi else
-            f"{-off:.2g} below the bracket: the branch ends before the bisection sees the event")
+            f"{-off:.2g} below the bracket: at the bracket's lower end the packing is already past "
+            "this fold, on the branch it jumped to, and still has all its rows; they drop later")
     return BracketCheck(scene, point, val, err, res, event, (lo, hi), False, off, note)
 
 
