@@ -15,6 +15,7 @@ from validation.plan import CASES
 from . import tables as T
 from .bench_text import bench_markdown
 from .format import demote_headings, event_cell, image, pct
+from .size_law_figures import size_law_table
 from .table1_text import table1_explanation, table1_markdown
 
 
@@ -75,6 +76,7 @@ def compose(f, figs: dict, theory_md: str, stress_md: str, bench: dict, machine:
         events_sizes=_md(T.events_table(sizes)),
         size_scaling=_md(T.size_scaling_table([(lab, r, f.layering.get(plan.size_label(m)))
                                                for (lab, r), m in zip(sizes, plan.sizes)])),
+        size_law=_md(size_law_table(f.size_law)) if f.size_law is not None else "",
         events_stiff=_md(T.events_table([("stiff-one-point", results.get("stiff-one-point"))])),
         push=next((r.push for r in f.table1_grid if r.ok), None),
         table1=_md(table1_markdown(f.table1_grid, f.table1_refs)),

@@ -15,6 +15,7 @@ from validation.branch_study import DIAGRAM_SCENES
 from . import figures as F
 from . import stress_section as S
 from .branch_figures import fig_bifurcation
+from .size_law_figures import fig_size_law
 
 
 @dataclass(frozen=True)
@@ -96,6 +97,8 @@ FIGURES = (
                "continuation; theory and paper for reference.",
                _if_sizes(lambda f, rs: F.fig_critical_vs_size(rs, f.passing_strain, (20, 0.06),
                                                               _size_folds(f)))),
+    FigureSpec("fig_size_law", "The size law (scans/results, make sizes): critical strains against 1/m with the laws chosen by their residuals, and against the row-squeezing strain eps_rows = sqrt(3) R / H0.",
+               lambda f, bench: fig_size_law(f.size_law) if f.size_law is not None else None),
     FigureSpec("fig4_two_three_point", "Fig. 4. Two-point (top) and three-point (bottom) vacancies: Delaunay "
                "triangulations at the story strains.", _multi),
     FigureSpec("fig5_two_vacancies", "Fig. 5. Two one-point vacancies: triangulations and energies.",

@@ -14,6 +14,7 @@ from .claims import headline_rows, passing_claim
 from .glide import GlideSummary, glide_summary, tracks_before_vanishing
 from .layering import Layering, layering
 from .plan import CASES, Plan
+from .size_law import SizeLaw, committed_size_law, size_law_claims
 from .story import Belt, Layout, belt, scene_layout, scene_story
 from .table1 import Table1Comparison, Table1Run, compare_table1, table1_run
 
@@ -52,6 +53,7 @@ class Findings:
     passing_strain: float
     code_version: str
     branches: BranchFindings | None = None
+    size_law: SizeLaw | None = None
 
     @property
     def main(self):
@@ -65,7 +67,8 @@ class Findings:
                     belt=None if self.belt is None else self.belt.to_json(),
                     layering={k: v.to_json() for k, v in self.layering.items()},
                     table1=self.table1.to_json(), passing_strain=self.passing_strain,
-                    branches=None if self.branches is None else self.branches.to_json())
+                    branches=None if self.branches is None else self.branches.to_json(),
+                    size_law=None if self.size_law is None else self.size_law.to_json())
 
 
 def _reference_label(label, result):
@@ -85,6 +88,7 @@ def findings(plan: Plan, results: dict, stress, branches: BranchFindings | None 
     sizes = {plan.size_label(m): results.get(plan.size_label(m)) for m in plan.sizes}
     code = next((r["code_version"] for r in results.values() if ok(r)), "unknown")
     stress_error = stress.get("error") if isinstance(stress, dict) and set(stress) == {"error"} else None
+    law = committed_size_law()  # the committed size scans (scans/results, make sizes)
     return Findings(
         plan=plan, layout=scene_layout(plan.scenes["one-point"]), results=results,
         claims=tuple(headline_rows(
@@ -93,7 +97,8 @@ def findings(plan: Plan, results: dict, stress, branches: BranchFindings | None 
             extra=(None if branches is None else
                    unchecked_row(branches.unchecked, branches.records.get("one-point")),
                    passing_claim(None if stress_error or not isinstance(stress, dict)
-                                 else stress.get("passing"), main if ok(main) else None)))),
+                                 else stress.get("passing"), main if ok(main) else None))))
+        + tuple(size_law_claims(law) if law is not None else ()),
         glide=glide_summary(tracks_before_vanishing(main)) if ok(main) else None,
         stories={n: scene_story(results[n]) for n in STORY_CASES if ok(results.get(n))},
         belt=belt(main) if ok(main) else None,
@@ -101,4 +106,4 @@ def findings(plan: Plan, results: dict, stress, branches: BranchFindings | None 
         table1_grid=grid, table1_refs=refs, table1=compare_table1(grid, refs),
         stress=None if stress_error else stress, stress_error=stress_error,
         passing_strain=theory_numbers(1.0 / 3.0)["passing_strain"], code_version=code,
-        branches=branches)
+        branches=branches, size_law=law)
