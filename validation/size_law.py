@@ -402,6 +402,8 @@ def size_law_claims(law: SizeLaw) -> list[dict]:
     gaps = ", ".join(f"m = {m}: {100 * g:+.3f} %" for m, g, _ in c.gaps)
     suite = (f"laws equal at m* = {c.m_star:.1f}" if c.m_star is not None
              else "the laws do not cross")
+    if c.m_star is not None and c.m_star < law.vanish.m_min:
+        suite += f" (below the fitted sizes m >= {law.vanish.m_min}: an extrapolation)"
     out.append(dict(claim="the size from which the vacancy and the perfect lattice give the same "
                           "event (eps_vanish of the one-point vacancy = the perfect lattice's "
                           "first instability)",
