@@ -46,6 +46,7 @@ bench: $(STAMP)
 sizes: $(STAMP)
 	$(BIN)/vacfrac sweep scans/sizes.toml --workers 1 --out scans/results
 	$(BIN)/vacfrac sweep scans/sizes-large.toml --workers 1 --out scans/results
+	$(BIN)/python -c "from validation.size_law import write_size_law; write_size_law('scans/results')"
 
 clean:
 	rm -rf $(VENV) $(PEERS_VENV) .pytest_cache .hypothesis

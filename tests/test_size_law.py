@@ -195,3 +195,15 @@ def test_the_fit_window_of_an_exact_law_is_flat():
     assert ev.chosen == "layering"
     assert [m0 for m0, _, _ in ev.window] == [20, 28, 40, 57]  # each leaves >= 1 dof
     assert all(v == pytest.approx(1.6, abs=1e-4) for _, v, _ in ev.window)
+
+
+def test_write_size_law_round_trip(tmp_path):
+    import json
+
+    from validation.size_law import write_size_law
+    assert write_size_law(tmp_path) is None  # no tables: nothing written
+    rows = _rows("one-point", lambda m: 0.01 + 0.6 / m) + _rows("perfect", lambda m: 0.02 + 0.36 / m)
+    (tmp_path / "sizes.json").write_text(json.dumps({"rows": rows}))
+    law = write_size_law(tmp_path)
+    assert json.loads((tmp_path / "size-law.json").read_text()) == json.loads(json.dumps(law.to_json()))
+    assert (tmp_path / "size-law-claims.csv").read_text().startswith("claim,")

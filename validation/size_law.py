@@ -427,3 +427,22 @@ def committed_size_law(folder=None, m_min=SIZE_LAW_M_MIN) -> SizeLaw | None:
     from .paths import REPO_ROOT
     rows = size_rows(REPO_ROOT / "scans" / "results" if folder is None else folder)
     return size_law(rows, m_min=m_min) if rows else None
+
+
+def write_size_law(folder) -> SizeLaw | None:
+    """``folder/size-law.json`` (the record) and ``size-law-claims.csv/.json`` from the size
+    tables in ``folder``; the law, or None when no table is there."""
+    import json
+    from pathlib import Path
+
+    from sim.store import atomic_write_text
+
+    from .claims import claims_csv, claims_json
+    law = committed_size_law(folder)
+    if law is not None:
+        folder = Path(folder)
+        atomic_write_text(folder / "size-law.json", json.dumps(law.to_json(), indent=1) + "\n")
+        rows = size_law_claims(law)
+        atomic_write_text(folder / "size-law-claims.csv", claims_csv(rows))
+        atomic_write_text(folder / "size-law-claims.json", claims_json(rows))
+    return law
