@@ -219,8 +219,12 @@ def test_scan_files_in_the_repository():
     for name in ("orientations", "morphologies", "layers"):
         assert all(p.scene.m == 20 and p.scene.n == 19 for p in sweeps[name].points)
         assert {p.scene.seed for p in sweeps[name].points} == {0, 1, 2, 3}
-    sizes = sweeps["sizes"]
-    assert {p.scene.m for p in sizes.points} >= {10, 40, 160} and len(sizes.points) == 72
+    # the size study: m = 10..80 x 4 seeds in sizes.toml, m = 113 (4 seeds) and 160 (3) apart
+    sizes = sweeps["sizes"].points + sweeps["sizes-large"].points
+    assert {p.scene.m for p in sizes} == {10, 14, 20, 28, 40, 57, 80, 113, 160}
+    assert all(p.scene.n == p.scene.m - 1 for p in sizes)
+    assert {p.scene.name for p in sizes} == {"one-point", "perfect"}
+    assert len(sweeps["sizes"].points) == 7 * 4 * 2 and len(sweeps["sizes-large"].points) == 7 * 2
 
 
 def test_scan_claims_spread_and_paper_value():
