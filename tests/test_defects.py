@@ -317,3 +317,17 @@ def test_bad_arguments_raise():
         triangulate(np.stack([np.arange(5.0), np.zeros(5)], axis=1))
     with pytest.raises(ValueError, match="r_cut"):
         bond_order(pos, r_cut=-1.0)
+
+
+def test_triangulation_of_more_particles_than_int32_edge_keys_hold():
+    """Edges are keyed i * N + j: with qhull's int32 indices that overflowed from N = 46 341 on
+    (the m = 317 size scan failed in np.bincount on negative indices). A perfect triangular patch
+    of 47 000 points: every interior point has 6 neighbours, no edge index is negative."""
+    from sim.lattice import all_sites, site_position
+    m, n = 236, 200
+    pos = np.array([site_position(k, j, m) for k, j in all_sites(m, n)], dtype=float)
+    assert len(pos) > 46_341
+    t = triangulate(pos)
+    assert t.edge_e2.min() >= 0 and t.edge_e2.max() < len(pos)
+    interior = ~t.boundary_n
+    assert interior.sum() > 0.95 * len(pos) and np.all(t.z_n[interior] == 6)

@@ -212,7 +212,8 @@ def triangulate(pos_n2, max_edge_ratio: float = MAX_EDGE_RATIO,
     simplex[cw] = simplex[cw][:, [0, 2, 1]]
     angle[cw] = angle[cw][:, [0, 2, 1]]
     n = len(pos)
-    und = np.sort(simplex[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+    # int64: qhull's indices are int32, and i * n + j overflows it from n = 46 341 particles on
+    und = np.sort(simplex[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1).astype(np.int64)
     key, count = np.unique(und[:, 0] * n + und[:, 1], return_counts=True)
     edge = np.stack([key // n, key % n], axis=1)
     z = np.bincount(edge.ravel(), minlength=n)
