@@ -61,7 +61,7 @@ def fig_bifurcation(record, marks=None, title=None) -> Figure:
     """The bifurcation diagram of ``record`` (module docstring)."""
     data = record.to_json() if hasattr(record, "to_json") else record
     scaling = data.get("fold_scaling")
-    fig = Figure(figsize=(10.5, 3.4), layout="constrained")
+    fig = Figure(figsize=(10.5, 4.0), layout="constrained")
     axes = fig.subplots(1, 3 if scaling else 2)
     ax_f, ax_l = axes[0], axes[1]
     for br in data["branches"]:
@@ -90,8 +90,9 @@ def fig_bifurcation(record, marks=None, title=None) -> Figure:
     ax_l.set_yscale("symlog", linthresh=1e-5)
     handles, labels = ax_f.get_legend_handles_labels()
     uniq = dict(zip(labels, handles))
-    ax_f.legend(uniq.values(), uniq.keys(), loc="upper left", fontsize=6.5, frameon=True,
-                framealpha=0.9, edgecolor="none")  # the marks' lines run under it
+    # below the panels: inside (a) it hid the stable path's upper part
+    fig.legend(uniq.values(), uniq.keys(), loc="outside lower center", ncol=5, fontsize=6.5,
+               frameon=False)
     ax_f.set_title("(a) branches of equilibria")
     ax_l.set_title("(b) stability along them")
     if scaling:

@@ -62,10 +62,10 @@ def fig_size_law(law, title=None) -> Figure:
             y = law_value(fit["form"], fit["params"], grid)
             lab = None
             if chosen:
-                lab = (f"{fit['form']}, m >= {fit['m'][0]}: eps_inf = {100 * fit['eps_inf']:.2f} +- "
-                       f"{100 * fit['eps_inf_error']:.2f} %")
+                lab = (f"{label}: {fit['form']} law, m >= {fit['m'][0]}: eps_inf = "
+                       f"{100 * fit['eps_inf']:.2f} +- {100 * fit['eps_inf_error']:.2f} %")
                 if "a" not in fit["params"]:
-                    lab = f"{fit['form']}, m >= {fit['m'][0]}: eps_inf = 0 by the form"
+                    lab = f"{label}: {fit['form']} law, m >= {fit['m'][0]}: eps_inf = 0 by the form"
             ax.plot(1.0 / grid, 100 * y, color=colour, lw=1.6 if chosen else 0.6,
                     ls="-" if chosen else ":", label=lab)
             if chosen:
