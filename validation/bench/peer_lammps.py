@@ -41,6 +41,16 @@ def _preload_mpi():
 
 
 # -- LAMMPS --------------------------------------------------------------------------------------
+
+def _box_commands(xlo, xhi, ylo, yhi, atom_map=True) -> str:
+    """The opening of every LAMMPS input here: 2D Lennard-Jones units, one atom type of mass 1 in
+    a box [xlo, xhi] x [ylo, yhi] with fixed x, y boundaries (the walls are fixes); ``atom_map``
+    keeps atoms unsorted and mapped by id, so positions come back in the order they went in."""
+    return ("units lj\ndimension 2\nboundary f f p\natom_style atomic\n"
+            + ("atom_modify map array sort 0 0.0\n" if atom_map else "")
+            + f"region box block {xlo:.17g} {xhi:.17g} {ylo:.17g} {yhi:.17g} -0.5 0.5\n"
+              "create_box 1 box\nmass 1 1.0\n")
+
 class LammpsScene:
     """One LAMMPS instance holding the scene; ``push(k)`` does push k and its minimization."""
 
@@ -60,16 +70,7 @@ class LammpsScene:
         R, alpha, c_pp, c_pw, W, H0 = (float(sc[k]) for k in ("R", "alpha", "c_pp", "c_pw", "W", "H0"))
         pos = np.asarray(req["pos0"], dtype=np.float64)
         n = len(pos)
-        L.commands_string(f"""
-units lj
-dimension 2
-boundary f f p
-atom_style atomic
-atom_modify map array sort 0 0.0
-region box block {-R:.17g} {W + R:.17g} {-R:.17g} {H0 + R:.17g} -0.5 0.5
-create_box 1 box
-mass 1 1.0
-""")
+        L.commands_string(_box_commands(-R, W + R, -R, H0 + R))
         x = np.zeros((n, 3))
         x[:, :2] = pos
         L.create_atoms(n, list(range(1, n + 1)), [1] * n, x.reshape(-1).tolist())
@@ -184,14 +185,7 @@ def lammps_table_scan(req, workdir, n_scan=200001):
     out = os.path.join(workdir, "pair_write.txt")
     L = lammps.lammps(cmdargs=["-screen", "none", "-log", "none", "-nocite"])
     try:
-        L.commands_string(f"""
-units lj
-dimension 2
-boundary f f p
-atom_style atomic
-region box block -1 1 -1 1 -0.5 0.5
-create_box 1 box
-mass 1 1.0
+        L.commands_string(_box_commands(-1.0, 1.0, -1.0, 1.0, atom_map=False) + f"""
 pair_style table spline {int(st['pair_table_n'])}
 pair_coeff 1 1 {st['pair_table_file']} HERTZ {2.0 * R:.17g}
 pair_write 1 1 {n_scan} r {float(st['pair_rlo']):.17g} {2.0 * R * (1 - 1e-12):.17g} {out} HERTZ_SCAN
@@ -227,16 +221,7 @@ def lammps_wall_scan(req, workdir, n_scan=2001):
     x[:, 1] = h
     L = lammps.lammps(cmdargs=["-screen", "none", "-log", "none", "-nocite"])
     try:
-        L.commands_string(f"""
-units lj
-dimension 2
-boundary f f p
-atom_style atomic
-atom_modify map array sort 0 0.0
-region box block -1 {x[-1, 0] + 1:.17g} -1 {2 * R:.17g} -0.5 0.5
-create_box 1 box
-mass 1 1.0
-""")
+        L.commands_string(_box_commands(-1.0, x[-1, 0] + 1, -1.0, 2 * R))
         L.create_atoms(n_scan, list(range(1, n_scan + 1)), [1] * n_scan, x.reshape(-1).tolist())
         L.commands_string(f"""
 pair_style zero {2.0 * R:.17g}
