@@ -84,12 +84,6 @@ def _json_value(v):
     return [_json_value(x) for x in v] if isinstance(v, (list, tuple)) else v
 
 
-def _scene(fields_):
-    """The Scene of a point's fields; ``name`` is set last, so that it may rename a built-in base."""
-    fields_ = dict(fields_)
-    name = fields_.pop("name", None)
-    scene = scene_from_dict(fields_)
-    return scene if name is None else scene.replace(name=name)
 
 
 def sweep_from_dict(data: dict, name: str = "sweep") -> Sweep:
@@ -124,7 +118,7 @@ def sweep_from_dict(data: dict, name: str = "sweep") -> Sweep:
             over = dict(entry) | dict(zip(grid, combo))
             params = {k: _json_value(v) for k, v in over.items()}
             try:
-                scene = _scene(base | over)
+                scene = scene_from_dict(base | over)
                 scene.check_memory()
             except (ValueError, TypeError) as exc:
                 shown = ", ".join(f"{k} = {json.dumps(v)}" for k, v in params.items())
