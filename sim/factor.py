@@ -9,11 +9,12 @@ once per configuration (:func:`hessian`) and factorized, with any shift, as a :c
 * otherwise a supernodal sparse Cholesky (CHOLMOD, as bundled by the `cvxopt` wheels) under an
   approximate-minimum-degree ordering of the pattern of the pair list (contacts and near
   contacts, within 2R + skin). The ordering and the symbolic analysis are kept, in a
-  :class:`PatternCache` the caller holds, while the pair list stays the same, which is many Newton
-  iterations: 0.28-0.40 s per factorization at 2e5 dofs, against 2.2 s for QDLDL's LDL^T and 8.6 s
-  for SuperLU. The ordering follows the pair list, so the same Hessian on another pair list agrees
-  to round-off, not bit for bit: whoever rebuilds a factor (a resumed sweep) uses the pair list it
-  was made with;
+  :class:`PatternCache` the caller holds, while every contact lies in the pattern, which is many
+  Newton iterations and pair-list rebuilds: 0.28-0.50 s per factorization at 2e5 dofs (a new
+  pattern adds its ordering and analysis, as much again), against 2.2 s for QDLDL's LDL^T and
+  8.6 s for SuperLU. The ordering follows the pattern, so the same Hessian on another pattern
+  agrees to round-off, not bit for bit: whoever rebuilds a factor (a resumed sweep) uses the
+  pattern it was made with (``Factor.pattern_pairs``);
 * on request (``inertia=True``) a sparse LDL^T without pivoting under an AMD ordering (QDLDL, the
   `qdldl` package of OSQP), whose pivots give the inertia (the number of negative eigenvalues) by
   Sylvester's law.
@@ -112,13 +113,19 @@ def _lower_pattern(i_p, j_p, n_particles):
 @njit(cache=True)
 def _slots(indptr, indices, rows, cols):
     """Where each triplet (rows[t], cols[t]) sits in the lower pattern (binary search in its
-    column), -1 for the upper triangle. Every lower triplet must be in the pattern."""
+    column), -1 for the upper triangle. Returns (slots, every lower triplet is in the pattern);
+    a triplet outside it gets slot -2."""
     slot = np.full(rows.shape[0], -1, dtype=np.int64)
+    inside = True
     for t in range(rows.shape[0]):
         i, j = rows[t], cols[t]
         if i < j:
             continue
         lo, hi = indptr[j], indptr[j + 1] - 1
+        if hi < lo:
+            slot[t] = -2
+            inside = False
+            continue
         while lo < hi:
             mid = (lo + hi) // 2
             if indices[mid] < i:
@@ -126,9 +133,11 @@ def _slots(indptr, indices, rows, cols):
             else:
                 hi = mid
         if indices[lo] != i:
-            raise ValueError("a Hessian entry outside the pattern of the pair list")
+            slot[t] = -2
+            inside = False
+            continue
         slot[t] = lo
-    return slot
+    return slot, inside
 
 
 @njit(cache=True)
@@ -200,11 +209,19 @@ class SparsePattern:
 
 
 class PatternCache:
-    """The sparsity pattern of the last pair list factorized on a sparse path, with its ordering
-    and symbolic analyses: what consecutive factorizations on one pair list (the iterations of a
-    Newton relaxation, the check of its minimum, the next step's chord operator) share. The caller
-    holds one (a relaxation, a sweep); a fresh one only costs a new ordering and analysis, never a
-    different number."""
+    """The sparsity pattern the last sparse factorization used, with its ordering and symbolic
+    analyses: what consecutive factorizations share (the iterations of a Newton relaxation, the
+    check of its minimum, the next step's chord operator). The caller holds one (a relaxation, a
+    sweep).
+
+    A pattern is made from a pair list (contacts and near contacts, within 2R + skin) and serves
+    every later Hessian whose contacts all lie in it: the contacts change far less often than the
+    pair list, which is rebuilt whenever a particle has moved skin / 2, so one ordering and symbolic
+    analysis (a third of a numeric factorization at 2e5 dofs, the ordering as much again) outlive
+    many rebuilds. The pattern, and with it the factor's round-off, so depends on which pattern
+    the cache held: a factor records the pair list its pattern came from (``Factor.pattern_pairs``),
+    and whoever rebuilds it bit for bit (a resumed sweep) seeds a cache with that list
+    (:meth:`seed`)."""
 
     def __init__(self):
         self._last = None
@@ -216,6 +233,24 @@ class PatternCache:
             return self._last
         self._last = SparsePattern(i_p.copy(), j_p.copy(), n_particles)
         return self._last
+
+    def seed(self, i_p, j_p, n_particles) -> None:
+        """Keep the pattern of the pair list (i_p, j_p) (as :meth:`pattern`)."""
+        self.pattern(i_p, j_p, n_particles)
+
+    def pattern_for(self, pairs, rows, cols, n_particles):
+        """The kept pattern when every lower triplet (rows, cols) lies in it, else the pattern of
+        the pair list ``pairs`` (kept instead). Returns (pattern, the triplets' slots in it)."""
+        last = self._last
+        if last is not None and last.n_dof == 2 * n_particles:
+            slots, inside = _slots(last.indptr, last.indices, rows, cols)
+            if inside:
+                return last, slots
+        pat = self.pattern(pairs[0], pairs[1], n_particles)
+        slots, inside = _slots(pat.indptr, pat.indices, rows, cols)
+        if not inside:
+            raise ValueError("a Hessian entry outside the pattern of its own pair list")
+        return pat, slots
 
 
 class Factor:
@@ -233,11 +268,13 @@ class Factor:
     ``dof_map`` (2N,): the renumbering of the degrees of freedom used by the banded path (e.g.
     :func:`sim.band.band_order`; None: as given). Inputs and outputs are always in the original
     order.
-    ``pairs``: the pair list (i_p, j_p) the triplets come from; the sparse paths then factorize on
-    its pattern (explicit zeros for listed pairs out of contact), so that consecutive
-    factorizations share one ordering and symbolic analysis. Without it, the triplets' own
-    pattern is used. ``patterns``: the :class:`PatternCache` to take that pattern from and keep it
-    in (None: a fresh one).
+    ``pairs``: the pair list (i_p, j_p) the triplets come from; the sparse paths factorize on the
+    pattern ``patterns`` (a :class:`PatternCache`; None: a fresh one) holds when every contact lies
+    in it, else on the pattern of ``pairs`` (explicit zeros for listed pairs out of contact), so
+    that consecutive factorizations share one ordering and symbolic analysis. Without ``pairs``,
+    the triplets' own pattern is used. ``pattern_pairs``: the pair list of the pattern used (None
+    on the banded path): with it a :class:`PatternCache` seeded, the same factor is rebuilt bit for
+    bit.
     """
 
     def __init__(self, rows, cols, vals, n_dof, dof_map=None, shift=0.0, inertia=False,
@@ -251,6 +288,7 @@ class Factor:
         max_kd = -1 if inertia else BANDED_MAX_KD
         c, self.kd, n_zero, info, self.diag_max = band_factor(rows, cols, vals, dof_map, max_kd,
                                                               self.shift)
+        self.pattern_pairs = None
         if info >= 0:
             self.kind = "banded"
             self._map, self._c, self.n_zero_modes = dof_map, c, n_zero
@@ -262,9 +300,9 @@ class Factor:
             pairs = (rows // 2, cols // 2)
         if patterns is None:
             patterns = PatternCache()
-        pat = patterns.pattern(pairs[0], pairs[1], n_dof // 2)
-        data, self.n_zero_modes = _scatter(_slots(pat.indptr, pat.indices, rows, cols), vals,
-                                           pat.indptr, self.shift)
+        pat, slots = patterns.pattern_for(pairs, rows, cols, n_dof // 2)
+        self.pattern_pairs = (pat.i_p, pat.j_p)
+        data, self.n_zero_modes = _scatter(slots, vals, pat.indptr, self.shift)
         self._lower = (data, pat.indices, pat.indptr)
         if self.kind == "cholmod":
             a = pat.spmatrix(data)

@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
-from . import descent
+from . import descent, quasi_newton
 from .factor import PatternCache, factorize_shifted
 from .forcefield import energy_forces, fmax
 from .neighbours import cell_list_pairs, needs_rebuild
@@ -123,7 +123,7 @@ def _max_disp(d):
 
 def newton(pos, W, H, law, tol, fmax0, max_iter, skin, fire_args, chord=None, max_step=0.2,
            fallback_iter=2000, stall_window=8, start=None, stall_window_far=60, chord_rate=0.7,
-           sigma0=None, patterns: PatternCache | None = None):
+           sigma0=None, patterns: PatternCache | None = None, quasi_newton_phase=None):
     """Newton with a backtracking line search, a Levenberg shift where the Hessian is not
     positive definite, and FIRE where even that makes no progress: relax ``pos`` (N, 2; the array
     is used as work space) to a max force ``tol``, from a max force ``fmax0`` at the start.
@@ -148,6 +148,12 @@ def newton(pos, W, H, law, tol, fmax0, max_iter, skin, fire_args, chord=None, ma
     (Levenberg-Marquardt memory), or of ``sigma0`` at the first iteration (the shift that made
     a saddle's Hessian positive definite, when leaving it). ``patterns``: the sparse
     factorizations' :class:`sim.factor.PatternCache` (None: one for this relaxation).
+    ``quasi_newton_phase``: where a new factorization would be made, first run
+    :func:`sim.quasi_newton.lbfgs_phase` preconditioned by the last factor at hand (the chord
+    passed in, or the last one made here, shifted or not), and factorize only when that phase
+    stops paying; None (default) does so on the sparse path only (a factor of kind "cholmod",
+    where one factorization costs 15 to 20 solves; on the banded path a factorization costs a few
+    solves and Newton runs as without it).
 
     Returns (pos, energy, max force, iterations, force evaluations, code (as sim.descent),
     residuals (max force after each iteration, the start first), FIRE fallbacks, the final pair
@@ -157,7 +163,9 @@ def newton(pos, W, H, law, tol, fmax0, max_iter, skin, fire_args, chord=None, ma
     args = law.args()
     if patterns is None:
         patterns = PatternCache()
+    precond = chord
     chord = None if chord is None else (chord, 0.0)
+    qn_tried = False  # a phase ran since the last factorization: the next iteration factorizes
     last_factor = ()
     rcut = 2.0 * law.R + skin
     max_step = max_step * law.R
@@ -191,12 +199,35 @@ def newton(pos, W, H, law, tol, fmax0, max_iter, skin, fire_args, chord=None, ma
         if fm <= tol:
             code = descent.CONVERGED
             break
+        if (chord is None and precond is not None and not qn_tried
+                and (quasi_newton_phase or (quasi_newton_phase is None
+                                            and precond.kind == "cholmod"))):
+            qn_tried = True
+            (pos, f, e, fm, i_p, j_p, pos_ref, trial, f_t, n_qn, n_ev, qn_code,
+             qn_res) = quasi_newton.lbfgs_phase(
+                pos, f, e, fm, i_p, j_p, pos_ref, precond.solve,
+                lambda p_, d_, t_, i_, j_, r_, tr_, ft_: trial_point(
+                    p_, d_.ravel(), t_, i_, j_, r_, skin, W, H, *args, tr_, ft_),
+                tol, max_step, trial, f_t)
+            it += n_qn
+            n_eval += n_ev
+            residuals.extend(qn_res)
+            if qn_code == quasi_newton.NON_FINITE:
+                code = descent.NON_FINITE
+                break
+            if n_qn:
+                best, e_best, since_best = min(best, fm), min(e_best, e), 0
+            n_hist, full_step = 0, False
+            continue
         it += 1
         fresh = chord is None
         if fresh:
             fac, sigma = factorize_shifted(pos, i_p, j_p, W, H, *args,
                                            sigma_start=0.25 * last_sigma, patterns=patterns)
             last_sigma = sigma
+            qn_tried = False
+            if fac is not None:
+                precond = fac
         else:
             fac, sigma = chord
         step_ok = False

@@ -287,18 +287,21 @@ def chord_factor(scene, state, law, cache: SweepCache | None = None):
     """The Hessian factor the next step's Newton reuses as its chord operator: with verification,
     the factor of the previous minimum; without, the last one Newton made. Taken from ``cache``
     when this process computed it, else recomputed from ``state.chord_at`` = (positions, H, i_p,
-    j_p, shift): the same positions, the same pair list (the sparse factorization's ordering
-    follows the pair list's pattern) and the same shift (nonzero at a minimum with zero modes), so
-    the same numbers and a resumed run stays bit for bit the same."""
+    j_p, shift, pattern_pairs): the same positions, the same pair list, the same shift (nonzero at
+    a minimum with zero modes) and the same sparse pattern (the pair list it was made from, or
+    None on the banded path: the sparse factorization's ordering follows the pattern), so the same
+    numbers and a resumed run stays bit for bit the same."""
     if scene.minimizer != "newton" or state.step == 0:
         return None
     if cache is not None and cache.step == state.step:
         return cache.factor
     if getattr(state, "chord_at", None) is None:
         return None
-    pos, H, i_p, j_p, shift = state.chord_at
-    fac = factorize(pos, i_p, j_p, scene.W, H, *law.args(), shift=shift,
-                    patterns=None if cache is None else cache.patterns)
+    pos, H, i_p, j_p, shift, pattern_pairs = state.chord_at
+    patterns = PatternCache() if cache is None else cache.patterns
+    if pattern_pairs is not None:  # the pattern the factor was made on: the same round-off
+        patterns.seed(*pattern_pairs, pos.shape[0])
+    fac = factorize(pos, i_p, j_p, scene.W, H, *law.args(), shift=shift, patterns=patterns)
     return fac if fac.positive_definite else None
 
 
@@ -341,9 +344,12 @@ def advance(scene, state: SweepState, law: Law | None = None,
     rel, check = relax_verified(scene, pos, H, law, k, state.mode_v, chord=chord,
                                 patterns=cache.patterns)
     if scene.verify:
-        new_chord, chord_at = check.factor, (rel.pos_n2, H, *check.pairs, check.shift)
+        new_chord = check.factor
+        chord_at = (rel.pos_n2, H, *check.pairs, check.shift,
+                    None if new_chord is None else new_chord.pattern_pairs)
     elif rel.last_factor:
-        new_chord, chord_at = rel.last_factor[0], (rel.last_factor[1], H, *rel.last_factor[2], 0.0)
+        new_chord = rel.last_factor[0]
+        chord_at = (rel.last_factor[1], H, *rel.last_factor[2], 0.0, new_chord.pattern_pairs)
     else:  # no new factorization: keep the old chord operator
         new_chord, chord_at = chord, getattr(state, "chord_at", None)
     cache.step, cache.factor = k, new_chord

@@ -67,8 +67,10 @@ def encode_state(state: SweepState):
         arrays["mode_v"] = state.mode_v
     chord = None
     if state.chord_at is not None:
-        pos, H, i_p, j_p, shift = state.chord_at
+        pos, H, i_p, j_p, shift, pattern_pairs = state.chord_at
         arrays.update(chord_pos_n2=pos, chord_i_p=i_p, chord_j_p=j_p)
+        if pattern_pairs is not None:
+            arrays.update(chord_pattern_i_p=pattern_pairs[0], chord_pattern_j_p=pattern_pairs[1])
         chord = {"H": float(H), "shift": float(shift)}
     frames = []
     for name in FRAME_ARRAYS:
@@ -96,8 +98,11 @@ def decode_state(data, arrays) -> SweepState:
             taken[n] += 1
         frames.append(Frame(int(fd["step"]), **kw))
     chord = data["chord"]
+    pattern_pairs = None  # a checkpoint of a banded-path sweep (or of an older version) has none
+    if "chord_pattern_i_p" in arrays:
+        pattern_pairs = (arrays["chord_pattern_i_p"], arrays["chord_pattern_j_p"])
     chord_at = None if chord is None else (arrays["chord_pos_n2"], chord["H"], arrays["chord_i_p"],
-                                           arrays["chord_j_p"], chord["shift"])
+                                           arrays["chord_j_p"], chord["shift"], pattern_pairs)
     return SweepState(step=int(data["step"]), pos_n2=arrays["pos_n2"], steps=steps, frames=frames,
                       mode_v=arrays.get("mode_v"), last_drop=data["last_drop"], chord_at=chord_at,
                       finished=bool(data["finished"]), stop_reason=str(data["stop_reason"]))
