@@ -1,8 +1,10 @@
 """Section 9 of the report from the benchmark files (``BENCH_DIR/*.json``, written by ``vacfrac
 bench``): accuracy against run time, one full sweep, scaling with N, the N = 1e5 push and the peers.
-Pure string builders over the parsed JSON; run times are as recorded by the benchmark."""
+Pure string builders over the files' records (validation.bench.records.read_bench); run times are
+as recorded by the benchmark."""
 from __future__ import annotations
 
+from validation.bench.records import AccuracyResult, PeersResult, ScalingResult, SweepSet
 from validation.bench.verdicts import SWEEP_TARGET_S, default_setting, sweep_target  # noqa: F401 (SWEEP_TARGET_S re-exported for tests)
 
 from .format import g as _g
@@ -33,17 +35,18 @@ def default_setting_paragraph(d) -> list[str]:
 
 
 def bench_markdown(bench: dict) -> list[str]:
-    """Section 9 from the benchmark files: {file stem: parsed JSON}. Known files (accuracy,
-    sweep, scaling, peers) get their tables; any other file a list of its scalar fields. Run
-    times are as recorded by the benchmark (median of its repeats, wall seconds)."""
+    """Section 9 from the benchmark files: {file stem: record} (validation.bench.records.read_bench
+    of each file). Known files (accuracy, sweep, scaling, peers) get their tables; any other file
+    a list of its scalar fields. Run times are as recorded by the benchmark (median of its
+    repeats, wall seconds)."""
     out = []
     acc = bench.get("accuracy")
-    if isinstance(acc, dict) and isinstance(acc.get("entries"), list):
-        ax = acc.get("pareto_axes") or ["wall_s_median", "energy_rel_error_max"]
-        sc = acc.get("scene") or {}
+    if isinstance(acc, AccuracyResult):
+        ax = acc.pareto_axes or ["wall_s_median", "energy_rel_error_max"]
+        sc = acc.scene
         out += [f"### Accuracy against run time (`accuracy.json`)", "",
                 f"One sweep of {sc.get('name', '?')}, m = {sc.get('m', '?')}, n = {sc.get('n', '?')} per setting, "
-                f"errors against the reference run; {acc.get('repeat', '?')} timed repeats (median). "
+                f"errors against the reference run; {acc.repeat} timed repeats (median). "
                 f"Pareto axes: {', '.join(ax)}.", ""]
         rows = [[e.get("label"), _g(e.get("wall_s_median")), _g(e.get("energy_rel_error_max")),
                  _g(e.get("energy_rel_error_fixed_max")), _g(e.get("position_error_max_same_branch")),
@@ -51,65 +54,64 @@ def bench_markdown(bench: dict) -> list[str]:
                   f"{pct(e['eps_vanish'], 1)} ± {100 * (e.get('eps_vanish_error') or 0):.1f}"),
                  _g(e.get("n_unconverged")), _g(e.get("n_not_minima")),
                  "yes" if e.get("pareto") else ("reference" if e.get("is_reference") else "")]
-                for e in acc["entries"]]
+                for e in acc.entries]
         out += table(("setting", "run time (s)", "max rel. energy error", "rel. energy error at fixed strains",
                       "max position error, same branch (R)", "ε_vanish", "unconverged", "not minima",
                       "Pareto front"), rows) + [""]
-        out += default_setting_paragraph(default_setting(acc["entries"]))
+        out += default_setting_paragraph(default_setting(acc.entries))
     sw = bench.get("sweep")
-    if isinstance(sw, dict) and sw and all(isinstance(v, dict) for v in sw.values()):
+    if isinstance(sw, SweepSet) and sw.runs:
         out += ["### One full sweep (`sweep.json`)", ""]
         out += table(("configuration", "run time (s)", "steps", "iterations", "force evaluations", "ε_vanish",
                       "all minima", "bit-identical repeats"),
-                     [[k, _g(v.get("wall_s_median")), _g(v.get("steps")), _g(v.get("iterations")),
-                       _g(v.get("force_evaluations")), pct(v.get("eps_vanish"), 1), _g(v.get("all_minima")),
-                       _g(v.get("bit_identical_repeats"))] for k, v in sw.items()]) + [""]
+                     [[k, _g(v.wall_s_median), _g(v.steps), _g(v.iterations),
+                       _g(v.force_evaluations), pct(v.eps_vanish, 1), _g(v.all_minima),
+                       _g(v.bit_identical_repeats)] for k, v in sw.runs.items()]) + [""]
         target = sweep_target(sw)
         if target is not None:
             out += [f"Target: the verified sweep of the main scene under {target.target_s:g} s "
                     f"on one core, ten times faster than LAMMPS FIRE's ~0.9 s: {_g(target.wall_s)} s, "
                     f"{'met' if target.met else 'not met'}.", ""]
     scl = bench.get("scaling")
-    if isinstance(scl, dict) and isinstance(scl.get("rows"), list):
+    if isinstance(scl, ScalingResult):
         out += ["### Scaling with the number of particles (`scaling.json`)", ""]
         rows = []
-        for r in scl["rows"]:
+        for r in scl.rows:
             rel = r.get("relax") or {}
             rows.append([_g(r.get("N")), _g(r.get("force_eval_s")), _g(r.get("cell_list_s"))]
                         + [f"{_g((rel.get(k) or {}).get('wall_s'))} ({_g((rel.get(k) or {}).get('n_iter'))} it.)"
                            for k in ("fire", "newton")])
         out += table(("N", "force evaluation (s)", "cell list (s)", "relaxation, fire (s)", "relaxation, newton (s)"),
                      rows) + [""]
-        fits = scl.get("fits") or {}
+        fits = scl.fits
         if fits:
             out += table(("quantity", "exponent (time ∝ N^p)", "prefactor"),
                          [[k, _g(v.get("exponent")), _g(v.get("prefactor"))] for k, v in fits.items()]) + [""]
-        big = scl.get("big_relaxation")
-        if isinstance(big, dict):
+        big = scl.big_relaxation
+        if big:
             out += [f"Largest relaxation: N = {_g(big.get('N'))}, {big.get('minimizer')}, {_g(big.get('wall_s'))} s, "
                     f"converged: {_g(big.get('converged'))} ({big.get('reason')}), max force {_g(big.get('fmax'))} "
                     f"E R (target {_g(big.get('tol_abs'))}).", ""]
             fac = big.get("newton_one_factorization")
-            if isinstance(fac, dict):
+            if fac:
                 out += [f"One Newton factorization at this N ({fac.get('factorization', fac.get('kind'))}), "
                         f"from scratch (Hessian assembly, ordering and symbolic analysis included): "
                         f"{_g(fac.get('wall_s'))} s; the Hessian of the start has "
                         f"{_g(fac.get('n_negative_eigenvalues'))} negative eigenvalues (counted by "
                         f"{fac.get('inertia_by', 'LDL^T')} in {_g(fac.get('inertia_wall_s'))} s).", ""]
-        push = scl.get("big_push")
-        if isinstance(push, dict):
-            out += push_markdown(push)
+        if scl.big_push is not None:
+            out += push_markdown(scl.big_push)
     prs = bench.get("peers")
-    if isinstance(prs, dict) and isinstance(prs.get("rows"), list):
+    if isinstance(prs, PeersResult):
         out += peers_markdown(prs)
-    for stem, data in bench.items():
-        if stem in ("accuracy", "sweep", "scaling") or (stem == "peers" and isinstance(prs, dict)
-                                                         and isinstance(prs.get("rows"), list)):
+    for stem, rec in bench.items():
+        if stem in ("accuracy", "sweep", "scaling") or (stem == "peers" and isinstance(prs, PeersResult)):
             continue
         out += [f"### `{stem}.json`", ""]
-        if isinstance(data, dict):
+        data = rec.to_json()
+        if isinstance(data, dict):  # any benchmark's JSON, or an unknown file's
             items = []
-            for k, v in data.items():
+            for k, v in sorted(data.items()):  # the order of the written file
                 if isinstance(v, dict) and "status" in v:
                     items.append(f"- {k}: {v['status']}")
                 elif isinstance(v, (str, int, float, bool)) or v is None:
@@ -153,10 +155,10 @@ def push_markdown(p: dict) -> list[str]:
 
 
 def peers_markdown(d: dict) -> list[str]:
-    """The peers table from ``peers.json`` (validation.peers.peers_benchmark): one row per peer
-    run (or its status when missing), with the suite's own sweep in the first row."""
-    su = d.get("suite") or {}
-    tol = d.get("agree_rel", 1e-9)
+    """The peers table from ``peers.json`` (the PeersResult of validation.bench.peers.peers_benchmark):
+    one row per peer run (or its status when missing), with the suite's own sweep in the first row."""
+    su = d.suite
+    tol = d.agree_rel
     out = ["### Peers on the identical scene (`peers.json`)", "",
            f"The same scene, start coordinates, pushes and force tolerance ({_g((su.get('tolerances') or {}).get('tol_abs'))} "
            f"E R, max force per particle) for every code; run time = median of {_g(su.get('repeat'))} timed sweeps "
@@ -164,7 +166,7 @@ def peers_markdown(d: dict) -> list[str]:
            "suite's.", ""]
     rows = [[f"suite ({su.get('minimizer', '?')}, verified minima)", su.get("minimizer", "?"),
              _g(su.get("wall_s_median")), _g(su.get("force_evaluations")), "1", "—", "—", "—"]]
-    for r in d["rows"]:
+    for r in d.rows:
         if r.get("status") != "ok":
             rows.append([r.get("label"), _g(r.get("min_style")), r.get("status"), "—", "—",
                          _g(r.get("note")), "—", "—"])
@@ -178,7 +180,7 @@ def peers_markdown(d: dict) -> list[str]:
                   "pushes agreeing", "first push: rel. energy difference", "first disagreement (rel. difference)"),
                  rows) + [""]
     notes = []
-    for peer, e in (d.get("peers") or {}).items():
+    for peer, e in d.peers.items():
         if e.get("version"):
             notes.append(f"- {peer}: " + ", ".join(f"{k} {v}" for k, v in e["version"].items()
                                                    if not isinstance(v, (list, dict))) + ".")

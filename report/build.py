@@ -12,12 +12,14 @@ import json
 import time
 from pathlib import Path
 
+from validation.bench.records import OtherBench, read_bench
 from validation.branch_claims import branch_findings
 from validation.branch_study import compute_branch_study
 from validation.claims import claims_csv, claims_json
 from validation.findings import findings
 from validation.paths import BENCH_DIR, DEFAULT_CACHE, OUT_DIR
 from validation.plan import compute_scenes, report_plan, stress_result
+from validation.scene_analysis import AnalysisError, ok
 
 from . import figures as F
 from .document import compose
@@ -30,15 +32,15 @@ from .theory_section import theory_markdown
 
 
 def bench_data(bench_dir=BENCH_DIR) -> dict:
-    """{file stem: parsed JSON} of ``bench_dir/*.json`` (an unreadable file maps to {"error": ...},
-    shown as such)."""
+    """{file stem: record} of ``bench_dir/*.json`` (validation.bench.records.read_bench; an
+    unreadable file maps to OtherBench({"error": ...}), shown as such)."""
     out = {}
     d = Path(bench_dir)
     for p in sorted(d.glob("*.json")) if d.is_dir() else []:
         try:
-            out[p.stem] = json.loads(p.read_text())
+            out[p.stem] = read_bench(json.loads(p.read_text()))
         except (OSError, json.JSONDecodeError) as exc:
-            out[p.stem] = {"error": f"unreadable: {exc}"}
+            out[p.stem] = OtherBench({"error": f"unreadable: {exc}"})
     return out
 
 
@@ -92,8 +94,8 @@ def build_report(out_dir=OUT_DIR, *, quick=False, force=False, jobs=None, cache_
     (out / "TIMING.md").write_text(timing_markdown(items, mach, wall, n_comp))
     info = dict(out=str(out), quick=quick, n_scenes=len(plan.scenes),
                 computed=sorted(k for k, v in computed.items() if v),
-                failed={k: v["error"] for k, v in results.items() if v is not None and "error" in v},
+                failed={k: v.error for k, v in results.items() if isinstance(v, AnalysisError)},
                 figures=sorted(figs), wall_s=wall, machine=mach, branch_study_s=t_study,
-                scene_s={lab: (r or {}).get("timing", {}).get("total_s") for lab, r in items})
+                scene_s={lab: r.timing.total_s if ok(r) and r.timing else None for lab, r in items})
     (out / "timing.json").write_text(json.dumps(info, indent=1, sort_keys=True))
     return info

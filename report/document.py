@@ -45,12 +45,13 @@ def _stress_block(f, stress_md) -> str:
 
 def compose(f, figs: dict, theory_md: str, stress_md: str, bench: dict, machine: dict) -> str:
     """REPORT.md. ``figs``: figure name -> caption of the figures that were written;
-    ``stress_md``, ``theory_md``: sections 7's texts; ``bench``: {file stem: parsed JSON}."""
+    ``stress_md``, ``theory_md``: sections 7's texts; ``bench``: {file stem: record}
+    (report.build.bench_data)."""
     plan, results, main = f.plan, f.results, f.main
 
     def img(name):
         return "\n".join(image(f"figures/{name}.png", figs[name])) if name in figs else ""
-    s = main["scene"] if main else None
+    s = main.scene if main else None
     story = f.stories.get("one-point")
     br = f.branches
     lam_rows = []
@@ -60,7 +61,7 @@ def compose(f, figs: dict, theory_md: str, stress_md: str, bench: dict, machine:
             rec = None if br is None else br.records.get(n)
             fs = (rec or {}).get("fold_stable")
             sc = (rec or {}).get("fold_scaling")
-            lam_rows.append([n, event_cell(r.get("eps_instability")), event_cell(r.get("eps_vanish")),
+            lam_rows.append([n, event_cell(r.eps_instability), event_cell(r.eps_vanish),
                              "—" if not fs else pct(fs["value"], 7),
                              "—" if not sc else f"{sc['slope']:.4f} ± {sc['error']:.4f} ({sc['n_points']} points)"])
     sizes = [(f"m = {m}", results.get(plan.size_label(m))) for m in plan.sizes]

@@ -6,6 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
+from validation.bench.records import AccuracyResult
 from validation.findings import ok
 from validation.plan import CASES
 from validation.table1 import PAPER_TABLE1_S, PAPER_TABLE1_TAU
@@ -69,7 +70,7 @@ def _bifurcation(name):
 
 def _bench(f, bench):
     acc = bench.get("accuracy")
-    return F.fig_bench(acc) if isinstance(acc, dict) and acc.get("entries") else None
+    return F.fig_bench(acc) if isinstance(acc, AccuracyResult) and acc.entries else None
 
 
 def _stress(fn):

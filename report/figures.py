@@ -1,6 +1,6 @@
-"""Every figure of the report: one pure function per figure, taking analysis results (dicts of
-:func:`validation.analysis.analyse_scene`), records of validation (``Story``, ``Table1Run``) or a
-scene and returning a matplotlib ``Figure``; :mod:`report.figure_list` says which figures the
+"""Every figure of the report: one pure function per figure, taking analysis results
+(validation.scene_analysis.SceneAnalysis records), records of validation (``Story``, ``Table1Run``)
+or a scene and returning a matplotlib ``Figure``; :mod:`report.figure_list` says which figures the
 report draws.
 
 No pyplot and no global state: figures are built on ``matplotlib.figure.Figure`` (rendered by the
@@ -22,6 +22,8 @@ from matplotlib.collections import LineCollection, PatchCollection  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.patches import Circle, Rectangle  # noqa: E402
 from matplotlib.ticker import NullFormatter  # noqa: E402
+
+from validation.scene_analysis import ok  # noqa: E402
 
 from .format import EVENT_TITLES, EVENTS  # noqa: E402
 
@@ -197,10 +199,10 @@ def fig_delaunay_grid(stories: dict, title: str = "") -> Figure:
 def _event_band(ax, ev, key, label=True):
     if not ev:
         return
-    lo, hi = (100 * v for v in ev["bracket"])
+    lo, hi = (100 * v for v in ev.bracket)
     ax.axvspan(lo, hi, color=EVENT_COLOURS[key], alpha=0.25, lw=0)
-    ax.axvline(100 * ev["value"], color=EVENT_COLOURS[key], lw=0.8, ls=":",
-               label=f"{EVENT_TITLES[key]}: {100 * ev['value']:.3f} % [{lo:.3f}, {hi:.3f}]"
+    ax.axvline(100 * ev.value, color=EVENT_COLOURS[key], lw=0.8, ls=":",
+               label=f"{EVENT_TITLES[key]}: {100 * ev.value:.3f} % [{lo:.3f}, {hi:.3f}]"
                if label else None)
 
 
@@ -208,12 +210,12 @@ def _event_band(ax, ev, key, label=True):
 def fig_energy_vs_strain(result) -> Figure:
     """The paper's Fig. 3a: energy against strain with the two quadratic fits (before and after
     the vanishing), the rigidity ratio and the gap (with one-standard-error bounds)."""
-    x = np.array([s["strain"] for s in result["steps"]])
-    y = np.array([s["energy"] for s in result["steps"]])
+    x = np.array([s["strain"] for s in result.steps])
+    y = np.array([s["energy"] for s in result.steps])
     fig = Figure(figsize=(5.4, 3.6), layout="constrained")
     ax = fig.add_subplot()
     ax.plot(100 * x, y, "o", ms=2.8, color="#333333", label="relaxed minima (one per push)")
-    f = result.get("fits")
+    f = result.fits
     if f:
         e = f["eps_event"]
         for key, col, xs in (("before", "#1f77b4", np.linspace(0, e, 200)),
@@ -226,11 +228,11 @@ def fig_energy_vs_strain(result) -> Figure:
                             f"{f['gap']:.5g} ± {f['gap_err']:.2g} E R²",
                 transform=ax.transAxes, va="top", fontsize=7.5,
                 bbox=dict(boxstyle="round", fc="white", ec="#aaaaaa"))
-    _event_band(ax, result.get("eps_split"), "split")
-    _event_band(ax, result.get("eps_vanish"), "vanish")
+    _event_band(ax, result.eps_split, "split")
+    _event_band(ax, result.eps_vanish, "vanish")
     ax.set_xlabel("strain ε_y (%)")
     ax.set_ylabel("energy U (E R²)")
-    s = result["scene"]
+    s = result.scene
     ax.set_title(f"Energy against strain: {s['name']}, m = {s['m']}, n = {s['n']}")
     ax.legend(loc="upper left", bbox_to_anchor=(0.0, 0.84), fontsize=6.8)
     return fig
@@ -238,7 +240,7 @@ def fig_energy_vs_strain(result) -> Figure:
 
 def _series(results):
     """(m, result) sorted by m, skipping failed ones."""
-    return sorted(((r["scene"]["m"], r) for r in results if r is not None and "error" not in r),
+    return sorted(((r.scene["m"], r) for r in results if ok(r)),
                   key=lambda t: t[0])
 
 
@@ -250,11 +252,11 @@ def fig_gap_vs_size(results) -> Figure:
     ser = _series(results)
     fig = Figure(figsize=(4.6, 3.3), layout="constrained")
     ax = fig.add_subplot()
-    fm = [(m, r["fits"]) for m, r in ser if r.get("fits")]
+    fm = [(m, r.fits) for m, r in ser if r.fits]
     if fm:
         ax.errorbar([m for m, _ in fm], [f["gap"] for _, f in fm], yerr=[f["gap_err"] for _, f in fm],
                     fmt="o-", capsize=3, color="#d62728", label="gap of the two quadratic fits (±1 s.e.)")
-    dm = [(m, r["energy_drop"]) for m, r in ser if r.get("energy_drop") is not None]
+    dm = [(m, r.energy_drop) for m, r in ser if r.energy_drop is not None]
     if dm:
         ax.plot([m for m, _ in dm], [d for _, d in dm], "s", mfc="none", color="#1f77b4",
                 label="drop between the two recorded steps")
@@ -267,15 +269,15 @@ def fig_gap_vs_size(results) -> Figure:
 
 # -- Fig. 6 ----------------------------------------------------------------------------------------
 def _errorbar_events(ax, xs_events, x_of, offset=0.0, events=EVENTS, label_suffix=""):
-    """Bracketed events against x: ``xs_events`` = [(x, {event name: {value, bracket} or None})]."""
+    """Bracketed events against x: ``xs_events`` = [(x, {event name: EventValue or None})]."""
     for k, e in enumerate(events):
         pts = [(x_of(x), evs[e]) for x, evs in xs_events if evs.get(e)]
         if not pts:
             continue
         xv = np.array([p[0] for p in pts]) * (1 + offset * (k - 1.5)) if offset else np.array([p[0] for p in pts])
-        v = np.array([100 * p[1]["value"] for p in pts])
-        lo = np.array([100 * p[1]["bracket"][0] for p in pts])
-        hi = np.array([100 * p[1]["bracket"][1] for p in pts])
+        v = np.array([100 * p[1].value for p in pts])
+        lo = np.array([100 * p[1].bracket[0] for p in pts])
+        hi = np.array([100 * p[1].bracket[1] for p in pts])
         ax.errorbar(xv, v, yerr=[v - lo, hi - v], fmt=EVENT_MARKERS[e] + "-", color=EVENT_COLOURS[e],
                     capsize=2.5, ms=4, lw=0.9, label=EVENT_TITLES[e] + label_suffix)
 
@@ -290,7 +292,7 @@ def fig_critical_vs_size(results, passing_strain: float | None = None, paper=Non
     ser = _series(results)
     fig = Figure(figsize=(5.4, 3.8), layout="constrained")
     ax = fig.add_subplot()
-    _errorbar_events(ax, [(m, {e: r.get(f"eps_{e}") for e in EVENTS}) for m, r in ser], float)
+    _errorbar_events(ax, [(m, {e: r.event_value(e) for e in EVENTS}) for m, r in ser], float)
     fs = [(m, a) for m, a, _ in folds or () if a is not None]
     if fs:
         ax.plot([m + 0.3 for m, _ in fs], [100 * a for _, a in fs], "x", color="#8c564b",
@@ -346,9 +348,9 @@ def fig_table1(grid, references=(), paper_tau=None, paper_s=None) -> Figure:
             for e in ("split", "vanish"):
                 ev = ref.event(e)
                 if ev:
-                    ax.axhspan(100 * ev["bracket"][0], 100 * ev["bracket"][1], color=EVENT_COLOURS[e], alpha=0.3)
-                    ax.axhline(100 * ev["value"], color=EVENT_COLOURS[e], ls=ls[k % 2], lw=0.8,
-                               label=f"newton {e} ({ref.label}): {100 * ev['value']:.3f} %")
+                    ax.axhspan(100 * ev.bracket[0], 100 * ev.bracket[1], color=EVENT_COLOURS[e], alpha=0.3)
+                    ax.axhline(100 * ev.value, color=EVENT_COLOURS[e], ls=ls[k % 2], lw=0.8,
+                               label=f"newton {e} ({ref.label}): {100 * ev.value:.3f} %")
         ax.set_xscale("log")
         ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel(xlabel)
@@ -375,11 +377,11 @@ def fig_eigenvalues(results: dict, scalings: dict | None = None) -> Figure:
     a1, a2 = fig.subplots(1, 2)
     k = 0
     for name, r in results.items():
-        if r is None or "error" in r:
+        if not ok(r):
             continue
-        inst = r.get("eps_instability")
-        lim = inst["bracket"][0] + 1e-12 if inst else math.inf
-        pts = [(s["strain"], s["lowest_eigenvalue"]) for s in r["steps"]
+        inst = r.eps_instability
+        lim = inst.bracket[0] + 1e-12 if inst else math.inf
+        pts = [(s["strain"], s["lowest_eigenvalue"]) for s in r.steps
                if s.get("lowest_eigenvalue") is not None and s["strain"] <= lim]
         col = SCENE_COLOURS[k % len(SCENE_COLOURS)]
         k += 1
@@ -389,10 +391,10 @@ def fig_eigenvalues(results: dict, scalings: dict | None = None) -> Figure:
             pos = lam > 0
             a1.semilogy(100 * x[pos], lam[pos], "-", color=col, label=name)
             if inst:
-                a1.axvline(100 * inst["value"], color=col, ls=":", lw=0.8)
-            sb = r.get("eps_symmetry_break")
+                a1.axvline(100 * inst.value, color=col, ls=":", lw=0.8)
+            sb = r.eps_symmetry_break
             if sb and pos.any():
-                a1.plot([100 * sb["value"]], [lam[pos].min()], "s", mfc="none", color=col, ms=5)
+                a1.plot([100 * sb.value], [lam[pos].min()], "s", mfc="none", color=col, ms=5)
         sc = (scalings or {}).get(name)
         if sc:
             d, ev = np.array(sc["distances"]), np.array(sc["eigenvalues"])
@@ -414,15 +416,16 @@ def fig_eigenvalues(results: dict, scalings: dict | None = None) -> Figure:
 
 # -- run time against error -----------------------------------------------------------------------
 @styled
-def fig_bench(accuracy: dict) -> Figure:
-    """Run time against error from the benchmark's ``accuracy.json``: every setting on the file's
+def fig_bench(accuracy) -> Figure:
+    """Run time against error from the benchmark's ``accuracy.json`` (its
+    validation.bench.records.AccuracyResult): every setting on the file's
     Pareto axes (run time, error; log-log), coloured by minimizer, the Pareto front joined.
     Errors of exactly 0 (the reference) are drawn at the axis floor 1e-16."""
-    ax_t, ax_e = (accuracy.get("pareto_axes") or ["wall_s_median", "energy_rel_error_max"])[:2]
+    ax_t, ax_e = (accuracy.pareto_axes or ["wall_s_median", "energy_rel_error_max"])[:2]
     fig = Figure(figsize=(5.6, 3.8), layout="constrained")
     ax = fig.add_subplot()
     groups = {}
-    for e in accuracy.get("entries", []):
+    for e in accuracy.entries:
         t, err = e.get(ax_t), e.get(ax_e)
         if t is None or err is None:
             continue
@@ -430,7 +433,7 @@ def fig_bench(accuracy: dict) -> Figure:
         groups.setdefault(key, []).append((max(float(err), 1e-16), float(t), e))
     for k, (key, pts) in enumerate(sorted(groups.items())):
         ax.loglog([p[0] for p in pts], [p[1] for p in pts], "o", color=SCENE_COLOURS[k % 7], label=key, ms=4.5)
-    front = sorted((max(float(e[ax_e]), 1e-16), float(e[ax_t])) for e in accuracy.get("entries", [])
+    front = sorted((max(float(e[ax_e]), 1e-16), float(e[ax_t])) for e in accuracy.entries
                    if e.get("pareto") and e.get(ax_e) is not None and e.get(ax_t) is not None)
     if front:
         ax.loglog(*zip(*front), "k-", lw=0.8, label="Pareto front")

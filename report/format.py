@@ -31,21 +31,23 @@ def pct(value, digits: int = 3) -> str:
 def bracket(ev, digits: int = 3) -> str:
     """The bisection bracket of an event in percent, ``'[5.881, 5.888] %'``; None -> 'not seen'.
 
-    >>> bracket({"value": 0.0588, "bracket": [0.05881, 0.05888]})
+    >>> from validation.scene_analysis import EventValue
+    >>> bracket(EventValue(0.0588, (0.05881, 0.05888)))
     '[5.881, 5.888] %'
     """
     if not ev:
         return "not seen"
-    lo, hi = ev["bracket"]
+    lo, hi = ev.bracket
     return f"[{100 * lo:.{digits}f}, {100 * hi:.{digits}f}] %"
 
 
 def event_cell(ev, digits: int = 3) -> str:
-    """Value and bracket of an event in one cell: ``'5.884 % [5.881, 5.888]'``."""
+    """Value and bracket of an event (validation.scene_analysis.EventValue) in one cell:
+    ``'5.884 % [5.881, 5.888]'``."""
     if not ev:
         return "not seen"
-    lo, hi = ev["bracket"]
-    return f"{100 * ev['value']:.{digits}f} % [{100 * lo:.{digits}f}, {100 * hi:.{digits}f}]"
+    lo, hi = ev.bracket
+    return f"{100 * ev.value:.{digits}f} % [{100 * lo:.{digits}f}, {100 * hi:.{digits}f}]"
 
 
 def value_err(value, err, unit: str = "", digits: int = 4) -> str:

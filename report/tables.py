@@ -2,10 +2,12 @@
 claims, the events of each scene, the jitter seeds, the size series, the energy fits, the
 parameters of every scene and the run times.
 
-Results are :func:`validation.analysis.analyse_scene` dicts keyed by a report label; a result that
-failed is ``{"error": text}`` and shows as such where its numbers would be.
+Results are validation.scene_analysis.SceneAnalysis records keyed by a report label; a result that
+failed is an AnalysisError and shows as such where its numbers would be.
 """
 from __future__ import annotations
+
+from validation.scene_analysis import ok
 
 from .format import EVENTS, event_cell, pct, table, value_err
 
@@ -32,22 +34,22 @@ def headline_markdown(rows, note: str | None = None) -> list[str]:
 # -- tables of events -----------------------------------------------------------------------------
 def scene_label(result) -> str:
     """``'one-point, m = 20, n = 19, alpha = 2.5'`` from a result's scene."""
-    s = result["scene"]
+    s = result.scene
     return f"{s['name']}, m = {s['m']}, n = {s['n']}, alpha = {s['alpha']:g}"
 
 
 def events_row(label: str, r) -> list[str]:
     """One row of the events table (label, size, the four events, energy drop, rows before ->
     after, all minima)."""
-    if r is None or "error" in r:
-        err = "not computed" if r is None else f"failed: {r['error']}"
+    if not ok(r):
+        err = "not computed" if r is None else f"failed: {r.error}"
         return [label, "—"] + [err] + ["—"] * 6
-    s = r["scene"]
-    drop = r.get("energy_drop")
+    s = r.scene
+    drop = r.energy_drop
     drop_s = "—" if drop is None else f"{drop:.5g} (exact difference)"
-    return [label, f"{s['m']} × {s['n']}"] + [event_cell(r.get(f"eps_{e}")) for e in EVENTS] + [
-        drop_s, f"{r.get('rows_before')} → {r.get('rows_after')}",
-        "yes" if r.get("all_minima") else "NO"]
+    return [label, f"{s['m']} × {s['n']}"] + [event_cell(r.event_value(e)) for e in EVENTS] + [
+        drop_s, f"{r.rows_before} → {r.rows_after}",
+        "yes" if r.all_minima else "NO"]
 
 
 EVENTS_HEADER = ("case", "m × n", "symmetry lost", "split", "vanish", "instability",
@@ -65,18 +67,18 @@ def seed_table(items) -> list[str]:
     seeds that gave them, so a case with two branches shows both."""
     rows = []
     for case, by_seed in items:
-        ok = {sd: r for sd, r in sorted(by_seed.items()) if r is not None and "error" not in r}
-        if not ok:
+        done = {sd: r for sd, r in sorted(by_seed.items()) if ok(r)}
+        if not done:
             continue
         cells = []
-        for key in ("eps_split", "eps_vanish"):
+        for key in ("split", "vanish"):
             groups = {}
-            for sd, r in ok.items():
-                ev = r.get(key)
-                groups.setdefault("not seen" if ev is None else pct(ev["value"]), []).append(sd)
+            for sd, r in done.items():
+                ev = r.event_value(key)
+                groups.setdefault("not seen" if ev is None else pct(ev.value), []).append(sd)
             cells.append("; ".join(f"{v} (seeds {', '.join(map(str, sds))})" if len(groups) > 1
                                    else f"{v} (all)" for v, sds in groups.items()))
-        rows.append([case, str(len(ok))] + cells)
+        rows.append([case, str(len(done))] + cells)
     return table(("case", "seeds", "split", "vanish"), rows)
 
 
@@ -86,11 +88,11 @@ def size_scaling_table(items) -> list[str]:
     vanishing eps_vanish H0 (R), eps_rows = sqrt(3) R / H0 and their ratio."""
     rows = []
     for label, r, lay in items:
-        if r is None or "error" in r:
+        if not ok(r):
             continue
-        s = r["scene"]
-        rows.append([label, f"{s['m']} × {s['n']}", event_cell(r.get("eps_split")),
-                     event_cell(r.get("eps_vanish")),
+        s = r.scene
+        rows.append([label, f"{s['m']} × {s['n']}", event_cell(r.eps_split),
+                     event_cell(r.eps_vanish),
                      "—" if lay.displacement is None else f"{lay.displacement:.3f} ± {lay.displacement_err:.3f}",
                      pct(lay.eps_rows, 3) + " (exact)",
                      "—" if lay.ratio is None else f"{lay.ratio:.3f} ± {lay.ratio_err:.3f}"])
@@ -135,7 +137,7 @@ def size_branches_table(sizes) -> list[str]:
 
 def fits_table(r) -> list[str]:
     """The two quadratic fits E = a eps^2 + b eps + c of a result, with errors."""
-    f = r.get("fits") if r else None
+    f = r.fits if r else None
     if not f:
         return ["No fits: a branch has fewer than 4 recorded points (or no vanishing)."]
     rows = []
@@ -155,10 +157,10 @@ def parameters_table(items) -> list[str]:
     """Per scene: its parameters and tolerances. ``items`` = [(label, result or None), ...]."""
     rows = []
     for label, r in items:
-        if r is None or "scene" not in r:
+        if r is None or r.scene is None:
             rows.append([label] + ["—"] * 10)
             continue
-        s = r["scene"]
+        s = r.scene
         vac = ", ".join(f"({k},{j})" for k, j in s["vacancies"]) or "none"
         tol = (f"abs {s['tol_abs']:g}" if s["tol_abs"] is not None else "") + \
               (f" rel {s['tol_rel']:g}" if s["tol_rel"] is not None else "")
@@ -166,8 +168,8 @@ def parameters_table(items) -> list[str]:
                      s["minimizer"] + (f" (s = {s['step_size']:g})" if s["minimizer"] == "sd" else ""),
                      tol.strip(), f"{s['strain_step']:g}",
                      f"{s['stop']} ({s['stop_after']} steps), max {s['strain_max']:g}",
-                     f"{s['jitter']:g} R, seed {s['seed']}", f"{r.get('resolution', 1e-4):g}",
-                     f"`{r['scene_key']}`"])
+                     f"{s['jitter']:g} R, seed {s['seed']}",
+                     f"{r.resolution if ok(r) else 1e-4:g}", f"`{r.scene_key}`"])
     return table(("case", "m × n", "alpha", "vacancies (k, j)", "minimizer", "force tolerance (E R)",
                   "strain step", "stop rule", "jitter", "bisection resolution", "scene key"), rows)
 
@@ -178,13 +180,13 @@ def timing_markdown(items, machine: dict, wall_s: float, n_computed: int) -> str
     rows = []
     total = 0.0
     for label, r in items:
-        if r is None or "timing" not in r:
+        if not ok(r) or r.timing is None:
             rows.append([label, "—", "—", "—", "—", "—"])
             continue
-        t = r["timing"]
-        total += t["total_s"]
-        rows.append([label, t["n_steps"], f"{t['run_s']:.1f}", f"{t['describe_s']:.1f}",
-                     f"{t['critical_s']:.1f}", f"{t['total_s']:.1f}"])
+        t = r.timing
+        total += t.total_s
+        rows.append([label, t.n_steps, f"{t.run_s:.1f}", f"{t.describe_s:.1f}",
+                     f"{t.critical_s:.1f}", f"{t.total_s:.1f}"])
     lines = ["# Run times of the report's scenes", "",
              f"Build wall time {wall_s:.1f} s; {n_computed} scene(s) computed in this build, the rest "
              f"read from the cache. Sum of the scenes' own compute times: {total:.1f} s (single core each).",

@@ -165,3 +165,31 @@ def hertz_lattice_stress(e1_2, e2_2, H_22, alpha=2.5, c=1.0, d0=2.0):
         overlap = max(d0 - length, 0.0)
         sigma -= c * alpha * overlap ** (alpha - 1.0) * np.outer(rho, rho) / length
     return sigma / area
+
+
+# --- synthetic analysis results (tests/test_branch_claims.py, tests/test_claims_seeds.py) ---
+def bracketed(lo, hi):
+    """A bisected event with bracket [lo, hi] and value its midpoint."""
+    from validation.scene_analysis import EventValue
+    return EventValue(0.5 * (lo + hi), (lo, hi))
+
+
+def synthetic_analysis(scene: dict, **fields):
+    """A SceneAnalysis of ``scene`` (a scene dict, only the keys a test reads) with no steps, no
+    events and no fits, except the ``fields`` given (``eps_split=bracketed(lo, hi)``, ...)."""
+    from validation.scene_analysis import SceneAnalysis
+    base = dict(scene=scene, scene_key="synthetic", code_version="test", resolution=1e-4, steps=(),
+                events={}, reconfigurations=None, eps_symmetry_break=None, eps_split=None,
+                eps_vanish=None, eps_instability=None, energy_drop=None, energy_drops=(),
+                rows_before=None, rows_after=None, fits=None, story={}, all_minima=True)
+    return SceneAnalysis(**(base | fields))
+
+
+# --- the committed benchmark files (tests/test_bench_records.py, tests/test_benchmarks.py) ---
+def committed_bench(stem: str):
+    """The record (validation.bench.records.read_bench) of ``report/out/bench/<stem>.json``."""
+    import json
+
+    from validation.bench.records import read_bench
+    from validation.paths import BENCH_DIR
+    return read_bench(json.loads((BENCH_DIR / f"{stem}.json").read_text()))

@@ -9,7 +9,12 @@ from sim.contact import Law
 from sim.minimize import relax
 from sim.protocol import run
 from sim.scene import named_scene
+from dataclasses import replace
+
+from validation.bench.records import SweepSet
 from validation.bench.scaling import compressed_start, quasi_static_push_record
+
+from tests.reference import committed_bench
 
 
 def test_push_record_is_the_protocols_step_and_reuses_its_preparation(tmp_path):
@@ -59,7 +64,7 @@ def test_push_record_is_reported(tmp_path):
     assert f"N = {r['N']}" in text and "target 30 s: met" in text
     assert "0.3 %" in text  # where the sweep's pushes were
     assert "rows 7 → 7 (7 in the built lattice)" in text and "0 move more than R/2" in text
-    d = dict(rows=[], fits={}, big_relaxation=dict(
+    d = replace(committed_bench("scaling"), rows=[], fits={}, big_relaxation=dict(
         N=1, strain=0.02, minimizer="fire", wall_s=1.0, n_iter=1, reason="tol_abs", target_s=30.0,
         meets_target=True, fmax=1e-10, fmax_initial=1.0), big_push=r)
     line = scaling_table(d).splitlines()[-1]
@@ -68,10 +73,13 @@ def test_push_record_is_reported(tmp_path):
 
 def test_sweep_section_states_the_target_and_whether_it_is_met():
     from report.bench_text import SWEEP_TARGET_S, bench_markdown
-    row = dict(wall_s_median=0.5 * SWEEP_TARGET_S, all_minima=True, steps=100)
-    text = "\n".join(bench_markdown({"sweep": {"verify_blas_1": row}}))
+    row = replace(committed_bench("sweep").runs["verify_blas_1"], wall_s_median=0.5 * SWEEP_TARGET_S,
+                  all_minima=True, steps=100)
+
+    def section(run):
+        return "\n".join(bench_markdown({"sweep": SweepSet({"verify_blas_1": run})}))
+    text = section(row)
     assert f"under {SWEEP_TARGET_S:g} s" in text and ": 0.045 s, met." in text
-    slow = dict(row, wall_s_median=2 * SWEEP_TARGET_S)
-    assert "not met" in "\n".join(bench_markdown({"sweep": {"verify_blas_1": slow}}))
-    saddles = dict(row, all_minima=False)  # fast but not every state a minimum: not met
-    assert "not met" in "\n".join(bench_markdown({"sweep": {"verify_blas_1": saddles}}))
+    assert "not met" in section(replace(row, wall_s_median=2 * SWEEP_TARGET_S))
+    # fast but not every state a minimum: not met
+    assert "not met" in section(replace(row, all_minima=False))

@@ -9,6 +9,9 @@ import pytest
 from validation.branch_claims import (Mechanisms, bracket_check, diagram_marks, mechanism_text,
                                       unchecked_row)
 from validation.claims import claims_table, headline_rows, passing_claim
+from validation.scene_analysis import AnalysisError
+
+from tests.reference import bracketed, synthetic_analysis
 
 
 def _sp(value):
@@ -23,29 +26,34 @@ def _record(fold_stable=0.0655987, pitchfork=0.0224600, fold_symmetric=0.0878622
 
 
 def _event(lo, hi):
-    return dict(value=0.5 * (lo + hi), bracket=[lo, hi])
+    return bracketed(lo, hi)
+
+
+def _bisected(**events):
+    """An analysis with only the bisected events ``events``."""
+    return synthetic_analysis({"name": "x"}, **events)
 
 
 def test_point_inside_its_bracket():
     c = bracket_check("one-point", "fold_stable", _record(),
-                      dict(eps_vanish=_event(0.0655625, 0.065625)))
+                      _bisected(eps_vanish=_event(0.0655625, 0.065625)))
     assert c.inside is True and c.offset == 0.0 and c.event == "eps_vanish"
 
 
 def test_point_just_above_the_bracket_is_outside_with_its_distance_and_reason():
     """The perfect lattice: fold 5.6189663 %, rows counted as dropped in [5.6125, 5.61875] %."""
     c = bracket_check("perfect", "fold_stable", _record(fold_stable=0.056189663),
-                      dict(eps_vanish=_event(0.056125, 0.0561875)))
+                      _bisected(eps_vanish=_event(0.056125, 0.0561875)))
     assert c.inside is False
     assert c.offset == pytest.approx(0.056189663 - 0.0561875, rel=1e-9)
     assert "above the bracket" in c.note and "geometric threshold" in c.note
 
 
 def test_point_below_the_bracket_and_missing_counterparts():
-    c = bracket_check("x", "pitchfork", _record(), dict(eps_symmetry_break=_event(0.03, 0.031)))
+    c = bracket_check("x", "pitchfork", _record(), _bisected(eps_symmetry_break=_event(0.03, 0.031)))
     assert c.inside is False and c.offset < 0 and "below" in c.note and "past this fold" in c.note
-    assert bracket_check("x", "fold_symmetric", _record(), {}).inside is None
-    none = bracket_check("x", "pitchfork", _record(pitchfork=None), {})
+    assert bracket_check("x", "fold_symmetric", _record(), _bisected()).inside is None
+    none = bracket_check("x", "pitchfork", _record(pitchfork=None), _bisected())
     assert none.inside is None and none.value is None and none.note == "no such point"
     assert bracket_check("x", "fold_stable", _record(), None).note == "eps_vanish not bisected"
 
@@ -64,14 +72,14 @@ def test_no_branch_explains_a_value_far_from_every_point():
     assert text.startswith("no branch explains it: nearest ")
     # nearest: the first 1 % push after the fold at 5.52 % is 6 %, 50 % off; the fold 37.9 % off
     assert "fold_stable = 5.515 %" in text and "37.9 %" in text
-    assert mechanism_text(0.04, None) is None and mechanism_text(0.04, {"error": "x"}) is None
+    assert mechanism_text(0.04, None) is None and mechanism_text(0.04, AnalysisError("x")) is None
 
 
 def _result(name, split, vanish, m=20, alpha=2.5):
-    return dict(scene=dict(name=name, m=m, n=m - 1, alpha=alpha, minimizer="newton", seed=0,
-                           strain_step=1e-3, tol_rel=None, step_size=1e-3),
-                eps_split=_event(split - 1e-5, split + 1e-5),
-                eps_vanish=_event(vanish - 1e-5, vanish + 1e-5), steps=[])
+    return synthetic_analysis(dict(name=name, m=m, n=m - 1, alpha=alpha, minimizer="newton", seed=0,
+                                   strain_step=1e-3, tol_rel=None, step_size=1e-3),
+                              eps_split=_event(split - 1e-5, split + 1e-5),
+                              eps_vanish=_event(vanish - 1e-5, vanish + 1e-5))
 
 
 def test_claims_rows_carry_the_mechanism_of_their_scene():
@@ -135,7 +143,7 @@ def test_passing_row_has_the_anisotropic_estimate_and_the_energy_factor():
 
 
 def test_diagram_marks_and_figure_list():
-    marks = diagram_marks("one-point", dict(eps_vanish=_event(0.0655625, 0.065625)))
+    marks = diagram_marks("one-point", _bisected(eps_vanish=_event(0.0655625, 0.065625)))
     assert marks["paper ~6 %"] == 0.06 and marks["bisected: vanish"] == (0.0655625, 0.065625)
     assert diagram_marks("perfect", None) == {}
     from report.figure_list import FIGURES
@@ -152,11 +160,11 @@ def test_branch_findings_from_a_synthetic_study():
     from validation.branch_claims import branch_findings
     plan = SimpleNamespace(main_m=20, sizes=(10, 20), size_label=lambda m: "one-point" if m == 20
                            else f"size-m{m}")
-    results = {"one-point": dict(eps_vanish=_event(0.0655625, 0.065625),
-                                 eps_symmetry_break=_event(0.0224375, 0.0225)),
-               "size-m10": dict(eps_vanish=_event(0.1123, 0.1125))}
+    results = {"one-point": _bisected(eps_vanish=_event(0.0655625, 0.065625),
+                                      eps_symmetry_break=_event(0.0224375, 0.0225)),
+               "size-m10": _bisected(eps_vanish=_event(0.1123, 0.1125))}
     study = {"branches-one-point": _record(), "branches-size-m10": _record(fold_stable=0.1124, m=10),
-             "branches-perfect": {"error": "ConvergenceError: x"},
+             "branches-perfect": AnalysisError("ConvergenceError: x"),
              "unchecked-newton": _run([0.029, 0.030], [0.065, 0.066]), "analysis-perfect": None}
     b = branch_findings(plan, results, study)
     assert set(b.records) == {"one-point"} and [m for m, _ in b.sizes] == [10, 20]

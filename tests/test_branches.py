@@ -24,7 +24,7 @@ def bisected():
 
 def test_fold_lies_in_the_bisected_vanish_bracket(one_point, bisected):
     _, b = one_point
-    lo, hi = bisected["eps_vanish"]["bracket"]
+    lo, hi = bisected.eps_vanish.bracket
     assert lo < b.fold_stable.value <= hi
     assert b.fold_stable.error < 1e-9 and b.fold_stable.residual < 1e-10
     assert b.folds and b.folds[-1] == b.fold_stable
@@ -33,7 +33,7 @@ def test_fold_lies_in_the_bisected_vanish_bracket(one_point, bisected):
 
 def test_pitchfork_lies_in_the_bisected_symmetry_break_bracket(one_point, bisected):
     _, b = one_point
-    lo, hi = bisected["eps_symmetry_break"]["bracket"]
+    lo, hi = bisected.eps_symmetry_break.bracket
     assert lo < b.pitchfork.value <= hi
     assert b.pitchfork.error < 1e-9 and b.pitchfork.residual < 1e-10
     # the symmetric branch, a saddle past the pitchfork, ends in its own fold later
@@ -126,9 +126,9 @@ def test_bifurcation_figure_draws_minima_solid_and_saddles_dashed(one_point):
 def test_fold_benchmark_finds_the_fold_inside_the_bisection_bracket():
     from validation.bench.fold import fold_benchmark
     d = fold_benchmark("one-point", 8, repeat=1)
-    assert d["fold_in_bracket"]
-    assert d["continuation"]["error"] < 1e-9 and d["continuation"]["residual"] < 1e-10
-    assert d["bisection"]["error"] <= 0.5e-4
+    assert d.fold_in_bracket
+    assert d.continuation["error"] < 1e-9 and d.continuation["residual"] < 1e-10
+    assert d.bisection["error"] <= 0.5e-4
 
 
 def test_unchecked_newton_from_the_symmetric_start_rides_the_saddle_branch(one_point):
@@ -161,7 +161,7 @@ def test_perfect_lattice_pitchfork_lies_in_its_bisected_bracket():
     packing = Packing.from_scene(scene, force_tol=RESIDUAL_TOL)
     _, pf, _, _, _ = symmetric_branch(scene, packing, strain_max=0.05, eigenvalues=False)
     lo, hi = analyse_scene(scene, cache_dir=None,
-                           events=("symmetry_break",))["eps_symmetry_break"]["bracket"]
+                           events=("symmetry_break",)).eps_symmetry_break.bracket
     assert lo < pf.value <= hi and pf.residual < 1e-10
 
 

@@ -2,12 +2,16 @@
 and a verdict that holds for every seed, for none, or only for some ("partly")."""
 from validation.claims import claims_table, seed_values
 
+from validation.scene_analysis import EventValue
+
+from tests.reference import synthetic_analysis
+
 
 def _result(name, seed, split, m=20, alpha=2.5):
-    ev = dict(value=split, bracket=[split - 1.5e-5, split + 1.5e-5])
-    return dict(scene=dict(name=name, m=m, n=m - 1, alpha=alpha, minimizer="newton", seed=seed,
-                           strain_step=1e-3, tol_rel=None, step_size=1e-3),
-                eps_split=ev, eps_vanish=ev, steps=[])
+    ev = EventValue(split, (split - 1.5e-5, split + 1.5e-5))
+    return synthetic_analysis(dict(name=name, m=m, n=m - 1, alpha=alpha, minimizer="newton", seed=seed,
+                                   strain_step=1e-3, tol_rel=None, step_size=1e-3),
+                              eps_split=ev, eps_vanish=ev)
 
 
 def _row(rows, claim):

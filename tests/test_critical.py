@@ -18,18 +18,18 @@ def small(tmp_path_factory):
 def test_bracket_width_and_order(small):
     s, r = small
     for k in ("eps_split", "eps_vanish", "eps_instability", "eps_symmetry_break"):
-        lo, hi = r[k]["bracket"]
+        lo, hi = getattr(r, k).bracket
         assert 0 < hi - lo <= 1e-4 + 1e-15
-    assert r["eps_symmetry_break"]["value"] < r["eps_vanish"]["value"]
-    assert r["rows_before"] == 7 and r["rows_after"] == 6
-    assert r["all_minima"]
+    assert r.eps_symmetry_break.value < r.eps_vanish.value
+    assert r.rows_before == 7 and r.rows_after == 6
+    assert r.all_minima
 
 
 def test_bracket_contains_the_vanishing_seen_by_a_fine_sweep(small):
     """An independent sweep in steps of 2e-5 sees the rows drop inside the bisection bracket
     (widened by one fine step)."""
     s, r = small
-    lo, hi = r["eps_vanish"]["bracket"]
+    lo, hi = r.eps_vanish.bracket
     fine = s.replace(strain_step=2e-5, strain_max=hi + 2e-4, stop="strain_max",
                      observables=("positions",), verify=False)
     st = run(fine)
@@ -44,9 +44,9 @@ def test_independent_of_seed_and_minimizer(small, change, tmp_path):
     s, r = small
     r2 = analyse_scene(s.replace(**change), cache_dir=tmp_path)
     for k in ("eps_vanish", "eps_symmetry_break"):
-        lo, hi = r[k]["bracket"]
-        lo2, hi2 = r2[k]["bracket"]
-        assert max(lo, lo2) <= min(hi, hi2) + 1e-4, (k, r[k], r2[k])
+        lo, hi = getattr(r, k).bracket
+        lo2, hi2 = getattr(r2, k).bracket
+        assert max(lo, lo2) <= min(hi, hi2) + 1e-4, (k, getattr(r, k), getattr(r2, k))
 
 
 def test_compressed_vacancy_is_a_bound_pair():

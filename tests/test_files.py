@@ -324,12 +324,13 @@ def test_cache_entries_are_checksummed_json_not_pickles(cache_entry, tmp_path):
     assert not raw.startswith(b"\x80")
     entry = json.loads(raw)
     assert entry["format"] == "vacfrac-entry-1" and len(entry["sha256"]) == 64
-    assert entry["data"]["scene_key"] == res["scene_key"]
+    assert entry["data"]["scene_key"] == res.scene_key
+    assert entry["data"] == res.to_json()  # the entry is the record's JSON
     cache = tmp_path / "c"
     cache.mkdir()
     (cache / path.name).write_bytes(raw)
     again, ran = _analyse(cache)
-    assert ran == 0 and again["steps"] == json.loads(json.dumps(res["steps"]))
+    assert ran == 0 and again.to_json() == json.loads(json.dumps(res.to_json()))
 
 
 @pytest.mark.parametrize("damage", ["edited", "truncated", "empty", "garbage", "plain json"])
@@ -348,9 +349,9 @@ def test_a_damaged_cache_entry_is_reported_and_recomputed(cache_entry, tmp_path,
     capsys.readouterr()
     again, ran = _analyse(cache)
     err = capsys.readouterr().err.strip().splitlines()
-    assert ran > 0 and again["eps_split"] == res["eps_split"]
+    assert ran > 0 and again.eps_split == res.eps_split
     assert len(err) == 1 and "recomputing" in err[0] and path.name in err[0], err
-    assert read_json_entry(cache / path.name)["eps_split"] == res["eps_split"]  # rewritten
+    assert read_json_entry(cache / path.name)["eps_split"] == res.to_json()["eps_split"]  # rewritten
 
 
 def test_a_damaged_failure_record_is_recomputed(tmp_path, capsys):
@@ -358,9 +359,24 @@ def test_a_damaged_failure_record_is_recomputed(tmp_path, capsys):
     reported and the scene analysed again, not shown as its error."""
     from sim.scene import named_scene
     from validation.plan import _failure_path, analyse_one
+    from validation.scene_analysis import ok
     scene = named_scene("one-point", **CACHE_SCENE)
     fail = _failure_path(tmp_path, scene)
     fail.write_text('{"error": "ValueError: made up"}')
     res, computed = analyse_one(scene, tmp_path, False)
-    assert computed and "error" not in res and not fail.exists()
+    assert computed and ok(res) and not fail.exists()
     assert "recomputing" in capsys.readouterr().err
+
+
+def test_the_analysis_record_round_trips_through_its_json(cache_entry):
+    """SceneAnalysis.to_json is the cache entry's data; from_json of it gives the same JSON back,
+    and so does a failure record (AnalysisError)."""
+    from validation.scene_analysis import AnalysisError, SceneAnalysis
+    res, _, path = cache_entry
+    d = res.to_json()
+    assert read_json_entry(path) == d
+    assert SceneAnalysis.from_json(d).to_json() == d
+    assert SceneAnalysis.from_json(json.loads(json.dumps(d))).to_json() == d
+    err = AnalysisError("ValueError: x", {"name": "one-point"}, "k")
+    assert AnalysisError.from_json(err.to_json()) == err
+    assert AnalysisError.from_json({"error": "x"}).to_json() == {"error": "x"}

@@ -102,10 +102,10 @@ def test_missing_peer_module_is_reported(monkeypatch, peer, module):
 def test_benchmark_with_missing_peers_renders(monkeypatch):
     monkeypatch.setattr(peers, "CHECK_STEPS", ())
     d = peers.peers_benchmark(repeat=1, python="/nonexistent/python-for-peers")
-    assert d["benchmark"] == "peers" and d["suite"]["steps"] == 100
-    assert [r["status"] for r in d["rows"]] == ["missing", "missing"]
-    assert all(d["peers"][p]["status"] == "missing" for p in peers.PEERS)
-    assert d["fastest_peer"] is None
+    assert d.benchmark == "peers" and d.suite["steps"] == 100
+    assert [r["status"] for r in d.rows] == ["missing", "missing"]
+    assert all(d.peers[p]["status"] == "missing" for p in peers.PEERS)
+    assert d.fastest_peer is None
     from report.bench_text import bench_markdown
     md = "\n".join(bench_markdown({"peers": d}))
     assert "Peers on the identical scene" in md and md.count("| missing |") == 2
@@ -170,16 +170,21 @@ def test_one_relaxation_agrees_with_suite(peer):
 def test_size_summary_ratios_and_exponents():
     """Two sizes whose per-push costs grow as N^2 (suite) and N^1.5 (peer): the exponents come
     back, the ratio and whether it meets the 10x target per size."""
+    from dataclasses import replace
+
+    from tests.reference import committed_bench
+    base = committed_bench("peers")
+
     def rec(m, n, pushes, suite_s, peer_s):
-        return dict(scene=dict(m=m, strain_max=0.01 * pushes), n_particles=n,
-                    suite=dict(steps=pushes, wall_s_median=suite_s),
-                    fastest_peer=dict(label="lammps table fire dt=0.1", wall_s_median=peer_s),
-                    machine=dict(load_average=[1.0, 1.0, 1.0]))
+        return replace(base, scene=dict(m=m, strain_max=0.01 * pushes), n_particles=n,
+                       suite=dict(steps=pushes, wall_s_median=suite_s),
+                       fastest_peer=dict(label="lammps table fire dt=0.1", wall_s_median=peer_s),
+                       machine=dict(load_average=[1.0, 1.0, 1.0]))
     d = peers.size_summary([rec(100, 10000, 30, 30 * 1e-8 * 1e8, 30 * 1e-6 * 1e6),
                             rec(20, 400, 100, 100 * 1e-8 * 1.6e5, 100 * 1e-6 * 8e3)])
-    assert [r["m"] for r in d["rows"]] == [20, 100]
-    assert math.isclose(d["fits"]["suite_per_push"]["exponent"], 2.0, rel_tol=1e-9)
-    assert math.isclose(d["fits"]["peer_per_push"]["exponent"], 1.5, rel_tol=1e-9)
-    r20, r100 = d["rows"]
+    assert [r["m"] for r in d.rows] == [20, 100]
+    assert math.isclose(d.fits["suite_per_push"]["exponent"], 2.0, rel_tol=1e-9)
+    assert math.isclose(d.fits["peer_per_push"]["exponent"], 1.5, rel_tol=1e-9)
+    r20, r100 = d.rows
     assert math.isclose(r20["ratio"], 8e-3 / 1.6e-3) and r20["met"] is False
     assert math.isclose(r100["ratio"], 1.0 / 1.0) and r100["met"] is False

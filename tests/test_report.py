@@ -17,8 +17,10 @@ from report.html import inline, markdown_to_html
 from sim.entry import read_json_entry
 from sim.protocol import energy_drops
 from tests import tolerances as T
+from tests.reference import synthetic_analysis
 from validation.glide import glide_summary, glide_tracks
 from validation.layering import layering
+from validation.scene_analysis import EventValue, SceneAnalysis
 
 SECTIONS = ("## 1. Headline", "## 2. The scene", "## 3. Fractionalization", "## 4. Energy against strain",
             "## 5. Other vacancies", "## 6. The paper's Table 1", "## 7. Theory against simulation",
@@ -62,8 +64,8 @@ def _cached_results(cache: Path) -> dict:
     for p in cache.glob("*.json"):
         if p.name.startswith("stress-") or p.name.endswith("-failed.json"):
             continue
-        r = read_json_entry(p)
-        sc = r["scene"]
+        r = SceneAnalysis.from_json(read_json_entry(p))
+        sc = r.scene
         if sc.get("seed", 0) != 0:
             continue
         out[(sc["name"], sc["m"], sc["minimizer"], sc["tol_rel"], sc["step_size"], sc["strain_step"])] = r
@@ -128,15 +130,15 @@ def test_report_prints_the_data(built):
     main_r = res[("one-point", 8, "newton", None, 0.001, 0.001)]
     row = next(ln for ln in md.splitlines() if ln.startswith("| one-point | 8 × 7 |"))
     for e in M.EVENTS:
-        assert M.event_cell(main_r[f"eps_{e}"]) in row, e
+        assert M.event_cell(main_r.event_value(e)) in row, e
     ref = md.split("Converged default beside it", 1)[1].split("\n\n", 2)[1]
-    assert M.event_cell(main_r["eps_split"]) in ref
-    f = main_r["fits"]
+    assert M.event_cell(main_r.eps_split) in ref
+    f = main_r.fits
     assert M.value_err(f["rigidity_ratio"], f["rigidity_ratio_err"]) in md
     for sc, minim in ((("two-point", 8), "newton"), (("three-point", 8), "newton")):
         r = res[(sc[0], sc[1], minim, None, 0.001, 0.001)]
         line = next(ln for ln in md.splitlines() if ln.startswith(f"| {sc[0]} | 8 × 7 |"))
-        assert M.event_cell(r["eps_instability"]) in line
+        assert M.event_cell(r.eps_instability) in line
 
 
 def test_warm_build_recomputes_nothing_and_changes_nothing(built):
@@ -234,8 +236,8 @@ def test_size_scaling_reads_the_layering_geometry():
     H0 = 2.0 + (n - 1) * math.sqrt(3.0)
     e_rows = math.sqrt(3.0) / H0
     assert H0 * (1 - e_rows) == pytest.approx(2.0 + (n - 2) * math.sqrt(3.0), rel=1e-15)
-    ev = {"value": e_rows, "bracket": [e_rows - 5e-5, e_rows + 5e-5]}
-    r = {"scene": {"m": 20, "n": n, "R": 1.0}, "eps_split": ev, "eps_vanish": ev}
+    ev = EventValue(e_rows, (e_rows - 5e-5, e_rows + 5e-5))
+    r = synthetic_analysis({"m": 20, "n": n, "R": 1.0}, eps_split=ev, eps_vanish=ev)
     line = tables.size_scaling_table([("m = 20", r, layering(r))])[2]
     assert "| 1.732 ± 0.002 |" in line and "| 1.000 ± 0.001 |" in line and M.pct(e_rows) in line
 
@@ -330,7 +332,7 @@ def test_table1_comparison_reads_the_observable():
     one push off: 2 of 3 agree; the split strain closest to the paper's values is named; a
     reference run gives the sd - newton ranges."""
     from validation.table1 import Table1Run, compare_table1
-    ev = lambda v: {"value": v, "bracket": [v - 1e-4, v + 1e-4]}  # noqa: E731
+    ev = lambda v: EventValue(v, (v - 1e-4, v + 1e-4))  # noqa: E731
 
     def run(tau, s, paper, first, split, vanish):
         return Table1Run(f"{tau}-{s}", tau, s, paper, None, push=0.01, first_push_gone=first,

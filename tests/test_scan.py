@@ -285,8 +285,8 @@ def test_report_scenes_on_the_cluster(client, tmp_path):
     local, _ = compute_scenes(scenes, tmp_path / "s", jobs=1)
     assert comp == {"a": True, "b": True}
     for k in ("eps_split", "eps_vanish"):
-        assert on_cluster["a"][k] == local["a"][k] == on_cluster["b"][k]
-    energies = [[(s["strain"], s["energy"], s["piston_force"]) for s in r["steps"]]
+        assert getattr(on_cluster["a"], k) == getattr(local["a"], k) == getattr(on_cluster["b"], k)
+    energies = [[(s["strain"], s["energy"], s["piston_force"]) for s in r.steps]
                 for r in (on_cluster["a"], local["a"])]
     assert energies[0] == energies[1]
 

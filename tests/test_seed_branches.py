@@ -14,8 +14,8 @@ def _splits(name):
     out = []
     for seed in SEEDS:
         r = analyse_scene(named_scene(name, seed=seed), cache_dir=None)
-        assert r["all_minima"], (name, seed)
-        out.append((seed, r["eps_split"]["value"], r["eps_split"]["bracket"]))
+        assert r.all_minima, (name, seed)
+        out.append((seed, r.eps_split.value, r.eps_split.bracket))
     return out
 
 

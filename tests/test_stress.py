@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from reference import affine_lattice
+from reference import affine_lattice, synthetic_analysis
 from sim.contact import pair_potential, wall_potential
 from sim.contact import Law
 from sim.neighbours import cell_list_pairs
@@ -25,6 +25,7 @@ from tolerances import (AFFINE_ONE_THIRD_ATOL, AFFINE_RATIO_RTOL, CONCENTRATION_
                         STRESS_VIRIAL_SUM_RTOL, VORONOI_AREA_SUM_RTOL)
 from validation import hole_fit, stress
 from validation import particle_stress as ps
+from validation.scene_analysis import EventValue
 
 
 @pytest.fixture(scope="module")
@@ -225,7 +226,7 @@ def test_critical_load_against_the_passing_estimate():
     sc = named_scene("one-point")
     steps = [dict(strain=e, piston_force=sc.W * (1.0 + 10.0 * e)) for e in (0.01, 0.02, 0.03)]
     steps.append(dict(strain=0.04, piston_force=0.0))                     # after a drop
-    crit = dict(steps=steps, eps_split=dict(value=0.035, bracket=[0.03, 0.04]), eps_vanish=None)
+    crit = synthetic_analysis(sc.to_dict(), steps=tuple(steps), eps_split=EventValue(0.035, (0.03, 0.04)))
     nu = 1.0 / 3.0
     out = stress.critical_load(crit, sc, nu, c_pp=1.0)
     e = out["eps_split"]

@@ -3,8 +3,9 @@
 :func:`analyse_scene` runs the scene's sweep (recording positions and, for the instability,
 the lowest Hessian eigenvalue), reads every step topologically, separates and brackets the critical
 strains, fits the energy branches, and keeps the per-particle data of a few "story" steps for the
-figures. The result is one JSON-friendly dict, stored under ``cache_dir`` keyed by the scene's key
-and the code version; a second call with the same inputs reads it back instead of recomputing.
+figures. The result is a :class:`validation.scene_analysis.SceneAnalysis` record, its JSON stored
+under ``cache_dir`` keyed by the scene's key and the code version; a second call with the same
+inputs reads it back instead of recomputing.
 """
 from __future__ import annotations
 
@@ -18,12 +19,13 @@ from sim.contact import Law
 from sim.neighbours import cell_list_pairs
 from sim.protocol import energy_drops, run
 from sim.entry import read_cache_entry, write_json_entry
-from sim.store import json_safe
 from sim.version import code_version
 
 from .critical import DEFAULT_RESOLUTION, EVENTS, critical_strains
 from .energetics import branch_fits
 from .paths import DEFAULT_CACHE
+from .scene_analysis import (SUMMARY_EVENTS, EnergyDrop, Event, EventValue, SceneAnalysis, StoryFrame,
+                             Timing)
 from .sweep import describe_sweep
 
 
@@ -83,7 +85,7 @@ def _story_steps(rows, events):
 
 
 def analyse_scene(scene, *, resolution=DEFAULT_RESOLUTION, events=EVENTS, cache_dir=DEFAULT_CACHE,
-                  force=False, progress=None) -> dict:
+                  force=False, progress=None) -> SceneAnalysis:
     """Analyse ``scene`` (see the module docstring); ``force`` recomputes even if cached."""
     sc = prepare(scene)
     tag = f"{sc.key()}-{code_version()}-r{resolution:g}-{'.'.join(events)}"
@@ -91,7 +93,7 @@ def analyse_scene(scene, *, resolution=DEFAULT_RESOLUTION, events=EVENTS, cache_
     if path is not None and not force:  # checksummed and keyed: a damaged entry is recomputed
         cached = read_cache_entry(path, key=tag, version=code_version())
         if cached is not None:
-            return cached
+            return SceneAnalysis.from_json(cached)
     t0 = time.perf_counter()
     state = run(sc, progress=progress, should_stop=rows_stop_rule(sc, scene.stop_after))
     t_run = time.perf_counter() - t0
@@ -109,9 +111,6 @@ def analyse_scene(scene, *, resolution=DEFAULT_RESOLUTION, events=EVENTS, cache_
         by = {r["step"]: r for r in rows}
         if k in by and k - 1 in by:
             drop = by[k - 1]["energy"] - by[k]["energy"]
-    drops = [dict(strain=after, drop=d) for _, after, d in energy_drops(strain, energy)]
-    rows_before = rows[0].get("n_rows") if rows else None
-    rows_after = rows[-1].get("n_rows") if rows else None
     law = Law.from_scene(sc)
     frames = {f.step: f.pos_n2 for f in state.frames if f.pos_n2 is not None}
     story = {}
@@ -120,23 +119,23 @@ def analyse_scene(scene, *, resolution=DEFAULT_RESOLUTION, events=EVENTS, cache_
         pos = frames[r["step"]]
         i_p, j_p = cell_list_pairs(pos, sc.W, r["H"], 2 * sc.R + sc.skin)
         ev = evaluate(pos, i_p, j_p, sc.W, r["H"], *law.args(), per_particle=True)
-        story[label] = dict(step=r["step"], strain=r["strain"], H=r["H"], pos=pos.tolist(),
-                            e_n=np.asarray(ev.e_n).tolist())
-    result = dict(
+        story[label] = StoryFrame(step=r["step"], strain=r["strain"], H=r["H"], pos=pos.tolist(),
+                                  e_n=np.asarray(ev.e_n).tolist())
+    reconf = crit.pop("reconfigurations", None)
+    found = {k: None if e is None else Event.from_json(e) for k, e in crit.items()}
+    result = SceneAnalysis(
         scene=sc.to_dict(), scene_key=sc.key(), code_version=code_version(), resolution=resolution,
-        steps=rows, events=crit,
-        eps_symmetry_break=_ev(crit, "symmetry_break"), eps_split=_ev(crit, "split"),
-        eps_vanish=_ev(crit, "vanish"), eps_instability=_ev(crit, "instability"),
-        energy_drop=drop, energy_drops=drops, rows_before=rows_before, rows_after=rows_after, fits=fits,
+        steps=tuple(rows), events=found, reconfigurations=None if reconf is None else tuple(reconf),
+        **{f"eps_{k}": None if found.get(k) is None else EventValue(found[k].value, found[k].bracket)
+           for k in SUMMARY_EVENTS},
+        energy_drop=drop,
+        energy_drops=tuple(EnergyDrop(after, d) for _, after, d in energy_drops(strain, energy)),
+        rows_before=rows[0].get("n_rows") if rows else None,
+        rows_after=rows[-1].get("n_rows") if rows else None, fits=fits,
         story=story, all_minima=all(r["is_minimum"] for r in rows),
-        timing=dict(run_s=t_run, describe_s=t_desc, critical_s=t_crit,
-                    total_s=time.perf_counter() - t0, n_steps=len(rows)),
+        timing=Timing(run_s=t_run, describe_s=t_desc, critical_s=t_crit,
+                      total_s=time.perf_counter() - t0, n_steps=len(rows)),
     )
     if path is not None:
-        write_json_entry(path, json_safe(result), key=tag, version=code_version())
+        write_json_entry(path, result.to_json(), key=tag, version=code_version())
     return result
-
-
-def _ev(crit, name):
-    e = crit.get(name)
-    return None if e is None else {"value": e["value"], "bracket": list(e["bracket"])}

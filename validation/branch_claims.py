@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 from .branches import mechanism
 from .branch_study import DIAGRAM_SCENES, UNCHECKED_MINIMIZERS
+from .scene_analysis import ok as _ok
 
 POINTS = ("fold_stable", "pitchfork", "fold_symmetric")
 #: the bisected event each special point is checked against (None: no bisected counterpart)
@@ -19,10 +20,6 @@ BISECTED = {"fold_stable": "eps_vanish", "pitchfork": "eps_symmetry_break", "fol
 PAPER_PUSH = 0.01
 #: the paper's values drawn on the diagrams
 PAPER_VALUES = {"one-point": 0.06, "stiff-one-point": 0.10}
-
-
-def _ok(r) -> bool:
-    return r is not None and "error" not in r
 
 
 @dataclass(frozen=True)
@@ -54,7 +51,7 @@ def bracket_check(scene: str, point: str, record: dict, analysis) -> BracketChec
     on the stable branch just before it ends."""
     sp = (record or {}).get(point)
     event = BISECTED[point]
-    ev = analysis.get(event) if (event and _ok(analysis)) else None
+    ev = getattr(analysis, event) if (event and _ok(analysis)) else None
     val = None if sp is None else sp["value"]
     err = None if sp is None else sp["error"]
     res = None if sp is None else sp["residual"]
@@ -64,8 +61,8 @@ def bracket_check(scene: str, point: str, record: dict, analysis) -> BracketChec
                else "no such point" if sp is None else
                "no bisected counterpart" if event is None else f"{event} not bisected")
         return BracketCheck(scene, point, val, err, res, event,
-                            None if ev is None else tuple(ev["bracket"]), None, 0.0, why)
-    lo, hi = ev["bracket"]
+                            None if ev is None else tuple(ev.bracket), None, 0.0, why)
+    lo, hi = ev.bracket
     if lo <= val <= hi:
         return BracketCheck(scene, point, val, err, res, event, (lo, hi), True, 0.0, "inside")
     off = val - hi if val > hi else val - lo
@@ -204,9 +201,9 @@ def diagram_marks(scene: str, analysis) -> dict:
     if _ok(analysis):
         for key, label in (("eps_symmetry_break", "bisected: symmetry lost"),
                            ("eps_split", "bisected: split"), ("eps_vanish", "bisected: vanish")):
-            ev = analysis.get(key)
+            ev = getattr(analysis, key)
             if ev:
-                out[label] = tuple(ev["bracket"])
+                out[label] = tuple(ev.bracket)
     return out
 
 
@@ -217,7 +214,7 @@ def branch_findings(plan, results: dict, study: dict) -> BranchFindings:
     analyses = dict(results) | {"perfect": study.get("analysis-perfect")}
     for lab, r in study.items():
         if not _ok(r):
-            errors[lab] = "not computed" if r is None else r["error"]
+            errors[lab] = "not computed" if r is None else r.error
     for lab, r in study.items():
         if lab.startswith("branches-") and not lab.startswith("branches-size-") and _ok(r):
             records[lab[len("branches-"):]] = r

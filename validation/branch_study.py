@@ -5,7 +5,8 @@ demonstration of the saddle-branch mechanism: the suite's minimizers without the
 the exactly symmetric start (:func:`validation.branches.unchecked_symmetric_run`).
 
 Each task is a checksummed cache entry (sim.entry) keyed by its scene and the code version, as the
-scenes' analyses are, in the cache's ``branches/`` folder; a task that fails is recorded as ``{"error": text}`` and shown as such.
+scenes' analyses are, in the cache's ``branches/`` folder; a task that fails is recorded as a
+validation.scene_analysis.AnalysisError and shown as such.
 """
 from __future__ import annotations
 
@@ -51,7 +52,7 @@ def _cost(task) -> float:
 
 def run_task(task, cache_dir, force: bool) -> dict:
     """One task of :func:`branch_tasks`, read from or written to the cache. Returns its JSON
-    record, or {"error": text}."""
+    record (the analysis task's SceneAnalysis), or an AnalysisError."""
     from sim.entry import read_cache_entry, write_json_entry
     from sim.store import json_safe
     from sim.version import code_version
@@ -75,7 +76,8 @@ def run_task(task, cache_dir, force: bool) -> dict:
             res = unchecked_symmetric_run(sc, minimizer=mz, strain_max=UNCHECKED_STRAIN_MAX)
             res["scene"] = sc.to_dict()
     except Exception as exc:  # noqa: BLE001 -- shown in the report, not swallowed
-        return {"error": f"{type(exc).__name__}: {exc}"}
+        from .scene_analysis import AnalysisError
+        return AnalysisError(f"{type(exc).__name__}: {exc}")
     res = json_safe(res)
     write_json_entry(path, res, key=tag, version=code_version())
     return res

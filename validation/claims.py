@@ -1,7 +1,7 @@
 """The comparison table: each claim of the paper, the theory's value, this suite's value with
 its bracket or error, and a verdict with its reason.
 
-Input: a mapping of analysis results (:func:`validation.analysis.analyse_scene` dicts, any keys);
+Input: a mapping of analysis results (validation.scene_analysis.SceneAnalysis records, any keys);
 each result is recognised by its scene (name, size, contact exponent, minimizer), so callers may
 name them as they like. Rows are plain dicts (CSV/JSON-ready) with the keys of ``COLUMNS``.
 Nothing is tuned to agree: a verdict is computed from the numbers by the rule stated in
@@ -21,6 +21,7 @@ import math
 from theory.summary import theory_numbers
 
 from .glide import glide_summary, tracks_before_vanishing
+from .scene_analysis import ok
 from .story import belt
 from .table1 import PAPER_TABLE1_S, PAPER_TABLE1_TAU, table1_rows
 
@@ -32,7 +33,7 @@ ABOUT_RTOL = 0.10
 
 
 def _sc(r):
-    return r["scene"]
+    return r.scene
 
 
 def _is(r, name, m=None, alpha=None, default_min=True, seed=0):
@@ -61,7 +62,7 @@ def _find(results, **kw):
 
 
 def _ev(r, key):
-    return None if r is None else r.get(key)
+    return None if r is None else getattr(r, key)
 
 
 def _pct(v):
@@ -71,7 +72,7 @@ def _pct(v):
 def _bracket_text(ev):
     if ev is None:
         return "event not seen"
-    lo, hi = ev["bracket"]
+    lo, hi = ev.bracket
     return f"[{100 * lo:.3f}, {100 * hi:.3f}] %"
 
 
@@ -97,8 +98,8 @@ def seed_values(results, key="eps_split", **kw):
     for r in results.values():
         if _is(r, seed=None, **kw):
             seed = _sc(r).get("seed", 0)
-            ev = r.get(key)
-            out.setdefault(seed, None if ev is None else ev["value"])
+            ev = getattr(r, key)
+            out.setdefault(seed, None if ev is None else ev.value)
     return sorted(out.items())
 
 
@@ -134,10 +135,10 @@ def _strain_claim(claim, paper, r, key="eps_split", theory=None, also="eps_vanis
     if r is None:
         return _row(claim, f"~{100 * paper:g} %", theory, None, None, "not computed",
                     "scene not in this report")
-    val = None if ev is None else ev["value"]
+    val = None if ev is None else ev.value
     verdict = "agrees" if _about(paper, val) else "differs"
     other = _ev(r, also)
-    extra = (f"; {also} = {100 * other['value']:.3f} % {_bracket_text(other)}" if other else "")
+    extra = (f"; {also} = {100 * other.value:.3f} % {_bracket_text(other)}" if other else "")
     reason = (f"{key} within {int(ABOUT_RTOL * 100)} % of the paper's value" if verdict == "agrees"
               else f"{key} outside {int(ABOUT_RTOL * 100)} % of the paper's value") + extra
     span, seed_reason, seed_verdict = _seed_spread(paper, seeds)
@@ -166,8 +167,8 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0,
     r = _strain_claim("eps_c, one-point vacancy (alpha = 5/2)", 0.06, main, theory=tp,
                       seeds=seed_values(results, name="one-point", m=main_m, alpha=2.5))
     r["mechanism"] = mech("one-point", 0.06, row=r)
-    if main is not None and main.get("eps_split"):
-        d = main["eps_split"]["value"] - th["passing_strain"]
+    if main is not None and main.eps_split:
+        d = main.eps_split.value - th["passing_strain"]
         r["reason"] += f"; suite - theory = {100 * d:+.2f} % (theory is an order-of-magnitude estimate)"
     rows.append(r)
     for name, paper, label in (("two-point", 0.048, "eps_c, two-point vacancy"),
@@ -178,14 +179,14 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0,
         rows[-1]["mechanism"] = mech(name, paper, row=rows[-1])
     tv = _find(results, name="two-vacancies", m=main_m)
     if tv is not None:
-        d = tv.get("energy_drops") or []
-        last = tv["steps"][-1] if tv["steps"] else {}
+        d = tv.energy_drops
+        last = tv.steps[-1] if tv.steps else {}
         left = last.get("n_dislocations", 0)
         both = left == 0 and len(d) >= 2
         rows.append(_row("two one-point vacancies fission one after the other", "consecutive", None,
-                         f"{len(d)} energy drops at " + ", ".join(f"{100 * x['strain']:.1f} %" for x in d)
+                         f"{len(d)} energy drops at " + ", ".join(f"{100 * x.strain:.1f} %" for x in d)
                          + f"; {left} dislocations left at {100 * last.get('strain', 0):.1f} %",
-                         f"step {100 * tv['scene']['strain_step']:g} %",
+                         f"step {100 * tv.scene['strain_step']:g} %",
                          "agrees" if both else "differs",
                          "both gone = no dislocation proper (b != 0) left at the last step; an energy "
                          "drop alone can be the square belt healing"))
@@ -197,12 +198,12 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0,
     # size dependence
     by_m = {}
     for r in results.values():  # the size series: default protocol (0.1 % pushes), one per m
-        sc = r["scene"]
+        sc = r.scene
         if (_is(r, "one-point", alpha=2.5) and sc["n"] == sc["m"] - 1
                 and abs(sc["strain_step"] - 1e-3) < 1e-12):
             by_m.setdefault(sc["m"], r)
     sizes = sorted(by_m.items(), key=lambda kv: kv[0])
-    vals = [(m, r["eps_split"]["value"]) for m, r in sizes if r.get("eps_split")]
+    vals = [(m, r.eps_split.value) for m, r in sizes if r.eps_split]
     if len(vals) >= 2:
         spread, verdict = _size_spread([x for _, x in vals])
         v = [x for _, x in vals]
@@ -213,23 +214,23 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0,
     # the same series relaxed by the paper's protocol (validation.table1.paper_protocol_scene)
     sd_by_m = {}
     for r in results.values():
-        sc = r["scene"]
+        sc = r.scene
         if (_is(r, "one-point", alpha=2.5, default_min=False) and sc["minimizer"] == "sd"
                 and sc["n"] == sc["m"] - 1 and abs(sc["strain_step"] - 1e-3) < 1e-12
-                and sc["tol_rel"] == 1e-3 and sc["step_size"] == 1e-3 and r.get("eps_vanish")):
+                and sc["tol_rel"] == 1e-3 and sc["step_size"] == 1e-3 and r.eps_vanish):
             sd_by_m.setdefault(sc["m"], r)
-    sd_vals = sorted((m, r["eps_vanish"]["value"]) for m, r in sd_by_m.items())
+    sd_vals = sorted((m, r.eps_vanish.value) for m, r in sd_by_m.items())
     if len(sd_vals) >= 2:
         spread, verdict = _size_spread([x for _, x in sd_vals])
         rows.append(_row("eps_c depends weakly on size, with the paper's own relaxation "
                          "(steepest descent s = 1e-3, tau = 1e-3, no minimum check)", "weakly dependent",
                          None, ", ".join(f"m={m}: {100 * x:.2f} %" for m, x in sd_vals),
                          f"spread {100 * spread:.2f} %; bisected to "
-                         f"{100 * max(r['eps_vanish']['bracket'][1] - r['eps_vanish']['bracket'][0] for r in sd_by_m.values()):.2f} %",
+                         f"{100 * max(r.eps_vanish.bracket[1] - r.eps_vanish.bracket[0] for r in sd_by_m.values()):.2f} %",
                          verdict,
                          "vanishing strain (the paper's eps_c); the strong size dependence does not come "
                          "from the minimizer or from verifying minima", size_mech))
-    gaps = [(m, r["fits"]["gap"], r["fits"]["gap_err"]) for m, r in sizes if r.get("fits")]
+    gaps = [(m, r.fits["gap"], r.fits["gap_err"]) for m, r in sizes if r.fits]
     if len(gaps) >= 2:
         g = [x[1] for x in gaps]
         e = [x[2] for x in gaps]
@@ -243,8 +244,8 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0,
                          "grows = larger at the largest than at the smallest size and no fall between "
                          "neighbouring sizes beyond two standard errors"
                          + ("" if not falls else f"; falls between m = {falls}")))
-    if main is not None and main.get("fits"):
-        f = main["fits"]
+    if main is not None and main.fits:
+        f = main.fits
         ratio = f["rigidity_ratio"]
         rows.append(_row("rigidity rises ~70 % once the vacancy is gone", "+70 %", None,
                          f"{100 * (ratio - 1):+.1f} %", f"+- {100 * f['rigidity_ratio_err']:.1f} %",
@@ -255,8 +256,8 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0,
                          f"{f['gap']:.5g} E R^2", f"+- {f['gap_err']:.2g}",
                          "agrees" if f["gap"] > 0 else "differs", "gap of the two fits at eps_vanish"))
     if main is not None:
-        rb, ra = main.get("rows_before"), main.get("rows_after")
-        n = main["scene"]["n"]
+        rb, ra = main.rows_before, main.rows_after
+        n = main.scene["n"]
         rows.append(_row("layering transition n -> n - 1 rows", f"{n} -> {n - 1}", None,
                          f"{rb} -> {ra}", "exact count", "agrees" if (rb, ra) == (n, n - 1) else "differs",
                          "rows counted by clustering y in vertical strips"))
@@ -265,9 +266,9 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0,
                          f"max {bt.max_square} particles; last step {bt.last_square}",
                          "particle count", "agrees" if bt.heals else "differs",
                          "particles in locally square order after the vanishing"))
-        sb = main.get("eps_symmetry_break")
+        sb = main.eps_symmetry_break
         rows.append(_row("mirror symmetry of the compressed vacancy", "not discussed", None,
-                         None if sb is None else f"lost at {100 * sb['value']:.3f} %",
+                         None if sb is None else f"lost at {100 * sb.value:.3f} %",
                          _bracket_text(sb), "new", "the symmetric state turns into a saddle "
                          "(pitchfork): a precise minimizer must leave it"))
     # Table 1: the paper's observable is the first 1 % push after which the vacancy is gone
@@ -313,14 +314,14 @@ def passing_claim(passing, main) -> dict | None:
     aniso = "; ".join(f"{lab} {100 * v:.2f} %" for lab, v in
                       (("anisotropic, energy factor K(60°)", est), ("anisotropic, exact pair field", pair))
                       if v is not None) or "anisotropic: no self-consistent crossing"
-    sp = (main or {}).get("eps_split")
-    va = (main or {}).get("eps_vanish")
-    suite = ", ".join(f"{k} {100 * e['value']:.3f} %" for k, e in (("eps_split", sp), ("eps_vanish", va))
+    sp = None if main is None else main.eps_split
+    va = None if main is None else main.eps_vanish
+    suite = ", ".join(f"{k} {100 * e.value:.3f} %" for k, e in (("eps_split", sp), ("eps_vanish", va))
                       if e) or None
     near = [(lab, v) for lab, v in (("isotropic 2D", iso), ("energy factor", est), ("exact field", pair))
             if v is not None]
     dist = "" if not (sp and near) else "; eps_split lies " + ", ".join(
-        f"{100 * (sp['value'] - v) / v:+.1f} % from the {lab} value" for lab, v in near)
+        f"{100 * (sp.value - v) / v:+.1f} % from the {lab} value" for lab, v in near)
     return _row(PASSING_CLAIM, f"sqrt(3)/(8 pi) = {100 * paper:.2f} %",
                 f"isotropic 2D, K = mu (1 + nu): 1/(3 sqrt(3) pi) = {100 * iso:.2f} %; {aniso} "
                 f"(m = {passing['m']}, symmetric part of the tangent)", suite, "estimates, no error bar",
@@ -358,10 +359,10 @@ def headline_rows(results: dict, main_m: int, exclude=(), mechanisms=None, extra
     less the labels ``exclude``: the newton runs at the paper's 1 % pushes, which it would read as
     size-series points), the glide row of the main one-point result, then the rows ``extra``
     (the branch study's and the passing strain's, decided elsewhere in validation)."""
-    ok = {k: v for k, v in results.items() if v is not None and "error" not in v and k not in exclude}
-    rows = claims_table(ok, main_m=main_m, mechanisms=mechanisms)
+    done = {k: v for k, v in results.items() if ok(v) and k not in exclude}
+    rows = claims_table(done, main_m=main_m, mechanisms=mechanisms)
     main = results.get("one-point")
-    if main is not None and "error" not in main and GLIDE_CLAIM not in {r["claim"] for r in rows}:
+    if ok(main) and GLIDE_CLAIM not in {r["claim"] for r in rows}:
         rows.append(glide_claim(main))
     rows += [dict({k: None for k in COLUMNS}, **r) for r in extra if r is not None]
     if mechanisms is not None:

@@ -14,6 +14,7 @@ from .claims import headline_rows, passing_claim
 from .glide import GlideSummary, glide_summary, tracks_before_vanishing
 from .layering import Layering, layering
 from .plan import CASES, Plan
+from .scene_analysis import AnalysisError, ok
 from .size_law import SizeLaw, committed_size_law, size_law_claims
 from .story import Belt, Layout, belt, scene_layout, scene_story
 from .table1 import Table1Comparison, Table1Run, compare_table1, table1_run
@@ -22,14 +23,10 @@ from .table1 import Table1Comparison, Table1Run, compare_table1, table1_run
 STORY_CASES = ("one-point", "two-point", "three-point", "two-vacancies", "stiff-one-point")
 
 
-def ok(result) -> bool:
-    """A result that was computed and did not fail."""
-    return result is not None and "error" not in result
-
-
 @dataclass(frozen=True, eq=False)
 class Findings:
-    """``layout``: the main scene as built (Fig. 1); ``results``: label -> analysis result (or ``{"error": text}``); ``claims``: the headline rows
+    """``layout``: the main scene as built (Fig. 1); ``results``: label -> SceneAnalysis (or
+    AnalysisError); ``claims``: the headline rows
     (validation.claims); ``glide``: the main scene's glide (None without traced glide); ``stories``:
     case -> Story of the cases that finished; ``belt``: the main scene's square belt; ``layering``:
     size label -> Layering of the size series; ``table1_grid`` / ``table1_refs``: the Table-1 runs and
@@ -73,21 +70,21 @@ class Findings:
 
 def _reference_label(label, result):
     """'1 % pushes' / '0.1 % pushes' for a newton reference run."""
-    if result is None or "scene" not in result:
+    if result is None or result.scene is None:
         return label
-    return f"{100 * result['scene']['strain_step']:g} % pushes"
+    return f"{100 * result.scene['strain_step']:g} % pushes"
 
 
 def findings(plan: Plan, results: dict, stress, branches: BranchFindings | None = None) -> Findings:
-    """The :class:`Findings` of a plan's results, its stress analysis (``{"error": text}`` when
+    """The :class:`Findings` of a plan's results, its stress analysis (an AnalysisError when
     that failed) and its branch study (validation.branch_claims.branch_findings, or None)."""
     main = results.get("one-point")
     grid = tuple(table1_run(lab, results.get(lab), tau=t, s=s) for t, s, lab in plan.grid)
     refs = tuple(table1_run(_reference_label(lab, results.get(lab)), results.get(lab))
                  for lab in plan.table1_refs)
     sizes = {plan.size_label(m): results.get(plan.size_label(m)) for m in plan.sizes}
-    code = next((r["code_version"] for r in results.values() if ok(r)), "unknown")
-    stress_error = stress.get("error") if isinstance(stress, dict) and set(stress) == {"error"} else None
+    code = next((r.code_version for r in results.values() if ok(r)), "unknown")
+    stress_error = stress.error if isinstance(stress, AnalysisError) else None
     law = committed_size_law()  # the committed size scans (scans/results, make sizes)
     return Findings(
         plan=plan, layout=scene_layout(plan.scenes["one-point"]), results=results,
@@ -96,8 +93,8 @@ def findings(plan: Plan, results: dict, stress, branches: BranchFindings | None 
             mechanisms=None if branches is None else branches.mechanisms,
             extra=(None if branches is None else
                    unchecked_row(branches.unchecked, branches.records.get("one-point")),
-                   passing_claim(None if stress_error or not isinstance(stress, dict)
-                                 else stress.get("passing"), main if ok(main) else None))))
+                   passing_claim(None if stress_error or stress is None else stress.get("passing"),
+                                 main if ok(main) else None))))
         + tuple(size_law_claims(law) if law is not None else ()),
         glide=glide_summary(tracks_before_vanishing(main)) if ok(main) else None,
         stories={n: scene_story(results[n]) for n in STORY_CASES if ok(results.get(n))},

@@ -135,5 +135,5 @@ def glide_summary(tracks) -> GlideSummary | None:
 def tracks_before_vanishing(result) -> tuple[GlideTrack, ...]:
     """The glide tracks of an analysis result up to the top of its vanishing bracket (all steps if
     the dislocations never vanish)."""
-    va = result.get("eps_vanish")
-    return glide_tracks(result["steps"], upto_strain=va["bracket"][1] if va else None)
+    va = result.eps_vanish
+    return glide_tracks(result.steps, upto_strain=va.bracket[1] if va else None)

@@ -28,13 +28,17 @@ class Layering:
         return asdict(self)
 
 
+def row_geometry(R: float, n: int) -> tuple[float, float]:
+    """(H0, eps_rows) of a box of n rows of particles of radius R."""
+    H0 = 2.0 * R + (n - 1) * math.sqrt(3.0) * R
+    return H0, math.sqrt(3.0) * R / H0
+
+
 def layering(result) -> Layering:
     """The :class:`Layering` of an analysis result."""
-    s = result["scene"]
-    H0 = 2.0 * s["R"] + (s["n"] - 1) * math.sqrt(3.0) * s["R"]
-    e_rows = math.sqrt(3.0) * s["R"] / H0
-    va = result.get("eps_vanish")
+    H0, e_rows = row_geometry(result.scene["R"], result.scene["n"])
+    va = result.eps_vanish
     if not va:
         return Layering(H0, e_rows, None, None, None, None)
-    half = 0.5 * (va["bracket"][1] - va["bracket"][0])
-    return Layering(H0, e_rows, va["value"] * H0, half * H0, va["value"] / e_rows, half / e_rows)
+    half = 0.5 * (va.bracket[1] - va.bracket[0])
+    return Layering(H0, e_rows, va.value * H0, half * H0, va.value / e_rows, half / e_rows)

@@ -4,9 +4,9 @@
 Plan (``report_plan``): the paper's cases at the main size (m = 20, n = 19; quick: m = 8), the
 size series of the one-point vacancy (n = m - 1), and the Table-1 grid of the paper's steepest
 descent (tol_rel = tau, step s). Every scene goes through :func:`validation.analysis.analyse_scene`,
-which caches its result by scene key and code version; a scene that fails is recorded as
-``{"error": ...}`` (and remembered in the cache folder for that code version, so a warm build does
-not retry it; ``force`` does).
+which caches its result by scene key and code version; a scene that fails is recorded as an
+:class:`validation.scene_analysis.AnalysisError` (and remembered in the cache folder for that code
+version, so a warm build does not retry it; ``force`` does).
 """
 from __future__ import annotations
 
@@ -94,17 +94,18 @@ def _failure_path(cache_dir, scene):
 
 
 def analyse_one(scene, cache_dir, force: bool, on_step=None):
-    """``analyse_scene`` of one scene. Returns (result or {"error": text}, computed), computed =
+    """``analyse_scene`` of one scene. Returns (SceneAnalysis or AnalysisError, computed), computed =
     the sweep ran in this call (not a cache hit). A failure is stored beside the cache for this
     code version. ``on_step()`` is called after every push of a sweep that runs."""
     from sim.entry import read_cache_entry, write_json_entry
     from sim.version import code_version
 
     from .analysis import analyse_scene
+    from .scene_analysis import AnalysisError
     fail = _failure_path(cache_dir, scene)
     failed = None if force else read_cache_entry(fail, key=scene.key(), version=code_version())
     if failed is not None:  # checksummed and keyed like the results
-        return failed, False
+        return AnalysisError.from_json(failed), False
     ran = [0]
 
     def tick(_state):
@@ -114,9 +115,8 @@ def analyse_one(scene, cache_dir, force: bool, on_step=None):
     try:
         res = analyse_scene(scene, cache_dir=cache_dir, force=force, progress=tick)
     except Exception as exc:  # noqa: BLE001 -- shown in the report, not swallowed
-        err = {"error": f"{type(exc).__name__}: {exc}", "scene": scene.to_dict(),
-               "scene_key": scene.key()}
-        write_json_entry(fail, err, key=scene.key(), version=code_version())
+        err = AnalysisError(f"{type(exc).__name__}: {exc}", scene.to_dict(), scene.key())
+        write_json_entry(fail, err.to_json(), key=scene.key(), version=code_version())
         return err, True
     if fail.exists():
         fail.unlink()
@@ -146,8 +146,8 @@ def _cost(scene) -> float:
 def compute_scenes(scenes: dict, cache_dir, force=False, jobs=None, progress=None, client=None):
     """Every scene of ``scenes`` (label -> Scene) through :func:`analyse_one`, each distinct scene
     once (labels sharing a scene key share the result), in ``jobs`` processes (default
-    os.cpu_count(); 1 = in this process). Returns (results: label -> dict, computed: label ->
-    bool).
+    os.cpu_count(); 1 = in this process). Returns (results: label -> SceneAnalysis or
+    AnalysisError, computed: label -> bool).
 
     ``progress(event, label)`` hears ``"started"`` and ``"done"`` of every distinct scene (its first
     label), ``"step"`` after each push of a running sweep and ``"tick"`` (label None) at least once a
@@ -216,14 +216,14 @@ def _drain(events, say):
 def stress_result(main_result, stress_m: int, cache_dir, force: bool):
     """``validation.stress.stress_analysis`` at m = ``stress_m``, n = m - 1, cached beside the
     scenes by code version; ``main_result`` (an analyse_scene result of the same size) adds the
-    critical load. Returns the analysis dict, or ``{"error": text}`` when it fails."""
+    critical load. Returns the analysis dict, or an AnalysisError when it fails."""
     from sim.entry import read_cache_entry, write_json_entry
     from sim.version import code_version
 
+    from .scene_analysis import AnalysisError, ok
     from .stress import stress_analysis
-    crit = main_result if (main_result and "error" not in main_result
-                           and main_result["scene"]["m"] == stress_m) else None
-    key = (crit or {}).get("scene_key", "none")
+    crit = main_result if ok(main_result) and main_result.scene["m"] == stress_m else None
+    key = "none" if crit is None else crit.scene_key
     path = Path(cache_dir) / f"stress-m{stress_m}-{code_version()}-{key}.json"
     tag = f"stress-m{stress_m}-{key}"
     cached = None if force else read_cache_entry(path, key=tag, version=code_version())
@@ -232,6 +232,6 @@ def stress_result(main_result, stress_m: int, cache_dir, force: bool):
     try:
         res = stress_analysis(m=stress_m, n=stress_m - 1, critical=crit)
     except ValueError as exc:
-        return {"error": str(exc)}
+        return AnalysisError(str(exc))
     write_json_entry(path, res, key=tag, version=code_version())
     return res

@@ -297,17 +297,9 @@ class PointStore:
 
 
 # -- one point -----------------------------------------------------------------------------------
-def _get(res, key):
-    """A field of an analysis result, whether a dict or a record."""
-    return res[key] if isinstance(res, dict) else getattr(res, key)
-
-
 def _event(ev):
-    if ev is None:
-        return None
-    if not isinstance(ev, dict):
-        ev = ev.to_json() if hasattr(ev, "to_json") else {"value": ev.value, "bracket": ev.bracket}
-    return {"value": float(ev["value"]), "bracket": [float(x) for x in ev["bracket"]]}
+    """A row's event (JSON, as ``vacfrac validate --json`` prints it) from an EventValue."""
+    return None if ev is None else {"value": float(ev.value), "bracket": [float(x) for x in ev.bracket]}
 
 
 def compute_point(point: Point, resolution: float, store, version: str, force: bool = False):
@@ -324,11 +316,10 @@ def compute_point(point: Point, resolution: float, store, version: str, force: b
     t0 = time.perf_counter()
     res = analyse_scene(point.scene, resolution=resolution, cache_dir=store, force=force,
                         progress=lambda _state: ran.append(1))
-    timing = _get(res, "timing") or {}
-    wall = timing.get("total_s") if isinstance(timing, dict) else getattr(timing, "total_s", None)
+    wall = None if res.timing is None else res.timing.total_s
     row = PointResult(params=point.params, name=point.scene.name, scene_key=point.scene.key(),
                       code_version=version, resolution=resolution,
-                      **{k: _event(_get(res, k)) for k in EVENT_KEYS},
+                      **{k: _event(getattr(res, k)) for k in EVENT_KEYS},
                       wall_s=float(time.perf_counter() - t0 if wall is None else wall))
     try:
         PointStore(store).save(row, point.scene)

@@ -35,14 +35,14 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.optimize import brentq, curve_fit
 
-from .layering import layering
+from .layering import row_geometry
 
 FORMS = ("inverse_m", "rows", "power", "power0", "layering")
 
 
 def eps_rows(m, R=1.0):
     """sqrt(3) R / H0 of the size series (n = m - 1 rows), from validation.layering."""
-    return layering({"scene": {"R": R, "n": m - 1}}).eps_rows
+    return row_geometry(R, m - 1)[1]
 
 
 @dataclass(frozen=True)

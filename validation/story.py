@@ -86,10 +86,10 @@ class Belt:
 
 def belt(result) -> Belt:
     """The :class:`Belt` of an analysis result (``n_square`` of each step)."""
-    steps = result["steps"]
+    steps = result.steps
     sq = [s.get("n_square", 0) for s in steps]
-    va = result.get("eps_vanish")
-    after = [s.get("n_square", 0) for s in steps if va and s["strain"] > va["bracket"][1]]
+    va = result.eps_vanish
+    after = [s.get("n_square", 0) for s in steps if va and s["strain"] > va.bracket[1]]
     return Belt(max(sq) if sq else 0, sq[-1] if sq else 0, max(after) if after else None,
                 steps[-1]["strain"] if steps else 0.0)
 
@@ -125,10 +125,10 @@ def scene_layout(scene) -> Layout:
 
 
 def _panel(label, st, W, R) -> Panel:
-    pos = np.asarray(st["pos"], float)
-    d = find_defects(pos, W, st["H"], R)
-    return Panel(label=label, step=st["step"], strain=st["strain"], H=st["H"], pos=pos,
-                 e_n=np.asarray(st["e_n"], float), edges=np.asarray(d.triangulation.edge_e2),
+    pos = np.asarray(st.pos, float)
+    d = find_defects(pos, W, st.H, R)
+    return Panel(label=label, step=st.step, strain=st.strain, H=st.H, pos=pos,
+                 e_n=np.asarray(st.e_n, float), edges=np.asarray(d.triangulation.edge_e2),
                  disclination_i=np.asarray(d.disclination_i), disclination_q=np.asarray(d.disclination_q),
                  fourfold_i=np.asarray(d.fourfold_boundary_i))
 
@@ -136,18 +136,18 @@ def _panel(label, st, W, R) -> Panel:
 def scene_story(result) -> Story:
     """The :class:`Story` of an analysis result: its story steps in the order of STORY_LABELS,
     and its panels, each distinct step once (the first label that names it), in order of step."""
-    sc = result["scene"]
+    sc = result.scene
     W = 2.0 * sc["R"] * sc["m"]
     order = {lab: k for k, lab in enumerate(STORY_LABELS)}
-    story = sorted((result.get("story") or {}).items(),          # the same whatever the dict order
+    story = sorted(result.story.items(),          # the same whatever the dict order
                    key=lambda t: (order.get(t[0], len(order)), t[0]))
     seen, items = set(), []
     for label, st in story:
-        if st["step"] not in seen:
-            seen.add(st["step"])
+        if st.step not in seen:
+            seen.add(st.step)
             items.append((label, st))
-    items.sort(key=lambda t: t[1]["step"])
+    items.sort(key=lambda t: t[1].step)
     return Story(name=sc["name"], m=sc["m"], n=sc["n"], alpha=sc["alpha"], R=sc["R"], W=W,
                  panels=tuple(_panel(lab, st, W, sc["R"]) for lab, st in items),
                  tracks=tracks_before_vanishing(result),
-                 entries=tuple((lab, st["step"], st["strain"]) for lab, st in story))
+                 entries=tuple((lab, st.step, st.strain) for lab, st in story))

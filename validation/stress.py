@@ -162,7 +162,7 @@ def load_before(steps, eps_lo, eps, W) -> float:
     return (f1 + (f1 - f0) / (e1 - e0) * (eps - e1)) / W
 
 
-def critical_load(critical: dict, scene, nu, c_pp) -> dict:
+def critical_load(critical, scene, nu, c_pp) -> dict:
     """The load at eps_split and eps_vanish of an ``analyse_scene`` result (:func:`load_before`)
     against the passing estimate P_c = tau_P / (|tau| / P) = mu / (2 sqrt(3) pi (1 - nu)^2) (h = b)
     with tau_P = mu b / (8 pi (1 - nu) h) and |tau| / P = sqrt(3)(1 - nu)/4 (``theory.passing``),
@@ -171,12 +171,12 @@ def critical_load(critical: dict, scene, nu, c_pp) -> dict:
     ``c_pp``); and the strains against the passing strain. Stresses in E."""
     out = dict(passing_strain=float(passing_strain(nu)))
     for key in ("eps_split", "eps_vanish"):
-        ev = critical.get(key)
+        ev = getattr(critical, key)
         if not ev:
             out[key] = None
             continue
-        eps = float(ev["value"])
-        P = load_before(critical["steps"], float(ev["bracket"][0]), eps, scene.W)
+        eps = float(ev.value)
+        P = load_before(critical.steps, float(ev.bracket[0]), eps, scene.W)
         mu = c_pp * float(box_moduli(eps, scene.alpha)["mu"])
         tau_p = float(passing_stress_over_mu(nu)) * mu
         P_c = tau_p / float(resolved_shear_over_P(nu))

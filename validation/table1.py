@@ -14,6 +14,8 @@ import numpy as np
 
 from sim.scene import named_scene
 
+from .scene_analysis import EventValue, ok
+
 #: The paper's Table 1 (m = 20, n = 19): tau (at s = 0.001) and s (at tau = 0.001) against eps_c.
 #: (Its s column lists 0.001 and 0.005 twice, with different eps_c; the first of each is kept.)
 PAPER_TABLE1_TAU = {0.001: 0.07, 0.005: 0.08, 0.01: 0.09, 0.05: 0.09, 0.1: 0.10}
@@ -56,7 +58,7 @@ def paper_protocol_scene(m: int):
 def first_push_gone(result) -> float | None:
     """Strain of the first recorded push whose state has fewer rows than the start (the vacancy
     has vanished), or None."""
-    steps = result["steps"]
+    steps = result.steps
     if not steps:
         return None
     r0 = steps[0].get("n_rows")
@@ -72,19 +74,19 @@ def table1_rows(results: dict) -> list[dict]:
     the vanishing, and how many relaxations hit the iteration cap."""
     rows = []
     for r in results.values():
-        sc = r["scene"]
+        sc = r.scene
         if sc["name"] != "one-point" or abs(sc["strain_step"] - PAPER_PUSH) > 1e-12:
             continue
         tau, s = sc["tol_rel"], sc["step_size"]
         paper = paper_value(tau, s) if sc["minimizer"] == "sd" else None
-        va = r.get("eps_vanish")
+        va = r.eps_vanish
         rows.append(dict(
             minimizer=sc["minimizer"], tau=tau if sc["minimizer"] == "sd" else None,
             s=s if sc["minimizer"] == "sd" else None, tol_abs=sc["tol_abs"], push=sc["strain_step"],
             paper=paper, first_push_gone=first_push_gone(r),
-            vanish_bracket=None if va is None else va["bracket"],
+            vanish_bracket=None if va is None else list(va.bracket),
             capped=capped(r),
-            n_steps=len(r["steps"])))
+            n_steps=len(r.steps)))
     rows.sort(key=lambda x: (x["minimizer"] != "sd", x["s"] or 0, x["tau"] or 0))
     return rows
 
@@ -101,7 +103,7 @@ def paper_value(tau, s) -> float | None:
 
 def capped(result) -> int:
     """How many relaxations of a result stopped at the iteration cap."""
-    return sum(1 for x in result["steps"] if x.get("n_iter", 0) >= result["scene"]["max_iter"])
+    return sum(1 for x in result.steps if x.get("n_iter", 0) >= result.scene["max_iter"])
 
 
 #: Table-1 events, in the order the rerun shows them.
@@ -114,8 +116,8 @@ class Table1Run:
     """One run of the Table-1 rerun: ``label``, ``tau``, ``s`` (None for a newton reference), the
     paper's eps_c there (``paper``), ``error`` (text) when the run failed or is not in the report;
     else its push, first push without the vacancy, the bisected events (``events``: name ->
-    {value, bracket} or None, for every event of ALL_EVENTS), and how many of its ``n_steps``
-    relaxations hit the iteration cap."""
+    validation.scene_analysis.EventValue or None, for every event of ALL_EVENTS), and how many of
+    its ``n_steps`` relaxations hit the iteration cap."""
 
     label: str
     tau: float | None
@@ -124,7 +126,7 @@ class Table1Run:
     error: str | None
     push: float | None = None
     first_push_gone: float | None = None
-    events: dict | None = None
+    events: dict[str, EventValue | None] | None = None
     capped: int | None = None
     n_steps: int | None = None
 
@@ -142,12 +144,13 @@ class Table1Run:
 def table1_run(label, result, tau=None, s=None) -> Table1Run:
     """The :class:`Table1Run` of an analysis result (None: not computed)."""
     paper = None if tau is None else paper_value(tau, s)
-    if result is None or "error" in result:
-        return Table1Run(label, tau, s, paper, "not computed" if result is None else f"failed: {result['error']}")
-    return Table1Run(label, tau, s, paper, None, push=result["scene"]["strain_step"],
+    if not ok(result):
+        return Table1Run(label, tau, s, paper,
+                         "not computed" if result is None else f"failed: {result.error}")
+    return Table1Run(label, tau, s, paper, None, push=result.scene["strain_step"],
                      first_push_gone=first_push_gone(result),
-                     events={e: result.get(f"eps_{e}") for e in ALL_EVENTS},
-                     capped=capped(result), n_steps=len(result["steps"]))
+                     events={e: result.event_value(e) for e in ALL_EVENTS},
+                     capped=capped(result), n_steps=len(result.steps))
 
 
 @dataclass(frozen=True)
@@ -170,8 +173,8 @@ class ReferenceComparison:
     (steepest descent - newton) over the grid (``differences``: event -> (min, max))."""
 
     label: str
-    split: dict | None
-    vanish: dict | None
+    split: EventValue | None
+    vanish: EventValue | None
     closer_to_six: str | None
     differences: dict
 
@@ -206,26 +209,26 @@ def compare_table1(grid, references) -> Table1Comparison:
                and abs(r.first_push_gone - r.paper) <= 0.5 * r.push + 1e-12)
     dev = {}
     for e in ALL_EVENTS:
-        d = [abs(r.event(e)["value"] - r.paper) for r in pairs if r.event(e)]
+        d = [abs(r.event(e).value - r.paper) for r in pairs if r.event(e)]
         if pairs and len(d) == len(pairs):
             dev[e] = float(np.mean(d))
     spans = []
     for e in ("split", "vanish"):
         got = [r.event(e) for r in pairs if r.event(e)]
         if got:
-            vals = [x["value"] for x in got]
+            vals = [x.value for x in got]
             spread = max(vals) - min(vals)
-            width = max(x["bracket"][1] - x["bracket"][0] for x in got)
+            width = max(x.bracket[1] - x.bracket[0] for x in got)
             spans.append(EventSpan(e, min(vals), max(vals), spread, width, spread > 2 * width))
     refs = []
     for ref in references:
         if not ref.ok:
             continue
         sp, va = ref.event("split"), ref.event("vanish")
-        near = [(abs(ev["value"] - 0.06), name) for name, ev in (("split", sp), ("vanish", va)) if ev]
+        near = [(abs(ev.value - 0.06), name) for name, ev in (("split", sp), ("vanish", va)) if ev]
         diffs = {}
         for e, ev in (("split", sp), ("vanish", va)):
-            d = [r.event(e)["value"] - ev["value"] for r in pairs if ev and r.event(e)]
+            d = [r.event(e).value - ev.value for r in pairs if ev and r.event(e)]
             if d:
                 diffs[e] = (min(d), max(d))
         refs.append(ReferenceComparison(ref.label, sp, va, min(near)[1] if near else None, diffs))

@@ -47,21 +47,22 @@ def _out_dir(args) -> Path:
     return out
 
 
-def _write(out_dir, name, data) -> Path:
+def _write(out_dir, name, record) -> Path:
+    """``record`` (validation.bench.records) as ``out_dir/name``, its JSON with sorted keys."""
     from sim.store import atomic_write_text, json_safe
     path = Path(out_dir) / name
-    atomic_write_text(path, json.dumps(json_safe(data), indent=1, sort_keys=True) + "\n")
+    atomic_write_text(path, json.dumps(json_safe(record.to_json()), indent=1, sort_keys=True) + "\n")
     _say(f"wrote {path}")
     return path
 
 
-def _dump(data) -> None:
+def _dump(record) -> None:
     from sim.store import json_safe
-    print(json.dumps(json_safe(data), indent=1, sort_keys=True))
+    print(json.dumps(json_safe(record.to_json()), indent=1, sort_keys=True))
 
 
 def _emit(args, name, data, text) -> int:
-    """Write data to args.out/name, then print it as JSON (--json) or as text(data)."""
+    """Write the record ``data`` to args.out/name, then print it as JSON (--json) or as text(data)."""
     _write(_out_dir(args), name, data)
     if args.json:
         _dump(data)
@@ -70,7 +71,7 @@ def _emit(args, name, data, text) -> int:
     return 0
 
 
-def _sweep(args, progress=_say) -> dict:
+def _sweep(args, progress=_say):
     from validation.bench.sweep import sweep_benchmark
     tol_abs = "default" if args.tol_abs is None else args.tol_abs
     extra = {}
@@ -99,11 +100,11 @@ def cmd_sweep(args) -> int:
 
 
 def _sweep_line(d) -> str:
-    return (f"{d['scene']['name']} m={d['scene']['m']} {d['minimizer']} verify={d['verify']} "
-            f"blas threads={d['blas_threads_requested'] or 'as loaded'}: "
-            f"median {d['wall_s_median']:.3f} s (min {d['wall_s_min']:.3f} s, {d['repeat']} runs), "
-            f"{d['steps']} steps, {d['force_evaluations']} force evaluations, "
-            f"eps_vanish {d['eps_vanish']}, final energy {d['final_energy']:.10g}")
+    return (f"{d.scene['name']} m={d.scene['m']} {d.minimizer} verify={d.verify} "
+            f"blas threads={d.blas_threads_requested or 'as loaded'}: "
+            f"median {d.wall_s_median:.3f} s (min {d.wall_s_min:.3f} s, {d.repeat} runs), "
+            f"{d.steps} steps, {d.force_evaluations} force evaluations, "
+            f"eps_vanish {d.eps_vanish}, final energy {d.final_energy:.10g}")
 
 
 def cmd_accuracy(args) -> int:
@@ -135,7 +136,7 @@ def cmd_scaling(args) -> int:
     return _emit(args, "scaling.json", data, scaling_table)
 
 
-def _peers(args, progress=_say) -> dict:
+def _peers(args, progress=_say):
     from validation.bench.peers import PEERS, peers_benchmark
     peers = tuple(p.strip() for p in args.peers.split(",") if p.strip()) if args.peers else PEERS
     unknown = sorted(set(peers) - set(PEERS))
@@ -157,16 +158,16 @@ def cmd_peers(args) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     default = args.m in (None, 20) and args.strain_max == 0.10
-    name = "peers.json" if default else f"peers-m{data['m']}-{100 * data['strain_max']:g}pct.json"
+    name = "peers.json" if default else f"peers-m{data.m}-{100 * data.strain_max:g}pct.json"
     return _emit(args, name, data, peers_table)
 
 
 def accuracy_table(d) -> str:
-    lines = [f"accuracy: {d['scene']['name']} m={d['scene']['m']} n={d['scene']['n']}, "
-             f"reference {d['reference']['label']} (eps_vanish {d['reference']['eps_vanish']})",
+    lines = [f"accuracy: {d.scene['name']} m={d.scene['m']} n={d.scene['n']}, "
+             f"reference {d.reference['label']} (eps_vanish {d.reference['eps_vanish']})",
              f"{'setting':<32s} {'time s':>8s} {'min s':>7s} {'evals':>9s} {'max dE/E':>9s} "
              f"{'dE/E@fix':>9s} {'max dx':>9s} {'d eps_v':>8s}  pareto"]
-    for e in d["entries"]:
+    for e in d.entries:
         dv = e["eps_vanish_error"]
         fx = e["energy_rel_error_fixed_max"]
         lines.append(f"{e['label']:<32s} {e['wall_s_median']:8.3f} {e['wall_s_min']:7.3f} "
@@ -180,14 +181,13 @@ def accuracy_table(d) -> str:
 def scaling_table(d) -> str:
     lines = [f"{'N':>7s} {'force eval ms':>14s} {'cell list ms':>13s} "
              + " ".join(f"{'relax ' + mz + ' s':>14s}" for mz in ("fire", "newton"))]
-    for r in d["rows"]:
+    for r in d.rows:
         rel = " ".join(f"{r['relax'][mz]['wall_s']:14.3f}" if mz in r["relax"] else f"{'-':>14s}"
                        for mz in ("fire", "newton"))
         lines.append(f"{r['N']:7d} {r['force_eval_s'] * 1e3:14.4f} {r['cell_list_s'] * 1e3:13.4f} "
                      + rel)
-    f = d["fits"]
-    lines.append("log-log exponents: " + ", ".join(f"{k} {v['exponent']:.2f}" for k, v in f.items()))
-    b = d["big_relaxation"]
+    lines.append("log-log exponents: " + ", ".join(f"{k} {v['exponent']:.2f}" for k, v in d.fits.items()))
+    b = d.big_relaxation
     lines.append(f"N = {b['N']} relaxation at {b['strain'] * 100:g} % ({b['minimizer']}): "
                  f"{b['wall_s']:.1f} s, {b['n_iter']} iterations, {b['reason']} "
                  f"(target < {b['target_s']:g} s: {'met' if b['meets_target'] else 'NOT met'}; "
@@ -195,7 +195,7 @@ def scaling_table(d) -> str:
     nf = b.get("newton_one_factorization")
     if nf:
         lines.append(f"  one Newton factorization at that N: {nf['wall_s']:.1f} s ({nf['kind']})")
-    p = d.get("big_push")
+    p = d.big_push
     if p:
         pr = p["preparation"]
         lines.append(f"N = {p['N']} push to {p['strain'] * 100:g} % (the protocol's relaxation, "
@@ -209,6 +209,7 @@ def scaling_table(d) -> str:
 
 def cmd_all(args) -> int:
     from validation.bench.accuracy import accuracy_benchmark
+    from validation.bench.records import SweepSet
     from validation.bench.scaling import scaling_benchmark
     from validation.bench.sweep import sweep_benchmark
     out = _out_dir(args)
@@ -220,7 +221,7 @@ def cmd_all(args) -> int:
                  f"{blas or 'as loaded'}")
             sweeps[key] = sweep_benchmark("one-point", None, verify=verify, repeat=args.repeat,
                                           blas=blas, progress=_say)
-    _write(out, "sweep.json", sweeps)
+    _write(out, "sweep.json", SweepSet(sweeps))
     _say("== accuracy")
     acc = accuracy_benchmark(repeat=args.repeat, progress=_say)
     _write(out, "accuracy.json", acc)

@@ -25,7 +25,7 @@ def register(sub) -> None:
 def _fmt(ev):
     if ev is None:
         return "not seen"
-    return f"{100 * ev['value']:.3f} %  [{100 * ev['bracket'][0]:.3f}, {100 * ev['bracket'][1]:.3f}]"
+    return f"{100 * ev.value:.3f} %  [{100 * ev.bracket[0]:.3f}, {100 * ev.bracket[1]:.3f}]"
 
 
 def run(args) -> int:
@@ -34,19 +34,20 @@ def run(args) -> int:
     scene = scene_from_args(args, default="one-point")  # bad input: exit 2 (inputs.guarded)
     res = analyse_scene(scene, resolution=args.resolution, force=args.force)
     if args.json:
-        out = {k: res[k] for k in KEYS}
-        out.update(scene=scene.name, scene_key=res["scene_key"], code_version=res["code_version"],
-                   all_minima=res["all_minima"])
+        d = res.to_json()
+        out = {k: d[k] for k in KEYS}
+        out.update(scene=scene.name, scene_key=d["scene_key"], code_version=d["code_version"],
+                   all_minima=d["all_minima"])
         print(json.dumps(out))
         return 0
     print(f"scene {scene.name}: m = {scene.m}, n = {scene.n}, alpha = {scene.alpha}, "
           f"vacancies {list(scene.vacancies)}, minimizer {scene.minimizer}, "
           f"jitter seed {scene.seed}")
     for k in KEYS[:4]:
-        print(f"  {k:20s} {_fmt(res[k])}")
-    print(f"  energy_drop          {res['energy_drop']}")
-    print(f"  rows                 {res['rows_before']} -> {res['rows_after']}")
-    print(f"  every state a verified minimum: {res['all_minima']}")
+        print(f"  {k:20s} {_fmt(getattr(res, k))}")
+    print(f"  energy_drop          {res.energy_drop}")
+    print(f"  rows                 {res.rows_before} -> {res.rows_after}")
+    print(f"  every state a verified minimum: {res.all_minima}")
     rows = [r for r in claims_table({"scene": res}, main_m=scene.m) if r["verdict"] != "not computed"]
     if rows:
         w = max(len(r["claim"]) for r in rows)

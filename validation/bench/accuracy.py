@@ -26,6 +26,7 @@ from sim.protocol import blas_threads, run
 from sim.scene import named_scene
 
 from .machine import header
+from .records import AccuracyResult
 from .sweep import eps_vanish, sweep_numbers, warm_up_kernels
 
 #: The paper's main case for the accuracy study (SCENE.md): m = 20, n = 19, one-point vacancy,
@@ -156,7 +157,7 @@ def _timed_runs(scene, repeat, budget_s):
 
 
 def accuracy_benchmark(configs=None, *, repeat=3, budget_s=10.0, blas=1, progress=None,
-                       scene_overrides=None) -> dict:
+                       scene_overrides=None) -> AccuracyResult:
     """Run time against error on the main scene (:data:`MAIN`), for each minimizer setting.
 
     configs: list of dicts of Scene fields (default :func:`accuracy_configs`); each run has
@@ -170,12 +171,12 @@ def accuracy_benchmark(configs=None, *, repeat=3, budget_s=10.0, blas=1, progres
     force_evaluations, errors as in the module docstring, Pareto flags) and the Pareto fronts
     of energy_rel_error_max against wall_s_median (``pareto``) and against force evaluations
     (``pareto_evals``, machine independent but blind to Newton's factorizations); the reference
-    itself is left out of both.
+    itself is left out of both. The :class:`~validation.bench.records.AccuracyResult`.
     """
     with blas_threads(blas):
-        return _accuracy(configs, repeat, budget_s, progress, scene_overrides) | dict(
-            blas_threads_requested=blas,
-            blas_threads_applied=blas is not None)
+        return AccuracyResult.from_json(_accuracy(configs, repeat, budget_s, progress, scene_overrides)
+                                        | dict(blas_threads_requested=blas,
+                                               blas_threads_applied=blas is not None))
 
 
 def _accuracy(configs, repeat, budget_s, progress, scene_overrides):

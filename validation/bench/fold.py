@@ -20,6 +20,7 @@ from sim.equilibria import Packing
 from sim.protocol import blas_threads
 
 from .machine import header
+from .records import FoldResult
 
 BISECTION_RESOLUTION = 1e-4
 FOLD_TOLERANCE = 1e-9
@@ -56,10 +57,10 @@ def _continue(scene, lo, hi, pos):
                 points=len(br.points), newton_iterations=f.n_iter)
 
 
-def fold_benchmark(name="one-point", m=None, *, repeat=3, progress=None) -> dict:
+def fold_benchmark(name="one-point", m=None, *, repeat=3, progress=None) -> FoldResult:
     """Time both methods on the named scene (module docstring). Returns the header, the sweep's
     time, each method's median time, value, error estimate and (bisection) bracket, whether the
-    fold lies in the bracket, and the speed-up."""
+    fold lies in the bracket, and the speed-up (a :class:`~validation.bench.records.FoldResult`)."""
     from sim.protocol import run
     from sim.scene import named_scene
     from validation.branches import sweep_for_branches
@@ -90,7 +91,7 @@ def fold_benchmark(name="one-point", m=None, *, repeat=3, progress=None) -> dict
                 f"continuation {times['continuation'][-1]:.3f} s")
     med = {k: float(statistics.median(v)) for k, v in times.items()}
     a, b = bis["bracket"]
-    return head | dict(
+    return FoldResult.from_json(head | dict(
         benchmark="fold", scene=sc.to_dict(), n_particles=sc.n_particles, sweep_s=t_sweep,
         start_strain=lo.strain, next_strain=hi.strain,
         bisection=bis | dict(wall_s_median=med["bisection"], wall_s_all=times["bisection"],
@@ -101,14 +102,14 @@ def fold_benchmark(name="one-point", m=None, *, repeat=3, progress=None) -> dict
         speedup=med["bisection"] / med["continuation"],
         finer_by=bis["error"] / max(con["error"], 1e-300),
         meets_target=bool(med["continuation"] < med["bisection"] and con["error"] < FOLD_TOLERANCE),
-        repeat=repeat)
+        repeat=repeat))
 
 
 def fold_line(d) -> str:
     """One line of text for ``vacfrac bench fold``."""
-    b, c = d["bisection"], d["continuation"]
-    return (f"{d['scene']['name']} m={d['scene']['m']}: continuation {100 * c['value']:.9f} % "
+    b, c = d.bisection, d.continuation
+    return (f"{d.scene['name']} m={d.scene['m']}: continuation {100 * c['value']:.9f} % "
             f"(error {c['error']:.1e}, residual {c['residual']:.1e}) in {c['wall_s_median']:.3f} s; "
             f"bisection [{100 * b['bracket'][0]:.4f}, {100 * b['bracket'][1]:.4f}] % in "
             f"{b['wall_s_median']:.3f} s ({b['trials']} trials); fold in bracket: "
-            f"{d['fold_in_bracket']}; {d['speedup']:.1f}x faster; sweep {d['sweep_s']:.3f} s")
+            f"{d.fold_in_bracket}; {d.speedup:.1f}x faster; sweep {d.sweep_s:.3f} s")

@@ -57,6 +57,7 @@ from validation.paths import REPO_ROOT
 
 from . import peer_worker as worker
 from .machine import header
+from .records import PeersResult, PeersSizes
 from .sweep import sweep_scene, time_sweep
 
 PEERS = worker.PEERS
@@ -305,13 +306,13 @@ def _eps_vanish(energies, strains):
 def peers_benchmark(repeat=3, peers=PEERS, *, m=None, strain_max=0.10, min_styles=("fire", "cg"),
                     pair_styles=("table",), table_n=TABLE_N, jax_pairs=("neighbor_list",),
                     timesteps=LAMMPS_TIMESTEPS, cg_lines=CG_LINES, jax_dt_starts=JAX_DT_STARTS,
-                    budget_s=None, python=None, progress=None) -> dict:
+                    budget_s=None, python=None, progress=None) -> PeersResult:
     """``vacfrac bench peers``: the suite's sweep (time_sweep, ``repeat`` runs) and each peer's at
     every setting (:func:`default_settings`), in one run, on the one-point scene of size ``m``
-    (None: 20) from 0 to ``strain_max``; one JSON-safe dict (header, suite, per peer: status,
-    version, settings, tabulation error, and per run wall_s_median/min, repeats,
-    force_evaluations, steps, agreement, ratio; ``fastest_peer`` the fastest setting whose every
-    push converged)."""
+    (None: 20) from 0 to ``strain_max``; one :class:`~validation.bench.records.PeersResult`
+    (header, suite, per peer: status, version, settings, tabulation error, and per run
+    wall_s_median/min, repeats, force_evaluations, steps, agreement, ratio; ``fastest_peer`` the
+    fastest setting whose every push converged)."""
     say = progress or (lambda msg: None)
     head = header()
     scene = sweep_scene("one-point", m, strain_max=strain_max)
@@ -400,7 +401,7 @@ def peers_benchmark(repeat=3, peers=PEERS, *, m=None, strain_max=0.10, min_style
                 f"pushes, split at {None if sp is None else sp['strain']}")
         out_peers[peer] = entry
     fastest = fastest_converging(rows)
-    return head | dict(
+    return PeersResult.from_json(head | dict(
         benchmark="peers", scene=scene.to_dict(), scene_key=scene.key(), n_particles=scene.n_particles,
         m=scene.m, strain_max=scene.strain_max, budget_s=budget_s,
         agree_rel=AGREE_REL, check_steps=check_steps, peers_python=python,
@@ -409,7 +410,7 @@ def peers_benchmark(repeat=3, peers=PEERS, *, m=None, strain_max=0.10, min_style
                                                        wall_s_median=fastest["wall_s_median"],
                                                        ratio_to_suite=fastest["ratio_to_suite"]),
         definitions=__doc__[__doc__.index("Definitions"):].strip(),
-    )
+    ))
 
 
 #: the suite's whole verified sweep should be at least this many times faster than the fastest
@@ -417,20 +418,20 @@ def peers_benchmark(repeat=3, peers=PEERS, *, m=None, strain_max=0.10, min_style
 TARGET_RATIO = 10.0
 
 
-def size_summary(records) -> dict:
-    """The comparison across sizes from :func:`peers_benchmark` records (one per m): per size N,
-    the sweep, the suite's median time, the fastest converging peer setting and its time, their
-    ratio against TARGET_RATIO; and how the cost per push grows with N (least-squares exponent
-    of log(wall / pushes) on log N, suite and fastest peer, over the sizes given)."""
+def size_summary(records) -> PeersSizes:
+    """The comparison across sizes from :func:`peers_benchmark` records (PeersResult, one per m):
+    per size N, the sweep, the suite's median time, the fastest converging peer setting and its
+    time, their ratio against TARGET_RATIO; and how the cost per push grows with N (least-squares
+    exponent of log(wall / pushes) on log N, suite and fastest peer, over the sizes given)."""
     rows = []
-    for d in sorted(records, key=lambda d: d["n_particles"]):
-        su, f = d["suite"], d.get("fastest_peer")
+    for d in sorted(records, key=lambda d: d.n_particles):
+        su, f = d.suite, d.fastest_peer
         ratio = None if f is None else f["wall_s_median"] / su["wall_s_median"]
-        rows.append(dict(m=d["scene"]["m"], N=d["n_particles"], strain_max=d["scene"]["strain_max"],
+        rows.append(dict(m=d.scene["m"], N=d.n_particles, strain_max=d.scene["strain_max"],
                          pushes=su["steps"], suite_s=su["wall_s_median"], peer=None if f is None else f["label"],
                          peer_s=None if f is None else f["wall_s_median"], ratio=ratio,
                          target=TARGET_RATIO, met=None if ratio is None else bool(ratio >= TARGET_RATIO),
-                         load_average=(d.get("machine") or {}).get("load_average")))
+                         load_average=d.machine.get("load_average")))
     fits = {}
     for key in ("suite_s", "peer_s"):
         pts = [(r["N"], r[key] / r["pushes"]) for r in rows if r[key] is not None]
@@ -438,20 +439,20 @@ def size_summary(records) -> dict:
             x, y = np.log([p[0] for p in pts]), np.log([p[1] for p in pts])
             fits[key.replace("_s", "_per_push")] = dict(exponent=float(np.polyfit(x, y, 1)[0]),
                                                          sizes=[int(p[0]) for p in pts])
-    return dict(benchmark="peers_sizes", target_ratio=TARGET_RATIO, rows=rows, fits=fits)
+    return PeersSizes(benchmark="peers_sizes", target_ratio=TARGET_RATIO, rows=rows, fits=fits)
 
 
 def peers_table(d) -> str:
     """Plain-text table of :func:`peers_benchmark`'s rows (stdout of ``vacfrac bench peers``): every
     setting, converged or not, its largest energy deviation from the suite's minima, and the
     fastest setting that converged."""
-    s = d["suite"]
-    lines = [f"m = {d.get('m', s['scene']['m'])} (N = {d['n_particles']}), 0-{100 * d.get('strain_max', 0.1):g} %: "
+    s = d.suite
+    lines = [f"m = {d.m} (N = {d.n_particles}), 0-{100 * d.strain_max:g} %: "
              f"suite ({s['minimizer']}, verify={s['verify']}): median {s['wall_s_median']:.3f} s, "
              f"{s['force_evaluations']} force evaluations, eps_vanish {s['eps_vanish']}",
              f"{'peer setting':<40s} {'time s':>8s} {'evals':>9s} {'x suite':>8s} {'conv':>5s} "
              f"{'max dE/E':>9s} {'agree':>7s} {'split at':>9s}"]
-    for r in d["rows"]:
+    for r in d.rows:
         if r.get("status") != "ok":
             lines.append(f"{r['label']:<40s} {r['status']}: {r.get('note')}")
             continue
@@ -463,7 +464,7 @@ def peers_table(d) -> str:
                      f"{r['ratio_to_suite']:8.1f} {conv:>5s} "
                      f"{'-' if dev is None else format(dev, '.1e'):>9s} {r['n_agree']:>3d}/{r['n_steps']:<3d} "
                      f"{'-' if sp is None else f'{100 * sp:.1f} %':>9s}")
-    f = d.get("fastest_peer")
+    f = d.fastest_peer
     lines.append("fastest converging peer setting: " + (
         "none" if f is None else f"{f['label']}, {f['wall_s_median']:.3f} s, "
                                  f"{f['ratio_to_suite']:.1f}x the suite's time"))

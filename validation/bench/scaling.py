@@ -28,6 +28,7 @@ from sim.store import Checkpoint
 
 from validation.order import count_rows
 from .machine import header
+from .records import ScalingResult
 from .sweep import warm_up_kernels
 
 #: Lattice widths m of the scaling study (n = m - 1): N = 105 ... 100 013 particles.
@@ -241,7 +242,7 @@ def quasi_static_push_record(m=317, strain=0.02, step=1e-3, *, cache_dir=None,
 def scaling_benchmark(ms=SCALING_MS, *, strain=0.02, minimizers=("fire", "newton"),
                       tol_abs=1e-9, relax_max_n=None, big_m=317, big_minimizer="fire",
                       big_max_iter=20000, blas=1, push=True, cache_dir=None,
-                      progress=None) -> dict:
+                      progress=None) -> ScalingResult:
     """Cost against N: per force evaluation, per cell-list build and per relaxation (from the
     affinely compressed jittered lattice at ``strain``, each minimizer in ``minimizers`` up to
     N = ``relax_max_n[minimizer]``, at most SERIES_MAX_ITER iterations), with log-log exponents
@@ -250,7 +251,7 @@ def scaling_benchmark(ms=SCALING_MS, *, strain=0.02, minimizers=("fire", "newton
     gives the max force reached). ``blas``: BLAS threads (default 1, see :func:`sim.protocol.blas_threads`).
     ``push``: also the protocol's own relaxation at ``strain`` of the ``big_m`` scene
     (:func:`quasi_static_push_record`, its preparation sweep cached under ``cache_dir``), as
-    "big_push".
+    "big_push". The :class:`~validation.bench.records.ScalingResult`.
     """
     with blas_threads(blas):
         out = _scaling(ms, strain, minimizers, tol_abs, relax_max_n, big_m, big_minimizer,
@@ -258,9 +259,8 @@ def scaling_benchmark(ms=SCALING_MS, *, strain=0.02, minimizers=("fire", "newton
         if push:
             out["big_push"] = quasi_static_push_record(big_m, strain, cache_dir=cache_dir,
                                                        progress=progress)
-        return out | dict(
-            blas_threads_requested=blas,
-            blas_threads_applied=blas is not None)
+        return ScalingResult.from_json(out | dict(blas_threads_requested=blas,
+                                                  blas_threads_applied=blas is not None))
 
 
 def _scaling(ms, strain, minimizers, tol_abs, relax_max_n, big_m, big_minimizer, big_max_iter,

@@ -24,6 +24,7 @@ import numpy as np
 from sim.protocol import blas_threads, energy_drops
 
 from .machine import header
+from .records import SweepResult
 
 
 def eps_vanish(steps) -> float | None:
@@ -124,16 +125,16 @@ def time_sweep(scene, repeat=3, warmup=True, progress=None) -> dict:
 
 
 def sweep_benchmark(name="one-point", m=None, *, minimizer=None, tol_abs="default", tol_rel=None,
-                    verify=True, repeat=3, blas=None, progress=None, **overrides) -> dict:
+                    verify=True, repeat=3, blas=None, progress=None, **overrides) -> SweepResult:
     """``vacfrac bench sweep``: :func:`time_sweep` of :func:`sweep_scene` with ``blas`` BLAS
-    threads (None: as loaded), with the header."""
+    threads (None: as loaded), with the header, as a :class:`~validation.bench.records.SweepResult`."""
     sc = sweep_scene(name, m, minimizer=minimizer, tol_abs=tol_abs, tol_rel=tol_rel,
                      verify=verify, **overrides)
     with blas_threads(blas):
         head = header()
         out = time_sweep(sc, repeat=repeat, progress=progress)
-    return head | dict(benchmark="sweep", blas_threads_requested=blas,
-                       blas_threads_applied=blas is not None) | out
+    return SweepResult.from_json(head | dict(benchmark="sweep", blas_threads_requested=blas,
+                                             blas_threads_applied=blas is not None) | out)
 
 
 def warm_up_kernels(progress=None) -> float:

@@ -68,10 +68,11 @@ class SweepTarget:
         return asdict(self)
 
 
-def sweep_target(sweep: dict) -> SweepTarget | None:
-    """The :class:`SweepTarget` of sweep.json (its ``verify_blas_1`` entry), or None."""
-    ver = sweep.get("verify_blas_1") or {}
-    t = ver.get("wall_s_median")
-    if t is None:
+def sweep_target(sweep) -> SweepTarget | None:
+    """The :class:`SweepTarget` of sweep.json (validation.bench.records.SweepSet: its
+    ``verify_blas_1`` run), or None without that run."""
+    ver = sweep.runs.get("verify_blas_1")
+    if ver is None:
         return None
-    return SweepTarget(t, SWEEP_TARGET_S, bool(t < SWEEP_TARGET_S and ver.get("all_minima")))
+    t = ver.wall_s_median
+    return SweepTarget(t, SWEEP_TARGET_S, bool(t < SWEEP_TARGET_S and ver.all_minima))
