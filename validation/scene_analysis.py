@@ -112,7 +112,8 @@ class SceneAnalysis:
     around the vanishing (or the instability); ``energy_drops``: every drop of the sweep;
     ``rows_before`` / ``rows_after``: rows at the first and last step; ``fits``:
     validation.energetics.branch_fits (a dict) or None; ``story``: label -> :class:`StoryFrame`;
-    ``all_minima``: every recorded state a verified minimum."""
+    ``all_minima``: every recorded state a verified minimum. Compared by identity (a fresh
+    record's steps may hold NaN); compare ``to_json()`` instead."""
 
     scene: dict
     scene_key: str
