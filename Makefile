@@ -13,7 +13,7 @@ PEERS_VENV  := .venv-peers
 PEERS_STAMP := $(PEERS_VENV)/.installed-stamp
 PYTEST := $(BIN)/python -m pytest theory sim validation report tests
 
-.PHONY: test report bench venv peers clean sizes
+.PHONY: test report bench bench-sizes venv peers clean sizes
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -40,6 +40,16 @@ report: $(STAMP)
 bench: $(STAMP)
 	$(PYTEST) -q -m slow
 	$(BIN)/vacfrac bench all
+
+# The peers at their best at the larger sizes of the comparison (after `make peers`): m = 100,
+# 0-3 % (~20 min on 2 cores) and m = 317, 0-1 %, LAMMPS only, each sweep timed once (~1 h: a
+# LAMMPS sweep there takes 7 min, and a setting stops at 600 s); then peers-sizes.json beside
+# peers.json (m = 20, from `make bench`). JAX-MD converged at no setting of m = 100 and is left out
+# at m = 317.
+bench-sizes: $(STAMP) $(PEERS_STAMP)
+	$(BIN)/vacfrac bench peers --m 100 --strain-max 0.03 --repeat 1 --budget 120
+	$(BIN)/vacfrac bench peers --m 317 --strain-max 0.01 --peers lammps --repeat 0 --budget 600
+	$(BIN)/vacfrac bench sizes
 
 # The size law's scans (validation.size_law reads their tables from scans/results): one worker
 # process; ~10 min on 2 cores for m <= 80, the large boxes longer (see scans/sizes-large.toml)

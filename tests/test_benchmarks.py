@@ -83,3 +83,20 @@ def test_sweep_section_states_the_target_and_whether_it_is_met():
     assert "not met" in section(replace(row, wall_s_median=2 * SWEEP_TARGET_S))
     # fast but not every state a minimum: not met
     assert "not met" in section(replace(row, all_minima=False))
+
+
+def test_a_sweep_timed_once_is_the_reference_run():
+    """repeat = 0 (sizes where one sweep takes minutes): one timed run after the kernels warm up on
+    a tiny scene, its state returned, the same numbers as an untimed run of the scene."""
+    from sim.protocol import run
+    from sim.scene import named_scene
+    from validation.bench.sweep import time_sweep
+    sc = named_scene("one-point", m=6, strain_step=5e-3, strain_max=0.02,
+                     observables=("positions",))
+    out, state = time_sweep(sc, repeat=0, keep_state=True)
+    assert out["repeat"] == 0 and len(out["wall_s_all"]) == 1 and out["warmup"] is False
+    ref = run(sc)
+    assert [s.energy for s in state.steps] == [s.energy for s in ref.steps]
+    assert out["steps"] == len(ref.steps) and len(state.frames) == len(ref.frames)
+    with pytest.raises(ValueError, match="repeat"):
+        time_sweep(sc, repeat=-1)

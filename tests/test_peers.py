@@ -13,7 +13,7 @@ from sim.contact import Law
 from sim.neighbours import cell_list_pairs
 from sim.protocol import advance, initial_state
 from validation.bench import peer_law as pw
-from validation.bench import peer_worker, peers
+from validation.bench import peer_worker, peers, sizes as peer_sizes
 
 TRANSLATION_RTOL = 1e-12  # the peers' law is the same formula: only round-off may differ
 
@@ -180,7 +180,7 @@ def test_size_summary_ratios_and_exponents():
                        suite=dict(steps=pushes, wall_s_median=suite_s),
                        fastest_peer=dict(label="lammps table fire dt=0.1", wall_s_median=peer_s),
                        machine=dict(load_average=[1.0, 1.0, 1.0]))
-    d = peers.size_summary([rec(100, 10000, 30, 30 * 1e-8 * 1e8, 30 * 1e-6 * 1e6),
+    d = peer_sizes.size_summary([rec(100, 10000, 30, 30 * 1e-8 * 1e8, 30 * 1e-6 * 1e6),
                             rec(20, 400, 100, 100 * 1e-8 * 1.6e5, 100 * 1e-6 * 8e3)])
     assert [r["m"] for r in d.rows] == [20, 100]
     assert math.isclose(d.fits["suite_per_push"]["exponent"], 2.0, rel_tol=1e-9)
@@ -188,3 +188,25 @@ def test_size_summary_ratios_and_exponents():
     r20, r100 = d.rows
     assert math.isclose(r20["ratio"], 8e-3 / 1.6e-3) and r20["met"] is False
     assert math.isclose(r100["ratio"], 1.0 / 1.0) and r100["met"] is False
+
+
+def test_size_comparison_reads_the_size_sweeps_files(tmp_path):
+    """``vacfrac bench sizes`` reads the peers file of each size sweep under the name ``vacfrac
+    bench peers`` gives it, says which are missing, and writes peers-sizes.json with one row per
+    file found (the committed main-scene comparison: its ratio as in peers.json)."""
+    import json
+
+    from report.cli import main
+    from tests.reference import committed_bench
+    assert peer_sizes.peers_file_name(20, 0.10) == "peers.json"
+    assert peer_sizes.peers_file_name(100, 0.03) == "peers-m100-3pct.json"
+    assert peer_sizes.peers_file_name(317, 0.01) == "peers-m317-1pct.json"
+    assert main(["bench", "sizes", "--out", str(tmp_path)]) == 1  # nothing to compare
+    main_scene = committed_bench("peers")
+    (tmp_path / "peers.json").write_text(json.dumps(main_scene.to_json()))
+    assert main(["bench", "sizes", "--out", str(tmp_path)]) == 0
+    d = json.loads((tmp_path / "peers-sizes.json").read_text())
+    (row,) = d["rows"]
+    assert row["m"] == 20 and math.isclose(
+        row["ratio"], main_scene.fastest_peer["wall_s_median"] / main_scene.suite["wall_s_median"])
+    assert d["fits"] == {}  # one size: no exponent

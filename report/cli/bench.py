@@ -10,10 +10,15 @@
                                                                     at each of their settings;
                                                                     another size or sweep:
                                                                     peers-mM-Epct.json)
+    vacfrac bench sizes    [--json] [--out DIR]                  -> DIR/peers-sizes.json: the peers
+                                                                    files of m = 20, 100, 317
+                                                                    side by side, the ratios and
+                                                                    the cost exponent in N
     vacfrac bench fold     [--scene NAME] [--m M] [--repeat K] [--json]  -> the fold by continuation
                                                                     against the bisection
     vacfrac bench all      [--out DIR]                           -> sweep.json, accuracy.json,
-                                                                    scaling.json, peers.json and a table
+                                                                    scaling.json, peers.json,
+                                                                    peers-sizes.json and a table
 
 BLAS threads: sweep leaves them as loaded unless --blas-threads is given; accuracy and scaling
 use 1 (Newton's small banded Cholesky calls are 5-200x slower with 2 OpenBLAS threads on a busy
@@ -32,6 +37,9 @@ from report.cli.inputs import integer, real, writable_folder
 
 M_ARG = integer("particles per long row", 2)
 REPEAT_ARG = integer("timed runs", 1)
+#: the peers' sweeps may be timed once (0: the first, logged sweep is the timing; for sizes where
+#: one sweep takes minutes)
+PEER_REPEAT_ARG = integer("timed runs (0: time the first sweep)", 0)
 
 
 def _say(msg: str) -> None:
@@ -150,6 +158,7 @@ def _peers(args, progress=_say):
 
 
 def cmd_peers(args) -> int:
+    from validation.bench.sizes import peers_file_name
     from validation.bench.peers import peers_table
     _out_dir(args)
     try:
@@ -157,9 +166,33 @@ def cmd_peers(args) -> int:
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    default = args.m in (None, 20) and args.strain_max == 0.10
-    name = "peers.json" if default else f"peers-m{data.m}-{100 * data.strain_max:g}pct.json"
-    return _emit(args, name, data, peers_table)
+    return _emit(args, peers_file_name(data.m, data.strain_max), data, peers_table)
+
+
+def sizes_table(d) -> str:
+    lines = [f"{'m':>4s} {'N':>7s} {'sweep':>7s} {'suite s':>9s} {'fastest peer':<28s} "
+             f"{'peer s':>9s} {'ratio':>6s}  target {d.target_ratio:g}x"]
+    for r in d.rows:
+        ratio = "-" if r["ratio"] is None else f"{r['ratio']:.1f}"
+        peer_s = "-" if r["peer_s"] is None else f"{r['peer_s']:.3f}"
+        lines.append(f"{r['m']:4d} {r['N']:7d} {100 * r['strain_max']:5g} % {r['suite_s']:9.3f} "
+                     f"{str(r['peer']):<28s} {peer_s:>9s} {ratio:>6s}  "
+                     f"{'met' if r['met'] else 'not met'}")
+    for k, f in d.fits.items():
+        lines.append(f"cost per push ~ N^{f['exponent']:.2f} ({k}, N = {f['sizes']})")
+    return "\n".join(lines)
+
+
+def cmd_sizes(args) -> int:
+    from validation.bench.sizes import size_summary_from
+    out = _out_dir(args)
+    data, missing = size_summary_from(out)
+    if missing:
+        _say(f"not in {out}: {', '.join(missing)} (vacfrac bench peers --m M --strain-max E)")
+    if data is None:
+        print(f"error: no peers file of the size sweeps in {out}", file=sys.stderr)
+        return 1
+    return _emit(args, "peers-sizes.json", data, sizes_table)
 
 
 def accuracy_table(d) -> str:
@@ -232,6 +265,10 @@ def cmd_all(args) -> int:
     from validation.bench.peers import peers_benchmark, peers_table
     prs = peers_benchmark(repeat=args.repeat, progress=_say)
     _write(out, "peers.json", prs)
+    from validation.bench.sizes import size_summary_from
+    sizes, _ = size_summary_from(out)  # the larger sizes from their committed runs (make bench-sizes)
+    if sizes is not None:
+        _write(out, "peers-sizes.json", sizes)
     print("sweep (main scene, 0-10 %):")
     for s in sweeps.values():
         print("  " + _sweep_line(s))
@@ -316,7 +353,8 @@ def register(sub) -> None:
 
     pe = bs.add_parser("peers", help="LAMMPS and JAX-MD on the main scene beside the suite; "
                                      "writes peers.json")
-    pe.add_argument("--repeat", type=REPEAT_ARG, default=3, help="timed sweeps per code (default 3)")
+    pe.add_argument("--repeat", type=PEER_REPEAT_ARG, default=3,
+                    help="timed sweeps per code after a warm-up (default 3; 0: time the first)")
     pe.add_argument("--peers", default=None, help="comma-separated subset of lammps,jax-md")
     pe.add_argument("--m", type=M_ARG, default=None,
                     help="one-point scene of m particles per long row, n = m - 1 (default 20)")
@@ -332,6 +370,12 @@ def register(sub) -> None:
     pe.add_argument("--out", default=None, help="default report/out/bench/")
     pe.add_argument("--json", action="store_true")
     pe.set_defaults(func=cmd_peers)
+
+    sz = bs.add_parser("sizes", help="the peers files of m = 20, 100, 317 side by side: the ratios "
+                                     "and the cost exponent in N; writes peers-sizes.json")
+    sz.add_argument("--out", default=None, help="default report/out/bench/ (read and written)")
+    sz.add_argument("--json", action="store_true")
+    sz.set_defaults(func=cmd_sizes)
 
     fo = bs.add_parser("fold", help="the vanishing fold by continuation (1e-9) against the "
                                     "bisection (1e-4), timed from the same state")

@@ -183,7 +183,7 @@ def run_jax(req, progress):
         steps, reallocs = sweep(True)
         warm_s = time.perf_counter() - t0
         over = len(steps) < n_push and all(np.isfinite(s["energy"]) for s in steps)
-        walls = [warm_s] if over else []
+        walls = [warm_s] if over or repeat == 0 else []  # repeat 0: the first sweep is the timing
         identical = not over
         for r in range(0 if over else int(variant.get("repeat", repeat))):
             t0 = time.perf_counter()

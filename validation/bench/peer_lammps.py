@@ -342,7 +342,7 @@ def _lammps_run(req, wd, pair_style, setting, label, n_push, repeat, progress):
         s.update(n_iter=it, n_force_evals=ne, reason=c,
                  converged=bool(s["fmax"] <= req["settings"]["ftol"]))
     # timed sweeps: fresh instance each, no log, only the push loop timed
-    walls = [warm_s] if over else []
+    walls = [warm_s] if over or repeat == 0 else []  # repeat 0: the logged sweep is the timing
     identical = True
     for r in range(0 if over else repeat):
         ls = LammpsScene(req, min_style, pair_style, wd, **kw)

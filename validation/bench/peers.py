@@ -57,7 +57,7 @@ from validation.paths import REPO_ROOT
 
 from . import peer_worker as worker
 from .machine import header
-from .records import PeersResult, PeersSizes
+from .records import PeersResult
 from .sweep import sweep_scene, time_sweep
 
 PEERS = worker.PEERS
@@ -317,11 +317,17 @@ def peers_benchmark(repeat=3, peers=PEERS, *, m=None, strain_max=0.10, min_style
     head = header()
     scene = sweep_scene("one-point", m, strain_max=strain_max)
     law = Law.from_scene(scene)
-    say(f"suite: reference sweep of {scene.name} m={scene.m} ({scene.minimizer}, tol_abs {scene.tol_abs:g})")
-    ref = run(scene.replace(observables=("positions",)))
+    if repeat == 0:  # one timed run, which is also the reference (positions kept)
+        say(f"suite: one timed sweep of {scene.name} m={scene.m} ({scene.minimizer})")
+        suite, ref = time_sweep(scene.replace(observables=("positions",)), repeat=0,
+                                progress=lambda m: say(f"  [suite] {m}"), keep_state=True)
+    else:
+        say(f"suite: reference sweep of {scene.name} m={scene.m} ({scene.minimizer}, "
+            f"tol_abs {scene.tol_abs:g})")
+        ref = run(scene.replace(observables=("positions",)))
+        say("suite: timing")
+        suite = time_sweep(scene, repeat=repeat, progress=lambda m: say(f"  [suite] {m}"))
     suite_steps, suite_frames = ref.steps, ref.frames
-    say("suite: timing")
-    suite = time_sweep(scene, repeat=repeat, progress=lambda m: say(f"  [suite] {m}"))
     suite_E = [s.energy for s in suite_steps]
     suite.update(energies=suite_E, strains=[s.strain for s in suite_steps],
                  all_minima_verified=bool(all(s.is_minimum for s in suite_steps)),
@@ -411,35 +417,6 @@ def peers_benchmark(repeat=3, peers=PEERS, *, m=None, strain_max=0.10, min_style
                                                        ratio_to_suite=fastest["ratio_to_suite"]),
         definitions=__doc__[__doc__.index("Definitions"):].strip(),
     ))
-
-
-#: the suite's whole verified sweep should be at least this many times faster than the fastest
-#: converging peer setting, at every size
-TARGET_RATIO = 10.0
-
-
-def size_summary(records) -> PeersSizes:
-    """The comparison across sizes from :func:`peers_benchmark` records (PeersResult, one per m):
-    per size N, the sweep, the suite's median time, the fastest converging peer setting and its
-    time, their ratio against TARGET_RATIO; and how the cost per push grows with N (least-squares
-    exponent of log(wall / pushes) on log N, suite and fastest peer, over the sizes given)."""
-    rows = []
-    for d in sorted(records, key=lambda d: d.n_particles):
-        su, f = d.suite, d.fastest_peer
-        ratio = None if f is None else f["wall_s_median"] / su["wall_s_median"]
-        rows.append(dict(m=d.scene["m"], N=d.n_particles, strain_max=d.scene["strain_max"],
-                         pushes=su["steps"], suite_s=su["wall_s_median"], peer=None if f is None else f["label"],
-                         peer_s=None if f is None else f["wall_s_median"], ratio=ratio,
-                         target=TARGET_RATIO, met=None if ratio is None else bool(ratio >= TARGET_RATIO),
-                         load_average=d.machine.get("load_average")))
-    fits = {}
-    for key in ("suite_s", "peer_s"):
-        pts = [(r["N"], r[key] / r["pushes"]) for r in rows if r[key] is not None]
-        if len(pts) >= 2:
-            x, y = np.log([p[0] for p in pts]), np.log([p[1] for p in pts])
-            fits[key.replace("_s", "_per_push")] = dict(exponent=float(np.polyfit(x, y, 1)[0]),
-                                                         sizes=[int(p[0]) for p in pts])
-    return PeersSizes(benchmark="peers_sizes", target_ratio=TARGET_RATIO, rows=rows, fits=fits)
 
 
 def peers_table(d) -> str:

@@ -176,7 +176,7 @@ class PeersResult(BenchHeader):
 
 @dataclass(frozen=True)
 class PeersSizes(_Record):
-    """``peers-sizes.json`` (validation.bench.peers.size_summary): per size a row (m, N, pushes,
+    """``peers-sizes.json`` (validation.bench.sizes.size_summary): per size a row (m, N, pushes,
     suite_s, the fastest converging peer and its peer_s, their ratio against ``target_ratio``,
     met, the load average), ``fits``: the exponent of the cost per push against N (suite, peer);
     ``suite_only``: the suite's sweeps at sizes no peer ran, when given."""

@@ -88,21 +88,26 @@ def sweep_numbers(state) -> dict:
     )
 
 
-def time_sweep(scene, repeat=3, warmup=True, progress=None) -> dict:
+def time_sweep(scene, repeat=3, warmup=True, progress=None, keep_state=False):
     """Time ``sim.protocol.run(scene)``: an untimed warm-up run (compiles or loads the kernels),
-    then ``repeat`` timed runs. Returns wall_s_median, wall_s_min, wall_s_all, the counts of the
-    last run (steps, force_evaluations, final_energy, eps_vanish, ...), whether the repeats were
-    bit-identical (energies and final positions), the scene and the tolerances used."""
+    then ``repeat`` timed runs; ``repeat = 0``: the kernels warmed up on a tiny scene
+    (:func:`warm_up_kernels`) and one timed run, no repeats (for sweeps of minutes). Returns
+    wall_s_median, wall_s_min, wall_s_all, the counts of the last run (steps, force_evaluations,
+    final_energy, eps_vanish, ...), whether the repeats were bit-identical (energies and final
+    positions), the scene and the tolerances used; with ``keep_state`` also the last run's
+    SweepState, as (dict, state)."""
     from sim.protocol import run
     repeat = int(repeat)
-    if repeat < 1:
-        raise ValueError(f"repeat must be an integer >= 1, got {repeat!r}")
+    if repeat < 0:
+        raise ValueError(f"repeat must be an integer >= 0, got {repeat!r}")
     say = progress or (lambda msg: None)
-    if warmup:
+    if repeat == 0:
+        warm_up_kernels(say)
+    elif warmup:
         say(f"warm-up run of {scene.name} m={scene.m} ({scene.minimizer})")
         run(scene)
     walls, states = [], []
-    for r in range(repeat):
+    for r in range(max(repeat, 1)):
         t0 = time.perf_counter()
         st = run(scene)
         walls.append(time.perf_counter() - t0)
@@ -112,7 +117,7 @@ def time_sweep(scene, repeat=3, warmup=True, progress=None) -> dict:
     identical = all(np.array_equal([s.energy for s in st.steps], [s.energy for s in ref.steps])
                     and np.array_equal(st.pos_n2, ref.pos_n2) for st in states[1:])
     out = dict(wall_s_median=float(statistics.median(walls)), wall_s_min=float(min(walls)),
-               wall_s_all=[float(w) for w in walls], repeat=repeat, warmup=bool(warmup),
+               wall_s_all=[float(w) for w in walls], repeat=repeat, warmup=bool(warmup) and repeat > 0,
                bit_identical_repeats=bool(identical))
     out.update(sweep_numbers(states[-1]))
     out.update(minimizer=scene.minimizer, tolerances=dict(tol_abs=scene.tol_abs,
@@ -121,7 +126,7 @@ def time_sweep(scene, repeat=3, warmup=True, progress=None) -> dict:
                                                            step_size=scene.step_size),
                verify=scene.verify, scene=scene.to_dict(), scene_key=scene.key(),
                n_particles=scene.n_particles)
-    return out
+    return (out, states[-1]) if keep_state else out
 
 
 def sweep_benchmark(name="one-point", m=None, *, minimizer=None, tol_abs="default", tol_rel=None,
