@@ -1,5 +1,5 @@
 """The bifurcation diagram of one scene: one pure function, a record of
-:func:`validation.branches.scene_branches` (its ``to_json()`` dict, or the record) in, a matplotlib
+:func:`validation.branches.scene_branches` (validation.branch_records.Branches) in, a matplotlib
 ``Figure`` out.
 
 Panels: (a) piston force against strain for every continued branch, minima (Morse index 0)
@@ -32,7 +32,7 @@ def _runs(points, key):
     end point with the next so the curve is unbroken: [(stable, strains, values)]."""
     out, cur, flag = [], [], None
     for p in points:
-        st = p["morse_index"] == 0
+        st = p.morse_index == 0
         if flag is not None and st != flag:
             out.append((flag, cur + [p]))
             cur = []
@@ -40,8 +40,9 @@ def _runs(points, key):
         flag = st
     if cur:
         out.append((flag, cur))
-    return [(f, np.array([100 * q["strain"] for q in run]), np.array([q[key] for q in run],
-                                                                     dtype=float))
+    return [(f, np.array([100 * q.strain for q in run]),
+             np.array([np.nan if getattr(q, key) is None else getattr(q, key) for q in run],
+                      dtype=float))
             for f, run in out]
 
 
@@ -59,28 +60,27 @@ def _draw_marks(ax, marks):
 @styled
 def fig_bifurcation(record, marks=None, title=None) -> Figure:
     """The bifurcation diagram of ``record`` (module docstring)."""
-    data = record.to_json() if hasattr(record, "to_json") else record
-    scaling = data.get("fold_scaling")
+    scaling = record.fold_scaling
     fig = Figure(figsize=(10.5, 4.0), layout="constrained")
     axes = fig.subplots(1, 3 if scaling else 2)
     ax_f, ax_l = axes[0], axes[1]
-    for br in data["branches"]:
-        c = BRANCH_COLOURS[bool(br["symmetric"])]
-        name = "symmetric branch" if br["symmetric"] else "stable path"
+    for br in record.branches:
+        c = BRANCH_COLOURS[bool(br.symmetric)]
+        name = "symmetric branch" if br.symmetric else "stable path"
         for key, ax in (("piston_force", ax_f), ("lowest_eigenvalue", ax_l)):
-            for stable, x, y in _runs(br["points"], key):
+            for stable, x, y in _runs(br.points, key):
                 if np.all(np.isnan(y)):
                     continue
                 ax.plot(x, y, color=c, ls="-" if stable else "--", lw=1.2 if stable else 0.9,
                         label=f"{name}, {'minimum' if stable else 'saddle'}")
     for key, (marker, colour, label) in SPECIAL.items():
-        sp = data.get(key)
+        sp = record.point(key)
         if sp is None:
             continue
-        ax_f.plot(100 * sp["value"], sp.get("piston_force", np.nan), marker, color=colour, ms=6,
+        ax_f.plot(100 * sp.value, sp.piston_force, marker, color=colour, ms=6,
                   mfc="white" if key == "fold_symmetric" else colour,
-                  label=f"{label} {100 * sp['value']:.4f} %")
-        ax_l.axvline(100 * sp["value"], color=colour, lw=0.6, alpha=0.6)
+                  label=f"{label} {100 * sp.value:.4f} %")
+        ax_l.axvline(100 * sp.value, color=colour, lw=0.6, alpha=0.6)
     _draw_marks(ax_f, marks)
     ax_l.axhline(0.0, color="k", lw=0.6)
     ax_f.set_xlabel("strain (%)")
@@ -97,14 +97,14 @@ def fig_bifurcation(record, marks=None, title=None) -> Figure:
     ax_l.set_title("(b) stability along them")
     if scaling:
         ax_s = axes[2]
-        d = np.array(scaling["distances"])
-        lam = np.array(scaling["eigenvalues"])
+        d = np.array(scaling.distances)
+        lam = np.array(scaling.eigenvalues)
         ax_s.loglog(100 * d, lam, "o", color=BRANCH_COLOURS[False], label="continuation")
         ref = lam[-1] * np.sqrt(d / d[-1])
         ax_s.loglog(100 * d, ref, "k--", lw=0.8, label="slope 1/2")
         ax_s.set_xlabel("distance to the fold, eps_c - eps (%)")
         ax_s.set_ylabel("lowest eigenvalue (E)")
-        ax_s.set_title(f"(c) slope {scaling['slope']:.4f} +- {scaling['error']:.4f}")
+        ax_s.set_title(f"(c) slope {scaling.slope:.4f} +- {scaling.error:.4f}")
         ax_s.legend(frameon=False)
     if title:
         fig.suptitle(title)

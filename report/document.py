@@ -59,11 +59,11 @@ def compose(f, figs: dict, theory_md: str, stress_md: str, bench: dict, machine:
         r = results.get(n)
         if ok(r):
             rec = None if br is None else br.records.get(n)
-            fs = (rec or {}).get("fold_stable")
-            sc = (rec or {}).get("fold_scaling")
+            fs = None if rec is None else rec.fold_stable
+            sc = None if rec is None else rec.fold_scaling
             lam_rows.append([n, event_cell(r.eps_instability), event_cell(r.eps_vanish),
-                             "—" if not fs else pct(fs["value"], 7),
-                             "—" if not sc else f"{sc['slope']:.4f} ± {sc['error']:.4f} ({sc['n_points']} points)"])
+                             "—" if fs is None else pct(fs.value, 7),
+                             "—" if sc is None else f"{sc.slope:.4f} ± {sc.error:.4f} ({sc.n_points} points)"])
     sizes = [(f"m = {m}", results.get(plan.size_label(m))) for m in plan.sizes]
     text = _template().render(
         f=f, plan=plan, main=main, s=s, g=f.glide, belt=f.belt, story=story, pct=pct, img=img,

@@ -54,8 +54,8 @@ def _eigenvalues(f, bench):
 def _size_folds(f):
     if f.branches is None:
         return None
-    return [(m, (r.get("fold_stable") or {}).get("value"), (r.get("fold_symmetric") or {}).get("value"))
-            for m, r in f.branches.sizes]
+    value = lambda p: None if p is None else p.value  # noqa: E731
+    return [(m, value(r.fold_stable), value(r.fold_symmetric)) for m, r in f.branches.sizes]
 
 
 def _bifurcation(name):

@@ -126,11 +126,12 @@ def branch_points_table(checks) -> list[str]:
 
 
 def size_branches_table(sizes) -> list[str]:
-    """fold_stable, pitchfork and fold_symmetric of the size series: ``sizes`` = ((m, record), ...)."""
-    rows = [[f"m = {m}", f"{r['m']} × {r['m'] - 1}"]
-            + [pct((r.get(k) or {}).get("value"), 4) for k in POINT_TITLES]
-            + ["—" if not r.get("fold_scaling") else
-               value_err(r["fold_scaling"]["slope"], r["fold_scaling"]["error"])]
+    """fold_stable, pitchfork and fold_symmetric of the size series: ``sizes`` = ((m, Branches), ...)
+    (validation.branch_records)."""
+    rows = [[f"m = {m}", f"{r.m} × {r.m - 1}"]
+            + [pct(None if r.point(k) is None else r.point(k).value, 4) for k in POINT_TITLES]
+            + ["—" if r.fold_scaling is None else
+               value_err(r.fold_scaling.slope, r.fold_scaling.error)]
             for m, r in sizes]
     return table(("size", "m × n", *POINT_TITLES.values(), "slope of log λ (1/2 at a fold)"), rows)
 

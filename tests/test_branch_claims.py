@@ -6,6 +6,7 @@ import math
 
 import pytest
 
+from validation.branch_records import Branches, UncheckedRun
 from validation.branch_claims import (Mechanisms, bracket_check, diagram_marks, mechanism_text,
                                       unchecked_row)
 from validation.claims import claims_table, headline_rows, passing_claim
@@ -19,10 +20,11 @@ def _sp(value):
 
 
 def _record(fold_stable=0.0655987, pitchfork=0.0224600, fold_symmetric=0.0878622, m=20):
-    return dict(scene="one-point", m=m, seed=0, fold_stable=_sp(fold_stable),
-                pitchfork=None if pitchfork is None else _sp(pitchfork),
-                fold_symmetric=None if fold_symmetric is None else _sp(fold_symmetric),
-                folds=[_sp(fold_stable)], branches=[], fold_scaling=None)
+    return Branches.from_json(dict(
+        scene="one-point", m=m, seed=0, fold_stable=_sp(fold_stable),
+        pitchfork=None if pitchfork is None else _sp(pitchfork),
+        fold_symmetric=None if fold_symmetric is None else _sp(fold_symmetric),
+        folds=[_sp(fold_stable)], branches=[], fold_scaling=None, vanish_pushes=None, wall_s=0.0))
 
 
 def _event(lo, hi):
@@ -108,8 +110,8 @@ def test_headline_names_non_strain_rows_that_differ_and_appends_extra_rows():
 
 
 def _run(left, drop, minimizer="newton"):
-    return dict(minimizer=minimizer, left_symmetry=left, first_drop=drop, steps=[],
-                scene=dict(m=20, strain_step=0.001))
+    return UncheckedRun.from_json(dict(minimizer=minimizer, left_symmetry=left, first_drop=drop,
+                                       steps=[], scene=dict(m=20, strain_step=0.001)))
 
 
 def test_unchecked_row_contradicts_the_expectation_when_they_leave_early():
@@ -174,3 +176,22 @@ def test_branch_findings_from_a_synthetic_study():
     assert checks[("one-point m = 10", "fold_stable")].inside
     assert set(b.marks) == {"one-point"} and "bisected: vanish" in b.marks["one-point"]
     assert set(b.unchecked) == {"newton"} and b.mechanisms.size_text().startswith("the branch")
+
+
+def test_branch_records_read_back_unchanged():
+    """to_json -> from_json -> to_json is the identity on the study's records (the cache entries)."""
+    from validation.branch_records import FoldScaling, Mechanism
+    from validation.branches import mechanism
+    rec = _record().to_json() | dict(
+        fold_scaling=dict(slope=0.5, error=1e-3, n_points=4, distances=[1e-3, 1e-4, 1e-5, 1e-6],
+                          eigenvalues=[1e-2, 3e-3, 1e-3, 3e-4]),
+        vanish_pushes=[0.065, 0.066],
+        branches=[dict(points=[dict(strain=0.01, energy=0.1, piston_force=0.4,
+                                    lowest_eigenvalue=None, morse_index=0)],
+                       symmetric=True, folds=[_sp(0.08)], stop_reason="p left [0, 0.6]")])
+    assert Branches.from_json(rec).to_json() == rec
+    assert FoldScaling.from_json(None) is None
+    run = _run([0.029, 0.030], [0.065, 0.066]).to_json() | dict(steps=[[0.01, 0.2, 0.0]])
+    assert UncheckedRun.from_json(run).to_json() == run
+    m = mechanism(0.09, _record(), push=0.01).to_json()
+    assert Mechanism.from_json(m).to_json() == m and m["candidate"].startswith("first 1 % push")

@@ -76,6 +76,13 @@ def test_json_has_the_keys_of_the_command_line(one_point):
     assert set(j["branches"][0]["points"][0]) == {"strain", "energy", "piston_force",
                                                   "lowest_eigenvalue", "morse_index"}
 
+    from sim.store import json_safe
+    from validation.branch_records import Branches
+    data = json_safe(j)
+    assert Branches.from_json(data).to_json() == data     # the cache entry reads back unchanged
+    back = Branches.from_json(data)
+    assert back.pitchfork.kind == "pitchfork" and back.fold_scaling.slope == b.fold_scaling.slope
+
 
 def test_bad_input_is_refused_naming_the_parameter():
     with pytest.raises(ValueError, match="symmetric"):
@@ -109,14 +116,14 @@ def test_command_line_json_and_refusals(capsys):
 def test_lowest_eigenvalue_vanishes_as_the_square_root_of_the_distance_to_the_fold(one_point):
     _, b = one_point
     sc = b.fold_scaling
-    assert sc is not None and sc["n_points"] >= 4
-    assert abs(sc["slope"] - 0.5) < 0.02 and sc["error"] < 0.01
+    assert sc is not None and sc.n_points >= 4
+    assert abs(sc.slope - 0.5) < 0.02 and sc.error < 0.01
 
 
 def test_bifurcation_figure_draws_minima_solid_and_saddles_dashed(one_point):
     from report.branch_figures import fig_bifurcation
     _, b = one_point
-    fig = fig_bifurcation(b.to_json(), marks={"bisected": (0.1335, 0.1337), "paper": 0.06})
+    fig = fig_bifurcation(b, marks={"bisected": (0.1335, 0.1337), "paper": 0.06})
     ax = fig.axes[0]
     styles = {line.get_linestyle() for line in ax.get_lines() if len(line.get_xdata()) > 1}
     assert {"-", "--"} <= styles
@@ -140,14 +147,14 @@ def test_unchecked_newton_from_the_symmetric_start_rides_the_saddle_branch(one_p
     from validation.branches import unchecked_symmetric_run
     scene, b = one_point
     run = unchecked_symmetric_run(scene, "newton", strain_max=0.15)
-    lo, hi = run["left_symmetry"]
+    lo, hi = run.left_symmetry
     assert lo >= b.pitchfork.value                  # symmetric as long as the symmetric state is stable
-    assert run["first_drop"][0] < b.fold_stable.value <= run["first_drop"][1]
+    assert run.first_drop[0] < b.fold_stable.value <= run.first_drop[1]
     packing = Packing.from_scene(scene, force_tol=RESIDUAL_TOL)
     _, _, _, mirror, br = symmetric_branch(scene, packing, strain_max=lo + 0.005,
                                            eigenvalues=False)
     sysm = mirror.system(packing, br.points[0].x)
-    saddles = [s for s in run["steps"] if b.pitchfork.value < s[0] <= lo]
+    saddles = [s for s in run.steps if b.pitchfork.value < s[0] <= lo]
     assert saddles
     for strain, energy, asym in saddles:
         z = point_at(sysm, br, strain, tol=RESIDUAL_TOL)

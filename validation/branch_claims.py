@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from .branch_records import Branches, FoldScaling, UncheckedRun
 from .branches import mechanism
 from .branch_study import DIAGRAM_SCENES, UNCHECKED_MINIMIZERS
 from .scene_analysis import ok as _ok
@@ -45,19 +46,20 @@ class BracketCheck:
                     inside=self.inside, offset=self.offset, note=self.note)
 
 
-def bracket_check(scene: str, point: str, record: dict, analysis) -> BracketCheck:
-    """``record[point]`` against the bisected ``BISECTED[point]`` of ``analysis``. Outside above
+def bracket_check(scene: str, point: str, record: Branches | None, analysis) -> BracketCheck:
+    """``record.point(point)`` against the bisected ``BISECTED[point]`` of ``analysis``. Outside above
     the vanishing bracket: the rows, counted by a geometric threshold (validation.order), dropped
     on the stable branch just before it ends."""
-    sp = (record or {}).get(point)
+    sp = None if record is None else record.point(point)
     event = BISECTED[point]
     ev = getattr(analysis, event) if (event and _ok(analysis)) else None
-    val = None if sp is None else sp["value"]
-    err = None if sp is None else sp["error"]
-    res = None if sp is None else sp["residual"]
+    val = None if sp is None else sp.value
+    err = None if sp is None else sp.error
+    res = None if sp is None else sp.residual
     if sp is None or ev is None:
         why = ("no fold: the rows drop continuously along a stable branch"
-               if sp is None and point == "fold_stable" and (record or {}).get("vanish_pushes")
+               if sp is None and point == "fold_stable" and record is not None
+               and record.vanish_pushes
                else "no such point" if sp is None else
                "no bisected counterpart" if event is None else f"{event} not bisected")
         return BracketCheck(scene, point, val, err, res, event,
@@ -81,14 +83,15 @@ def mechanism_text(paper_value: float, record, push=PAPER_PUSH) -> str | None:
     if not _ok(record):
         return None
     m = mechanism(paper_value, record, push)
-    if m["candidate"] is None:
+    if m.candidate is None:
         return "no special point located"
-    folds = ", ".join(f"{100 * f['value']:.3f}" for f in record.get("folds", []))
-    pts = ", ".join([f"{k} {100 * record[k]['value']:.3f} %" for k in POINTS if record.get(k)]
+    folds = ", ".join(f"{100 * f.value:.3f}" for f in record.folds)
+    pts = ", ".join([f"{k} {100 * record.point(k).value:.3f} %" for k in POINTS
+                     if record.point(k) is not None]
                     or [f"folds of the path {folds} %"])
-    where = (f"{m['candidate']} = {100 * m['value']:.3f} %; the paper's value lies "
-             f"{100 * m['relative_distance']:.1f} % from it")
-    if m["explains"]:
+    where = (f"{m.candidate} = {100 * m.value:.3f} %; the paper's value lies "
+             f"{100 * m.relative_distance:.1f} % from it")
+    if m.explains:
         return f"{where} (special points: {pts})"
     return f"no branch explains it: nearest {where} (special points: {pts})"
 
@@ -96,7 +99,7 @@ def mechanism_text(paper_value: float, record, push=PAPER_PUSH) -> str | None:
 @dataclass(frozen=True)
 class Mechanisms:
     """The mechanism of a strain claim, from the branch records at the main size (scene name ->
-    record) and the size series ({m: record}); called by validation.claims."""
+    :class:`Branches`) and the size series ({m: Branches}); called by validation.claims."""
 
     records: dict
     sizes: dict = field(default_factory=dict)
@@ -105,8 +108,8 @@ class Mechanisms:
         return mechanism_text(paper_value, self.records.get(scene), push)
 
     def size_text(self) -> str | None:
-        vals = {m: r["fold_stable"]["value"] for m, r in sorted(self.sizes.items())
-                if _ok(r) and r.get("fold_stable")}
+        vals = {m: r.fold_stable.value for m, r in sorted(self.sizes.items())
+                if _ok(r) and r.fold_stable is not None}
         if len(vals) < 2:
             return None
         v = list(vals.values())
@@ -115,21 +118,21 @@ class Mechanisms:
                 "size dependence is the stable branch's, not the protocol's")
 
 
-def unchecked_row(records: dict, main: dict | None) -> dict | None:
+def unchecked_row(records: dict, main: Branches | None) -> dict | None:
     """The claims row of the saddle-branch demonstration: for each minimizer (``records``:
-    minimizer -> unchecked_symmetric_run record) the pushes between which it leaves the symmetric
+    minimizer -> :class:`UncheckedRun`) the pushes between which it leaves the symmetric
     branch and where the energy first drops, against the pitchfork and fold_symmetric of ``main``
     (the one-point branch record). Verdict "new"; the reason says whether the expectation (the
     unchecked minimizers ride the saddle branch to fold_symmetric) holds."""
     runs = {mz: r for mz, r in records.items() if _ok(r)}
-    if not runs or not _ok(main) or not main.get("pitchfork"):
+    if not runs or not _ok(main) or main.pitchfork is None:
         return None
-    pf = main["pitchfork"]["value"]
-    fs = (main.get("fold_symmetric") or {}).get("value")
-    fst = (main.get("fold_stable") or {}).get("value")
+    pf = main.pitchfork.value
+    fs = None if main.fold_symmetric is None else main.fold_symmetric.value
+    fst = None if main.fold_stable is None else main.fold_stable.value
     parts, reached, after = [], [], []
     for mz, r in runs.items():
-        left, drop = r.get("left_symmetry"), r.get("first_drop")
+        left, drop = r.left_symmetry, r.first_drop
         txt = f"{mz}: leaves the symmetric branch in " + (
             "never" if left is None else f"[{100 * left[0]:.1f}, {100 * left[1]:.1f}] %")
         txt += ", energy drops in " + ("none" if drop is None else
@@ -138,8 +141,8 @@ def unchecked_row(records: dict, main: dict | None) -> dict | None:
         if left is not None:
             after.append(left[1] - pf)
         reached.append(fs is not None and drop is not None and drop[0] <= fs <= drop[1] + 1e-12)
-    step = next(iter(runs.values()))["scene"]["strain_step"]
-    m = next(iter(runs.values()))["scene"]["m"]
+    step = next(iter(runs.values())).scene["strain_step"]
+    m = next(iter(runs.values())).scene["m"]
     exp = ("expected: without the check they ride the saddle branch to fold_symmetric"
            + ("" if fs is None else f" = {100 * fs:.3f} %"))
     if all(reached):
@@ -150,7 +153,7 @@ def unchecked_row(records: dict, main: dict | None) -> dict | None:
                     else "never")
                  + (" and vanish in the push across the stable path's fold_stable = "
                     f"{100 * fst:.3f} %" if fst is not None and all(
-                        r.get("first_drop") and r["first_drop"][0] <= fst <= r["first_drop"][1]
+                        r.first_drop and r.first_drop[0] <= fst <= r.first_drop[1]
                         for r in runs.values()) else "")
                  + "; none reaches fold_symmetric: the expectation is contradicted (jitter 0: "
                  "only round-off breaks the symmetry, and it suffices)")
@@ -165,9 +168,10 @@ def unchecked_row(records: dict, main: dict | None) -> dict | None:
 
 @dataclass(frozen=True)
 class BranchFindings:
-    """``records``: scene name -> branch record at the main size; ``checks``: every scene's
-    BracketChecks; ``sizes``: ((m, record), ...) of the size series; ``marks``: diagram scene ->
-    {label: strain or (lo, hi)}; ``unchecked``: minimizer -> record; ``errors``: label -> text."""
+    """``records``: scene name -> :class:`Branches` at the main size; ``checks``: every scene's
+    BracketChecks; ``sizes``: ((m, Branches), ...) of the size series; ``marks``: diagram scene ->
+    {label: strain or (lo, hi)}; ``unchecked``: minimizer -> :class:`UncheckedRun`; ``errors``:
+    label -> text."""
 
     main_m: int
     records: dict
@@ -181,15 +185,16 @@ class BranchFindings:
     def mechanisms(self) -> Mechanisms:
         return Mechanisms(self.records, dict(self.sizes))
 
-    def scaling(self, scene: str):
+    def scaling(self, scene: str) -> FoldScaling | None:
         r = self.records.get(scene)
-        return None if r is None else r.get("fold_scaling")
+        return None if r is None else r.fold_scaling
 
     def to_json(self) -> dict:
-        return dict(main_m=self.main_m, records=self.records,
+        return dict(main_m=self.main_m, records={k: r.to_json() for k, r in self.records.items()},
                     checks=[c.to_json() for c in self.checks],
-                    sizes=[[m, r] for m, r in self.sizes], marks=self.marks,
-                    unchecked=self.unchecked, errors=self.errors)
+                    sizes=[[m, r.to_json()] for m, r in self.sizes], marks=self.marks,
+                    unchecked={k: r.to_json() for k, r in self.unchecked.items()},
+                    errors=self.errors)
 
 
 def diagram_marks(scene: str, analysis) -> dict:

@@ -50,37 +50,40 @@ def _cost(task) -> float:
     return sc.n_particles ** 1.5 * (8.0 if mz == "sd" else 1.0) * (0.2 if kind == "analysis" else 1.0)
 
 
-def run_task(task, cache_dir, force: bool) -> dict:
-    """One task of :func:`branch_tasks`, read from or written to the cache. Returns its JSON
-    record (the analysis task's SceneAnalysis), or an AnalysisError."""
+def run_task(task, cache_dir, force: bool):
+    """One task of :func:`branch_tasks`, read from or written to the cache. Returns its record
+    (validation.branch_records.Branches or UncheckedRun, read back from the JSON the cache holds
+    whether just computed or not; the analysis task's SceneAnalysis), or an AnalysisError."""
     from sim.entry import read_cache_entry, write_json_entry
     from sim.store import json_safe
     from sim.version import code_version
+
+    from .branch_records import Branches, UncheckedRun
     kind, sc, mz = task
     if kind == "analysis":
         from .plan import analyse_one
         return analyse_one(sc, cache_dir, force)[0]
+    record = Branches if kind == "branches" else UncheckedRun
     tag = f"{kind}-{mz or ''}-{sc.key()}-{code_version()}"
     folder = Path(cache_dir) / "branches"  # apart from the scenes' analyses
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{kind}-{sc.name}-{tag}.json"
     cached = None if force else read_cache_entry(path, key=tag, version=code_version())
     if cached is not None:
-        return cached
+        return record.from_json(cached)
     try:
         if kind == "branches":
             from .branches import scene_branches
-            res = scene_branches(sc).to_json()
+            res = scene_branches(sc)
         else:
             from .branches import unchecked_symmetric_run
             res = unchecked_symmetric_run(sc, minimizer=mz, strain_max=UNCHECKED_STRAIN_MAX)
-            res["scene"] = sc.to_dict()
     except Exception as exc:  # noqa: BLE001 -- shown in the report, not swallowed
         from .scene_analysis import AnalysisError
         return AnalysisError(f"{type(exc).__name__}: {exc}")
-    res = json_safe(res)
-    write_json_entry(path, res, key=tag, version=code_version())
-    return res
+    data = json_safe(res.to_json())
+    write_json_entry(path, data, key=tag, version=code_version())
+    return record.from_json(data)
 
 
 def compute_branch_study(plan: Plan, cache_dir, force=False, jobs=None) -> dict:

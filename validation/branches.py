@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 
@@ -31,6 +31,8 @@ from sim.minimize import relax
 from sim.singular import locate_singular, refine_zero
 from sim.protocol import blas_threads, energy_drops, run
 
+from .branch_records import (BranchPoint, BranchRecord, Branches, FoldScaling,  # noqa: F401
+                             Mechanism, SpecialPoint, UncheckedRun)
 from .order import count_rows
 from .sweep import ASYMMETRY_THRESHOLD
 
@@ -40,82 +42,6 @@ STRAIN_LIMITS = (0.0, 0.9)
 #: deforms affinely) and the residual tolerance (largest force, E R)
 DEFAULT_STEP = 0.004
 RESIDUAL_TOL = 1e-11
-
-
-@dataclass(frozen=True)
-class SpecialPoint:
-    """A located fold or pitchfork: strain (fraction), error estimate (last Newton correction of
-    the strain: the numerical error of the located point, not a model error), energy U, residual
-    (largest force), piston force, and what kind of point it is."""
-
-    kind: str
-    value: float
-    error: float
-    energy: float
-    residual: float
-    piston_force: float
-    converged: bool
-
-    def to_json(self) -> dict:
-        return dict(value=self.value, error=self.error, energy=self.energy, residual=self.residual,
-                    piston_force=self.piston_force)
-
-
-@dataclass(frozen=True)
-class BranchPoint:
-    strain: float
-    energy: float
-    piston_force: float
-    lowest_eigenvalue: float | None
-    morse_index: int | None
-
-    def to_json(self) -> dict:
-        return dict(strain=self.strain, energy=self.energy, piston_force=self.piston_force,
-                    lowest_eigenvalue=self.lowest_eigenvalue, morse_index=self.morse_index)
-
-
-@dataclass(frozen=True)
-class BranchRecord:
-    """One continued branch: its points, whether it is the mirror-symmetric branch, the located
-    folds on it, and why the continuation stopped."""
-
-    points: tuple
-    symmetric: bool
-    folds: tuple
-    stop_reason: str
-
-    def to_json(self) -> dict:
-        return dict(points=[p.to_json() for p in self.points], symmetric=self.symmetric,
-                    folds=[f.to_json() for f in self.folds], stop_reason=self.stop_reason)
-
-
-@dataclass(frozen=True)
-class Branches:
-    """The special points and branches of one scene (strains as fractions). ``vanish_pushes``:
-    the protocol's pushes (lo, hi) across which the rows dropped; fold_stable is None when no
-    fold lies there (the rows then drop continuously along a stable branch, no instability)."""
-
-    scene: str
-    m: int
-    seed: int
-    fold_stable: SpecialPoint | None
-    pitchfork: SpecialPoint | None
-    fold_symmetric: SpecialPoint | None
-    folds: tuple
-    branches: tuple
-    fold_scaling: dict | None
-    vanish_pushes: tuple | None
-    wall_s: float
-
-    def to_json(self) -> dict:
-        j = lambda p: None if p is None else p.to_json()  # noqa: E731
-        return dict(scene=self.scene, m=self.m, seed=self.seed, fold_stable=j(self.fold_stable),
-                    pitchfork=j(self.pitchfork), fold_symmetric=j(self.fold_symmetric),
-                    folds=[f.to_json() for f in self.folds],
-                    branches=[b.to_json() for b in self.branches],
-                    fold_scaling=self.fold_scaling,
-                    vanish_pushes=None if self.vanish_pushes is None else list(self.vanish_pushes),
-                    wall_s=self.wall_s)
 
 
 def check_strain_range(lo, hi):
@@ -328,13 +254,13 @@ def symmetric_branch(scene, packing, *, ds=DEFAULT_STEP, strain_start=None, stra
 SCALING_ARCLENGTHS = tuple(float(s) for s in np.geomspace(1e-3, 1e-6, 7))
 
 
-def fold_scaling(packing, system, fold, arclengths=SCALING_ARCLENGTHS) -> dict | None:
+def fold_scaling(packing, system, fold, arclengths=SCALING_ARCLENGTHS) -> FoldScaling | None:
     """Near a fold lambda_min ~ sqrt(eps_c - eps). The branch is sampled on both sides of the
     located fold (x_f, eps_c) along its null vector v: the pseudo-arclength corrector with tangent
     (v, 0) from x_f + s v (regular at the fold, where Newton at fixed strain is not), s from
     ``arclengths``; on the stable side (Hessian positive definite) log lambda_min is fitted against
-    log(eps_c - eps) by least squares. Returns {"slope", "error" (standard error), "n_points",
-    "distances", "eigenvalues"} or None (fewer than 4 points)."""
+    log(eps_c - eps) by least squares. Returns the :class:`FoldScaling` or None (fewer than 4
+    points)."""
     t_x = fold.null_vector / (math.sqrt(system.weight) * np.linalg.norm(fold.null_vector))
     best = None
     for sign in (1.0, -1.0):
@@ -354,8 +280,8 @@ def fold_scaling(packing, system, fold, arclengths=SCALING_ARCLENGTHS) -> dict |
     if len(d_ok) < 4:
         return None
     (slope, _), cov = np.polyfit(np.log(d_ok), np.log(lam), 1, cov=True)
-    return dict(slope=float(slope), error=float(math.sqrt(cov[0, 0])), n_points=len(d_ok),
-                distances=d_ok, eigenvalues=lam)
+    return FoldScaling(float(slope), float(math.sqrt(cov[0, 0])), len(d_ok), tuple(d_ok),
+                       tuple(lam))
 
 
 def sweep_for_branches(scene, after=3):
@@ -399,12 +325,11 @@ def scene_branches(scene, *, ds=DEFAULT_STEP, strain_max=0.6, symmetric=None,
                     records, scaling, pushes, time.perf_counter() - t0)
 
 
-def unchecked_symmetric_run(scene, minimizer="newton", strain_max=0.2, **overrides) -> dict:
+def unchecked_symmetric_run(scene, minimizer="newton", strain_max=0.2,
+                            **overrides) -> UncheckedRun:
     """The mechanism test of the saddle branch: the scene's protocol from the exactly symmetric
     start (jitter 0) relaxed by ``minimizer`` *without* the minimum check (verify off), as the
-    peers and the paper relax. Returns {"minimizer", "left_symmetry": [lo, hi] (the pushes between
-    which the state's mirror asymmetry first exceeds the threshold) or None, "first_drop": [lo, hi]
-    (the first energy drop) or None, "steps": [(strain, energy, asymmetry)]}. A minimizer that stays
+    peers and the paper relax. Returns the :class:`UncheckedRun` (its scene ``scene``'s). A minimizer that stays
     on the symmetric branch past the pitchfork ends there at the branch's fold (fold_symmetric)."""
     mirror = scene_mirror(scene)
     check_strain_range(scene.strain_step, strain_max)
@@ -414,34 +339,31 @@ def unchecked_symmetric_run(scene, minimizer="newton", strain_max=0.2, **overrid
     frames = {f.step: f.pos_n2 for f in state.frames}
     steps = [(s.strain, s.energy, mirror.asymmetry(frames[s.step].ravel())) for s in state.steps]
     thr = ASYMMETRY_THRESHOLD
-    left = next(([a[0], b[0]] for a, b in zip(steps, steps[1:]) if b[2] > thr >= a[2]), None)
+    left = next(((a[0], b[0]) for a, b in zip(steps, steps[1:]) if b[2] > thr >= a[2]), None)
     drops = energy_drops([s[0] for s in steps], [s[1] for s in steps])
-    return dict(minimizer=minimizer, left_symmetry=left,
-                first_drop=[drops[0][0], drops[0][1]] if drops else None, steps=steps)
+    return UncheckedRun(minimizer, left, (drops[0][0], drops[0][1]) if drops else None,
+                        tuple(steps), scene.to_dict())
 
 
-def mechanism(paper_value, record, push=None, rel_tol=None) -> dict:
-    """Which special point of ``record`` (Branches.to_json()) produces the paper's ``paper_value``
+def mechanism(paper_value, record: Branches, push=None, rel_tol=None) -> Mechanism:
+    """Which special point of ``record`` produces the paper's ``paper_value``
     (a strain): every fold of the path, fold_stable, the pitchfork, fold_symmetric and, with the
     paper's ``push`` (its strain resolution, e.g. 0.01), the first push after each of them (a
-    protocol of pushes records an event at the first push beyond it). Returns the nearest as
-    {"candidate", "value", "relative_distance", "explains": within rel_tol (default the claims'
-    10 %)}, and all candidates."""
+    protocol of pushes records an event at the first push beyond it). Returns the nearest as a
+    :class:`Mechanism` (``explains``: within rel_tol, default the claims' 10 %)."""
     from .claims import ABOUT_RTOL
     rel_tol = ABOUT_RTOL if rel_tol is None else rel_tol
     cands = {}
     for key in ("fold_stable", "pitchfork", "fold_symmetric"):
-        if record.get(key):
-            cands[key] = record[key]["value"]
-    for k, f in enumerate(record.get("folds", [])):
-        cands.setdefault(f"fold {k + 1} of the path", f["value"])
+        if record.point(key) is not None:
+            cands[key] = record.point(key).value
+    for k, f in enumerate(record.folds):
+        cands.setdefault(f"fold {k + 1} of the path", f.value)
     if push:
         for key, v in list(cands.items()):
             cands[f"first {100 * push:g} % push after {key}"] = push * math.floor(v / push + 1.0)
     if not cands:
-        return dict(candidate=None, value=None, relative_distance=None, explains=False,
-                    candidates={})
+        return Mechanism(None, None, None, False, {})
     best = min(cands, key=lambda k: abs(cands[k] - paper_value))
     dist = abs(cands[best] - paper_value) / abs(paper_value)
-    return dict(candidate=best, value=cands[best], relative_distance=dist,
-                explains=bool(dist <= rel_tol), candidates=cands)
+    return Mechanism(best, cands[best], dist, bool(dist <= rel_tol), cands)

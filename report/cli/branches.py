@@ -25,8 +25,8 @@ def register(sub) -> None:
 def _row(name, p):
     if p is None:
         return f"  {name:15s} none"
-    return (f"  {name:15s} {100 * p['value']:.9f} %   error {p['error']:.1e}   "
-            f"energy {p['energy']:.10g}   residual {p['residual']:.1e}")
+    return (f"  {name:15s} {100 * p.value:.9f} %   error {p.error:.1e}   "
+            f"energy {p.energy:.10g}   residual {p.residual:.1e}")
 
 
 def run(args) -> int:
@@ -44,21 +44,20 @@ def run(args) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     res = scene_branches(scene, ds=ds, strain_max=args.strain_max)
-    out = res.to_json()
     if args.json:
-        print(json.dumps(out))
+        print(json.dumps(res.to_json()))
         return 0
     print(f"scene {scene.name}: m = {scene.m}, n = {scene.n}, alpha = {scene.alpha}, "
           f"vacancies {list(scene.vacancies)}, jitter seed {scene.seed}")
     for name in POINTS:
-        print(_row(name, out[name]))
-    for k, f in enumerate(out["folds"]):
+        print(_row(name, res.point(name)))
+    for k, f in enumerate(res.folds):
         print(_row(f"fold {k + 1} (path)", f))
-    for br in out["branches"]:
-        pts = br["points"]
-        kind = "symmetric" if br["symmetric"] else "stable path"
-        idx = sorted({p["morse_index"] for p in pts if p["morse_index"] is not None})
-        print(f"  branch ({kind}): {len(pts)} points, strain {100 * pts[0]['strain']:.3f} -> "
-              f"{100 * max(p['strain'] for p in pts):.3f} %, Morse indices {idx}")
+    for br in res.branches:
+        pts = br.points
+        kind = "symmetric" if br.symmetric else "stable path"
+        idx = sorted({p.morse_index for p in pts if p.morse_index is not None})
+        print(f"  branch ({kind}): {len(pts)} points, strain {100 * pts[0].strain:.3f} -> "
+              f"{100 * max(p.strain for p in pts):.3f} %, Morse indices {idx}")
     print(f"  {res.wall_s:.2f} s")
     return 0
