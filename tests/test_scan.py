@@ -231,9 +231,10 @@ def test_scan_claims_spread_and_paper_value():
     """Claims rows from a table: the spread over the seeds per group, and whether any group
     gives the paper's value (within the claims' 10 %)."""
     from validation.scan import PointResult
+    from validation.scene_analysis import EventValue
 
     def row(name, seed, split):
-        ev = {"value": split, "bracket": [split - 1e-4, split + 1e-4]}
+        ev = EventValue(split, (split - 1e-4, split + 1e-4))
         return PointResult(params={"name": name, "seed": seed}, name=name, scene_key=f"{name}{seed}",
                            code_version="v", resolution=1e-4, eps_symmetry_break=None,
                            eps_split=ev, eps_vanish=ev, wall_s=1.0)
@@ -305,3 +306,26 @@ def test_interrupted_scan_reruns_without_recomputing(sweep, serial, tmp_path):
     table = run_scan(sweep, tmp_path)
     assert (table.n_computed, table.n_reused) == (3, 1)
     assert _physics(table) == _physics(serial[1])
+
+
+def test_point_rows_read_back_unchanged():
+    """A row's entry -> PointResult.from_json -> entry is the identity, and every committed table
+    (scans/results) reads back to the same record and CSV."""
+    from pathlib import Path
+
+    from validation.scan import PointResult, table_from_record
+    from validation.scene_analysis import EventValue
+    row = PointResult(params={"m": 8, "seed": 1}, name="one-point", scene_key="k", code_version="v",
+                      resolution=1e-4, eps_symmetry_break=None,
+                      eps_split=EventValue(0.05, (0.0499, 0.0501)),
+                      eps_vanish=EventValue(0.06, (0.0599, 0.0601)), wall_s=1.5)
+    assert PointResult.from_json(row.entry()).entry() == row.entry()
+    assert row.to_json()["eps_split"] == {"value": 0.05, "bracket": [0.0499, 0.0501]}
+    folder = Path(__file__).resolve().parent.parent / "scans" / "results"
+    for path in sorted(folder.glob("*.json")):
+        record = json.loads(path.read_text())
+        if "rows" not in record:
+            continue
+        table = table_from_record(record)
+        assert table.to_record() == record
+        assert table.to_csv() == path.with_suffix(".csv").read_text()

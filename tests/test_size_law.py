@@ -2,14 +2,28 @@
 the crossover of two known curves; the measured critical strains of the one-point vacancy (the
 continuation's exact folds, m = 10..40) follow a law whose limit is stated with its error."""
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
+from validation.scan import EVENT_KEYS, PointResult, ScanTable
+from validation.scene_analysis import EventValue
 from validation.size_law import (eps_rows, event_law, fit_law, size_law, size_law_claims,
                                  size_points)
 
 M = (10, 14, 20, 28, 40, 57, 80, 113, 160)
+
+
+def _row(base, m, seed, **events):
+    """A scan row (validation.scan.PointResult) with the events ``events`` (name -> (value,
+    half-width of its bracket)), the others not seen."""
+    return PointResult(params={"base": base, "m": m, "seed": seed}, name=base,
+                       scene_key=f"{base}-{m}-{seed}", code_version="v", resolution=1e-4,
+                       **{k: None if k not in events else
+                          EventValue(events[k][0], (events[k][0] - events[k][1],
+                                                    events[k][0] + events[k][1]))
+                          for k in EVENT_KEYS}, wall_s=0.0)
 
 
 def _rows(base, law, seeds=(0, 1, 2, 3), noise=0.0, half=1e-6, key="eps_vanish", rng=None):
@@ -18,8 +32,7 @@ def _rows(base, law, seeds=(0, 1, 2, 3), noise=0.0, half=1e-6, key="eps_vanish",
     for m in M:
         for s in seeds:
             v = float(law(m) + noise * rng.standard_normal())
-            out.append({"params": {"base": base, "m": m, "seed": s}, "name": base,
-                        key: {"value": v, "bracket": [v - half, v + half]}})
+            out.append(_row(base, m, s, **{key: (v, half)}))
     return out
 
 
@@ -119,9 +132,9 @@ def _manufactured_law():
             + _rows("perfect", lambda m: 0.02 + 0.36 / m))
     merged = {}
     for r in rows:  # one row per point, both events of the vacancy in it
-        k = (r["params"]["base"], r["params"]["m"], r["params"]["seed"])
-        merged.setdefault(k, {"params": r["params"], "name": r["name"]}).update(
-            {e: r[e] for e in ("eps_vanish", "eps_split") if e in r})
+        k = (r.params["base"], r.params["m"], r.params["seed"])
+        merged[k] = replace(merged.get(k, r), **{e: r.event(e) for e in ("eps_vanish", "eps_split")
+                                                if r.event(e) is not None})
     return size_law(list(merged.values()))
 
 
@@ -149,9 +162,7 @@ def test_a_negative_limit_is_not_chosen():
     # data of a pure power law with a curvature the offset law turns into a negative limit
     m = np.array(M, float)
     y = 0.7 * m ** -0.8 * (1 + 0.3 / m)
-    rows = [{"params": {"base": "one-point", "m": int(k), "seed": 0}, "name": "one-point",
-             "eps_vanish": {"value": float(v), "bracket": [v - 1e-6, v + 1e-6]}}
-            for k, v in zip(m, y)]
+    rows = [_row("one-point", int(k), 0, eps_vanish=(float(v), 1e-6)) for k, v in zip(m, y)]
     ev = event_law(rows, "eps_vanish", "one-point")
     chosen = ev.fit()
     assert chosen.eps_inf + 2 * chosen.eps_inf_error >= 0
@@ -166,15 +177,15 @@ def test_the_scans_brackets_hold_the_continuations_exact_folds():
 
     from validation.size_law import size_rows
     folder = Path(__file__).resolve().parent.parent / "scans" / "results"
-    rows = [r for r in size_rows(folder) if r["params"]["base"] == "one-point"]
+    rows = [r for r in size_rows(folder) if r.params["base"] == "one-point"]
     if not rows:
         pytest.skip("scans/results/sizes.json is not there (make sizes)")
     checked = 0
     for r in rows:
-        m = r["params"]["m"]
+        m = r.params["m"]
         if m in MEASURED:
-            lo, hi = r["eps_vanish"]["bracket"]
-            assert lo <= MEASURED[m][0] <= hi, (m, r["params"]["seed"], lo, hi)
+            lo, hi = r.eps_vanish.bracket
+            assert lo <= MEASURED[m][0] <= hi, (m, r.params["seed"], lo, hi)
             checked += 1
     assert checked >= 8  # m = 10, 20, 40 with their seeds
     law = size_law(size_rows(folder))
@@ -203,7 +214,7 @@ def test_write_size_law_round_trip(tmp_path):
     from validation.size_law import write_size_law
     assert write_size_law(tmp_path) is None  # no tables: nothing written
     rows = _rows("one-point", lambda m: 0.01 + 0.6 / m) + _rows("perfect", lambda m: 0.02 + 0.36 / m)
-    (tmp_path / "sizes.json").write_text(json.dumps({"rows": rows}))
+    (tmp_path / "sizes.json").write_text(json.dumps(ScanTable("sizes", tuple(rows), 0, 0).to_record()))
     law = write_size_law(tmp_path)
     assert json.loads((tmp_path / "size-law.json").read_text()) == json.loads(json.dumps(law.to_json()))
     assert (tmp_path / "size-law-claims.csv").read_text().startswith("claim,")

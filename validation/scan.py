@@ -40,6 +40,7 @@ from sim.store import atomic_write_text, json_safe, safe_filename
 from sim.version import code_version
 
 from .resolution import DEFAULT_RESOLUTION, check_resolution
+from .scene_analysis import EventValue
 
 #: The events of a table row, as ``vacfrac validate --json`` names them.
 EVENT_KEYS = ("eps_symmetry_break", "eps_split", "eps_vanish")
@@ -173,27 +174,39 @@ def load_sweep(path) -> Sweep:
 # -- the table -----------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class PointResult:
-    """One row of a scan's table. Events as ``vacfrac validate --json`` gives them
-    (``{"value", "bracket": [lo, hi]}`` in strain, or None when not seen); ``wall_s`` is the
-    analysis's own run time when it was computed (a reused point keeps it)."""
+    """One row of a scan's table. Events as validation.scene_analysis.EventValue (value and
+    bracket (lo, hi) in strain; written as ``vacfrac validate --json`` gives them), or None when
+    not seen; ``wall_s`` is the analysis's own run time when it was computed (a reused point keeps
+    it)."""
 
     params: dict
     name: str
     scene_key: str
     code_version: str
     resolution: float
-    eps_symmetry_break: dict | None
-    eps_split: dict | None
-    eps_vanish: dict | None
+    eps_symmetry_break: EventValue | None
+    eps_split: EventValue | None
+    eps_vanish: EventValue | None
     wall_s: float
+
+    def event(self, key: str) -> EventValue | None:
+        """The event ``key`` (one of EVENT_KEYS)."""
+        return getattr(self, key)
 
     def to_json(self) -> dict:
         """The row as ``vacfrac sweep --json`` prints it."""
         return {"params": self.params, "scene_key": self.scene_key,
-                **{k: getattr(self, k) for k in EVENT_KEYS}, "wall_s": self.wall_s}
+                **{k: _event_json(self.event(k)) for k in EVENT_KEYS}, "wall_s": self.wall_s}
 
     def entry(self) -> dict:
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+        """Every field, JSON-ready: the store's entry and a row of the table's record."""
+        return {f.name: _event_json(getattr(self, f.name)) if f.name in EVENT_KEYS
+                else getattr(self, f.name) for f in fields(self)}
+
+    @classmethod
+    def from_json(cls, d: dict) -> PointResult:
+        """The inverse of :meth:`entry`."""
+        return cls(**{**d, **{k: EventValue.from_json(d[k]) for k in EVENT_KEYS}})
 
     def physics(self) -> dict:
         """Everything but the measured time: what a cluster and a serial run agree on, bit for bit."""
@@ -234,16 +247,20 @@ class ScanTable:
         for r in self.rows:
             line = [r.name] + [_cell(r.params.get(k)) for k in pkeys] + [r.scene_key]
             for e in EVENT_KEYS:
-                ev = getattr(r, e)
-                line += ["", "", ""] if ev is None else [repr(ev["value"]), *map(repr, ev["bracket"])]
+                ev = r.event(e)
+                line += ["", "", ""] if ev is None else [repr(ev.value), *map(repr, ev.bracket)]
             w.writerow(line + [repr(r.wall_s), r.code_version])
         return buf.getvalue()
 
 
 def table_from_record(record: dict) -> ScanTable:
     """The inverse of :meth:`ScanTable.to_record`."""
-    return ScanTable(name=record["name"], rows=tuple(PointResult(**r) for r in record["rows"]),
+    return ScanTable(name=record["name"], rows=tuple(PointResult.from_json(r) for r in record["rows"]),
                      n_computed=record["n_computed"], n_reused=record["n_reused"])
+
+
+def _event_json(ev):
+    return None if ev is None else ev.to_json()
 
 
 def _cell(v):
@@ -275,8 +292,8 @@ class PointStore:
         if data is None:
             return None
         try:
-            return PointResult(**data)
-        except TypeError:
+            return PointResult.from_json(data)
+        except (TypeError, KeyError):
             raise EntryError(path, "unreadable", "not a scan point entry") from None
 
     def save(self, row: PointResult, scene: Scene) -> None:
@@ -298,8 +315,8 @@ class PointStore:
 
 # -- one point -----------------------------------------------------------------------------------
 def _event(ev):
-    """A row's event (JSON, as ``vacfrac validate --json`` prints it) from an EventValue."""
-    return None if ev is None else {"value": float(ev.value), "bracket": [float(x) for x in ev.bracket]}
+    """A row's event from an analysis's event: its value and bracket only, as floats."""
+    return None if ev is None else EventValue(float(ev.value), tuple(float(x) for x in ev.bracket))
 
 
 def compute_point(point: Point, resolution: float, store, version: str, force: bool = False):

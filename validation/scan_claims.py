@@ -34,10 +34,10 @@ def scan_claims(table: ScanTable, claim: str, *, paper: float | None = None, key
         groups.setdefault(_group_label(r, by), []).append(r)
 
     def values(rows, k):
-        return [getattr(r, k)["value"] for r in rows if getattr(r, k) is not None]
+        return [r.event(k).value for r in rows if r.event(k) is not None]
 
     def verdict(rows):
-        vals = [None if getattr(r, key) is None else getattr(r, key)["value"] for r in rows]
+        vals = [None if r.event(key) is None else r.event(key).value for r in rows]
         ok = [v is not None and (paper is None or _about(paper, v)) for v in vals]
         return "agrees" if all(ok) else ("partly" if any(ok) else "differs")
 

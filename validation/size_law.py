@@ -62,20 +62,20 @@ class SizePoint:
 
 
 def size_points(rows, key, base) -> tuple:
-    """The :class:`SizePoint` per m of the scan rows (``PointResult.entry()`` dicts) of scene
+    """The :class:`SizePoint` per m of the scan rows (validation.scan.PointResult) of scene
     ``base`` for event ``key``; rows where the event is not seen are left out."""
     by_m = {}
     for r in rows:
-        p = r["params"]
-        ev = r.get(key)
-        if p.get("base", r.get("name")) != base or ev is None:
+        p = r.params
+        ev = r.event(key)
+        if p.get("base", r.name) != base or ev is None:
             continue
         by_m.setdefault(int(p["m"]), []).append((int(p.get("seed", 0)), ev))
     out = []
     for m in sorted(by_m):
-        evs = sorted(by_m[m])
-        v = np.array([e["value"] for _, e in evs])
-        half = max(0.5 * (e["bracket"][1] - e["bracket"][0]) for _, e in evs)
+        evs = sorted(by_m[m], key=lambda se: se[0])
+        v = np.array([e.value for _, e in evs])
+        half = max(0.5 * (e.bracket[1] - e.bracket[0]) for _, e in evs)
         sem = float(np.std(v, ddof=1) / math.sqrt(len(v))) if len(v) > 1 else 0.0
         out.append(SizePoint(m, tuple(s for s, _ in evs), tuple(float(x) for x in v),
                              float(v.mean()), max(sem, half), float(v.max() - v.min())))
@@ -311,7 +311,7 @@ class SizeLaw:
 
 
 def size_law(rows, vacancy="one-point", perfect="perfect", m_min=0) -> SizeLaw:
-    """The :class:`SizeLaw` of a scan's rows (``ScanTable.to_record()["rows"]``), the laws
+    """The :class:`SizeLaw` of a scan's rows (validation.scan.PointResult), the laws
     fitted at m >= ``m_min``."""
     van = event_law(rows, "eps_vanish", vacancy, m_min=m_min)
     spl = event_law(rows, "eps_split", vacancy, m_min=m_min)
@@ -329,14 +329,17 @@ PAPER_SPLIT = 0.06
 
 
 def size_rows(folder, names=SIZE_TABLES) -> list:
-    """The rows of the size scans' tables ``folder/NAME.json`` that exist (none: [])."""
+    """The rows (validation.scan.PointResult) of the size scans' tables ``folder/NAME.json`` that
+    exist (none: [])."""
     import json
     from pathlib import Path
+
+    from .scan import table_from_record
     rows = []
     for name in names:
         path = Path(folder) / f"{name}.json"
         if path.is_file():
-            rows += json.loads(path.read_text(encoding="utf-8"))["rows"]
+            rows += table_from_record(json.loads(path.read_text(encoding="utf-8"))).rows
     return rows
 
 

@@ -144,7 +144,7 @@ def run(args) -> int:
     for r in table.rows:
         label = " ".join([r.name] + [f"{k}={json.dumps(v)}" for k, v in r.params.items()
                                      if k not in ("name", "base")])
-        pct = [("-" if getattr(r, k) is None else f"{100 * getattr(r, k)['value']:.3f} %")
+        pct = [("-" if r.event(k) is None else f"{100 * r.event(k).value:.3f} %")
                for k in ("eps_split", "eps_vanish")]
         print(f"{label[:48]:48s} {pct[0]:>10s} {pct[1]:>10s} {r.wall_s:8.2f}")
     for c in claims or ():
