@@ -134,8 +134,9 @@ def test_unchecked_row_holds_when_they_ride_the_saddle_to_its_fold():
 
 def test_passing_row_has_the_anisotropic_estimate_and_the_energy_factor():
     paper, iso = math.sqrt(3) / (8 * math.pi), 1 / (3 * math.sqrt(3) * math.pi)
-    passing = dict(m=20, paper=paper, isotropic_2d=iso,
-                   self_consistent=dict(vacancy=dict(estimate=0.074, pair=0.075, largest=None)))
+    from validation.anisotropic_stress import AnisotropicPassing
+    passing = AnisotropicPassing(20, 19, 1.0, (), dict(vacancy=dict(estimate=0.074, pair=0.075,
+                                                                    largest=None)), paper, iso)
     row = passing_claim(passing, _result("one-point", 0.06366, 0.0656))
     assert paper / iso == pytest.approx(9 / 8, rel=1e-12)
     assert row["paper"] == "sqrt(3)/(8 pi) = 6.89 %" and "6.13 %" in row["theory"]

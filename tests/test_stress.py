@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -162,17 +163,17 @@ def test_kirsch_residual_falls_outside_the_core(paper_result):
     """Per-ring rms(simulation - Kirsch): the core ring is CORE_RESIDUAL_FACTOR times worse than
     any ring outside the core; outside it the residual falls with r (negative log-log slope) for
     the fitted a and for a = R, until the rings that hold the wall rows, which deviate again."""
-    rows = paper_result["vacancy"]["ring_residuals"]
-    outside = [r for r in rows if not r["core"] and not r["wall"]]
+    rows = paper_result.vacancy.ring_residuals
+    outside = [r for r in rows if not r.core and not r.wall]
     core1 = rows[0]
-    assert core1["core"] and len(outside) >= 3
+    assert core1.core and len(outside) >= 3
     for key in ("rms_fit_over_P2", "rms_a1_over_P2"):
-        vals = np.array([r[key] for r in outside])
-        rs = np.array([r["r_mean"] for r in outside])
-        assert core1[key] > CORE_RESIDUAL_FACTOR * vals.max()
+        vals = np.array([getattr(r, key) for r in outside])
+        rs = np.array([r.r_mean for r in outside])
+        assert getattr(core1, key) > CORE_RESIDUAL_FACTOR * vals.max()
         assert np.polyfit(np.log(rs), np.log(vals), 1)[0] < 0
-    walls = [r for r in rows if r["wall"]]
-    assert walls and min(r["rms_fit_over_P2"] for r in walls) > max(r["rms_fit_over_P2"] for r in outside)
+    walls = [r for r in rows if r.wall]
+    assert walls and min(r.rms_fit_over_P2 for r in walls) > max(r.rms_fit_over_P2 for r in outside)
 
 
 def test_concentration_factor_is_kirsch_at_the_first_shell_not_3_minus_nu(paper_result):
@@ -180,44 +181,44 @@ def test_concentration_factor_is_kirsch_at_the_first_shell_not_3_minus_nu(paper_
     but the first shell sits at r ~ 2R ~ 2a, where Kirsch with a = R gives ~1.23. The measured
     factor (lattice area) agrees with that, within CONCENTRATION_SIGMAS error bars, and lies many
     error bars below 3 - nu; the Voronoi value is lower (the cells take in part of the hole)."""
-    c = paper_result["vacancy"]["concentration"]
-    assert c["n"] == 2 and c["r_mean"] == pytest.approx(2.0, abs=0.05)
-    assert abs(c["lattice"] - c["kirsch_a1"]) <= CONCENTRATION_SIGMAS * c["lattice_err"]
-    assert c["lattice"] < c["theory"] - 10 * c["lattice_err"]
-    assert c["voronoi"] < c["lattice"]
-    assert c["theory"] == pytest.approx(3.0 - 1.0 / 3.0)
+    c = paper_result.vacancy.concentration
+    assert c.n == 2 and c.r_mean == pytest.approx(2.0, abs=0.05)
+    assert abs(c.lattice - c.kirsch_a1) <= CONCENTRATION_SIGMAS * c.lattice_err
+    assert c.lattice < c.theory - 10 * c.lattice_err
+    assert c.voronoi < c.lattice
+    assert c.theory == pytest.approx(3.0 - 1.0 / 3.0)
 
 
 def test_far_field_of_the_box(paper_result):
     """Perfect lattice far field: sigma_xx/sigma_yy within its spread of the affine ratio and of the
     lattice theory's C_xxyy/C_yyyy; the box mean of sigma_yy is -P; the bulk carries
     -sigma_yy/P ~ m/(m - 1) (the side-wall particles carry less), above 1 for both lattices."""
-    p = paper_result["params"]
-    for row in paper_result["far_field"]:
-        fp = row["perfect"]
-        assert abs(fp["ratio"] - row["affine_ratio"]) <= fp["ratio_err"]
-        assert abs(fp["ratio"] - row["lattice_lateral_ratio"]) <= fp["ratio_err"]
-        assert fp["syy_over_P"] == pytest.approx(p["side_wall_factor"], abs=fp["syy_std"] / fp["P"])
-        assert row["vacancy"]["syy_over_P"] > 1.0
-        mv = row["mean_vacancy"]
-        assert abs(mv["syy_mean_voronoi"] + mv["P"]) <= mv["bound"] + STRESS_MEAN_ROUNDOFF_RTOL * mv["P"]
+    p = paper_result.params
+    for row in paper_result.far_field:
+        fp = row.perfect
+        assert abs(fp.ratio - row.affine_ratio) <= fp.ratio_err
+        assert abs(fp.ratio - row.lattice_lateral_ratio) <= fp.ratio_err
+        assert fp.syy_over_P == pytest.approx(p.side_wall_factor, abs=fp.syy_std / fp.P)
+        assert row.vacancy.syy_over_P > 1.0
+        mv = row.mean_vacancy
+        assert abs(mv.syy_mean_voronoi + mv.P) <= mv.bound + STRESS_MEAN_ROUNDOFF_RTOL * mv.P
 
 
 def test_glide_frame_stresses(paper_result):
     """The two dislocations of the bound pair have b at +-60 deg (mod 180) and, mirror images,
     the same resolved shears; the far field's resolved shear is (sigma_yy - sigma_xx)(far) sqrt(3)/4
     with the sign of the theory's sqrt(3)(nu - 1) P / 4."""
-    vac = paper_result["vacancy"]
-    g = vac["glide"]
+    vac = paper_result.vacancy
+    g = vac.glide
     assert len(g) == 2
     for d in g:
-        assert min(abs(((d["angle_deg"] - t + 90) % 180) - 90) for t in (60, -60)) < 1.0
-        ff = vac["far_field"]
-        phi = math.radians(d["angle_deg"])
-        expect = 0.5 * (ff["syy"] - ff["sxx"]) * math.sin(2 * phi) + ff["sxy"] * math.cos(2 * phi)
-        assert d["tau_far"] == pytest.approx(expect, rel=1e-9)
-        assert np.sign(d["tau_far"]) == np.sign(d["tau_theory"])
-    assert g[0]["tau_core"] == pytest.approx(g[1]["tau_core"], rel=1e-3)
+        assert min(abs(((d.angle_deg - t + 90) % 180) - 90) for t in (60, -60)) < 1.0
+        ff = vac.far_field
+        phi = math.radians(d.angle_deg)
+        expect = 0.5 * (ff.syy - ff.sxx) * math.sin(2 * phi) + ff.sxy * math.cos(2 * phi)
+        assert d.tau_far == pytest.approx(expect, rel=1e-9)
+        assert np.sign(d.tau_far) == np.sign(d.tau_theory)
+    assert g[0].tau_core == pytest.approx(g[1].tau_core, rel=1e-3)
 
 
 def test_critical_load_against_the_passing_estimate():
@@ -229,13 +230,13 @@ def test_critical_load_against_the_passing_estimate():
     crit = synthetic_analysis(sc.to_dict(), steps=tuple(steps), eps_split=EventValue(0.035, (0.03, 0.04)))
     nu = 1.0 / 3.0
     out = stress.critical_load(crit, sc, nu, c_pp=1.0)
-    e = out["eps_split"]
-    assert e["P"] == pytest.approx(1.35, rel=1e-12)
-    assert e["P_passing"] == pytest.approx(e["mu_lattice"] / (2 * math.sqrt(3) * math.pi * (1 - nu) ** 2),
+    e = out.eps_split
+    assert e.P == pytest.approx(1.35, rel=1e-12)
+    assert e.P_passing == pytest.approx(e.mu_lattice / (2 * math.sqrt(3) * math.pi * (1 - nu) ** 2),
                                            rel=1e-12)
-    assert e["tau_passing"] == pytest.approx(float(passing_stress_over_mu(nu)) * e["mu_lattice"])
-    assert e["tau"] == pytest.approx(float(resolved_shear_over_P(nu)) * 1.35)
-    assert out["eps_vanish"] is None
+    assert e.tau_passing == pytest.approx(float(passing_stress_over_mu(nu)) * e.mu_lattice)
+    assert e.tau == pytest.approx(float(resolved_shear_over_P(nu)) * 1.35)
+    assert out.eps_vanish is None
 
 
 def test_bad_inputs_raise():
@@ -251,24 +252,38 @@ def test_bad_inputs_raise():
 # ---------------------------------------------------------------- report
 
 def test_result_is_json(paper_result):
-    back = json.loads(json.dumps(paper_result, allow_nan=False))
+    back = json.loads(json.dumps(paper_result.to_json(), allow_nan=False))
     assert back["params"]["m"] == 20 and len(back["far_field"]) == 3
+
+
+def test_result_reads_back_unchanged(paper_result):
+    """to_json -> from_json -> to_json is the identity on the analysis (the cache entry), with a
+    critical load and a passing record in it too."""
+    from validation import anisotropic_stress as an_s
+    from validation.stress_records import CriticalLoad, EventLoad, StressAnalysis
+    tans = {e: (an_s.Tangent.of("vacancy", e, _iso_tangent()),) for e in (0.05, 0.06)}
+    load = EventLoad(0.06, 1.3, 0.4, 2.0, 0.05, 0.2, 6.5, 0.9)
+    full = replace(paper_result, passing=an_s.anisotropic_passing(tans, 20, 19),
+                   critical=CriticalLoad(0.066, load, None))
+    for res in (paper_result, full):
+        data = json.loads(json.dumps(res.to_json()))
+        assert StressAnalysis.from_json(data).to_json() == data
 
 
 def test_markdown_quotes_the_numbers(paper_result):
     from report.stress_section import stress_markdown
     text = stress_markdown(paper_result)
     assert text.startswith("## 7. Theory against simulation in the linear regime")
-    fit = paper_result["vacancy"]["fit"]
-    assert f"{fit['a']:.3f} ± {fit['a_err']:.3f}" in text
-    c = paper_result["vacancy"]["concentration"]
-    assert f"{c['lattice']:.3f} ± {c['lattice_err']:.3f}" in text
+    fit = paper_result.vacancy.fit
+    assert f"{fit.a:.3f} ± {fit.a_err:.3f}" in text
+    c = paper_result.vacancy.concentration
+    assert f"{c.lattice:.3f} ± {c.lattice_err:.3f}" in text
     assert "nan" not in text.lower().replace("nanometre", "")
-    a = paper_result["vacancy"]["anisotropic"]
+    a = paper_result.vacancy.anisotropic
     assert "### 7.4 The solid this packing is: the anisotropic hole" in text
-    kir, vac = a["theories"][0], next(t for t in a["theories"] if t["label"] == "anisotropic, vacancy, symmetric")
-    assert f"{100 * kir['long_range_rms_over_P2']:.2f} %" in text
-    assert f"{vac['concentration_first_shell']:.3f}" in text
+    kir, vac = a.theories[0], next(t for t in a.theories if t.label == "anisotropic, vacancy, symmetric")
+    assert f"{100 * kir.long_range_rms_over_P2:.2f} %" in text
+    assert f"{vac.concentration_first_shell:.3f}" in text
     assert "### 7.5" not in text          # the fixture skips the passing sweep
 
 
@@ -278,7 +293,7 @@ def test_markdown_renders_the_passing_estimate(paper_result):
     from report.stress_section import stress_markdown
     from validation import anisotropic_stress as an_s
     tans = {e: (an_s.Tangent.of("vacancy", e, _iso_tangent()),) for e in (0.05, 0.06, 0.07)}
-    res = dict(paper_result, passing=an_s.anisotropic_passing(tans, 20, 19).to_json())
+    res = replace(paper_result, passing=an_s.anisotropic_passing(tans, 20, 19))
     text = stress_markdown(res)
     assert "### 7.5 The passing estimate with the packing's own tangent" in text
     assert "**6.13 %** with the vacancy far-field tangent" in text and "6.89 %" in text
@@ -354,11 +369,11 @@ def test_anisotropic_comparison_with_an_isotropic_tangent_is_kirsch(paper_result
     ff = ps.far_field(st, sc.W, c)
     P1, P2 = -ff["sxx"], -ff["syy"]
     bins = ps.ring_profiles(pos, vir, area, c, sc.W, H)
-    conc = paper_result["vacancy"]["concentration"]
+    conc = paper_result.vacancy.concentration.to_json()
     tan = an_s.Tangent.of("vacancy", 0.005, _iso_tangent(0.7, 1.3))
     comp = an_s.anisotropic_comparison(bins, pos, area, c, P1, P2, (tan,), conc, hole_fit.kirsch_field(P1, P2))
     kir, iso = comp.theories[0], comp.theory("anisotropic, vacancy, symmetric")
-    assert kir.a == pytest.approx(paper_result["vacancy"]["fit"]["a"], rel=1e-12)
+    assert kir.a == pytest.approx(paper_result.vacancy.fit.a, rel=1e-12)
     assert iso.a == pytest.approx(kir.a, rel=1e-8)
     np.testing.assert_allclose(np.array(iso.profiles, float), np.array(kir.profiles, float), atol=1e-10 * P2)
     assert iso.concentration_first_shell == pytest.approx(kir.concentration_first_shell, rel=1e-8)
@@ -371,15 +386,15 @@ def test_section_compares_kirsch_and_the_anisotropic_hole(paper_result):
     """Every tangent and symmetric choice gets a theory; the affine ones are refused as not
     positive definite, the measured ones fit a hole radius between R and 2R and give a finite
     long-range residual."""
-    a = paper_result["vacancy"]["anisotropic"]
-    labels = [t["label"] for t in a["theories"]]
+    a = paper_result.vacancy.anisotropic
+    labels = [t.label for t in a.theories]
     assert labels[0] == "Kirsch" and len(labels) == 1 + 3 * 3
-    for t in a["theories"][1:]:
-        if t["source"] == "affine":
-            assert "not positive definite" in t["reason"]
+    for t in a.theories[1:]:
+        if t.source == "affine":
+            assert "not positive definite" in t.reason
         else:
-            assert t["reason"] is None and 1.0 < t["a"] < 2.0
-            assert 0 < t["long_range_rms_over_P2"] < 0.1
+            assert t.reason is None and 1.0 < t.a < 2.0
+            assert 0 < t.long_range_rms_over_P2 < 0.1
 
 
 def test_passing_fixed_point_and_isotropic_tangents():
@@ -415,10 +430,10 @@ def test_glide_table_has_the_anisotropic_shear(paper_result):
     field's sigma_x'y' at the core; far from the hole the latter would tend to the former."""
     from theory.anisotropic_glide import box_glide_frame
     from validation.anisotropic_stress import symmetric_stiffness
-    a = paper_result["vacancy"]["anisotropic"]
-    tan = next(t for t in a["tangents"] if t["source"] == "vacancy")
-    V, _ = symmetric_stiffness(np.array(tan["C_2222"]).reshape(2, 2, 2, 2))
-    for d in paper_result["vacancy"]["glide"]:
-        want = box_glide_frame(V, math.radians(d["angle_deg"]))[0, 1] * paper_result["vacancy"]["P"]
-        assert d["tau_theory_anisotropic"] == pytest.approx(want, rel=1e-12)
-        assert d["tau_anisotropic"] is None or math.isfinite(d["tau_anisotropic"])
+    a = paper_result.vacancy.anisotropic
+    tan = next(t for t in a.tangents if t.source == "vacancy")
+    V, _ = symmetric_stiffness(np.array(tan.C_2222).reshape(2, 2, 2, 2))
+    for d in paper_result.vacancy.glide:
+        want = box_glide_frame(V, math.radians(d.angle_deg))[0, 1] * paper_result.vacancy.P
+        assert d.tau_theory_anisotropic == pytest.approx(want, rel=1e-12)
+        assert d.tau_anisotropic is None or math.isfinite(d.tau_anisotropic)

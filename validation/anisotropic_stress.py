@@ -85,6 +85,11 @@ class Tangent:
     def to_json(self) -> dict:
         return dict(asdict(self), C_2222=[list(r) for r in self.C_2222], anisotropy=self.anisotropy)
 
+    @classmethod
+    def from_json(cls, d) -> Tangent:
+        return cls(d["source"], d["strain"], tuple(map(tuple, d["C_2222"])), d["minor_asymmetry"],
+                   d["major_asymmetry"])
+
 
 @dataclass(frozen=True)
 class HoleTheory:
@@ -118,6 +123,11 @@ class HoleTheory:
         out = asdict(self)
         out["profiles"] = [list(p) for p in self.profiles]
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in out.items()}
+
+    @classmethod
+    def from_json(cls, d) -> HoleTheory:
+        d = {k: tuple(v) if isinstance(v, list) else v for k, v in d.items()}
+        return cls(**dict(d, profiles=tuple(map(tuple, d["profiles"]))))
 
 
 @dataclass(frozen=True)
@@ -154,6 +164,15 @@ class AnisotropicComparison:
                     tangents=[t.to_json() for t in self.tangents],
                     theories=[t.to_json() for t in self.theories], preferred=self.preferred,
                     preferred_map=self.preferred_map)
+
+    @classmethod
+    def from_json(cls, d) -> AnisotropicComparison:
+        return cls(d["strain"], d["P1"], d["P2"], *(tuple(d[k]) for k in (
+            "rings", "ring_r_mean", "ring_core", "ring_wall")),
+            d["measured_concentration_lattice"], d["measured_concentration_voronoi"],
+            tuple(Tangent.from_json(t) for t in d["tangents"]),
+            tuple(HoleTheory.from_json(t) for t in d["theories"]), d["preferred"],
+            d["preferred_map"])
 
 
 def anisotropic_field(P1, P2, C_33):
@@ -267,6 +286,10 @@ class PassingPoint:
     def to_json(self) -> dict:
         return dict(asdict(self), moduli=list(self.moduli))
 
+    @classmethod
+    def from_json(cls, d) -> PassingPoint:
+        return cls(**dict(d, moduli=tuple(d["moduli"])))
+
 
 @dataclass(frozen=True)
 class AnisotropicPassing:
@@ -289,6 +312,11 @@ class AnisotropicPassing:
     def to_json(self) -> dict:
         return dict(m=self.m, n=self.n, h_over_b=self.h_over_b, points=[p.to_json() for p in self.points],
                     self_consistent=self.self_consistent, paper=self.paper, isotropic_2d=self.isotropic_2d)
+
+    @classmethod
+    def from_json(cls, d) -> AnisotropicPassing:
+        return cls(d["m"], d["n"], d["h_over_b"], tuple(PassingPoint.from_json(p) for p in d["points"]),
+                   d["self_consistent"], d["paper"], d["isotropic_2d"])
 
 
 def passing_point(tan: Tangent, h_over_b: float = 1.0) -> PassingPoint:

@@ -301,16 +301,15 @@ PASSING_CLAIM = "passing-strain estimate of eps_c (h = b)"
 def passing_claim(passing, main) -> dict | None:
     """The passing-strain row: the paper's sqrt(3)/(8 pi) beside the isotropic 2D value with the
     right energy factor and the anisotropic estimates with the packing's own tangent
-    (``passing``: validation.stress.anisotropic_passing_strain's JSON), against the one-point
+    (``passing``: validation.stress.anisotropic_passing_strain's record), against the one-point
     vacancy's eps_split and eps_vanish. The paper puts the 2D nu = 1/3 into the plane-strain
     energy factor mu / (1 - nu); for a 2D solid it is mu (1 + nu) = mu / (1 - nu') (nu' the
     plane-strain ratio), 9/8 smaller at nu = 1/3. Verdict: the paper's value against the
     isotropic value with the right factor (within 10 %)."""
     if not passing:
         return None
-    paper, iso = passing["paper"], passing["isotropic_2d"]
-    vac = (passing.get("self_consistent") or {}).get("vacancy") or {}
-    est, pair = vac.get("estimate"), vac.get("pair")
+    paper, iso = passing.paper, passing.isotropic_2d
+    est, pair = passing.value("vacancy", "estimate"), passing.value("vacancy", "pair")
     aniso = "; ".join(f"{lab} {100 * v:.2f} %" for lab, v in
                       (("anisotropic, energy factor K(60°)", est), ("anisotropic, exact pair field", pair))
                       if v is not None) or "anisotropic: no self-consistent crossing"
@@ -324,7 +323,7 @@ def passing_claim(passing, main) -> dict | None:
         f"{100 * (sp.value - v) / v:+.1f} % from the {lab} value" for lab, v in near)
     return _row(PASSING_CLAIM, f"sqrt(3)/(8 pi) = {100 * paper:.2f} %",
                 f"isotropic 2D, K = mu (1 + nu): 1/(3 sqrt(3) pi) = {100 * iso:.2f} %; {aniso} "
-                f"(m = {passing['m']}, symmetric part of the tangent)", suite, "estimates, no error bar",
+                f"(m = {passing.m}, symmetric part of the tangent)", suite, "estimates, no error bar",
                 "agrees" if _about(iso, paper) else "differs",
                 f"the paper's value against the isotropic one with the 2D energy factor (within "
                 f"{int(ABOUT_RTOL * 100)} %): paper / isotropic = {paper / iso:.4f}" + dist,

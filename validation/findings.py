@@ -16,6 +16,7 @@ from .layering import Layering, layering
 from .plan import CASES, Plan
 from .scene_analysis import AnalysisError, ok
 from .size_law import SizeLaw, committed_size_law, size_law_claims
+from .stress_records import StressAnalysis
 from .story import Belt, Layout, belt, scene_layout, scene_story
 from .table1 import Table1Comparison, Table1Run, compare_table1, table1_run
 
@@ -45,7 +46,7 @@ class Findings:
     table1_grid: tuple[Table1Run, ...]
     table1_refs: tuple[Table1Run, ...]
     table1: Table1Comparison
-    stress: dict | None
+    stress: StressAnalysis | None
     stress_error: str | None
     passing_strain: float
     code_version: str
@@ -93,7 +94,7 @@ def findings(plan: Plan, results: dict, stress, branches: BranchFindings | None 
             mechanisms=None if branches is None else branches.mechanisms,
             extra=(None if branches is None else
                    unchecked_row(branches.unchecked, branches.records.get("one-point")),
-                   passing_claim(None if stress_error or stress is None else stress.get("passing"),
+                   passing_claim(None if stress_error or stress is None else stress.passing,
                                  main if ok(main) else None))))
         + tuple(size_law_claims(law) if law is not None else ()),
         glide=glide_summary(tracks_before_vanishing(main)) if ok(main) else None,

@@ -216,22 +216,24 @@ def _drain(events, say):
 def stress_result(main_result, stress_m: int, cache_dir, force: bool):
     """``validation.stress.stress_analysis`` at m = ``stress_m``, n = m - 1, cached beside the
     scenes by code version; ``main_result`` (an analyse_scene result of the same size) adds the
-    critical load. Returns the analysis dict, or an AnalysisError when it fails."""
+    critical load. Returns the validation.stress_records.StressAnalysis (read back from the cache
+    entry's JSON when cached), or an AnalysisError when it fails."""
     from sim.entry import read_cache_entry, write_json_entry
     from sim.version import code_version
 
     from .scene_analysis import AnalysisError, ok
     from .stress import stress_analysis
+    from .stress_records import StressAnalysis
     crit = main_result if ok(main_result) and main_result.scene["m"] == stress_m else None
     key = "none" if crit is None else crit.scene_key
     path = Path(cache_dir) / f"stress-m{stress_m}-{code_version()}-{key}.json"
     tag = f"stress-m{stress_m}-{key}"
     cached = None if force else read_cache_entry(path, key=tag, version=code_version())
     if cached is not None:  # checksummed and keyed like the results
-        return cached
+        return StressAnalysis.from_json(cached)
     try:
         res = stress_analysis(m=stress_m, n=stress_m - 1, critical=crit)
     except ValueError as exc:
         return AnalysisError(str(exc))
-    write_json_entry(path, res, key=tag, version=code_version())
+    write_json_entry(path, res.to_json(), key=tag, version=code_version())
     return res

@@ -8,8 +8,9 @@ Used where: far fields, ring/sector profiles, the Kirsch fit, the maps and the n
 stresses use Voronoi areas; the concentration factor and the far-field ratio are given with both
 areas (lattice and Voronoi).
 
-Every function returns plain floats and lists where it builds the result dict (JSON-friendly,
-None where a value does not exist, e.g. the Kirsch field inside the fitted hole).
+The analysis returns a :class:`validation.stress_records.StressAnalysis` of plain floats and
+lists (JSON-friendly, None where a value does not exist, e.g. the Kirsch field inside the fitted
+hole).
 """
 from __future__ import annotations
 
@@ -40,6 +41,9 @@ from .particle_stress import (CORE_RADIUS, DISLOCATION_DISC, FAR_RADIUS, FIRST_S
                               contact_families, far_field, mean_stress_check, particle_stress, polar_frame,
                               ring_profiles, to_polar, voronoi_areas)
 from .particle_stress import json_floats as _lst
+from .stress_records import (Concentration, ContactFamilies, CriticalLoad, EventLoad, FarField, FarFieldRow,
+                             GlideStress, HoleFit, IncrementalRatio, MeanStress, RingProfiles, RingResidual,
+                             StressAnalysis, StressMaps, StressParams, VacancyStress)
 
 #: Strains of the sweep along which the passing estimate takes the packing's own tangent.
 #: Finer near the events (split at ~6.4 %); above the split the vacancy lattice's far field is
@@ -103,7 +107,7 @@ def vacancy_centre(scene, pos_n2, H) -> np.ndarray:
 # ---------------------------------------------------------------- glide planes
 
 def glide_stresses(scene, pos_n2, virial_n22, area_n, H, P, sigma_far_22, nu, kirsch_args,
-                   anisotropic=None) -> list:
+                   anisotropic=None) -> tuple:
     """For each dislocation (5-7 pair with b != 0, ``find_defects(mapping="bond")``: the open
     hole's pairs read b = 0 with the lattice mapping): the coarse-grained stress of the particles
     within DISLOCATION_DISC of the core rotated into its glide frame (phi = angle of b), the
@@ -113,7 +117,7 @@ def glide_stresses(scene, pos_n2, virial_n22, area_n, H, P, sigma_far_22, nu, ki
     the spread of the particles' sigma_x'y' in the disc. With ``anisotropic`` = (C_33, a) also the
     anisotropic hole field at the core (tau_anisotropic, same loads) and the anisotropic box's
     uniform sigma_x'y' (tau_theory_anisotropic, sigma_xx / sigma_yy = C12 / C22; None without).
-    Stresses in E, positions in R."""
+    Stresses in E, positions in R; one :class:`GlideStress` per dislocation."""
     d = find_defects(pos_n2, scene.W, H, scene.R, mapping="bond")
     centre, a, P1, P2 = kirsch_args
     out = []
@@ -139,14 +143,14 @@ def glide_stresses(scene, pos_n2, virial_n22, area_n, H, P, sigma_far_22, nu, ki
                 g_a = float(hole_resolved_shear(*(dis.position_2 - centre), a_an, [[-P1, 0.0], [0.0, -P2]],
                                                 C_33, phi))
             g_ab = float(box_glide_frame(C_33, phi)[0, 1] * P)
-        out.append(dict(position=[float(v) for v in dis.position_2], angle_deg=math.degrees(phi),
-                        r_from_centre=float(rk[0]), n=n,
-                        tau_core=float(g_core[0, 1]), tau_core_std=spread,
-                        sigma_core_glide=g_core.tolist(), tau_far=float(g_far[0, 1]),
-                        tau_kirsch=g_k, tau_theory=float(g_th[0, 1]), tau_anisotropic=g_a,
-                        tau_theory_anisotropic=g_ab,
-                        tau_theory_abs=float(resolved_shear_over_P(nu) * P)))
-    return out
+        out.append(GlideStress(position=[float(v) for v in dis.position_2], angle_deg=math.degrees(phi),
+                               r_from_centre=float(rk[0]), n=n,
+                               tau_core=float(g_core[0, 1]), tau_core_std=spread,
+                               sigma_core_glide=g_core.tolist(), tau_far=float(g_far[0, 1]),
+                               tau_kirsch=g_k, tau_theory=float(g_th[0, 1]), tau_anisotropic=g_a,
+                               tau_theory_anisotropic=g_ab,
+                               tau_theory_abs=float(resolved_shear_over_P(nu) * P)))
+    return tuple(out)
 
 
 def load_before(steps, eps_lo, eps, W) -> float:
@@ -162,14 +166,15 @@ def load_before(steps, eps_lo, eps, W) -> float:
     return (f1 + (f1 - f0) / (e1 - e0) * (eps - e1)) / W
 
 
-def critical_load(critical, scene, nu, c_pp) -> dict:
+def critical_load(critical, scene, nu, c_pp) -> CriticalLoad:
     """The load at eps_split and eps_vanish of an ``analyse_scene`` result (:func:`load_before`)
     against the passing estimate P_c = tau_P / (|tau| / P) = mu / (2 sqrt(3) pi (1 - nu)^2) (h = b)
     with tau_P = mu b / (8 pi (1 - nu) h) and |tau| / P = sqrt(3)(1 - nu)/4 (``theory.passing``),
     mu the incremental shear modulus of the pre-compressed Hertz lattice at that strain
     (``theory.compressed_lattice.box_moduli``, in units of c per R, times the pair prefactor
     ``c_pp``); and the strains against the passing strain. Stresses in E."""
-    out = dict(passing_strain=float(passing_strain(nu)))
+    e_pass = float(passing_strain(nu))
+    out = {}
     for key in ("eps_split", "eps_vanish"):
         ev = getattr(critical, key)
         if not ev:
@@ -180,21 +185,21 @@ def critical_load(critical, scene, nu, c_pp) -> dict:
         mu = c_pp * float(box_moduli(eps, scene.alpha)["mu"])
         tau_p = float(passing_stress_over_mu(nu)) * mu
         P_c = tau_p / float(resolved_shear_over_P(nu))
-        out[key] = dict(strain=eps, P=P, tau=float(resolved_shear_over_P(nu)) * P, mu_lattice=mu,
-                        tau_passing=tau_p, P_passing=P_c, P_over_P_passing=P / P_c,
-                        strain_over_passing=eps / out["passing_strain"])
-    return out
+        out[key] = EventLoad(strain=eps, P=P, tau=float(resolved_shear_over_P(nu)) * P, mu_lattice=mu,
+                             tau_passing=tau_p, P_passing=P_c, P_over_P_passing=P / P_c,
+                             strain_over_passing=eps / e_pass)
+    return CriticalLoad(e_pass, out["eps_split"], out["eps_vanish"])
 
 
 # ---------------------------------------------------------------- the analysis
 
 def stress_analysis(m=20, n=19, strains=(0.002, 0.005, 0.01), *, nu_theory=1.0 / 3.0,
-                    map_strain=0.005, far_radius=FAR_RADIUS, critical=None, passing=True) -> dict:
+                    map_strain=0.005, far_radius=FAR_RADIUS, critical=None, passing=True) -> StressAnalysis:
     """Simulated stresses of the perfect and the one-point-vacancy lattice (m x n, the paper's
     Hertz law) at small strains against the theory (paper, Sec. "Stress analysis of vacancy
-    structure"). JSON-friendly dict (floats, lists, None).
+    structure"). A :class:`StressAnalysis` (floats, lists, None; ``to_json`` the cache's JSON).
 
-    Keys: ``params``; ``far_field``: per strain, the perfect and the vacancy lattice
+    Fields: ``params``; ``far_field``: per strain, the perfect and the vacancy lattice
     (:func:`far_field`), the affine ratio 1/(3 (1 - eps)^2), the lattice theory
     (``box_moduli``: lateral_ratio, nu) and the mean-stress checks (:func:`mean_stress_check`);
     ``incremental_ratio``: d sigma_xx / d sigma_yy between consecutive strains (far fields);
@@ -206,7 +211,7 @@ def stress_analysis(m=20, n=19, strains=(0.002, 0.005, 0.01), *, nu_theory=1.0 /
     fitted a), the ``anisotropic`` comparison (``validation.anisotropic_stress.AnisotropicComparison``
     as JSON: Kirsch and the anisotropic hole with the affine, perfect and vacancy far-field
     tangents); ``critical`` when an ``analyse_scene`` result is passed (:func:`critical_load`);
-    ``passing`` (with ``passing=True``): :func:`anisotropic_passing_strain` as JSON.
+    ``passing`` (with ``passing=True``): :func:`anisotropic_passing_strain`.
     nu_theory in (-1, 1) is the Poisson ratio of the theory curves; ``far_radius`` (R) the
     distance from the vacancy beyond which its lattice counts as far field (smaller boxes than the
     paper's need less than the default 8 R).
@@ -230,22 +235,24 @@ def stress_analysis(m=20, n=19, strains=(0.002, 0.005, 0.01), *, nu_theory=1.0 /
         c = vacancy_centre(vac, sv["pos_n2"], sv["H"])
         bm = box_moduli(e, perfect.alpha)
         C_aff = lattice_tangent(*box_lattice_state(e, perfect.alpha))
-        far.append(dict(strain=e, perfect=far_field(st_p[e], W), vacancy=far_field(sv, W, c, far_radius),
-                        affine_ratio=1.0 / (3.0 * (1.0 - e) ** 2),
-                        lattice_lateral_ratio=float(bm["lateral_ratio"]), lattice_nu=float(bm["nu"]),
-                        affine_anisotropy=float(C_aff[0, 0, 0, 0] / C_aff[1, 1, 1, 1]),
-                        contacts_perfect=contact_families(st_p[e], W, law),
-                        contacts_vacancy=contact_families(sv, W, law, c, far_radius),
-                        mean_perfect=mean_stress_check(st_p[e], W),
-                        mean_vacancy=mean_stress_check(sv, W)))
+        far.append(FarFieldRow(
+            strain=e, perfect=FarField(**far_field(st_p[e], W)),
+            vacancy=FarField(**far_field(sv, W, c, far_radius)),
+            affine_ratio=1.0 / (3.0 * (1.0 - e) ** 2),
+            lattice_lateral_ratio=float(bm["lateral_ratio"]), lattice_nu=float(bm["nu"]),
+            affine_anisotropy=float(C_aff[0, 0, 0, 0] / C_aff[1, 1, 1, 1]),
+            contacts_perfect=ContactFamilies.from_json(contact_families(st_p[e], W, law)),
+            contacts_vacancy=ContactFamilies.from_json(contact_families(sv, W, law, c, far_radius)),
+            mean_perfect=MeanStress(**mean_stress_check(st_p[e], W)),
+            mean_vacancy=MeanStress(**mean_stress_check(sv, W))))
     incr = []
     for f0, f1 in zip(far[:-1], far[1:]):
-        row = dict(strain_lo=f0["strain"], strain_hi=f1["strain"])
+        ratio = {}
         for lat in ("perfect", "vacancy"):
-            d_xx = f1[lat]["sxx"] - f0[lat]["sxx"]
-            d_yy = f1[lat]["syy"] - f0[lat]["syy"]
-            row[lat] = d_xx / d_yy
-        incr.append(row)
+            d_xx = getattr(f1, lat).sxx - getattr(f0, lat).sxx
+            d_yy = getattr(f1, lat).syy - getattr(f0, lat).syy
+            ratio[lat] = d_xx / d_yy
+        incr.append(IncrementalRatio(f0.strain, f1.strain, ratio["perfect"], ratio["vacancy"]))
 
     # -- around the vacancy at the map strain
     sv = st_v[float(map_strain)]
@@ -265,7 +272,7 @@ def stress_analysis(m=20, n=19, strains=(0.002, 0.005, 0.01), *, nu_theory=1.0 /
         row = {k: r_fit[k] for k in ("ring", "r_mean", "core", "wall")}
         for key, rr in (("fit", r_fit), ("a1", r_a1), ("a2", r_a2)):
             row[f"rms_{key}"], row[f"rms_{key}_over_P2"] = rr["rms"], rr["rms_over_P2"]
-        ring_res.append(row)
+        ring_res.append(RingResidual(**row))
     conc = concentration_factor(pos, vir, area, centre, ff["syy"], ff["syy_std"],
                                 kirsch_a=((a_fit, P1, P2), (1.0, P1, P2), (2.0, P1, P2)))
     conc.update(theory=3.0 - nu_theory, kirsch_fit=conc["kirsch"][0], kirsch_a1=conc["kirsch"][1],
@@ -293,21 +300,20 @@ def stress_analysis(m=20, n=19, strains=(0.002, 0.005, 0.01), *, nu_theory=1.0 /
     an_args = None if pref is None or pref.reason is not None else (
         symmetric_stiffness(next(t for t in tangents if t.source == "vacancy").C)[0], pref.a)
     glide = glide_stresses(vac, pos, vir, area, H, P, sigma_far, nu_theory, (centre, a_fit, P1, P2), an_args)
-    vacancy = dict(strain=float(map_strain), centre=_lst(centre), P=float(P), P1=P1, P2=P2,
-                   far_field=ff, profiles=profiles, fit=fit,
-                   ring_residuals=ring_res, concentration=conc, glide=glide, maps=maps,
-                   anisotropic=aniso.to_json())
-    result = dict(
-        params=dict(m=int(m), n=int(n), strains=list(strains), nu_theory=float(nu_theory),
-                    alpha=float(vac.alpha), ring_width=RING_WIDTH, sector_edges_deg=list(SECTOR_EDGES_DEG),
-                    core_radius=CORE_RADIUS, far_radius=float(far_radius), wall_clearance=WALL_CLEARANCE,
-                    dislocation_disc=DISLOCATION_DISC, lattice_area=LATTICE_AREA,
-                    W=float(W), H0=float(vac.H0), n_particles_perfect=perfect.n_particles,
-                    n_particles_vacancy=vac.n_particles, side_wall_factor=m / (m - 1.0)),
-        far_field=far, incremental_ratio=incr, vacancy=vacancy,
+    vacancy = VacancyStress(strain=float(map_strain), centre=_lst(centre), P=float(P), P1=P1, P2=P2,
+                            far_field=FarField(**ff), profiles=RingProfiles(**profiles), fit=HoleFit(**fit),
+                            ring_residuals=tuple(ring_res), concentration=Concentration(**conc), glide=glide,
+                            maps=StressMaps(**maps), anisotropic=aniso)
+    return StressAnalysis(
+        params=StressParams(m=int(m), n=int(n), strains=list(strains), nu_theory=float(nu_theory),
+                            alpha=float(vac.alpha), ring_width=RING_WIDTH, sector_edges_deg=list(SECTOR_EDGES_DEG),
+                            core_radius=CORE_RADIUS, far_radius=float(far_radius), wall_clearance=WALL_CLEARANCE,
+                            dislocation_disc=DISLOCATION_DISC, lattice_area=LATTICE_AREA,
+                            W=float(W), H0=float(vac.H0), n_particles_perfect=perfect.n_particles,
+                            n_particles_vacancy=vac.n_particles, side_wall_factor=m / (m - 1.0)),
+        far_field=tuple(far), incremental_ratio=tuple(incr), vacancy=vacancy,
         critical=critical_load(critical, vac, nu_theory, law.c_pp) if critical else None,
-        passing=(anisotropic_passing_strain(m, n, far_radius=far_radius).to_json() if passing else None))
-    return result
+        passing=anisotropic_passing_strain(m, n, far_radius=far_radius) if passing else None)
 
 
 def anisotropic_passing_strain(m=20, n=19, strains=PASSING_STRAINS, h_over_b=1.0,
