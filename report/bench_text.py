@@ -4,7 +4,7 @@ Pure string builders over the files' records (validation.bench.records.read_benc
 as recorded by the benchmark."""
 from __future__ import annotations
 
-from validation.bench.records import AccuracyResult, PeersResult, ScalingResult, SweepSet
+from validation.bench.records import AccuracyResult, PeersResult, PeersSizes, ScalingResult, SweepSet
 from validation.bench.verdicts import SWEEP_TARGET_S, default_setting, sweep_target  # noqa: F401 (SWEEP_TARGET_S re-exported for tests)
 
 from .format import g as _g
@@ -104,8 +104,16 @@ def bench_markdown(bench: dict) -> list[str]:
     prs = bench.get("peers")
     if isinstance(prs, PeersResult):
         out += peers_markdown(prs)
+    sizes = bench.get("peers-sizes")
+    if isinstance(sizes, PeersSizes):
+        out += sizes_markdown(sizes)
+    done = {"accuracy", "sweep", "scaling"}
     for stem, rec in bench.items():
-        if stem in ("accuracy", "sweep", "scaling") or (stem == "peers" and isinstance(prs, PeersResult)):
+        if stem.startswith("peers") and isinstance(rec, (PeersResult, PeersSizes)):
+            if stem not in ("peers", "peers-sizes"):
+                out += peers_markdown(rec, f"{stem}.json")
+            continue
+        if stem in done:
             continue
         out += [f"### `{stem}.json`", ""]
         data = rec.to_json()
@@ -154,15 +162,38 @@ def push_markdown(p: dict) -> list[str]:
     return out
 
 
-def peers_markdown(d: dict) -> list[str]:
-    """The peers table from ``peers.json`` (the PeersResult of validation.bench.peers.peers_benchmark):
+def sizes_markdown(d: PeersSizes) -> list[str]:
+    """The comparison across sizes from ``peers-sizes.json`` (validation.bench.sizes): per size the
+    suite's sweep against the fastest converging peer setting, and the cost exponents in N."""
+    out = ["### The peers across sizes (`peers-sizes.json`)", "",
+           f"Per size one run of `vacfrac bench peers` (the peers' settings as in the tables below); "
+           f"ratio = the fastest converging peer setting's time over the suite's whole verified sweep "
+           f"(target {d.target_ratio:g}x).", ""]
+    rows = [[_g(r["m"]), _g(r["N"]), f"0-{100 * r['strain_max']:g} %", _g(r["pushes"]), _g(r["suite_s"]),
+             _g(r["peer"]), _g(r["peer_s"]), "—" if r["ratio"] is None else f"{r['ratio']:.1f}x",
+             "—" if r["met"] is None else ("met" if r["met"] else "not met"),
+             ", ".join(f"{x:g}" for x in (r.get("load_average") or []))]
+            for r in d.rows]
+    out += table(("m", "N", "sweep", "pushes", "suite (s)", "fastest converging peer", "peer (s)",
+                  "ratio", "target", "load average at the start"), rows) + [""]
+    if d.fits:
+        out += ["Cost per push against N (least-squares exponent over the sizes): "
+                + "; ".join(f"{k.replace('_per_push', '')} ∝ N^{v['exponent']:.2f}" for k, v in d.fits.items())
+                + ".", ""]
+    return out
+
+
+def peers_markdown(d: dict, name: str = "peers.json") -> list[str]:
+    """The peers table from ``name`` (the PeersResult of validation.bench.peers.peers_benchmark):
     one row per peer run (or its status when missing), with the suite's own sweep in the first row."""
     su = d.suite
     tol = d.agree_rel
-    out = ["### Peers on the identical scene (`peers.json`)", "",
+    timed = ("one timed sweep each (the first)" if su.get("repeat") == 0 else
+             f"median of {_g(su.get('repeat'))} timed sweeps after a warm-up")
+    out = [f"### Peers on the identical scene (`{name}`: m = {_g(d.m)}, N = {_g(d.n_particles)})", "",
            f"The same scene, start coordinates, pushes and force tolerance ({_g((su.get('tolerances') or {}).get('tol_abs'))} "
-           f"E R, max force per particle) for every code; run time = median of {_g(su.get('repeat'))} timed sweeps "
-           f"(0 to 10 %) after a warm-up. Agreement: pushes whose relaxed energy is within {tol:g} (relative) of the "
+           f"E R, max force per particle) for every code; run time = {timed} "
+           f"(0 to {100 * d.strain_max:g} %). Agreement: pushes whose relaxed energy is within {tol:g} (relative) of the "
            "suite's.", ""]
     rows = [[f"suite ({su.get('minimizer', '?')}, verified minima)", su.get("minimizer", "?"),
              _g(su.get("wall_s_median")), _g(su.get("force_evaluations")), "1", "—", "—", "—"]]

@@ -210,3 +210,19 @@ def test_size_comparison_reads_the_size_sweeps_files(tmp_path):
     assert row["m"] == 20 and math.isclose(
         row["ratio"], main_scene.fastest_peer["wall_s_median"] / main_scene.suite["wall_s_median"])
     assert d["fits"] == {}  # one size: no exponent
+
+
+def test_section_9_shows_the_sizes_and_each_size_s_peers():
+    """The size comparison renders as a table with each size's ratio, whether it meets the
+    target, and the cost exponents; a peers file of another size gets its own table, named."""
+    from report.bench_text import bench_markdown
+    from tests.reference import committed_bench
+    sizes, big = committed_bench("peers-sizes"), committed_bench("peers-m100-3pct")
+    md = "\n".join(bench_markdown({"peers-sizes": sizes, "peers-m100-3pct": big}))
+    assert "### The peers across sizes (`peers-sizes.json`)" in md
+    for r in sizes.rows:
+        assert f"| {r['m']} | {r['N']} |" in md and f"{r['ratio']:.1f}x" in md
+    for k, v in sizes.fits.items():
+        assert f"N^{v['exponent']:.2f}" in md
+    assert f"(`peers-m100-3pct.json`: m = {big.m}, N = {big.n_particles})" in md
+    assert f"(0 to {100 * big.strain_max:g} %)" in md
