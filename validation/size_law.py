@@ -385,7 +385,9 @@ def size_law_claims(law: SizeLaw) -> list[dict]:
         row = dict(claim=f"{what} for m -> infinity (size law, m = {ms[0]}..{ms[-1]})",
                    paper="not discussed (one size)", theory=None,
                    suite=_limit_text(ev),
-                   bracket_or_error=f"{len(ms)} sizes, {'-'.join(map(str, seeds))} seeds each",
+                   bracket_or_error=(f"{len(ms)} sizes, "
+                                     + (f"{seeds[0]}" if len(seeds) == 1 else f"{seeds[0]}-{seeds[-1]}")
+                                     + " seeds each"),
                    verdict="new", reason=_law_text(ev))
         if ev is law.split:  # the paper's fission strain is a property of the vacancy, ~6 %
             good = abs(fit.eps_inf - PAPER_SPLIT) <= ABOUT_RTOL * PAPER_SPLIT + 2 * fit.eps_inf_error
