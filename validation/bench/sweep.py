@@ -88,9 +88,15 @@ def sweep_numbers(state) -> dict:
     )
 
 
+#: the warm-up runs last at least this long: on this machine the first second of work after an
+#: idle spell runs 1.5x slower (the m = 20 sweep: 0.14-0.20 s in a process's first runs, 0.12 s
+#: after), so one warm-up run of a 0.1 s sweep was not enough
+WARMUP_S = 2.0
+
+
 def time_sweep(scene, repeat=3, warmup=True, progress=None, keep_state=False):
-    """Time ``sim.protocol.run(scene)``: an untimed warm-up run (compiles or loads the kernels),
-    then ``repeat`` timed runs; ``repeat = 0``: the kernels warmed up on a tiny scene
+    """Time ``sim.protocol.run(scene)``: untimed warm-up runs (which compile or load the kernels)
+    for at least WARMUP_S seconds, then ``repeat`` timed runs; ``repeat = 0``: the kernels warmed up on a tiny scene
     (:func:`warm_up_kernels`) and one timed run, no repeats (for sweeps of minutes). Returns
     wall_s_median, wall_s_min, wall_s_all, the counts of the last run (steps, force_evaluations,
     final_energy, eps_vanish, ...), whether the repeats were bit-identical (energies and final
@@ -104,8 +110,11 @@ def time_sweep(scene, repeat=3, warmup=True, progress=None, keep_state=False):
     if repeat == 0:
         warm_up_kernels(say)
     elif warmup:
-        say(f"warm-up run of {scene.name} m={scene.m} ({scene.minimizer})")
+        say(f"warm-up runs of {scene.name} m={scene.m} ({scene.minimizer}), {WARMUP_S:g} s at least")
+        t_w = time.perf_counter()
         run(scene)
+        while time.perf_counter() - t_w < WARMUP_S:
+            run(scene)
     walls, states = [], []
     for r in range(max(repeat, 1)):
         t0 = time.perf_counter()
