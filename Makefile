@@ -44,7 +44,8 @@ bench: $(STAMP)
 # The peers at their best at the larger sizes of the comparison (after `make peers`): m = 100,
 # 0-3 % (~20 min on 2 cores) and m = 317, 0-1 %, LAMMPS only, each sweep timed once (~1 h: a
 # LAMMPS sweep there takes 7 min, and a setting stops at 600 s); then peers-sizes.json beside
-# peers.json (m = 20, from `make bench`). JAX-MD converged at no setting of m = 100 and is left out
+# peers.json (m = 20, from `make bench`). JAX-MD finished m = 100 only at dt_start 0.5, 2.6x slower
+# than LAMMPS FIRE dt 0.1, and is left out
 # at m = 317.
 bench-sizes: $(STAMP) $(PEERS_STAMP)
 	$(BIN)/vacfrac bench peers --m 100 --strain-max 0.03 --repeat 1 --budget 120
