@@ -42,14 +42,13 @@ bench: $(STAMP)
 	$(BIN)/vacfrac bench all
 
 # The peers at their best at the larger sizes of the comparison (after `make peers`): m = 100,
-# 0-3 % (~20 min on 2 cores) and m = 317, 0-1 %, LAMMPS only, each sweep timed once (~1 h: a
-# LAMMPS sweep there takes 7 min, and a setting stops at 600 s); then peers-sizes.json beside
+# 0-3 % (~20 min on 2 cores) and m = 317, 0-1 %, LAMMPS only, each sweep timed once (1-2.5 h: a
+# LAMMPS FIRE sweep there takes 7-11 min, and a setting stops at 1500 s); then peers-sizes.json beside
 # peers.json (m = 20, from `make bench`). JAX-MD finished m = 100 only at dt_start 0.5, 2.6x slower
-# than LAMMPS FIRE dt 0.1, and is left out
-# at m = 317.
+# than LAMMPS FIRE dt 0.1, and is left out at m = 317.
 bench-sizes: $(STAMP) $(PEERS_STAMP)
 	$(BIN)/vacfrac bench peers --m 100 --strain-max 0.03 --repeat 1 --budget 120
-	$(BIN)/vacfrac bench peers --m 317 --strain-max 0.01 --peers lammps --repeat 0 --budget 600
+	$(BIN)/vacfrac bench peers --m 317 --strain-max 0.01 --peers lammps --repeat 0 --budget 1500
 	$(BIN)/vacfrac bench sizes
 
 # The size law's scans (validation.size_law reads their tables from scans/results): one worker
