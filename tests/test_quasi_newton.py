@@ -100,13 +100,17 @@ def test_phase_converges_on_a_non_quadratic_energy_with_a_stale_preconditioner()
 
 def test_phase_stops_when_it_stops_paying():
     """Without progress the phase hands back (SLOW), for Newton to factorize: a preconditioner
-    a thousand times too stiff makes every step tiny."""
+    ten thousand times too stiff makes every step tiny. It is the window rule that stops it, long
+    before the iteration cap: a whole number of windows, the max force nowhere near the
+    tolerance."""
     n = 10
     a = _spd(n, 10)
     x_star = np.zeros(n)
     x0 = np.random.default_rng(11).standard_normal(n).reshape(-1, 2)
-    out = _phase(a, 0.0, 1e4 * np.eye(n), x0, x_star, 1e-12, window=5, max_iter=8, memory=1)
-    assert out[11] == qn.SLOW and out[9] <= 8
+    out = _phase(a, 0.0, 1e4 * np.eye(n), x0, x_star, 1e-12, window=5, max_iter=400, memory=1)
+    n_iter, fm = out[9], out[3]
+    assert out[11] == qn.SLOW and 5 <= n_iter < 400 and n_iter % 5 == 0
+    assert fm > 1e9 * 1e-12
 
 
 @pytest.fixture(scope="module")

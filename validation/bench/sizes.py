@@ -2,11 +2,11 @@
 and 317 (``vacfrac bench sizes`` -> peers-sizes.json), and how each one's cost grows with N."""
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
-import numpy as np
-
-from .records import PeersResult, PeersSizes
+from .records import PeersResult, PeersSizes, read_bench
+from .scaling import loglog_fit
 
 #: the suite's whole verified sweep should be at least this many times faster than the fastest
 #: converging peer setting, at every size
@@ -26,8 +26,6 @@ def peers_file_name(m, strain_max) -> str:
 def size_summary_from(folder, sweeps=SIZE_SWEEPS):
     """:func:`size_summary` of the peers files of ``sweeps`` in ``folder`` that exist (read as
     records). Returns (PeersSizes or None when fewer than one file, the names missing)."""
-    import json
-    from .records import read_bench
     records, missing = [], []
     for m, eps in sweeps:
         path = Path(folder) / peers_file_name(m, eps)
@@ -57,7 +55,7 @@ def size_summary(records) -> PeersSizes:
     for key in ("suite_s", "peer_s"):
         pts = [(r["N"], r[key] / r["pushes"]) for r in rows if r[key] is not None]
         if len(pts) >= 2:
-            x, y = np.log([p[0] for p in pts]), np.log([p[1] for p in pts])
-            fits[key.replace("_s", "_per_push")] = dict(exponent=float(np.polyfit(x, y, 1)[0]),
+            fit = loglog_fit([p[0] for p in pts], [p[1] for p in pts])
+            fits[key.replace("_s", "_per_push")] = dict(exponent=fit["exponent"],
                                                          sizes=[int(p[0]) for p in pts])
     return PeersSizes(benchmark="peers_sizes", target_ratio=TARGET_RATIO, rows=rows, fits=fits)
