@@ -45,11 +45,13 @@ bench: $(STAMP)
 # 0-3 % (~20 min on 2 cores) and m = 317, 0-1 %, LAMMPS only, each sweep timed once (1-2.5 h: a
 # LAMMPS FIRE sweep there takes 7-11 min, and a setting stops at 1500 s); then peers-sizes.json beside
 # peers.json (m = 20, from `make bench`). JAX-MD finished m = 100 only at dt_start 0.5, 2.6x slower
-# than LAMMPS FIRE dt 0.1, and is left out at m = 317.
+# than LAMMPS FIRE dt 0.1, and is left out at m = 317. Last, costs.json: where the suite's sweep
+# spends its time at the three sizes, beside the peers' cost per force evaluation (~5 min).
 bench-sizes: $(STAMP) $(PEERS_STAMP)
 	$(BIN)/vacfrac bench peers --m 100 --strain-max 0.03 --repeat 1 --budget 120
 	$(BIN)/vacfrac bench peers --m 317 --strain-max 0.01 --peers lammps --repeat 0 --budget 1500
 	$(BIN)/vacfrac bench sizes
+	$(BIN)/vacfrac bench costs
 
 # The size law's scans (validation.size_law reads their tables from scans/results): one worker
 # process; ~10 min on 2 cores for m <= 80, the large boxes longer (see scans/sizes-large.toml;

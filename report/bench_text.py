@@ -4,7 +4,8 @@ Pure string builders over the files' records (validation.bench.records.read_benc
 as recorded by the benchmark."""
 from __future__ import annotations
 
-from validation.bench.records import AccuracyResult, PeersResult, PeersSizes, ScalingResult, SweepSet
+from validation.bench.records import (AccuracyResult, CostsResult, PeersResult, PeersSizes, ScalingResult,
+                                      SweepSet)
 from validation.bench.verdicts import SWEEP_TARGET_S, default_setting, sweep_target  # noqa: F401 (SWEEP_TARGET_S re-exported for tests)
 
 from .format import g as _g
@@ -107,7 +108,7 @@ def bench_markdown(bench: dict) -> list[str]:
     sizes = bench.get("peers-sizes")
     if isinstance(sizes, PeersSizes):
         out += sizes_markdown(sizes)
-    done = {"accuracy", "sweep", "scaling"}
+    done = {"accuracy", "sweep", "scaling", "costs"}
     for stem, rec in bench.items():
         if stem.startswith("peers") and isinstance(rec, (PeersResult, PeersSizes)):
             if stem not in ("peers", "peers-sizes"):
@@ -127,6 +128,9 @@ def bench_markdown(bench: dict) -> list[str]:
             out += (items or ["(no scalar fields)"]) + [""]
         else:
             out += ["(not a JSON object)", ""]
+    costs = bench.get("costs")
+    if isinstance(costs, CostsResult):
+        out += costs_markdown(costs)
     return out
 
 
@@ -250,4 +254,53 @@ def peers_markdown(d: dict, name: str = "peers.json") -> list[str]:
                              f"{' (a saddle the suite left)' if lam is not None and lam < 0 else ''}.")
     if notes:
         out += notes + [""]
+    return out
+
+
+def costs_markdown(d: CostsResult) -> list[str]:
+    """Where the suite's sweep spends its time, per size (``costs.json``, validation.bench.costs),
+    beside the fastest converging peer's cost per force evaluation."""
+    out = ["### Where the suite's time goes (`costs.json`)", "",
+           "One instrumented run of each size's comparison sweep (the same scene and pushes as the "
+           "peers' tables): every factorization, solve, Hessian assembly, new sparse pattern and "
+           "line-search force evaluation counted and timed (the instrumentation changes no number). "
+           "Each cell: count, seconds per call, share of the sweep's wall time.", ""]
+    head = ["m", "N", "sweep", "wall (s)"] + [e.replace("_", " ") for e in d.events]
+    rows = []
+    for r in d.rows:
+        cells = [_g(r["m"]), _g(r["N"]), f"0-{100 * r['strain_max']:g} %", _g(r["wall_s"])]
+        for e in d.events:
+            ev = r["events"][e]
+            share = f"{100.0 * ev['seconds'] / r['wall_s']:.0f} %" if r["wall_s"] > 0 else "—"
+            if ev["count"] is None:
+                cells.append(share)
+            else:
+                per = ev["seconds_per_call"]
+                cells.append(f"{ev['count']} × {_g(per) if per else '—'} s, {share}")
+        rows.append(cells)
+    out += table(head, rows) + [""]
+    lines = []
+    for r in d.rows:
+        p = r.get("peer")
+        ev = r["events"]
+        if not p or not p.get("seconds_per_force_eval"):
+            continue
+        iters = ev["solve"]["count"] or 1
+        lines.append(
+            f"- m = {r['m']}: the peer ({p['label']}) needs {p['force_evaluations']} force evaluations "
+            f"at {_g(p['seconds_per_force_eval'])} s each ({_g(p['wall_s'])} s); the suite "
+            f"{ev['solve']['count']} solves at {_g(ev['solve']['seconds_per_call'])} s and "
+            f"{ev['factor_ok']['count'] + ev['factor_failed']['count']} factorizations "
+            f"({ev['factor_failed']['count']} failed) at {_g(ev['factor_ok']['seconds_per_call'])} s: "
+            f"{p['force_evaluations'] / iters:.0f} peer evaluations per suite solve, and one solve "
+            f"costs {ev['solve']['seconds_per_call'] / p['seconds_per_force_eval']:.1f} peer evaluations.")
+    if lines:
+        out += ["Against the peer, per size (the peers file of the same sweep):", "", *lines, ""]
+    worst = [max(r["per_push"], key=lambda q: q["wall_s"]) for r in d.rows if r["per_push"]]
+    if worst:
+        out += ["The slowest push of each sweep: " + "; ".join(
+            f"m = {r['m']} at {pct(q['strain'], 1)}: {_g(q['wall_s'])} s of {_g(r['wall_s'])} s, "
+            f"{q['n_iter']} iterations, {q['solve']} solves, {q['factor_ok']} + {q['factor_failed']} "
+            "factorizations (good + failed)"
+            for r, q in zip([r for r in d.rows if r["per_push"]], worst)) + ".", ""]
     return out

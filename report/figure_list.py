@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-from validation.bench.records import AccuracyResult
+from validation.bench.records import AccuracyResult, CostsResult
 from validation.findings import ok
 from validation.plan import CASES
 from validation.table1 import PAPER_TABLE1_S, PAPER_TABLE1_TAU
@@ -15,6 +15,7 @@ from validation.branch_study import DIAGRAM_SCENES
 
 from . import figures as F
 from . import stress_section as S
+from .bench_figures import fig_costs
 from .branch_figures import fig_bifurcation
 from .size_law_figures import fig_size_law
 
@@ -73,6 +74,11 @@ def _bench(f, bench):
     return F.fig_bench(acc) if isinstance(acc, AccuracyResult) and acc.entries else None
 
 
+def _costs(f, bench):
+    costs = bench.get("costs")
+    return fig_costs(costs) if isinstance(costs, CostsResult) and costs.rows else None
+
+
 def _stress(fn):
     return lambda f, bench: None if f.stress is None else fn(f.stress)
 
@@ -124,6 +130,9 @@ FIGURES = (
       for fn in (S.fig_anisotropic_passing, S.fig_far_field, S.fig_ring_profiles, S.fig_stress_maps)),
     FigureSpec("fig9_bench", "Run time against error of the minimizer settings (report/out/bench/accuracy.json); "
                "the Pareto front joined.", _bench),
+    FigureSpec("fig_costs", "Where the suite's verified sweep spends its time (report/out/bench/costs.json): "
+               "(a) share of the wall time per event at m = 20, 100, 317; (b) seconds per call "
+               "against N, beside the fastest converging peer's seconds per force evaluation.", _costs),
 )
 
 

@@ -14,6 +14,9 @@
                                                                     files of m = 20, 100, 317
                                                                     side by side, the ratios and
                                                                     the cost exponent in N
+    vacfrac bench costs    [--json] [--max-m M] [--out DIR]      -> DIR/costs.json: where the suite's
+                                                                    sweep spends its time at
+                                                                    m = 20, 100, 317
     vacfrac bench fold     [--scene NAME] [--m M] [--repeat K] [--json]  -> the fold by continuation
                                                                     against the bisection
     vacfrac bench all      [--out DIR]                           -> sweep.json, accuracy.json,
@@ -278,6 +281,15 @@ def cmd_all(args) -> int:
     return 0
 
 
+def cmd_costs(args) -> int:
+    from validation.bench.costs import costs_benchmark, costs_table
+    from validation.bench.sizes import SIZE_SWEEPS
+    out = _out_dir(args)
+    sweeps = tuple((m, eps) for m, eps in SIZE_SWEEPS if m <= args.max_m)
+    data = costs_benchmark(sweeps, peers_dir=out, progress=_say)
+    return _emit(args, "costs.json", data, costs_table)
+
+
 def cmd_fold(args) -> int:
     from validation.bench.fold import fold_benchmark, fold_line
     try:
@@ -376,6 +388,15 @@ def register(sub) -> None:
     sz.add_argument("--out", default=None, help="default report/out/bench/ (read and written)")
     sz.add_argument("--json", action="store_true")
     sz.set_defaults(func=cmd_sizes)
+
+    co = bs.add_parser("costs", help="where the suite's verified sweep spends its time at m = 20, "
+                                     "100, 317 (the peers' sweeps); writes costs.json")
+    co.add_argument("--max-m", type=integer("largest size m of the sweeps", 20), default=317,
+                    dest="max_m", help="leave out the sweeps of larger m (default 317: all three; "
+                                       "m = 317 takes about 4 minutes)")
+    co.add_argument("--out", default=None, help="default report/out/bench/ (peers files read there)")
+    co.add_argument("--json", action="store_true")
+    co.set_defaults(func=cmd_costs)
 
     fo = bs.add_parser("fold", help="the vanishing fold by continuation (1e-9) against the "
                                     "bisection (1e-4), timed from the same state")

@@ -215,6 +215,21 @@ class FoldResult(BenchHeader):
 
 
 @dataclass(frozen=True)
+class CostsResult(BenchHeader):
+    """``vacfrac bench costs`` (validation.bench.costs): ``events``, the event names in order;
+    per size a row (m, N, strain_max, pushes, wall_s, force_evaluations, iterations, all_minima,
+    final_energy; ``events``: per event count, seconds, seconds_per_call; ``per_push``: strain,
+    wall_s, n_iter, force_evaluations, per event the count and ``seconds``; ``peer``: the fastest
+    converging peer of that sweep's peers file (label, wall_s, force_evaluations,
+    seconds_per_force_eval, suite_wall_s, file) or None); ``definitions``."""
+
+    benchmark: str
+    events: list
+    rows: list
+    definitions: str
+
+
+@dataclass(frozen=True)
 class OtherBench:
     """A benchmark file that is none of the records above, or could not be read (``data`` =
     {"error": text}): the report lists its scalar fields."""
@@ -227,7 +242,7 @@ class OtherBench:
 
 #: the record of each ``benchmark`` key
 _BY_BENCHMARK = {"accuracy": AccuracyResult, "scaling": ScalingResult, "peers": PeersResult,
-                 "peers_sizes": PeersSizes, "fold": FoldResult}
+                 "peers_sizes": PeersSizes, "fold": FoldResult, "costs": CostsResult}
 
 
 def read_bench(data) -> object:

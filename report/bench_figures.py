@@ -1,0 +1,51 @@
+"""The benchmark figure of where the suite's sweep spends its time (costs.json,
+validation.bench.costs)."""
+from __future__ import annotations
+
+from matplotlib.figure import Figure
+
+from .figures import SCENE_COLOURS, styled
+
+#: the events in the order of the bars, with their legend labels
+LABELS = {"factor_ok": "factorizations", "factor_failed": "failed factorizations (shift ladder)",
+          "solve": "solves", "hessian": "Hessian assembly", "pattern": "new sparse patterns",
+          "force_eval": "force evaluations (line search)", "other": "other (Python, pair lists, records)"}
+
+
+@styled
+def fig_costs(costs) -> Figure:
+    """(a) Per size, the share of the sweep's wall time in each event of ``costs.events``
+    (stacked bars; the label above each bar is the wall time); (b) seconds per call of a
+    factorization, a solve and a force evaluation against N, beside the fastest converging peer's
+    seconds per force evaluation (log-log)."""
+    fig = Figure(figsize=(7.6, 3.6), layout="constrained")
+    a1, a2 = fig.subplots(1, 2, width_ratios=(1.25, 1))
+    rows = costs.rows
+    names = [f"m = {r['m']}\nN = {r['N']}" for r in rows]
+    bottom = [0.0] * len(rows)
+    for k, e in enumerate(costs.events):
+        share = [100.0 * r["events"][e]["seconds"] / r["wall_s"] for r in rows]
+        colour = "#bbbbbb" if e == "other" else SCENE_COLOURS[k % len(SCENE_COLOURS)]
+        a1.bar(names, share, bottom=bottom, color=colour, label=LABELS.get(e, e), width=0.6)
+        bottom = [b + s for b, s in zip(bottom, share)]
+    for x, r in enumerate(rows):
+        a1.text(x, 101, f"{r['wall_s']:.3g} s", ha="center", va="bottom", fontsize=7)
+    a1.set_ylim(0, 112)
+    a1.set_ylabel("share of the sweep's wall time (%)")
+    a1.set_title("(a) where the verified sweep's time goes", fontsize=8)
+    a1.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
+    n = [r["N"] for r in rows]
+    for e, marker in (("factor_ok", "s"), ("solve", "o"), ("force_eval", "^")):
+        per = [r["events"][e]["seconds_per_call"] for r in rows]
+        pts = [(x, y) for x, y in zip(n, per) if y]
+        if pts:
+            a2.loglog(*zip(*pts), marker + "-", ms=4, label=f"suite: {LABELS[e].split(' (')[0]}")
+    peer = [(r["N"], r["peer"]["seconds_per_force_eval"]) for r in rows
+            if r.get("peer") and r["peer"].get("seconds_per_force_eval")]
+    if peer:
+        a2.loglog(*zip(*peer), "kD--", ms=4, label="fastest peer: force evaluation")
+    a2.set_xlabel("N (particles)")
+    a2.set_ylabel("seconds per call")
+    a2.set_title("(b) cost of one call against N", fontsize=8)
+    a2.legend(fontsize=6)
+    return fig

@@ -1,0 +1,71 @@
+"""validation.bench.costs: the instrumented sweep changes no number, its ledger adds up (per push
+to the totals, nested timers within the wall time), every verified minimum is one successful
+factorization, and the relaxer's functions are restored afterwards; the report renders it."""
+import numpy as np
+import pytest
+
+import sim.factor as fac
+import sim.newton as newton
+from sim.protocol import run
+from validation.bench.costs import EVENTS, Ledger, costs_table, instrumented, sweep_costs
+from validation.bench.records import CostsResult
+from validation.bench.sweep import sweep_scene
+
+
+@pytest.mark.parametrize("m, eps", [(8, 0.03), (40, 0.003)])  # the banded path; CHOLMOD's (m > 37)
+def test_instrumented_sweep_is_bit_identical_and_adds_up(m, eps):
+    plain = run(sweep_scene("one-point", m, strain_max=eps))
+    row, state = sweep_costs(m, eps)
+    assert [s.energy for s in state.steps] == [s.energy for s in plain.steps]
+    assert np.array_equal(state.pos_n2, plain.pos_n2)
+    ev = row["events"]
+    assert row["pushes"] == len(plain.steps) == len(row["per_push"])
+    for e in EVENTS:  # the pushes' counts and seconds add up to the sweep's
+        assert sum(p[e] for p in row["per_push"]) == ev[e]["count"]
+        assert sum(p["seconds"][e] for p in row["per_push"]) == pytest.approx(ev[e]["seconds"])
+    # every verified minimum is certified by one successful Cholesky; Newton solves with them
+    assert row["all_minima"] is True
+    assert ev["factor_ok"]["count"] >= row["pushes"]
+    assert ev["solve"]["count"] >= row["pushes"]
+    assert ev["hessian"]["count"] >= row["pushes"]
+    assert 0 < ev["force_eval"]["count"] <= row["force_evaluations"]
+    # the timers are nested inside the wall clock: what is left over is not negative
+    timed = sum(ev[e]["seconds"] for e in EVENTS)
+    assert timed <= row["wall_s"] and ev["other"]["seconds"] == pytest.approx(row["wall_s"] - timed)
+    if m > 37:
+        assert ev["pattern"]["count"] >= 1  # the sparse path made at least its first pattern
+
+
+def test_the_relaxer_is_restored_after_instrumenting():
+    before = (fac.Factor.__init__, fac.Factor.solve, fac.SparsePattern.__init__,
+              fac.hessian_triplets, newton.trial_point)
+    ledger = Ledger()
+    with pytest.raises(RuntimeError):
+        with instrumented(ledger):
+            assert fac.Factor.solve is not before[1]
+            raise RuntimeError("interrupted")
+    assert (fac.Factor.__init__, fac.Factor.solve, fac.SparsePattern.__init__,
+            fac.hessian_triplets, newton.trial_point) == before
+
+
+def _record():
+    row, _ = sweep_costs(8, 0.02)
+    row["peer"] = dict(label="peer", wall_s=1.0, force_evaluations=1000,
+                       seconds_per_force_eval=1e-3, suite_wall_s=0.1, file="peers.json")
+    return CostsResult.from_json(dict(date="d", machine={}, versions={}, blas="none",
+                                      benchmark="costs", events=list(EVENTS) + ["other"],
+                                      rows=[row], definitions="Definitions"))
+
+
+def test_costs_render_as_table_markdown_and_figure():
+    from report.bench_figures import fig_costs
+    from report.bench_text import costs_markdown
+    d = _record()
+    assert CostsResult.from_json(d.to_json()) == d
+    assert "m=8 N=" in costs_table(d)
+    md = "\n".join(costs_markdown(d))
+    assert "Where the suite's time goes" in md and "1000 force evaluations" in md
+    fig = fig_costs(d)
+    bars = fig.axes[0].patches
+    assert len(bars) == len(d.events)  # one stacked segment per event, one size
+    assert sum(b.get_height() for b in bars) == pytest.approx(100.0)
