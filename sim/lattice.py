@@ -49,8 +49,10 @@ def all_sites(m: int, n: int, first_row_long: bool = True) -> np.ndarray:
     >>> len(all_sites(20, 19))
     371
     """
-    out = [(k, j) for k in range(n) for j in range(row_length(k, m, first_row_long))]
-    return np.array(out, dtype=np.int64).reshape(-1, 2)
+    lengths = np.array([row_length(k, m, first_row_long) for k in range(n)], dtype=np.int64)
+    k = np.repeat(np.arange(n, dtype=np.int64), lengths)
+    j = np.arange(k.size, dtype=np.int64) - np.repeat(np.cumsum(lengths) - lengths, lengths)
+    return np.stack([k, j], axis=1)
 
 
 def has_site(k: int, j: int, m: int, n: int, first_row_long: bool = True) -> bool:
@@ -105,10 +107,13 @@ def lattice_positions(m: int, n: int, vacancies=(), R: float = 1.0, first_row_lo
     """
     sites = all_sites(m, n, first_row_long)
     if len(vacancies):
-        vac = {(int(k), int(j)) for k, j in vacancies}
-        keep = np.array([(int(k), int(j)) not in vac for k, j in sites], dtype=bool)
+        vac = np.array([(int(k), int(j)) for k, j in vacancies], dtype=np.int64).reshape(-1, 2)
+        keep = ~(sites[:, None, :] == vac[None, :, :]).all(axis=2).any(axis=1)
         sites = sites[keep]
+    k, j = sites[:, 0], sites[:, 1]
+    long_row = (k % 2 == 0) == bool(first_row_long)
     pos = np.empty((len(sites), 2))
-    for a, (k, j) in enumerate(sites):
-        pos[a] = site_position(int(k), int(j), m, R, first_row_long)
+    # site_position's arithmetic, the same operations in the same order, for all sites at once
+    pos[:, 0] = np.where(long_row, R + 2.0 * R * j, 2.0 * R + 2.0 * R * j)
+    pos[:, 1] = R + k * SQRT3 * R
     return pos, sites

@@ -24,6 +24,7 @@ results.
 from __future__ import annotations
 
 import contextlib
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -420,10 +421,19 @@ def blas_threads(n):
         return contextlib.nullcontext()
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise ValueError(f"blas_threads must be None or an integer >= 1, got {n!r}")
-    import scipy.linalg.lapack  # noqa: F401  load scipy's own OpenBLAS first: threadpoolctl
-    import scipy.sparse.linalg  # noqa: F401  limits only the libraries loaded when it is called
-    from threadpoolctl import threadpool_limits
-    return threadpool_limits(n, user_api="blas")
+    return _thread_pools().limit(limits=n, user_api="blas")
+
+
+@functools.lru_cache(maxsize=1)
+def _thread_pools():
+    """threadpoolctl's controller of the loaded libraries, made once: finding them costs 1-2 ms
+    (100 ms the first time), a twentieth of the main sweep. The libraries a sweep uses are
+    loaded first (scipy's own OpenBLAS, CHOLMOD's through cvxopt in sim.factor): a controller
+    knows only those loaded when it is made."""
+    import scipy.linalg.lapack  # noqa: F401
+    import scipy.sparse.linalg  # noqa: F401
+    from threadpoolctl import ThreadpoolController
+    return ThreadpoolController()
 
 
 def energy_drops(strains, energies) -> list[tuple[float, float, float]]:

@@ -149,3 +149,21 @@ def test_callable_from_jitted_code():
     moved = np.array([[1.0, 1.0], [3.0, 1.0]])  # moved 0.5 > skin / 2: rebuild finds the new pair
     assert _jitted_verlet_step(moved, ref, 5.0, 5.0, 2.2, 0.2) == 1
     assert _jitted_verlet_step(ref, ref, 5.0, 5.0, 2.2, 0.2) == 0
+
+
+@SETTINGS
+@given(m=st.integers(2, 30), n=st.integers(1, 30), first=st.booleans(), R=st.floats(0.25, 4.0),
+       n_vac=st.integers(0, 4), seed=st.integers(0, 2 ** 32 - 1))
+def test_lattice_positions_are_site_position_of_every_kept_site(m, n, first, R, n_vac, seed):
+    """The vectorized lattice is the one the SCENE.md formulas give site by site, bit for bit, in
+    row-by-row order, without the vacancy sites (some of them out of range, some repeated)."""
+    from sim.lattice import site_position
+    rng = np.random.default_rng(seed)
+    vac = [(int(rng.integers(-1, n + 1)), int(rng.integers(-1, m + 1))) for _ in range(n_vac)]
+    vac += vac[:1]
+    pos, sites = lattice_positions(m, n, vac, R, first)
+    ref = [(k, j) for k in range(n) for j in range(row_length(k, m, first)) if (k, j) not in set(vac)]
+    assert sites.dtype == np.int64 and sites.shape == (len(ref), 2)
+    assert [tuple(s) for s in sites.tolist()] == ref
+    want = np.array([site_position(k, j, m, R, first) for k, j in ref]).reshape(-1, 2)
+    assert np.array_equal(pos, want)

@@ -226,3 +226,19 @@ def test_blas_threads_refuses_a_bad_count(bad):
     from sim.protocol import blas_threads
     with pytest.raises(ValueError, match="blas_threads"):
         blas_threads(bad)
+
+
+def test_blas_threads_limits_every_loaded_blas_and_restores_it():
+    from threadpoolctl import threadpool_info
+
+    from sim.protocol import blas_threads
+
+    def counts():
+        return [d["num_threads"] for d in threadpool_info() if d["user_api"] == "blas"]
+    with blas_threads(1):  # the first call loads the libraries a sweep uses, then controls them
+        pass
+    before = counts()
+    for _ in range(2):  # from the controller the first call made
+        with blas_threads(1):
+            assert counts() and all(n == 1 for n in counts())
+        assert counts() == before

@@ -152,14 +152,17 @@ def sweep_benchmark(name="one-point", m=None, *, minimizer=None, tol_abs="defaul
 
 
 def warm_up_kernels(progress=None) -> float:
-    """Compile (or load from the numba cache) every kernel the sweeps use, on a tiny scene with each
-    minimizer; returns the seconds it took."""
+    """Compile (or load from the numba cache) every kernel the sweeps use: a tiny scene with each
+    minimizer, and two pushes of m = 40 (the sparse path); returns the seconds it took."""
     from sim.protocol import run
     from sim.scene import named_scene
     t0 = time.perf_counter()
     for mz in ("newton", "fire", "sd"):
         run(named_scene("one-point", m=4, strain_step=1e-2, strain_max=0.02, minimizer=mz,
                         observables=("positions",), allow_unconverged=True))
+    # the sparse path's kernels (CHOLMOD above the banded Cholesky's width, m > 37): a fresh
+    # checkout compiles them in about 4 s, which would otherwise land in a timed large sweep
+    run(named_scene("one-point", m=40, strain_step=1e-3, strain_max=0.002))
     if progress:
         progress(f"kernels ready ({time.perf_counter() - t0:.1f} s)")
     return time.perf_counter() - t0
