@@ -130,9 +130,10 @@ def read_json_entry(path, *, key=None, version=None):
     return _check_head(path, entry, key, version, {}, True)
 
 
-def write_npz_entry(path, data, arrays, *, key, version) -> None:
+def write_npz_entry(path, data, arrays, *, key, version) -> str:
     """Write JSON-ready ``data`` (NaN and inf allowed: the header keeps floats exactly) and numeric
-    ``arrays`` (name -> ndarray of bool, int or float) as one checksummed .npz entry, atomically."""
+    ``arrays`` (name -> ndarray of bool, int or float) as one checksummed .npz entry, atomically.
+    Returns the entry's sha256 (what :func:`read_npz_entry_sha256` gives back)."""
     arrays = {k: np.ascontiguousarray(v) for k, v in arrays.items()}
     for k, a in arrays.items():
         if k.startswith("__") or a.dtype.kind not in _ARRAY_KINDS:
@@ -146,6 +147,7 @@ def write_npz_entry(path, data, arrays, *, key, version) -> None:
     buf = io.BytesIO()
     np.savez(buf, **arrays, **{_HEADER: np.frombuffer(header, dtype=np.uint8)})
     atomic_write_bytes(path, buf.getvalue())
+    return h.hexdigest()
 
 
 def _read_member(zf, info, limit):
@@ -189,11 +191,18 @@ def _load_npz(path, raw):
 def read_npz_entry(path, *, key=None, version=None):
     """``(data, arrays)`` of the .npz entry at ``path``, verified like :func:`read_json_entry`;
     None if there is no file. No member is unpickled."""
+    got = read_npz_entry_sha256(path, key=key, version=version)
+    return None if got is None else got[:2]
+
+
+def read_npz_entry_sha256(path, *, key=None, version=None):
+    """``(data, arrays, sha256)``: :func:`read_npz_entry` and the entry's verified checksum (what
+    :func:`write_npz_entry` returned), so another entry can pin this one by its sha256."""
     raw = _read_bytes(path)
     if raw is None:
         return None
     entry, arrays = _load_npz(path, raw)
-    return _check_head(path, entry, key, version, arrays, True), arrays
+    return _check_head(path, entry, key, version, arrays, True), arrays, entry["sha256"]
 
 
 def entry_key(path) -> str | None:

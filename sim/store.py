@@ -4,7 +4,9 @@ the run folder that holds them.
 The only file I/O of ``sim`` (with :mod:`sim.entry`, the checksummed entries and atomic writes
 used here and by the result caches). Every write is atomic, so an interrupted run leaves either
 the old or the new file, never half of one. The checkpoint is an .npz entry (never a pickle) with
-the scene key, the code version and a sha256 of its content, all verified on resume.
+the scene key, the code version and a sha256 of its content, all verified on resume; each
+recorded frame is an entry of its own under ``frames/``, written once and pinned by the
+checkpoint through its sha256.
 """
 from __future__ import annotations
 
@@ -16,6 +18,7 @@ import json
 import math
 import platform
 import re
+import shutil
 import tempfile
 from dataclasses import asdict, fields
 from pathlib import Path
@@ -23,11 +26,13 @@ from pathlib import Path
 import numpy as np
 
 from .entry import (EntryError, atomic_write_bytes, atomic_write_text, entry_key,  # noqa: F401
-                    read_json_entry, read_npz_entry, write_json_entry, write_npz_entry)
+                    read_json_entry, read_npz_entry, read_npz_entry_sha256, write_json_entry,
+                    write_npz_entry)
 from .protocol import STEP_FIELDS, Frame, Step, SweepState
 from .version import code_version
 
 CHECKPOINT = "checkpoint.npz"
+FRAMES = "frames"  # the folder of the checkpoint's frames, one entry per recorded step
 LEGACY_CHECKPOINT = "checkpoint.pkl"  # older versions pickled; never read
 OUTPUTS = ("steps.csv", "trajectory.xyz", "summary.json")  # summary.json last: it lists the others
 LOCK = ".vacfrac.lock"
@@ -57,12 +62,33 @@ def _plain(v):
 
 
 FRAME_ARRAYS = ("pos_n2", "e_n", "virial_n22")
+STEP_NAMES = tuple(f.name for f in fields(Step))
 
 
-def encode_state(state: SweepState):
-    """``(data, arrays)`` of a sweep state: every number exactly, arrays as they are."""
+def encode_step(s: Step) -> bytes:
+    """One Step row as a JSON object, every number exactly (floats by repr, NaN included)."""
+    return json.dumps({k: _plain(getattr(s, k)) for k in STEP_NAMES}, sort_keys=True,
+                      separators=(",", ":")).encode()
+
+
+def encode_frame(frame: Frame):
+    """``(data, arrays)`` of one Frame: its step and which arrays it has, the arrays as they are."""
+    have = [n for n in FRAME_ARRAYS if getattr(frame, n) is not None]
+    return {"step": int(frame.step), "has": have}, {n: getattr(frame, n) for n in have}
+
+
+def decode_frame(data, arrays) -> Frame:
+    """The inverse of :func:`encode_frame` (KeyError/TypeError/ValueError on a malformed one)."""
+    return Frame(int(data["step"]), **{n: arrays[n] for n in data["has"]})
+
+
+def encode_state(state: SweepState, rows=None, frames=None):
+    """``(data, arrays)`` of a sweep state without the frames' arrays (each frame is an entry of its
+    own, :func:`encode_frame`; ``data["frames"]`` lists them): every number exactly, arrays as they
+    are, the Step rows a JSON list held as bytes (``steps_json``: joined from rows encoded once, not
+    re-serialized by every save). ``rows`` (:func:`encode_step` of each step) and ``frames`` (the
+    listing) may be given already encoded."""
     arrays = {"pos_n2": state.pos_n2}
-    names = [f.name for f in fields(Step)]  # Step holds scalars only: no deep copy (asdict) needed
     if state.mode_v is not None:
         arrays["mode_v"] = state.mode_v
     chord = None
@@ -72,40 +98,49 @@ def encode_state(state: SweepState):
         if pattern_pairs is not None:
             arrays.update(chord_pattern_i_p=pattern_pairs[0], chord_pattern_j_p=pattern_pairs[1])
         chord = {"H": float(H), "shift": float(shift)}
-    frames = []
-    for name in FRAME_ARRAYS:
-        have = [getattr(f, name) for f in state.frames if getattr(f, name) is not None]
-        if have:
-            arrays[f"frames_{name}"] = np.stack(have)
-    for f in state.frames:
-        frames.append({"step": int(f.step), "has": [n for n in FRAME_ARRAYS if getattr(f, n) is not None]})
+    if frames is None:
+        frames = [encode_frame(f)[0] for f in state.frames]
+    if rows is None:
+        rows = [encode_step(s) for s in state.steps]
+    arrays["steps_json"] = np.frombuffer(b"[" + b",".join(rows) + b"]", dtype=np.uint8)
     data = {"step": int(state.step), "last_drop": _plain(state.last_drop),
             "finished": bool(state.finished), "stop_reason": state.stop_reason, "chord": chord,
-            "frames": frames, "steps": [{k: _plain(getattr(s, k)) for k in names} for s in state.steps]}
+            "frames": frames}
     return data, arrays
 
 
-def decode_state(data, arrays) -> SweepState:
-    """The inverse of :func:`encode_state` (KeyError/TypeError/ValueError on a malformed one)."""
-    step_names = [f.name for f in fields(Step)]
-    steps = [Step(**{k: d[k] for k in step_names}) for d in data["steps"]]
-    taken = {n: 0 for n in FRAME_ARRAYS}
-    frames = []
-    for fd in data["frames"]:
-        kw = {}
-        for n in fd["has"]:
-            kw[n] = arrays[f"frames_{n}"][taken[n]]
-            taken[n] += 1
-        frames.append(Frame(int(fd["step"]), **kw))
+def decode_state(data, arrays, frames) -> SweepState:
+    """The inverse of :func:`encode_state`, ``frames`` the decoded Frames that ``data["frames"]``
+    lists (KeyError/TypeError/ValueError on a malformed one)."""
+    rows = json.loads(arrays["steps_json"].tobytes().decode("utf-8"))
+    steps = [Step(**{k: d[k] for k in STEP_NAMES}) for d in rows]
+    if [int(fd["step"]) for fd in data["frames"]] != [f.step for f in frames]:
+        raise ValueError("the frames are not those the state lists")
     chord = data["chord"]
     pattern_pairs = None  # a checkpoint of a banded-path sweep (or of an older version) has none
     if "chord_pattern_i_p" in arrays:
         pattern_pairs = (arrays["chord_pattern_i_p"], arrays["chord_pattern_j_p"])
     chord_at = None if chord is None else (arrays["chord_pos_n2"], chord["H"], arrays["chord_i_p"],
                                            arrays["chord_j_p"], chord["shift"], pattern_pairs)
-    return SweepState(step=int(data["step"]), pos_n2=arrays["pos_n2"], steps=steps, frames=frames,
-                      mode_v=arrays.get("mode_v"), last_drop=data["last_drop"], chord_at=chord_at,
-                      finished=bool(data["finished"]), stop_reason=str(data["stop_reason"]))
+    return SweepState(step=int(data["step"]), pos_n2=arrays["pos_n2"], steps=steps,
+                      frames=list(frames), mode_v=arrays.get("mode_v"), last_drop=data["last_drop"],
+                      chord_at=chord_at, finished=bool(data["finished"]),
+                      stop_reason=str(data["stop_reason"]))
+
+
+def _extend(memo: list, items: list, encode) -> list:
+    """``memo`` (pairs (item, its code)) brought up to ``items``, encoding only the new ones: a
+    sweep only appends frozen records, so when the item the memo ends with is still at its place
+    the memo is a prefix of ``items``; otherwise (not an extension) every item is taken again, the
+    codes of items the memo holds (the very same objects) reused."""
+    n = len(memo)
+    keep = {}
+    if len(items) < n or (n and items[n - 1] is not memo[-1][0]):
+        keep = {id(it): code for it, code in memo}  # the memo holds them: the ids are theirs
+        memo = []
+    for it in items[len(memo):]:
+        memo.append((it, keep[id(it)] if id(it) in keep else encode(it)))
+    return memo
 
 
 def check_state(scene, state: SweepState) -> str | None:
@@ -137,10 +172,14 @@ def check_state(scene, state: SweepState) -> str | None:
 
 class Checkpoint:
     """Saves the complete sweep state after every step in ``folder/checkpoint.npz`` (a checksummed
-    entry for the scene key and code version). ``load`` returns the state, or None when there is
-    none; a checkpoint that is unreadable, edited, of another scene or of another code version
-    raises :class:`CheckpointError` ending with ``restart`` (how to start afresh), or with
-    ``stale="restart"`` (a cache) is set aside (``discarded`` says why) and the sweep starts over."""
+    entry for the scene key and code version), each recorded Frame once, when it first appears, as
+    an entry of its own in ``folder/frames/<step>.npz`` that the checkpoint pins by its sha256, so
+    a save costs the new step's data, not the whole sweep's. ``load`` returns the state, or None
+    when there is none; a checkpoint or frame that is missing, unreadable, edited, of another scene
+    or of another code version raises :class:`CheckpointError` ending with ``restart`` (how to start
+    afresh), or with ``stale="restart"`` (a cache) is set aside (``discarded`` says why) and the
+    sweep starts over. A frame file of a step beyond the checkpoint (an interrupted save) is
+    overwritten when the sweep gets there again."""
 
     def __init__(self, folder, scene, *, restart=None, stale="refuse"):
         if stale not in ("refuse", "restart"):
@@ -152,6 +191,10 @@ class Checkpoint:
         self.restart = restart or f"delete {self.path}"
         self.stale = stale
         self.discarded = None
+        self._rows, self._frames = [], []  # (Step, its row), (Frame, its listing) saved so far
+
+    def frame_path(self, step: int) -> Path:
+        return self.folder / FRAMES / f"{int(step):06d}.npz"
 
     def _refuse(self, reason):
         if self.stale == "restart":
@@ -159,7 +202,22 @@ class Checkpoint:
             return None
         raise CheckpointError(f"cannot resume: {reason}; start afresh with: {self.restart}")
 
+    def _load_frame(self, fd):
+        """The Frame that listing ``fd`` of the checkpoint pins, or the reason it cannot be had."""
+        path = self.frame_path(fd["step"])
+        try:
+            got = read_npz_entry_sha256(path, key=self.key, version=self.version)
+        except EntryError as exc:
+            return str(exc)
+        if got is None:
+            return f"{path}: the frame of step {fd['step']} is missing"
+        data, arrays, sha = got
+        if sha != fd["sha256"] or data != {"step": fd["step"], "has": fd["has"]}:
+            return f"{path}: not the frame of step {fd['step']} the checkpoint lists (sha256 differs)"
+        return decode_frame(data, arrays)
+
     def load(self) -> SweepState | None:
+        self._rows, self._frames = [], []
         try:
             got = read_npz_entry(self.path, key=self.key, version=self.version)
         except EntryError as exc:
@@ -169,15 +227,32 @@ class Checkpoint:
             if legacy.exists() and self.stale == "refuse":
                 return self._refuse(f"{legacy} is a pickle from an older version, never read")
             return None
+        data, arrays = got
         try:
-            state = decode_state(*got)
+            frames = [self._load_frame(fd) for fd in data["frames"]]
+            why = next((f for f in frames if isinstance(f, str)), None)
+            state = None if why else decode_state(data, arrays, frames)
         except (KeyError, TypeError, ValueError, IndexError) as exc:
             return self._refuse(f"{self.path}: malformed sweep state ({type(exc).__name__})")
+        if why:
+            return self._refuse(why)
         why = check_state(self.scene, state)
-        return self._refuse(f"{self.path}: {why}") if why else state
+        if why:
+            return self._refuse(f"{self.path}: {why}")
+        self._rows = [(s, encode_step(s)) for s in state.steps]
+        self._frames = list(zip(state.frames, data["frames"]))
+        return state
+
+    def _write_frame(self, frame: Frame) -> dict:
+        data, arrays = encode_frame(frame)
+        sha = write_npz_entry(self.frame_path(frame.step), data, arrays, key=self.key,
+                              version=self.version)
+        return dict(data, sha256=sha)
 
     def save(self, state: SweepState) -> None:
-        data, arrays = encode_state(state)
+        self._rows = _extend(self._rows, state.steps, encode_step)
+        self._frames = _extend(self._frames, state.frames, self._write_frame)  # before the listing
+        data, arrays = encode_state(state, [r for _, r in self._rows], [f for _, f in self._frames])
         write_npz_entry(self.path, data, arrays, key=self.key, version=self.version)
 
 
@@ -259,7 +334,8 @@ class RunFolder:
         key = _folder_key(self.folder)
         hint = "give another output folder or add --force to replace it"
         if key is None:
-            foreign = [p.name for p in self.folder.iterdir() if p.name != LOCK]
+            foreign = [p.name for p in self.folder.iterdir()  # frames: of a first save cut short
+                       if p.name != LOCK and not (p.name == FRAMES and p.is_dir())]
             if foreign and not self.force:
                 raise RunFolderError(f"output folder {self.folder} is not empty and holds no vacfrac "
                                      f"run ({len(foreign)} entries); {hint}")
@@ -267,6 +343,9 @@ class RunFolder:
         if self.force and not dry:
             for n in (CHECKPOINT, LEGACY_CHECKPOINT) + OUTPUTS:
                 (self.folder / n).unlink(missing_ok=True)
+            frames = self.folder / FRAMES
+            if frames.is_dir() and not frames.is_symlink():
+                shutil.rmtree(frames)
         elif key != self.scene.key() and not self.force:
             what = "an unreadable run" if key == "unreadable" else f"the run of another scene (key {key})"
             raise RunFolderError(f"output folder {self.folder} holds {what}; {hint}")

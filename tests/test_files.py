@@ -1,9 +1,11 @@
 """The suite's files: checksummed entries (JSON and .npz, never a pickle), checkpoints that refuse
 to resume from anything but this scene's, this code version's, untouched state, and run folders
 that refuse another scene's run, a file, a path under a file and an unwritable place."""
+import dataclasses
 import io
 import json
 import pickle
+import shutil
 import zipfile
 
 import numpy as np
@@ -13,11 +15,13 @@ from sim.entry import (EntryError, read_json_entry, read_npz_entry, write_json_e
                        write_npz_entry)
 from sim.protocol import run
 from sim.scene import Scene
-from sim.store import (CHECKPOINT, Checkpoint, CheckpointError, RunFolder, RunFolderError,
-                       encode_state, safe_filename, write_outputs)
+from tests.test_protocol import _interrupted_then_resumed  # run, interrupt after step k, resume
+from sim.store import (CHECKPOINT, FRAMES, Checkpoint, CheckpointError, RunFolder, RunFolderError,
+                       decode_frame, decode_state, encode_frame, encode_state, safe_filename,
+                       write_outputs)
 
 TINY = dict(m=5, n=4, vacancies=((1, 1),), strain_step=5e-3, strain_max=0.02,
-            observables=("positions", "energy_per_particle"))
+            observables=("positions", "energy_per_particle", "virial"))
 
 
 @pytest.fixture(scope="module")
@@ -147,10 +151,13 @@ def test_an_edited_array_breaks_the_checksum(tmp_path):
 def test_no_file_of_a_run_is_a_pickle(tiny_run):
     """Every file of the run folder: text, or an .npz whose members are all numeric .npy arrays
     loadable with allow_pickle=False; no file starts with a pickle opcode."""
-    _, _, folder = tiny_run
+    _, state, folder = tiny_run
     names = sorted(p.name for p in folder.iterdir())
-    assert {CHECKPOINT, "summary.json", "steps.csv", "trajectory.xyz"} <= set(names)
-    for p in folder.iterdir():
+    assert {CHECKPOINT, FRAMES, "summary.json", "steps.csv", "trajectory.xyz"} <= set(names)
+    assert len(list((folder / FRAMES).iterdir())) == len(state.frames) == 4
+    for p in folder.rglob("*"):
+        if p.is_dir():
+            continue
         raw = p.read_bytes()
         assert not raw.startswith(b"\x80"), p  # pickle protocol 2+
         if p.suffix == ".npz":
@@ -164,18 +171,39 @@ def test_no_file_of_a_run_is_a_pickle(tiny_run):
     assert set(summ["files"]) == {"steps.csv", "trajectory.xyz"}
 
 
+def _same_frames(fa, fb):
+    """Frames equal exactly: the same steps, the same arrays present, every array bit for bit."""
+    assert [f.step for f in fa] == [f.step for f in fb]
+    for a, b in zip(fa, fb):
+        for n in ("pos_n2", "e_n", "virial_n22"):
+            x, y = getattr(a, n), getattr(b, n)
+            assert (x is None) == (y is None), (a.step, n)
+            assert x is None or (x.dtype == y.dtype and x.shape == y.shape
+                                 and x.tobytes() == y.tobytes()), (a.step, n)
+
+
 def test_checkpoint_round_trip_is_exact(tiny_run):
+    """Positions, per-particle energies and virials of every frame and every Step row come back
+    from the checkpoint (main entry plus one entry per frame) exactly."""
     s, state, folder = tiny_run
+    assert all(f.pos_n2 is not None and f.e_n is not None and f.virial_n22 is not None
+               for f in state.frames) and len(state.frames) == len(state.steps) == 4
     back = Checkpoint(folder, s).load()
     d1, a1 = encode_state(state)
     d2, a2 = encode_state(back)
     assert json.dumps(d1, sort_keys=True) == json.dumps(d2, sort_keys=True)
     assert a1.keys() == a2.keys() and all(np.array_equal(a1[k], a2[k]) for k in a1)
+    assert back.steps == state.steps
+    _same_frames(back.frames, state.frames)
+    again = decode_state(d1, a1, [decode_frame(*encode_frame(f)) for f in state.frames])
+    assert again.steps == state.steps and again.pos_n2.tobytes() == state.pos_n2.tobytes()
+    _same_frames(again.frames, state.frames)
 
 
 def _copy_run(tiny_run, tmp_path):
     s, _, folder = tiny_run
     (tmp_path / CHECKPOINT).write_bytes((folder / CHECKPOINT).read_bytes())
+    shutil.copytree(folder / FRAMES, tmp_path / FRAMES)
     return s, Checkpoint(tmp_path, s, restart="vacfrac run --force")
 
 
@@ -215,7 +243,6 @@ def test_shifted_positions_with_a_recomputed_checksum_are_refused(tiny_run, tmp_
 
 def test_cut_steps_with_a_recomputed_checksum_are_refused(tiny_run, tmp_path):
     s, state, _ = tiny_run
-    import dataclasses
     cut = dataclasses.replace(state, steps=state.steps[:-1])
     ck = Checkpoint(tmp_path, s, restart="vacfrac run --force")
     ck.save(cut)
@@ -228,6 +255,75 @@ def test_checkpoint_of_another_scene_or_code_version_is_refused(tiny_run, tmp_pa
     _refused(other, "written for key")
     ck.version = "0.0+000000000000"
     _refused(ck, "code version")
+
+
+def test_each_frame_file_is_written_once(tmp_path, monkeypatch):
+    """Every save writes the checkpoint; a frame's entry is written by the save of its step only
+    (a sweep of n steps: n checkpoint writes, one write per frame), also across a resume."""
+    import sim.store as store
+    writes = []
+    real = store.write_npz_entry
+    monkeypatch.setattr(store, "write_npz_entry", lambda path, *a, **k: (writes.append(path),
+                                                                         real(path, *a, **k))[1])
+    s = Scene(**TINY)
+    ck = Checkpoint(tmp_path, s)
+    state = _interrupted_then_resumed(tmp_path, s, 2)
+    frames = [ck.frame_path(f.step) for f in state.frames]
+    assert len(frames) == len(state.steps) == 4
+    assert sorted(writes) == sorted(frames + [ck.path] * 4)  # steps 1-2, then 3-4 after the resume
+    assert writes[:2] == [frames[0], ck.path]  # the frame before the checkpoint that pins it
+    assert sorted((tmp_path / FRAMES).iterdir()) == frames
+
+
+def _swap(a, b):
+    ra, rb = a.read_bytes(), b.read_bytes()
+    a.write_bytes(rb)
+    b.write_bytes(ra)
+
+
+@pytest.mark.parametrize("damage, match", [
+    ("flipped byte", "sha256|readable"), ("missing", "missing"), ("swapped", "sha256 differs"),
+    ("another frame's copy", "sha256 differs"), ("truncated", "truncated")])
+def test_a_damaged_frame_file_is_refused(tiny_run, tmp_path, damage, match):
+    """Each frame is pinned by the checkpoint's own checksum: a frame file with one flipped byte,
+    missing, exchanged with another step's, replaced by a copy of another step's, or cut short,
+    is refused in one line with the restart hint, and a cache's checkpoint is set aside."""
+    s, ck = _copy_run(tiny_run, tmp_path)
+    f2, f3 = ck.frame_path(2), ck.frame_path(3)
+    if damage == "flipped byte":
+        raw = bytearray(f2.read_bytes())
+        raw[len(raw) // 2] ^= 0x01
+        f2.write_bytes(bytes(raw))
+    elif damage == "missing":
+        f2.unlink()
+    elif damage == "swapped":
+        _swap(f2, f3)
+    elif damage == "another frame's copy":
+        f2.write_bytes(f3.read_bytes())
+    else:
+        f2.write_bytes(f2.read_bytes()[:300])
+    _refused(ck, match)
+    cache = Checkpoint(tmp_path, s, stale="restart")
+    assert cache.load() is None and str(f2) in cache.discarded
+
+
+def test_a_resume_with_frames_is_bit_identical(tiny_run, tmp_path):
+    """A sweep cut after step 2 and resumed, with a stale frame file of step 3 there (as an
+    interrupted save leaves one: the frame written, the checkpoint not): the resumed sweep
+    overwrites it and ends with the steps and every frame array of an uninterrupted sweep, bit
+    for bit."""
+    s, state, folder = tiny_run
+    ck = Checkpoint(tmp_path, s)
+    ck.frame_path(3).parent.mkdir()
+    ck.frame_path(3).write_bytes((folder / FRAMES / ck.frame_path(2).name).read_bytes())
+    resumed = _interrupted_then_resumed(tmp_path, s, 2)
+    assert resumed.steps[-1].step == 4 and resumed.finished
+    fresh = run(s)
+    for got in (resumed, Checkpoint(tmp_path, s).load()):
+        assert [dataclasses.replace(r, wall_s=0) for r in got.steps] == \
+            [dataclasses.replace(r, wall_s=0) for r in fresh.steps]
+        assert got.pos_n2.tobytes() == fresh.pos_n2.tobytes()
+        _same_frames(got.frames, fresh.frames)
 
 
 def test_a_cache_checkpoint_restarts_instead(tiny_run, tmp_path):
@@ -253,13 +349,25 @@ def test_a_folder_holding_another_scenes_run_is_refused_unless_forced(tiny_run, 
         with RunFolder(folder, other):
             pass
     copy = tmp_path / "copy"
-    copy.mkdir()
-    for p in folder.iterdir():
-        (copy / p.name).write_bytes(p.read_bytes())
+    shutil.copytree(folder, copy)
     with RunFolder(copy, other, force=True):
         assert not (copy / CHECKPOINT).exists() and not (copy / "summary.json").exists()
+        assert not (copy / FRAMES).exists()
     with RunFolder(folder, s) as rf:  # the same scene: resumed
         assert rf.checkpoint().load().finished
+
+
+def test_a_folder_holding_only_frames_is_a_run_cut_before_its_first_checkpoint(tiny_run, tmp_path):
+    """The first save writes the step's frame, then the checkpoint: a folder holding only frames
+    starts afresh (the frames are overwritten step by step); anything else there is foreign."""
+    s, _, folder = tiny_run
+    shutil.copytree(folder / FRAMES, tmp_path / FRAMES)
+    with RunFolder(tmp_path, s) as rf:
+        assert rf.checkpoint().load() is None
+    (tmp_path / "notes.txt").write_text("mine")
+    with pytest.raises(RunFolderError, match="not empty"):
+        with RunFolder(tmp_path, s):
+            pass
 
 
 def test_out_folder_refusals(tmp_path):
