@@ -296,6 +296,19 @@ def costs_markdown(d: CostsResult) -> list[str]:
             f"costs {ev['solve']['seconds_per_call'] / p['seconds_per_force_eval']:.1f} peer evaluations.")
     if lines:
         out += ["Against the peer, per size (the peers file of the same sweep):", "", *lines, ""]
+        from validation.bench.costs import cost_growth
+        gr = cost_growth(d)
+        names = (("factor_ok", "a factorization"), ("solve", "a solve"),
+                 ("force_eval", "the suite's force evaluation"),
+                 ("peer_force_eval", "the peer's force evaluation"))
+        grow = [f"{label} as N^{gr[k]:.2f}" for k, label in names if k in gr]
+        per = gr["peer_evals_per_solve"]
+        if grow and len(per) >= 2:
+            out += ["Why the lead shrinks with N: over these sizes " + ", ".join(grow) + "; the peer's "
+                    "force evaluations per suite solve go " + " → ".join(f"{v:.0f}" for _, v in sorted(per.items()))
+                    + " (m = " + ", ".join(str(m) for m in sorted(per)) + "): the suite's sparse "
+                    "factorization and solve grow faster than a force evaluation, and each of its "
+                    "iterations stands for fewer of the peer's.", ""]
     worst = [max(r["per_push"], key=lambda q: q["wall_s"]) for r in d.rows if r["per_push"]]
     if worst:
         out += ["The slowest push of each sweep: " + "; ".join(

@@ -69,3 +69,22 @@ def test_costs_render_as_table_markdown_and_figure():
     bars = fig.axes[0].patches
     assert len(bars) == len(d.events)  # one stacked segment per event, one size
     assert sum(b.get_height() for b in bars) == pytest.approx(100.0)
+
+
+def test_cost_growth_recovers_manufactured_power_laws():
+    from validation.bench.costs import cost_growth
+    rows = []
+    for m, n in ((20, 370), (100, 9850), (317, 100013)):
+        ev = {e: dict(count=10, seconds=1.0, seconds_per_call=None) for e in EVENTS}
+        ev["factor_ok"]["seconds_per_call"] = 2e-7 * n ** 1.5
+        ev["solve"]["seconds_per_call"] = 3e-8 * n ** 1.25
+        ev["force_eval"]["seconds_per_call"] = 4e-8 * n
+        ev["solve"]["count"] = 100
+        rows.append(dict(m=m, N=n, events=ev, peer=dict(seconds_per_force_eval=1e-7 * n ** 1.1,
+                                                         force_evaluations=1000 * m)))
+    d = CostsResult.from_json(dict(date="d", machine={}, versions={}, blas="none", benchmark="costs",
+                                   events=list(EVENTS), rows=rows, definitions=""))
+    g = cost_growth(d)
+    assert g["factor_ok"] == pytest.approx(1.5) and g["solve"] == pytest.approx(1.25)
+    assert g["force_eval"] == pytest.approx(1.0) and g["peer_force_eval"] == pytest.approx(1.1)
+    assert g["peer_evals_per_solve"] == {20: 200.0, 100: 1000.0, 317: 3170.0}

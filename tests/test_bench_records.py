@@ -6,11 +6,11 @@ import json
 import pytest
 
 from sim.store import json_safe
-from validation.bench.records import (AccuracyResult, OtherBench, PeersResult, PeersSizes,
-                                      ScalingResult, SweepSet, read_bench)
+from validation.bench.records import (AccuracyResult, CostsResult, OtherBench, PeersResult,
+                                      PeersSizes, ScalingResult, SweepSet, read_bench)
 from validation.paths import BENCH_DIR
 
-KINDS = {"accuracy": AccuracyResult, "peers": PeersResult, "peers-m100-3pct": PeersResult,
+KINDS = {"accuracy": AccuracyResult, "costs": CostsResult, "peers": PeersResult, "peers-m100-3pct": PeersResult,
          "peers-sizes": PeersSizes, "scaling": ScalingResult, "sweep": SweepSet}
 
 

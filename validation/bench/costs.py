@@ -43,6 +43,7 @@ from pathlib import Path
 
 from .machine import header
 from .records import CostsResult, PeersResult, read_bench
+from .scaling import loglog_fit
 from .sizes import SIZE_SWEEPS, peers_file_name
 from .sweep import WARMUP_S, sweep_numbers, sweep_scene, warm_up_kernels
 
@@ -189,6 +190,26 @@ def costs_benchmark(sweeps=SIZE_SWEEPS, peers_dir=None, progress=None) -> CostsR
     return CostsResult.from_json(head | dict(
         benchmark="costs", events=list(EVENTS) + ["other"], rows=rows,
         definitions=__doc__[__doc__.index("Definitions"):].strip()))
+
+
+def cost_growth(d: CostsResult) -> dict:
+    """How each unit cost grows with N over the sizes of ``d`` (least-squares exponent of seconds
+    per call against N: factor_ok, solve, force_eval, and ``peer_force_eval`` where the peer was
+    there), and the peer's force evaluations per suite solve at each size (``peer_evals_per_solve``,
+    m -> ratio): the two factors whose product is the lead."""
+    out = {}
+    for e in ("factor_ok", "solve", "force_eval"):
+        pts = [(r["N"], r["events"][e]["seconds_per_call"]) for r in d.rows
+               if r["events"][e]["seconds_per_call"]]
+        if len(pts) >= 2:
+            out[e] = loglog_fit(*zip(*pts))["exponent"]
+    peer = [(r["N"], r["peer"]["seconds_per_force_eval"]) for r in d.rows
+            if r.get("peer") and r["peer"].get("seconds_per_force_eval")]
+    if len(peer) >= 2:
+        out["peer_force_eval"] = loglog_fit(*zip(*peer))["exponent"]
+    out["peer_evals_per_solve"] = {r["m"]: r["peer"]["force_evaluations"] / r["events"]["solve"]["count"]
+                                   for r in d.rows if r.get("peer") and r["events"]["solve"]["count"]}
+    return out
 
 
 def costs_table(d: CostsResult) -> str:
