@@ -226,3 +226,19 @@ def test_section_9_shows_the_sizes_and_each_size_s_peers():
         assert f"N^{v['exponent']:.2f}" in md
     assert f"(`peers-m100-3pct.json`: m = {big.m}, N = {big.n_particles})" in md
     assert f"(0 to {100 * big.strain_max:g} %)" in md
+
+
+def test_the_suite_timed_before_and_after_the_peers_is_pooled():
+    """The suite's median over its runs before and after the peers (the machine drifts), each set
+    kept; bit-identical only if both sets were and reached the same sweep."""
+    suite = dict(wall_s_all=[0.10, 0.11, 0.30], wall_s_median=0.11, wall_s_min=0.10, repeat=3,
+                 bit_identical_repeats=True, final_energy=1.5)
+    after = dict(wall_s_all=[0.12, 0.13, 0.14], bit_identical_repeats=True, final_energy=1.5)
+    peers._pool_suite_timing(suite, after)
+    assert suite["wall_s_all_before"] == [0.10, 0.11, 0.30]
+    assert suite["wall_s_all_after"] == [0.12, 0.13, 0.14]
+    assert suite["wall_s_median"] == pytest.approx(0.125) and suite["wall_s_min"] == 0.10
+    assert suite["repeat"] == 6 and suite["bit_identical_repeats"] is True
+    other = dict(after, final_energy=1.25)
+    peers._pool_suite_timing(suite, other)
+    assert suite["bit_identical_repeats"] is False

@@ -32,7 +32,10 @@ first_disagreement
     escaped a saddle there.
 ratio_to_suite
     the peer's median wall time of the whole sweep over the suite's (validation.bench.sweep.
-    time_sweep of the same scene, in the same run, the suite's default minimizer).
+    time_sweep of the same scene, in the same run, the suite's default minimizer). With repeats,
+    the suite is timed both before and after the peers (``wall_s_all_before``,
+    ``wall_s_all_after``) and its median is over both sets: this shared machine's speed drifts by
+    up to 1.5x over minutes, and the peers run in between.
 """
 from __future__ import annotations
 
@@ -40,6 +43,7 @@ import json
 import math
 import os
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -373,7 +377,7 @@ def peers_benchmark(repeat=3, peers=PEERS, *, m=None, strain_max=0.10, min_style
                                  status=r.get("status"), note=r.get("error")))
                 continue
             cmp_ = compare_run(scene, law, r, suite_steps, suite_frames)
-            ratio = r["wall_s_median"] / suite["wall_s_median"]
+            ratio = r["wall_s_median"] / suite["wall_s_median"]  # final after the suite's 2nd timing
             item = {k: v for k, v in r.items() if k != "steps"}
             converged = bool(len(r["steps"]) == n_push and all(s["converged"] for s in r["steps"]))
             item.update(
@@ -406,6 +410,17 @@ def peers_benchmark(repeat=3, peers=PEERS, *, m=None, strain_max=0.10, min_style
                 f"{item['force_evaluations']} force evaluations, agree on {cmp_['n_agree']}/{cmp_['n_steps']} "
                 f"pushes, split at {None if sp is None else sp['strain']}")
         out_peers[peer] = entry
+    if repeat > 0 and any(e.get("runs") for e in out_peers.values()):  # a peer ran
+        say("suite: timing again, after the peers")
+        _pool_suite_timing(suite, time_sweep(scene, repeat=repeat,
+                                             progress=lambda m: say(f"  [suite] {m}")))
+        for entry in out_peers.values():
+            for item in entry.get("runs", []):
+                if "ratio_to_suite" in item:
+                    item["ratio_to_suite"] = float(item["wall_s_median"] / suite["wall_s_median"])
+        for row in rows:
+            if "ratio_to_suite" in row:
+                row["ratio_to_suite"] = float(row["wall_s_median"] / suite["wall_s_median"])
     fastest = fastest_converging(rows)
     return PeersResult.from_json(head | dict(
         benchmark="peers", scene=scene.to_dict(), scene_key=scene.key(), n_particles=scene.n_particles,
@@ -417,6 +432,20 @@ def peers_benchmark(repeat=3, peers=PEERS, *, m=None, strain_max=0.10, min_style
                                                        ratio_to_suite=fastest["ratio_to_suite"]),
         definitions=__doc__[__doc__.index("Definitions"):].strip(),
     ))
+
+
+def _pool_suite_timing(suite, after) -> None:
+    """Pool the suite's timed runs from before (``suite``) and after the peers (``after``, a
+    time_sweep result) into ``suite``: every run kept, median and minimum over both, the repeats
+    bit-identical only if both sets were and gave the same sweep."""
+    before = list(suite["wall_s_all"])
+    pooled = before + list(after["wall_s_all"])
+    suite.update(wall_s_all_before=before, wall_s_all_after=list(after["wall_s_all"]),
+                 wall_s_all=pooled, wall_s_median=float(statistics.median(pooled)),
+                 wall_s_min=float(min(pooled)), repeat=len(pooled),
+                 bit_identical_repeats=bool(suite["bit_identical_repeats"]
+                                            and after["bit_identical_repeats"]
+                                            and after["final_energy"] == suite["final_energy"]))
 
 
 def peers_table(d) -> str:
