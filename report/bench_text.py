@@ -130,7 +130,8 @@ def bench_markdown(bench: dict) -> list[str]:
             out += ["(not a JSON object)", ""]
     costs = bench.get("costs")
     if isinstance(costs, CostsResult):
-        out += costs_markdown(costs)
+        from validation.bench.costs import with_peers
+        out += costs_markdown(with_peers(costs, bench))
     return out
 
 

@@ -76,7 +76,10 @@ def _bench(f, bench):
 
 def _costs(f, bench):
     costs = bench.get("costs")
-    return fig_costs(costs) if isinstance(costs, CostsResult) and costs.rows else None
+    if not (isinstance(costs, CostsResult) and costs.rows):
+        return None
+    from validation.bench.costs import with_peers
+    return fig_costs(with_peers(costs, bench))
 
 
 def _stress(fn):

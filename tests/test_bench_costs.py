@@ -88,3 +88,22 @@ def test_cost_growth_recovers_manufactured_power_laws():
     assert g["factor_ok"] == pytest.approx(1.5) and g["solve"] == pytest.approx(1.25)
     assert g["force_eval"] == pytest.approx(1.0) and g["peer_force_eval"] == pytest.approx(1.1)
     assert g["peer_evals_per_solve"] == {20: 200.0, 100: 1000.0, 317: 3170.0}
+
+
+def test_the_report_shows_the_peers_file_as_it_is_now():
+    """A peers file measured again after the costs run replaces the costs record's snapshot."""
+    import json
+
+    from validation.bench.costs import with_peers
+    from validation.bench.records import read_bench
+    from validation.paths import BENCH_DIR
+    peers20 = read_bench(json.loads((BENCH_DIR / "peers.json").read_text()))
+    d = _record()
+    row = dict(d.rows[0], m=20, strain_max=0.10)
+    d = CostsResult.from_json(dict(d.to_json(), rows=[row]))
+    fresh = with_peers(d, {"peers": peers20})
+    p = fresh.rows[0]["peer"]
+    assert p["label"] == peers20.fastest_peer["label"] and p["file"] == "peers.json"
+    assert p["wall_s"] == peers20.fastest_peer["wall_s_median"]
+    assert p["seconds_per_force_eval"] == pytest.approx(p["wall_s"] / p["force_evaluations"])
+    assert with_peers(d, {}).rows[0]["peer"] == d.rows[0]["peer"]  # no file: the snapshot stays

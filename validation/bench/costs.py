@@ -39,6 +39,7 @@ from __future__ import annotations
 import contextlib
 import json
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from .machine import header
@@ -151,12 +152,9 @@ def sweep_costs(m, strain_max, progress=None):
     return row, state
 
 
-def _peer_row(folder, m, strain_max):
-    """The fastest converging peer setting of the committed peers file of this sweep, or None."""
-    path = Path(folder) / peers_file_name(m, strain_max)
-    if not path.is_file():
-        return None
-    rec = read_bench(json.loads(path.read_text(encoding="utf-8")))
+def peer_row(rec) -> dict | None:
+    """The fastest converging peer setting of a peers record (PeersResult): label, wall_s,
+    force_evaluations, seconds_per_force_eval, suite_wall_s; None when none converged."""
     if not isinstance(rec, PeersResult) or rec.fastest_peer is None:
         return None
     label = rec.fastest_peer["label"]
@@ -165,8 +163,30 @@ def _peer_row(folder, m, strain_max):
             fe = r["force_evaluations"]
             return dict(label=label, wall_s=r["wall_s_median"], force_evaluations=fe,
                         seconds_per_force_eval=r["wall_s_median"] / fe if fe else None,
-                        suite_wall_s=rec.suite["wall_s_median"], file=path.name)
+                        suite_wall_s=rec.suite["wall_s_median"])
     return None
+
+
+def _peer_row(folder, m, strain_max):
+    """:func:`peer_row` of the committed peers file of this sweep in ``folder`` (its name added
+    as ``file``), or None."""
+    path = Path(folder) / peers_file_name(m, strain_max)
+    if not path.is_file():
+        return None
+    row = peer_row(read_bench(json.loads(path.read_text(encoding="utf-8"))))
+    return None if row is None else row | dict(file=path.name)
+
+
+def with_peers(d: CostsResult, records: dict) -> CostsResult:
+    """``d`` with each size's peer taken from ``records`` (file stem -> benchmark record, as the
+    report reads report/out/bench/), where the peers file of that sweep is among them: a peers
+    file measured again after the costs run is the one shown. Sizes without one keep theirs."""
+    rows = []
+    for r in d.rows:
+        name = peers_file_name(r["m"], r["strain_max"])
+        row = peer_row(records.get(name[:-len(".json")]))
+        rows.append(r if row is None else r | dict(peer=row | dict(file=name)))
+    return replace(d, rows=rows)
 
 
 def costs_benchmark(sweeps=SIZE_SWEEPS, peers_dir=None, progress=None) -> CostsResult:
