@@ -195,6 +195,13 @@ def peers_markdown(d: dict, name: str = "peers.json") -> list[str]:
     tol = d.agree_rel
     timed = ("one timed sweep each (the first)" if su.get("repeat") == 0 else
              f"median of {_g(su.get('repeat'))} timed sweeps after a warm-up")
+    if su.get("wall_s_all_after"):
+        reps = [r.get("repeats") for e in d.peers.values() for r in e.get("runs") or []
+                if r.get("status") == "ok"]
+        timed = (f"for the suite the median of {len(su['wall_s_all'])} timed sweeps "
+                 f"({len(su['wall_s_all_before'])} before and {len(su['wall_s_all_after'])} after the "
+                 "peers, each set after a warm-up), for each peer setting the median of "
+                 f"{_g(reps[0]) if reps else '?'} after a warm-up")
     out = [f"### Peers on the identical scene (`{name}`: m = {_g(d.m)}, N = {_g(d.n_particles)})", "",
            f"The same scene, start coordinates, pushes and force tolerance ({_g((su.get('tolerances') or {}).get('tol_abs'))} "
            f"E R, max force per particle) for every code; run time = {timed} "
@@ -239,8 +246,10 @@ def peers_markdown(d: dict, name: str = "peers.json") -> list[str]:
             if r.get("status") != "ok":
                 continue
             nu = r.get("n_unconverged") or 0
-            notes.append(f"- {r.get('label')}: " + (
-                "every push converged" if nu == 0 else
+            stopped = (f"stopped at the budget of {_g(d.budget_s)} s after push {_g(r.get('steps'))} of "
+                       f"{_g(su.get('steps'))}; " if r.get("over_budget") else "")
+            notes.append(f"- {r.get('label')}: {stopped}" + (
+                ("each push it did converged" if stopped else "every push converged") if nu == 0 else
                 f"{nu} of {r.get('steps')} pushes ended above the tolerance (largest max force "
                 f"{_g(r.get('max_fmax'))} E R)") + f"; stop reasons: {', '.join(r.get('stop_reasons') or [])}; "
                 f"ε_vanish {pct((r.get('agreement') or {}).get('eps_vanish_peer'), 1)} (suite {pct(su.get('eps_vanish'), 1)}).")
