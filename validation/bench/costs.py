@@ -42,11 +42,13 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+from sim.protocol import run
+
 from .machine import header
 from .records import CostsResult, PeersResult, read_bench
 from .scaling import loglog_fit
 from .sizes import SIZE_SWEEPS, peers_file_name
-from .sweep import WARMUP_S, sweep_numbers, sweep_scene, warm_up_kernels
+from .sweep import sweep_numbers, sweep_scene, warm_up, warm_up_kernels
 
 EVENTS = ("factor_ok", "factor_failed", "solve", "hessian", "pattern", "force_eval")
 
@@ -76,8 +78,7 @@ def instrumented(ledger: Ledger):
     saved = [(fac.Factor, "__init__", fac.Factor.__init__), (fac.Factor, "solve", fac.Factor.solve),
              (fac.SparsePattern, "__init__", fac.SparsePattern.__init__),
              (fac, "hessian_triplets", fac.hessian_triplets), (newton, "trial_point", newton.trial_point)]
-    init, solve, pattern = saved[0][2], saved[1][2], saved[2][2]
-    triplets, trial = saved[3][2], saved[4][2]
+    init = fac.Factor.__init__
 
     def factor_init(self, *a, **k):
         t, inner = clock(), ledger.seconds["pattern"]  # a new pattern inside is its own event
@@ -85,7 +86,7 @@ def instrumented(ledger: Ledger):
         ledger.add("factor_ok" if self.positive_definite else "factor_failed",
                    clock() - t - (ledger.seconds["pattern"] - inner))
 
-    def timed(event, fn):
+    def timed(event, fn):  # a function or a method (self is the first of *a)
         def call(*a, **k):
             t = clock()
             out = fn(*a, **k)
@@ -93,16 +94,11 @@ def instrumented(ledger: Ledger):
             return out
         return call
 
-    def pattern_init(self, *a, **k):
-        t = clock()
-        pattern(self, *a, **k)
-        ledger.add("pattern", clock() - t)
-
     fac.Factor.__init__ = factor_init
-    fac.Factor.solve = timed("solve", solve)
-    fac.SparsePattern.__init__ = pattern_init
-    fac.hessian_triplets = timed("hessian", triplets)
-    newton.trial_point = timed("force_eval", trial)
+    fac.Factor.solve = timed("solve", fac.Factor.solve)
+    fac.SparsePattern.__init__ = timed("pattern", fac.SparsePattern.__init__)
+    fac.hessian_triplets = timed("hessian", fac.hessian_triplets)
+    newton.trial_point = timed("force_eval", newton.trial_point)
     try:
         yield ledger
     finally:
@@ -113,12 +109,11 @@ def instrumented(ledger: Ledger):
 def sweep_costs(m, strain_max, progress=None):
     """One instrumented sweep of the one-point scene of size ``m`` from 0 to ``strain_max``
     (the peers' comparison sweep). Returns (row dict as in the module docstring, SweepState)."""
-    from sim.protocol import run
     say = progress or (lambda msg: None)
     scene = sweep_scene("one-point", m, strain_max=strain_max)
     ledger = Ledger()
     pushes = []
-    last = [ledger.snapshot(), time.perf_counter()]
+    last = [ledger.snapshot(), None]  # the counts and the clock at the end of the last push
 
     def tick(state):
         (c0, s0), t0 = last
@@ -135,8 +130,7 @@ def sweep_costs(m, strain_max, progress=None):
             "factorizations (ok+failed)")
 
     with instrumented(ledger):
-        last[1] = time.perf_counter()
-        t0 = time.perf_counter()
+        t0 = last[1] = time.perf_counter()
         state = run(scene, progress=tick)
         wall = time.perf_counter() - t0
     count, seconds = ledger.snapshot()
@@ -196,11 +190,7 @@ def costs_benchmark(sweeps=SIZE_SWEEPS, peers_dir=None, progress=None) -> CostsR
     say = progress or (lambda msg: None)
     head = header()
     warm_up_kernels(say)
-    from sim.protocol import run
-    small = sweep_scene("one-point", 20, strain_max=0.10)
-    t_w = time.perf_counter()  # the first second after an idle spell runs slower (sweep.WARMUP_S)
-    while time.perf_counter() - t_w < WARMUP_S:
-        run(small)
+    warm_up(sweep_scene("one-point", 20, strain_max=0.10))  # the machine, after an idle spell
     rows = []
     for m, eps in sweeps:
         say(f"== costs: one-point m={m}, 0-{100 * eps:g} %")

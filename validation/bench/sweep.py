@@ -94,6 +94,15 @@ def sweep_numbers(state) -> dict:
 WARMUP_S = 2.0
 
 
+def warm_up(scene, seconds=WARMUP_S) -> None:
+    """Untimed sweeps of ``scene``, at least one and for at least ``seconds`` in all."""
+    from sim.protocol import run
+    t_w = time.perf_counter()
+    run(scene)
+    while time.perf_counter() - t_w < seconds:
+        run(scene)
+
+
 def time_sweep(scene, repeat=3, warmup=True, progress=None, keep_state=False):
     """Time ``sim.protocol.run(scene)``: untimed warm-up runs (which compile or load the kernels)
     for at least WARMUP_S seconds, then ``repeat`` timed runs; ``repeat = 0``: the kernels warmed up on a tiny scene
@@ -111,10 +120,7 @@ def time_sweep(scene, repeat=3, warmup=True, progress=None, keep_state=False):
         warm_up_kernels(say)
     elif warmup:
         say(f"warm-up runs of {scene.name} m={scene.m} ({scene.minimizer}), {WARMUP_S:g} s at least")
-        t_w = time.perf_counter()
-        run(scene)
-        while time.perf_counter() - t_w < WARMUP_S:
-            run(scene)
+        warm_up(scene)
     walls, states = [], []
     for r in range(max(repeat, 1)):
         t0 = time.perf_counter()
