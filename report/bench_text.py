@@ -5,7 +5,7 @@ as recorded by the benchmark."""
 from __future__ import annotations
 
 from validation.bench.records import (AccuracyResult, CostsResult, PeersResult, PeersSizes, ScalingResult,
-                                      SweepSet)
+                                      SlideResult, SweepSet)
 from validation.bench.verdicts import SWEEP_TARGET_S, default_setting, sweep_target  # noqa: F401 (SWEEP_TARGET_S re-exported for tests)
 
 from .format import g as _g
@@ -108,7 +108,7 @@ def bench_markdown(bench: dict) -> list[str]:
     sizes = bench.get("peers-sizes")
     if isinstance(sizes, PeersSizes):
         out += sizes_markdown(sizes)
-    done = {"accuracy", "sweep", "scaling", "costs"}
+    done = {"accuracy", "sweep", "scaling", "costs", "slide"}
     for stem, rec in bench.items():
         if stem.startswith("peers") and isinstance(rec, (PeersResult, PeersSizes)):
             if stem not in ("peers", "peers-sizes"):
@@ -132,6 +132,38 @@ def bench_markdown(bench: dict) -> list[str]:
     if isinstance(costs, CostsResult):
         from validation.bench.costs import with_peers
         out += costs_markdown(with_peers(costs, bench))
+    slide = bench.get("slide")
+    if isinstance(slide, SlideResult):
+        out += slide_markdown(slide)
+    return out
+
+
+def slide_markdown(d: SlideResult) -> list[str]:
+    """FIRE through each rearrangement against Newton alone, per size (``slide.json``,
+    validation.bench.slide): both sweeps' times, the speedup, where they end in other minima, and
+    the ratio to the fastest converging peer either way."""
+    out = ["### FIRE through the rearrangements (`slide.json`)", "",
+           f"The same sweeps with `fire_through = {d.tau:g}` (a scene field): at the first Hessian of a "
+           "relaxation that is not positive definite, FIRE slides on to that max force and Newton "
+           "finishes; every minimum is still certified by Cholesky. Both kinds run alternately in one "
+           "process. Pushes whose energies differ by more than "
+           f"{d.agree_rel:g} (relative) ended in different minima: after an instability the minimum "
+           "reached depends on the path (FIRE is inertial, Newton's steps descend).", ""]
+    rows = []
+    for r in d.rows:
+        p = r.get("peer")
+        rows.append([_g(r["m"]), _g(r["N"]), f"0-{100 * r['strain_max']:g} %", _g(r["repeat"]),
+                     _g(r["median_default_s"]), _g(r["median_slide_s"]), f"{r['speedup']:.2f}x",
+                     f"{r['pushes_apart']} of {r['pushes']} ({r['slide_lower']} lower)",
+                     _g(r["max_rel_diff"]),
+                     "yes" if r["all_minima_default"] and r["all_minima_slide"] else "no",
+                     f"{p['label']}, {_g(p['wall_s'])} s" if p else "—",
+                     f"{r['ratio_default']:.1f}x / {r['ratio_slide']:.1f}x" if p else "—",
+                     f"{r['ratio_slide_in_peers_run']:.1f}x" if p else "—"])
+    out += table(("m", "N", "sweep", "runs", "Newton alone (s)", "fire_through (s)", "speedup",
+                  "pushes in another minimum", "max |ΔU/U|", "all minima", "fastest peer (its file)",
+                  "ratio, Newton / fire_through", "fire_through, scaled to the peers' run"),
+                 rows) + [""]
     return out
 
 

@@ -96,7 +96,8 @@ def check_tolerances(tol_abs, tol_rel, max_iter):
 
 def relax(pos_n2, W, H, law: Law, *, method="newton", tol_abs=1e-9, tol_rel=None,
           max_iter=200000, step_size=1e-3, skin=0.3, fire=None, chord=None,
-          reuse=True, sigma0=None, patterns: PatternCache | None = None) -> Relaxation:
+          reuse=True, sigma0=None, patterns: PatternCache | None = None,
+          fire_through=None) -> Relaxation:
     """Relax ``pos_n2`` (N, 2; not modified) in the box (W, H) to the nearest minimum.
 
     method: "newton" (default), "fire" or "sd" (the paper's steepest descent with step
@@ -114,12 +115,18 @@ def relax(pos_n2, W, H, law: Law, *, method="newton", tol_abs=1e-9, tol_rel=None
     indefinite iteration starts from a quarter of it instead of from the smallest shift.
     ``patterns``: for Newton, the :class:`sim.factor.PatternCache` its sparse factorizations
     share (a caller relaxing again on a similar pair list passes the same one; None: a new one).
+    ``fire_through``: for Newton, None (default) or a max force (units E R, > 0): FIRE slides
+    through the first indefinite Hessian of the relaxation down to it, then Newton finishes
+    (:func:`sim.newton.newton`).
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     check_tolerances(tol_abs, tol_rel, max_iter)
     if sigma0 is not None and not (math.isfinite(sigma0) and sigma0 >= 0.0):
         raise ValueError(f"sigma0 must be None or a finite shift >= 0, got {sigma0!r}")
+    if fire_through is not None and not (math.isfinite(fire_through) and fire_through > 0.0):
+        raise ValueError(f"fire_through must be None or a finite max force > 0, got "
+                         f"{fire_through!r}")
     pos = np.array(pos_n2, dtype=np.float64, copy=True)
     if pos.ndim != 2 or pos.shape[1] != 2:
         raise ValueError(f"pos_n2 must have shape (N, 2), got {pos.shape}")
@@ -143,7 +150,7 @@ def relax(pos_n2, W, H, law: Law, *, method="newton", tol_abs=1e-9, tol_rel=None
         pos, e, fm, it, nev, code, residuals, n_fallback, pairs, last_factor = newton(
             pos, W, H, law, tol, fmax0, max_iter, skin, _fire_args(fp), chord,
             start=(i_p, j_p, f0, e0), chord_rate=0.7 if reuse else 0.0, sigma0=sigma0,
-            patterns=patterns)
+            patterns=patterns, fire_through=fire_through)
         return Relaxation(pos, e, fm, fmax0, it, nev, code == descent.CONVERGED,
                           _reason(fm, tol_abs, tol_rel, fmax0, code), method, residuals,
                           n_fallback, pairs, last_factor)

@@ -18,6 +18,13 @@ from .forcefield import energy_forces, fmax
 from .neighbours import cell_list_pairs, needs_rebuild
 
 
+#: fire_through's slide: FIRE's iterations at most, and its time step as a fraction of fire_args'
+#: dt0 (0.5: 0.05 sqrt(m / k0), 0.109 for the Hertz scenes, near LAMMPS FIRE's fastest converging
+#: dt 0.1 of validation.bench.peers; its dt 0.2 was 6.6 times slower at m = 20)
+SLIDE_MAX_ITER = 400000
+SLIDE_DT_FACTOR = 0.5
+
+
 @njit(cache=True)
 def anderson_step(x_hist, g_hist, n_hist, pos_n2, g):
     """Anderson acceleration of the chord iteration x <- x + g(x), g = C^-1 f(x) with a fixed
@@ -121,9 +128,20 @@ def _max_disp(d):
     return math.sqrt(m)
 
 
+def _fire(pos, W, H, args, skin, tol, n_iter, fire_args, f, rcut):
+    """FIRE (:func:`sim.descent.fire2`) on ``pos`` in place to max force ``tol``, then a fresh pair
+    list and the forces there (into ``f``). Returns (energy, max force, force evaluations, code,
+    i_p, j_p)."""
+    _, _, _, nev, code = descent.fire2(pos, W, H, *args, skin, tol, n_iter, *fire_args)
+    i_p, j_p = cell_list_pairs(pos, W, H, rcut)
+    e = energy_forces(pos, i_p, j_p, W, H, *args, f)
+    return e, float(fmax(f)), nev, code, i_p, j_p
+
+
 def newton(pos, W, H, law, tol, fmax0, max_iter, skin, fire_args, chord=None, max_step=0.2,
            fallback_iter=2000, stall_window=8, start=None, stall_window_far=60, chord_rate=0.7,
-           sigma0=None, patterns: PatternCache | None = None, quasi_newton_phase=None):
+           sigma0=None, patterns: PatternCache | None = None, quasi_newton_phase=None,
+           fire_through=None):
     """Newton with a backtracking line search, a Levenberg shift where the Hessian is not
     positive definite, and FIRE where even that makes no progress: relax ``pos`` (N, 2; the array
     is used as work space) to a max force ``tol``, from a max force ``fmax0`` at the start.
@@ -148,6 +166,13 @@ def newton(pos, W, H, law, tol, fmax0, max_iter, skin, fire_args, chord=None, ma
     (Levenberg-Marquardt memory), or of ``sigma0`` at the first iteration (the shift that made
     a saddle's Hessian positive definite, when leaving it). ``patterns``: the sparse
     factorizations' :class:`sim.factor.PatternCache` (None: one for this relaxation).
+    ``fire_through``: None (default), or a max force: at the first iteration of this relaxation
+    whose Hessian is not positive definite (a rearrangement: the shift ladder was needed), FIRE
+    (``fire_args``, time step times SLIDE_DT_FACTOR) relaxes from there to that max force (or to
+    ``tol`` if larger), once, and Newton resumes from FIRE's end. Newton's capped, backtracked
+    steps through a long slide cost a solve each; FIRE's cost a force evaluation (at 1e5
+    particles a tenth of a solve), and it is Newton that finishes and the caller that certifies
+    the minimum. In a glassy landscape the two paths may end in different minima.
     ``quasi_newton_phase``: where a new factorization would be made, first run
     :func:`sim.quasi_newton.lbfgs_phase` preconditioned by the last factor at hand (the chord
     passed in, or the last one made here, shifted or not), and factorize only when that phase
@@ -191,6 +216,7 @@ def newton(pos, W, H, law, tol, fmax0, max_iter, skin, fire_args, chord=None, ma
     e_best = e
     since_best = 0
     it = 0
+    fired = slide_now = False  # fire_through: the slide is made once per relaxation
     code = descent.MAX_ITER
     while it < max_iter:
         if not (math.isfinite(e) and math.isfinite(fm)):
@@ -199,6 +225,24 @@ def newton(pos, W, H, law, tol, fmax0, max_iter, skin, fire_args, chord=None, ma
         if fm <= tol:
             code = descent.CONVERGED
             break
+        if slide_now:
+            # a rearrangement: FIRE slides through it to a max force fire_through, once, and
+            # Newton resumes from there (the L-BFGS phase on the chord passed in, where there is
+            # one, then a fresh factorization)
+            slide_now, fired = False, True
+            n_fallback += 1
+            e, fm, nev, code_f, i_p, j_p = _fire(
+                pos, W, H, args, skin, max(tol, fire_through), SLIDE_MAX_ITER,
+                (SLIDE_DT_FACTOR * fire_args[0],) + tuple(fire_args[1:]), f, rcut)
+            n_eval += nev
+            pos_ref = pos.copy()
+            residuals.append(fm)
+            if code_f == descent.NON_FINITE:
+                code = descent.NON_FINITE
+                break
+            best, e_best, since_best = min(best, fm), min(e_best, e), 0
+            chord, qn_tried, n_hist, full_step = None, False, 0, False
+            continue
         if (chord is None and precond is not None and not qn_tried
                 and (quasi_newton_phase or (quasi_newton_phase is None
                                             and precond.kind == "cholmod"))):
@@ -226,6 +270,9 @@ def newton(pos, W, H, law, tol, fmax0, max_iter, skin, fire_args, chord=None, ma
                                            sigma_start=0.25 * last_sigma, patterns=patterns)
             last_sigma = sigma
             qn_tried = False
+            if fire_through is not None and sigma > 0.0 and not fired:
+                slide_now = True  # the first indefinite Hessian of this relaxation: slide from here
+                continue
             if fac is not None:
                 precond = fac
         else:
@@ -262,13 +309,10 @@ def newton(pos, W, H, law, tol, fmax0, max_iter, skin, fire_args, chord=None, ma
                 t *= 0.5
         if not step_ok:
             n_fallback += 1
-            e, fm, _, nev, code_f = descent.fire2(pos, W, H, *args, skin, tol, fallback_iter,
-                                                  *fire_args)
+            e, fm, nev, code_f, i_p, j_p = _fire(pos, W, H, args, skin, tol, fallback_iter,
+                                                 fire_args, f, rcut)
             n_eval += nev
-            i_p, j_p = cell_list_pairs(pos, W, H, rcut)
             pos_ref = pos.copy()
-            e = energy_forces(pos, i_p, j_p, W, H, *args, f)
-            fm = float(fmax(f))
             if code_f == descent.NON_FINITE:
                 code = descent.NON_FINITE
                 break

@@ -190,6 +190,8 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chor
     kw = dict(method=scene.minimizer, tol_abs=scene.force_tol_abs, tol_rel=scene.tol_rel,
               max_iter=scene.max_iter, step_size=scene.step_length, skin=scene.skin_length,
               patterns=patterns)
+    if scene.fire_through is not None:
+        kw["fire_through"] = scene.fire_through * scene.force_unit
     rel = relax(pos_n2, scene.W, H, law, chord=chord, **kw)
     n_iter, n_eval = rel.n_iter, rel.n_force_evals
     escapes = 0

@@ -42,6 +42,9 @@ ALPHA_MAX = 8.0
 #: below 1e-18 it is under the round-off of the force sums, above 1e-5 within a factor ~20 of the
 #: contact forces at 1 % strain (an unrelaxed state would pass as relaxed).
 TOL_ABS_RANGE = (1e-18, 1e-5)
+#: fire_through (units of force_unit): from the tolerances' floor to a max force at which the
+#: packing is well past any slide (the Hertz scenes' pushes start at 1e-4 to 1e-2)
+FIRE_THROUGH_RANGE = (1e-18, 1e-3)
 #: tol_rel, the paper's tau: it explored 1e-3 to 1e-1; above, a relaxation stops unrelaxed.
 TOL_REL_RANGE = (1e-12, 0.1)
 #: Pushes per sweep (strain_max / strain_step): every step is recorded.
@@ -121,6 +124,11 @@ class Scene:
     at least one must be set; ``max_iter`` iterations at most; ``step_size`` is the paper's s (sd),
     in R, and so is the Verlet ``skin``.
     ``predictor``: the start of each push's relaxation, one of PREDICTORS (sim.protocol).
+    ``fire_through``: None (default: Newton alone), or, with minimizer newton, a max force (units
+    of ``force_unit``, in FIRE_THROUGH_RANGE) down to which FIRE slides through the first
+    indefinite Hessian of each relaxation (a rearrangement) before Newton finishes
+    (:func:`sim.newton.newton`): about twice as fast at 1e5 particles, where Newton's slides
+    cost a solve a step; it may end in another minimum of a glassy landscape.
     ``verify``: check every recorded state is a minimum (Hessian positive definite) and leave saddles.
     ``observables``: what to record besides energy and strain, a subset of OBSERVABLES.
     ``allow_unconverged``: record and go on instead of stopping with an error.
@@ -148,6 +156,7 @@ class Scene:
     step_size: float = 1e-3
     skin: float = 0.3
     predictor: str = "affine"
+    fire_through: float | None = None
     verify: bool = True
     observables: tuple = ()
     allow_unconverged: bool = False
@@ -219,6 +228,12 @@ class Scene:
         s(self, "skin", _finite("skin", self.skin, 0.0, 2.0, lo_open=True))
         if self.predictor not in PREDICTORS:
             raise ValueError(f"predictor must be one of {PREDICTORS}, got {self.predictor!r}")
+        if self.fire_through is not None:
+            s(self, "fire_through", _finite("fire_through (units of E R^(alpha - 1/2))",
+                                            self.fire_through, *FIRE_THROUGH_RANGE))
+            if self.minimizer != "newton":
+                raise ValueError(f"fire_through: set only with minimizer = \"newton\" (FIRE slides, "
+                                 f"Newton finishes), got minimizer {self.minimizer!r}")
         if not isinstance(self.verify, bool):
             raise ValueError(f"verify must be true or false, got {self.verify!r}")
         if not isinstance(self.allow_unconverged, bool):
@@ -310,6 +325,8 @@ class Scene:
         d["observables"] = list(self.observables)
         if d["predictor"] == "affine":  # the default is left out: scene keys from before it stay
             del d["predictor"]
+        if d["fire_through"] is None:  # likewise
+            del d["fire_through"]
         return d
 
     def key(self) -> str:

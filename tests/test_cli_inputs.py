@@ -63,6 +63,8 @@ SCENE_FILES = [
     (TINY + "R = 1e-300\n", ["R must be", "[1e-06, 1e+06]"]),
     (TINY + "tol_abs = 1e300\n", ["tol_abs", "[1e-18, 1e-05]"]),
     (TINY + "tol_rel = 0.5\n", ["tol_rel", "[1e-12, 0.1]"]),
+    (TINY + "fire_through = 0.5\n", ["fire_through", "[1e-18, 0.001]"]),
+    (TINY + 'minimizer = "fire"\nfire_through = 1e-7\n', ["fire_through", "minimizer"]),
     ("m = 4\nn = 3\nstrain_step = 1e-300\n", ["strain_step", "pushes"]),
     (TINY + 'name = "../escaped"\n', ["name must be", "A-Z"]),
     (TINY + 'name = "a\\u0000b"\n', ["name must be"]),
@@ -107,6 +109,9 @@ ARGS = [
     (["bench", "sweep", "--tol-abs", "1e300"], ["tol_abs", "[1e-18, 1e-05]"]),
     (["bench", "accuracy", "--out", "/proc/vacfrac-test"], ["--out", "not writable"]),
     (["bench", "peers", "--out", "/proc/vacfrac-test"], ["--out", "not writable"]),
+    (["bench", "slide", "--tau", "1"], ["argument --tau", "[1e-18, 0.001]"]),
+    (["bench", "slide", "--tau", "nan"], ["argument --tau"]),
+    (["bench", "slide", "--max-m", "3"], ["argument --max-m", ">= 20"]),
 ]
 
 

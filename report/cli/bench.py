@@ -17,6 +17,10 @@
     vacfrac bench costs    [--json] [--max-m M] [--out DIR]      -> DIR/costs.json: where the suite's
                                                                     sweep spends its time at
                                                                     m = 20, 100, 317
+    vacfrac bench slide    [--json] [--max-m M] [--tau T] [--out DIR] -> DIR/slide.json: the same
+                                                                    sweeps with FIRE through each
+                                                                    rearrangement (fire_through)
+                                                                    against Newton alone
     vacfrac bench fold     [--scene NAME] [--m M] [--repeat K] [--json]  -> the fold by continuation
                                                                     against the bisection
     vacfrac bench all      [--out DIR]                           -> sweep.json, accuracy.json,
@@ -290,6 +294,15 @@ def cmd_costs(args) -> int:
     return _emit(args, "costs.json", data, costs_table)
 
 
+def cmd_slide(args) -> int:
+    from validation.bench.sizes import SIZE_SWEEPS
+    from validation.bench.slide import slide_benchmark, slide_table
+    out = _out_dir(args)
+    sweeps = tuple((m, eps) for m, eps in SIZE_SWEEPS if m <= args.max_m)
+    data = slide_benchmark(sweeps, tau=args.tau, peers_dir=out, progress=_say)
+    return _emit(args, "slide.json", data, slide_table)
+
+
 def cmd_fold(args) -> int:
     from validation.bench.fold import fold_benchmark, fold_line
     try:
@@ -397,6 +410,19 @@ def register(sub) -> None:
     co.add_argument("--out", default=None, help="default report/out/bench/ (peers files read there)")
     co.add_argument("--json", action="store_true")
     co.set_defaults(func=cmd_costs)
+
+    sl = bs.add_parser("slide", help="the peers' sweeps at m = 20, 100, 317 with FIRE through "
+                                     "each rearrangement (Scene.fire_through) against Newton "
+                                     "alone; writes slide.json")
+    sl.add_argument("--max-m", type=integer("largest size m of the sweeps", 20), default=317,
+                    dest="max_m", help="leave out the sweeps of larger m (default 317: all three; "
+                                       "m = 317 takes about 5 minutes)")
+    from sim.scene import FIRE_THROUGH_RANGE
+    sl.add_argument("--tau", type=real("fire_through, units of the force unit", *FIRE_THROUGH_RANGE),
+                    default=1e-7, help="fire_through's max force (default 1e-7)")
+    sl.add_argument("--out", default=None, help="default report/out/bench/ (peers files read there)")
+    sl.add_argument("--json", action="store_true")
+    sl.set_defaults(func=cmd_slide)
 
     fo = bs.add_parser("fold", help="the vanishing fold by continuation (1e-9) against the "
                                     "bisection (1e-4), timed from the same state")

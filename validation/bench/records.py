@@ -230,6 +230,22 @@ class CostsResult(BenchHeader):
 
 
 @dataclass(frozen=True)
+class SlideResult(BenchHeader):
+    """``vacfrac bench slide`` (validation.bench.slide): the sweeps with Newton alone and with
+    ``Scene.fire_through`` = ``tau``; per size a row (m, N, strain_max, pushes, tau, repeat; both
+    kinds' wall times, medians and per-push times; speedup; strains, rel_diff per push,
+    max_rel_diff, pushes_apart (above ``agree_rel``), slide_lower; all_minima of each; force
+    evaluations of each; ``peer`` (as CostsResult's) or None, and with it ratio_default,
+    ratio_slide, ratio_slide_in_peers_run); ``definitions``."""
+
+    benchmark: str
+    tau: float
+    agree_rel: float
+    rows: list
+    definitions: str
+
+
+@dataclass(frozen=True)
 class OtherBench:
     """A benchmark file that is none of the records above, or could not be read (``data`` =
     {"error": text}): the report lists its scalar fields."""
@@ -242,7 +258,8 @@ class OtherBench:
 
 #: the record of each ``benchmark`` key
 _BY_BENCHMARK = {"accuracy": AccuracyResult, "scaling": ScalingResult, "peers": PeersResult,
-                 "peers_sizes": PeersSizes, "fold": FoldResult, "costs": CostsResult}
+                 "peers_sizes": PeersSizes, "fold": FoldResult, "costs": CostsResult,
+                 "slide": SlideResult}
 
 
 def read_bench(data) -> object:

@@ -1,0 +1,49 @@
+"""validation.bench.slide: both sweeps of a size, the agreement arithmetic, the peer ratios, the
+record's round trip and the report's table."""
+import pytest
+
+from report.bench_text import slide_markdown
+from validation.bench.records import SlideResult, read_bench
+from validation.bench.slide import AGREE_REL, slide_row, slide_table, with_peer
+
+
+@pytest.fixture(scope="module")
+def row():
+    return slide_row(8, 0.02, tau=1e-7, repeat=2)
+
+
+def test_both_sweeps_are_timed_and_agree_where_every_push_is_convex(row):
+    assert row["pushes"] == 20 == len(row["rel_diff"]) == len(row["per_push_slide_s"])
+    assert len(row["wall_s_default"]) == len(row["wall_s_slide"]) == 2
+    assert row["speedup"] == pytest.approx(row["median_default_s"] / row["median_slide_s"])
+    assert row["all_minima_default"] and row["all_minima_slide"]
+    # 0-2 % at m = 8 has no rearrangement: every relaxation stays convex, nothing slides, and the
+    # two kinds give the same numbers
+    assert row["max_rel_diff"] == 0.0 and row["pushes_apart"] == 0 and row["slide_lower"] == 0
+    assert row["force_evaluations_slide"] == row["force_evaluations_default"]
+    assert max(row["rel_diff"]) <= AGREE_REL
+
+
+def test_peer_ratios(row):
+    peer = dict(label="lammps table fire dt=0.1", wall_s=10.0, force_evaluations=1000,
+                seconds_per_force_eval=0.01, suite_wall_s=2.0, file="peers.json")
+    r = with_peer(row, peer)
+    assert r["ratio_default"] == pytest.approx(10.0 / row["median_default_s"])
+    assert r["ratio_slide"] == pytest.approx(10.0 / row["median_slide_s"])
+    assert r["ratio_slide_in_peers_run"] == pytest.approx(5.0 * row["speedup"])
+    assert with_peer(row, None)["peer"] is None
+
+
+def test_record_round_trip_and_rendering(row):
+    peer = dict(label="lammps table fire dt=0.1", wall_s=10.0, force_evaluations=1000,
+                seconds_per_force_eval=0.01, suite_wall_s=2.0, file="peers.json")
+    d = SlideResult.from_json(dict(date="d", machine={}, versions={}, blas="none", benchmark="slide",
+                                   tau=1e-7, agree_rel=AGREE_REL, definitions="Definitions",
+                                   rows=[with_peer(row, peer), with_peer(row, None)]))
+    assert read_bench(d.to_json()) == d
+    text = "\n".join(slide_markdown(d))
+    assert "fire_through = 1e-07" in text and "0 of 20 (0 lower)" in text
+    assert f"{10.0 / row['median_default_s']:.1f}x / {10.0 / row['median_slide_s']:.1f}x" in text
+    first, second = slide_table(d).splitlines()
+    assert first.startswith("m=8 (N=") and f"x{5.0 * row['speedup']:.1f} scaled" in first
+    assert "lammps" not in second

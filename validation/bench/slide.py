@@ -1,0 +1,123 @@
+"""FIRE through rearrangements against Newton alone (``vacfrac bench slide`` -> slide.json).
+
+The same sweeps as the peers' comparison (``validation.bench.sizes.SIZE_SWEEPS``: one-point,
+m = 20 / 100 / 317, 0-10 / 0-3 / 0-1 %), each run with the suite's default (Newton alone) and with
+``Scene.fire_through`` = ``tau`` (FIRE slides through the first indefinite Hessian of each
+relaxation down to a max force tau, Newton finishes, every minimum verified), alternately in one
+process after a warm-up, so the machine's drift falls on both.
+
+Definitions
+
+speedup
+    the default sweep's median wall time over the fire_through sweep's (same run).
+agreement
+    per push |U_slide - U_default| / |U_default|; ``pushes_apart``: pushes above AGREE_REL
+    (1e-9, as the peers' comparison), ``slide_lower``: of those, where fire_through's minimum is
+    the lower one. After an instability the minimum a relaxation reaches depends on its path:
+    FIRE is inertial, Newton's steps descend; both are certified minima.
+ratio_*
+    against the fastest converging peer setting of that sweep's committed peers file: ``peer_s``
+    over this run's suite time (``ratio_default``, ``ratio_slide``; the peer was timed in another
+    run), and ``ratio_slide_in_peers_run`` = the peers file's own ratio (suite and peer in one run)
+    times ``speedup``.
+"""
+from __future__ import annotations
+
+import statistics
+import time
+
+from sim.protocol import run
+
+from .costs import _peer_row
+from .machine import header
+from .records import SlideResult
+from .sizes import SIZE_SWEEPS
+from .sweep import sweep_scene, warm_up, warm_up_kernels
+
+#: fire_through's max force (units of the force unit): where the slides of the comparison sweeps
+#: were measured to end in a convex basin (1e-5 stopped some before the slide began)
+SLIDE_TAU = 1e-7
+AGREE_REL = 1e-9
+
+
+def _timed(scene):
+    t0 = time.perf_counter()
+    state = run(scene)
+    return time.perf_counter() - t0, state
+
+
+def slide_row(m, strain_max, tau=SLIDE_TAU, repeat=1, progress=None) -> dict:
+    """Both sweeps of size ``m`` to ``strain_max``, ``repeat`` times each, alternating (default
+    first). Returns the row of slide.json (module docstring)."""
+    say = progress or (lambda msg: None)
+    base = sweep_scene("one-point", m, strain_max=strain_max)
+    slid = base.replace(fire_through=tau)
+    walls = {"default": [], "slide": []}
+    states = {}
+    for k in range(repeat):
+        for name, sc in (("default", base), ("slide", slid)):
+            w, st = _timed(sc)
+            walls[name].append(w)
+            states.setdefault(name, st)
+            say(f"m={m} {name} run {k + 1}/{repeat}: {w:.2f} s")
+    a, b = states["default"].steps, states["slide"].steps
+    rel = [abs(y.energy - x.energy) / abs(x.energy) for x, y in zip(a, b)]
+    apart = [i for i, r in enumerate(rel) if r > AGREE_REL]
+    med = {k: statistics.median(v) for k, v in walls.items()}
+    return dict(m=base.m, N=base.n_particles, strain_max=strain_max, pushes=len(a), tau=tau,
+                repeat=repeat, wall_s_default=walls["default"], wall_s_slide=walls["slide"],
+                median_default_s=med["default"], median_slide_s=med["slide"],
+                speedup=med["default"] / med["slide"],
+                per_push_default_s=[s.wall_s for s in a], per_push_slide_s=[s.wall_s for s in b],
+                strains=[s.strain for s in a], rel_diff=rel, max_rel_diff=max(rel),
+                pushes_apart=len(apart), slide_lower=sum(b[i].energy < a[i].energy for i in apart),
+                all_minima_default=all(s.is_minimum for s in a),
+                all_minima_slide=all(s.is_minimum for s in b),
+                force_evaluations_default=sum(s.n_force_evals for s in a),
+                force_evaluations_slide=sum(s.n_force_evals for s in b))
+
+
+def with_peer(row: dict, peer: dict | None) -> dict:
+    """``row`` with the fastest converging peer of its sweep and the ratios (module docstring)."""
+    if peer is None:
+        return row | dict(peer=None)
+    in_run = peer["wall_s"] / peer["suite_wall_s"]
+    return row | dict(peer=peer, ratio_default=peer["wall_s"] / row["median_default_s"],
+                      ratio_slide=peer["wall_s"] / row["median_slide_s"],
+                      ratio_slide_in_peers_run=in_run * row["speedup"])
+
+
+def slide_benchmark(sweeps=SIZE_SWEEPS, tau=SLIDE_TAU, peers_dir=None, progress=None,
+                    repeat_small=3) -> SlideResult:
+    """``vacfrac bench slide``: :func:`slide_row` of each (m, strain_max) of ``sweeps``
+    (``repeat_small`` runs of each kind up to m = 100, one at larger m), with the fastest
+    converging peer of the committed peers file of that sweep in ``peers_dir`` (None: none)."""
+    say = progress or (lambda msg: None)
+    head = header()
+    warm_up_kernels(say)
+    warm_up(sweep_scene("one-point", 20, strain_max=0.10))
+    warm_up(sweep_scene("one-point", 20, strain_max=0.10, fire_through=tau))
+    rows = []
+    for m, eps in sweeps:
+        say(f"== slide: one-point m={m}, 0-{100 * eps:g} %, fire_through {tau:g}")
+        row = slide_row(m, eps, tau, repeat_small if m <= 100 else 1, say)
+        rows.append(with_peer(row, None if peers_dir is None else _peer_row(peers_dir, m, eps)))
+    return SlideResult.from_json(head | dict(
+        benchmark="slide", tau=tau, agree_rel=AGREE_REL, rows=rows,
+        definitions=__doc__[__doc__.index("Definitions"):].strip()))
+
+
+def slide_table(d: SlideResult) -> str:
+    """Plain text: per size both medians, the speedup, the agreement and the peer ratios."""
+    lines = []
+    for r in d.rows:
+        line = (f"m={r['m']} (N={r['N']}), 0-{100 * r['strain_max']:g} %: Newton alone "
+                f"{r['median_default_s']:.3g} s, fire_through {r['tau']:g} {r['median_slide_s']:.3g} s "
+                f"(x{r['speedup']:.2f}); {r['pushes_apart']} of {r['pushes']} pushes in another "
+                f"minimum ({r['slide_lower']} lower), max |dU/U| {r['max_rel_diff']:.2g}")
+        if r.get("peer"):
+            line += (f"; {r['peer']['label']} {r['peer']['wall_s']:.3g} s: x{r['ratio_default']:.1f} "
+                     f"and x{r['ratio_slide']:.1f} (x{r['ratio_slide_in_peers_run']:.1f} scaled to "
+                     f"the peers' run)")
+        lines.append(line)
+    return "\n".join(lines)
