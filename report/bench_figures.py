@@ -49,3 +49,28 @@ def fig_costs(costs) -> Figure:
     a2.set_title("(b) cost of one call against N", fontsize=8)
     a2.legend(fontsize=6)
     return fig
+
+
+def fig_slide(slide) -> Figure:
+    """Per size (one panel each), the wall time of every push of the verified sweep with Newton
+    alone and with ``fire_through`` (slide.json; log scale); a ring marks the pushes that ended in
+    another minimum (|dU/U| above the file's agree_rel)."""
+    rows = slide.rows
+    fig = Figure(figsize=(7.6, 2.8), layout="constrained")
+    axes = fig.subplots(1, len(rows), squeeze=False)[0]
+    for ax, r in zip(axes, rows):
+        eps = [100.0 * e for e in r["strains"]]
+        ax.semilogy(eps, r["per_push_default_s"], "o-", ms=2.5, lw=0.8, color=SCENE_COLOURS[0],
+                    label=f"Newton alone, {r['median_default_s']:.3g} s")
+        ax.semilogy(eps, r["per_push_slide_s"], "s-", ms=2.5, lw=0.8, color=SCENE_COLOURS[1],
+                    label=f"fire_through {r['tau']:g}, {r['median_slide_s']:.3g} s")
+        apart = [(x, y) for x, y, d in zip(eps, r["per_push_slide_s"], r["rel_diff"])
+                 if d > slide.agree_rel]
+        if apart:
+            ax.semilogy(*zip(*apart), "o", ms=7, mfc="none", mec="k", mew=0.7,
+                        label="another minimum")
+        ax.set_title(f"m = {r['m']} (N = {r['N']}): x{r['speedup']:.2f}", fontsize=8)
+        ax.set_xlabel("strain (%)")
+        ax.legend(fontsize=5.5)
+    axes[0].set_ylabel("wall time of the push (s)")
+    return fig

@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-from validation.bench.records import AccuracyResult, CostsResult
+from validation.bench.records import AccuracyResult, CostsResult, SlideResult
 from validation.findings import ok
 from validation.plan import CASES
 from validation.table1 import PAPER_TABLE1_S, PAPER_TABLE1_TAU
@@ -15,7 +15,7 @@ from validation.branch_study import DIAGRAM_SCENES
 
 from . import figures as F
 from . import stress_section as S
-from .bench_figures import fig_costs
+from .bench_figures import fig_costs, fig_slide
 from .branch_figures import fig_bifurcation
 from .size_law_figures import fig_size_law
 
@@ -82,6 +82,11 @@ def _costs(f, bench):
     return fig_costs(with_peers(costs, bench))
 
 
+def _slide(f, bench):
+    slide = bench.get("slide")
+    return fig_slide(slide) if isinstance(slide, SlideResult) and slide.rows else None
+
+
 def _stress(fn):
     return lambda f, bench: None if f.stress is None else fn(f.stress)
 
@@ -136,6 +141,10 @@ FIGURES = (
     FigureSpec("fig_costs", "Where the suite's verified sweep spends its time (report/out/bench/costs.json): "
                "(a) share of the wall time per event at m = 20, 100, 317; (b) seconds per call "
                "against N, beside the fastest converging peer's seconds per force evaluation.", _costs),
+    FigureSpec("fig_slide", "Each push of the peers' sweeps timed with Newton alone and with "
+               "fire_through (report/out/bench/slide.json; FIRE slides through each rearrangement, "
+               "Newton finishes, every minimum certified); rings: pushes that ended in another minimum.",
+               _slide),
 )
 
 

@@ -7,11 +7,11 @@ import pytest
 
 from sim.store import json_safe
 from validation.bench.records import (AccuracyResult, CostsResult, OtherBench, PeersResult,
-                                      PeersSizes, ScalingResult, SweepSet, read_bench)
+                                      PeersSizes, ScalingResult, SlideResult, SweepSet, read_bench)
 from validation.paths import BENCH_DIR
 
 KINDS = {"accuracy": AccuracyResult, "costs": CostsResult, "peers": PeersResult, "peers-m100-3pct": PeersResult,
-         "peers-sizes": PeersSizes, "scaling": ScalingResult, "sweep": SweepSet}
+         "peers-sizes": PeersSizes, "scaling": ScalingResult, "slide": SlideResult, "sweep": SweepSet}
 
 
 @pytest.mark.parametrize("stem", sorted(KINDS))

@@ -47,3 +47,18 @@ def test_record_round_trip_and_rendering(row):
     first, second = slide_table(d).splitlines()
     assert first.startswith("m=8 (N=") and f"x{5.0 * row['speedup']:.1f} scaled" in first
     assert "lammps" not in second
+
+
+def test_figure_has_a_panel_per_size_and_rings_the_pushes_in_another_minimum(row):
+    from report.bench_figures import fig_slide
+    apart = dict(row, rel_diff=[0.0] * (row["pushes"] - 2) + [1e-6, 1e-3])
+    d = SlideResult.from_json(dict(date="d", machine={}, versions={}, blas="none", benchmark="slide",
+                                   tau=1e-7, agree_rel=AGREE_REL, definitions="Definitions",
+                                   rows=[with_peer(row, None), with_peer(apart, None)]))
+    fig = fig_slide(d)
+    assert len(fig.axes) == 2
+    lines = [ln.get_label() for ln in fig.axes[0].get_lines()]
+    assert len(lines) == 2 and "another minimum" not in lines  # nothing apart: no rings
+    rings = [ln for ln in fig.axes[1].get_lines() if ln.get_label() == "another minimum"]
+    assert len(rings) == 1 and len(rings[0].get_xdata()) == 2
+    assert list(fig.axes[0].get_lines()[0].get_ydata()) == row["per_push_default_s"]
