@@ -159,12 +159,24 @@ def slide_markdown(d: SlideResult) -> list[str]:
                      "yes" if r["all_minima_default"] and r["all_minima_slide"] else "no",
                      f"{p['label']}, {_g(p['wall_s'])} s" if p else "—",
                      f"{r['ratio_default']:.1f}x / {r['ratio_slide']:.1f}x" if p else "—",
-                     f"{r['ratio_slide_in_peers_run']:.1f}x" if p else "—"])
+                     f"{r['ratio_slide_in_peers_run']:.1f}x" if p else "—",
+                     _in_run(r)])
     out += table(("m", "N", "sweep", "runs", "Newton alone (s)", "fire_through (s)", "speedup",
                   "pushes in another minimum", "max |ΔU/U|", "all minima", "fastest peer (its file)",
-                  "ratio, Newton / fire_through", "fire_through, scaled to the peers' run"),
+                  "ratio, Newton / fire_through", "fire_through, scaled to the peers' run",
+                  "that peer in this run: time, ratio Newton / fire_through"),
                  rows) + [""]
     return out
+
+
+def _in_run(r: dict) -> str:
+    p = r.get("peer_in_run")
+    if not p:
+        return "—"
+    if "ratio_slide_in_run" not in r:
+        return f"{p['label']}: {p.get('status')}" + ("" if p.get("all_converged", True) else ", not converged")
+    return (f"{_g(p['wall_s_median'])} s: {r['ratio_default_in_run']:.1f}x / "
+            f"{r['ratio_slide_in_run']:.1f}x")
 
 
 def push_markdown(p: dict) -> list[str]:

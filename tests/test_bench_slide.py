@@ -62,3 +62,32 @@ def test_figure_has_a_panel_per_size_and_rings_the_pushes_in_another_minimum(row
     rings = [ln for ln in fig.axes[1].get_lines() if ln.get_label() == "another minimum"]
     assert len(rings) == 1 and len(rings[0].get_xdata()) == 2
     assert list(fig.axes[0].get_lines()[0].get_ydata()) == row["per_push_default_s"]
+
+
+def test_the_peers_setting_names_parse_to_one_lammps_setting():
+    from validation.bench.slide import _lammps_setting
+    assert _lammps_setting("lammps table fire dt=0.1") == dict(min_styles=("fire",), timesteps=(0.1,))
+    assert _lammps_setting("lammps table fire dt=0.05") == dict(min_styles=("fire",), timesteps=(0.05,))
+    assert _lammps_setting("lammps table cg line=forcezero") == dict(min_styles=("cg",),
+                                                                     cg_lines=("forcezero",))
+    assert _lammps_setting("lammps table cg") == dict(min_styles=("cg",), cg_lines=(None,))
+    assert _lammps_setting("jax-md fire dt_start=0.5") is None
+
+
+def test_a_peer_in_the_run_sits_between_two_halves_of_the_suites_timing(monkeypatch):
+    import validation.bench.slide as sl
+    calls = []
+    monkeypatch.setattr(sl, "peer_in_run", lambda scene, label, rep, **k: calls.append(
+        (scene.m, label, rep)) or dict(label=label, status="ok", wall_s_median=7.0, repeats=1,
+                                       force_evaluations=10, all_converged=True))
+    r = sl.slide_row(8, 0.005, repeat=1, peer="lammps table fire dt=0.1", peer_repeat=1)
+    assert calls == [(8, "lammps table fire dt=0.1", 1)]
+    assert r["repeat"] == 2 and len(r["wall_s_slide"]) == 2  # one pair before, one after
+    assert r["ratio_default_in_run"] == pytest.approx(7.0 / r["median_default_s"])
+    assert r["ratio_slide_in_run"] == pytest.approx(7.0 / r["median_slide_s"])
+    d = SlideResult.from_json(dict(date="d", machine={}, versions={}, blas="none", benchmark="slide",
+                                   tau=1e-7, agree_rel=AGREE_REL, definitions="Definitions",
+                                   rows=[with_peer(r, None)]))
+    assert f"{r['ratio_default_in_run']:.1f}x / {r['ratio_slide_in_run']:.1f}x" in "\n".join(
+        slide_markdown(d))
+    assert "in this run lammps table fire dt=0.1 7 s" in slide_table(d)

@@ -20,6 +20,12 @@ ratio_*
     over this run's suite time (``ratio_default``, ``ratio_slide``; the peer was timed in another
     run), and ``ratio_slide_in_peers_run`` = the peers file's own ratio (suite and peer in one run)
     times ``speedup``.
+peer_in_run, ratio_*_in_run
+    with ``peer_in_run`` (the default of ``vacfrac bench slide``): that same fastest setting (a
+    LAMMPS one) timed again in this run, between the suite's two halves (``repeat`` pairs of
+    sweeps before it and ``repeat`` after, the medians over all), and its median over each
+    kind's median (``ratio_default_in_run``, ``ratio_slide_in_run``): the suite's two settings and
+    the peer at its best on the same scene, start, pushes and tolerance, in one run.
 """
 from __future__ import annotations
 
@@ -46,26 +52,76 @@ def _timed(scene):
     return time.perf_counter() - t0, state
 
 
-def slide_row(m, strain_max, tau=SLIDE_TAU, repeat=1, progress=None) -> dict:
+def _lammps_setting(label):
+    """default_settings' keywords for one LAMMPS setting named as the peers files name it
+    ("lammps table fire dt=0.1", "lammps table cg line=forcezero"), or None (not LAMMPS)."""
+    words = label.split()
+    if not words or words[0] != "lammps":
+        return None
+    if "fire" in words:
+        return dict(min_styles=("fire",), timesteps=(float(label.split("dt=")[1].split()[0]),))
+    line = label.split("line=")[1].split()[0] if "line=" in label else None
+    return dict(min_styles=("cg",), cg_lines=(None if line in (None, "default", "None") else line,))
+
+
+def peer_in_run(scene, label, repeat, python=None, progress=None) -> dict | None:
+    """The LAMMPS setting ``label`` on ``scene``'s sweep, ``repeat`` timed runs (0: one, as
+    ``vacfrac bench peers --repeat 0``), through the peers' worker (validation.bench.peers):
+    label, status, wall_s_median, repeats, force_evaluations, all_converged; None when ``label``
+    is not a LAMMPS setting."""
+    from .peers import build_request, default_settings, run_worker
+    kw = _lammps_setting(label)
+    if kw is None:
+        return None
+    settings = default_settings(scene, repeat, pair_styles=("table",), **kw)
+    res = run_worker(build_request("lammps", scene, settings), python, progress)
+    if res.get("status") != "ok" or not res.get("runs") or res["runs"][0].get("status") != "ok":
+        return dict(label=label, status=res.get("status", "error"), note=res.get("error"))
+    r = res["runs"][0]
+    n_push = int(round(scene.strain_max / scene.strain_step))
+    return dict(label=r["label"], status="ok", wall_s_median=float(r["wall_s_median"]),
+                repeats=r.get("repeats"), force_evaluations=r["force_evaluations"],
+                all_converged=bool(len(r["steps"]) == n_push
+                                   and all(st["converged"] for st in r["steps"])))
+
+
+def slide_row(m, strain_max, tau=SLIDE_TAU, repeat=1, progress=None, peer=None,
+              peer_repeat=0) -> dict:
     """Both sweeps of size ``m`` to ``strain_max``, ``repeat`` times each, alternating (default
-    first). Returns the row of slide.json (module docstring)."""
+    first); with ``peer`` (a LAMMPS setting's label) that setting is timed between them and the
+    same number of alternating pairs after it. Returns the row of slide.json (module docstring)."""
     say = progress or (lambda msg: None)
     base = sweep_scene("one-point", m, strain_max=strain_max)
     slid = base.replace(fire_through=tau)
     walls = {"default": [], "slide": []}
     states = {}
-    for k in range(repeat):
-        for name, sc in (("default", base), ("slide", slid)):
-            w, st = _timed(sc)
-            walls[name].append(w)
-            states.setdefault(name, st)
-            say(f"m={m} {name} run {k + 1}/{repeat}: {w:.2f} s")
+    in_run = None
+
+    def pairs(k0):
+        for k in range(k0, k0 + repeat):
+            for name, sc in (("default", base), ("slide", slid)):
+                w, st = _timed(sc)
+                walls[name].append(w)
+                states.setdefault(name, st)
+                say(f"m={m} {name} run {k + 1}: {w:.2f} s")
+    pairs(0)
+    if peer is not None:
+        say(f"m={m}: {peer} in this run")
+        in_run = peer_in_run(base, peer, peer_repeat, progress=say)
+        if in_run is not None:
+            pairs(repeat)
     a, b = states["default"].steps, states["slide"].steps
     rel = [abs(y.energy - x.energy) / abs(x.energy) for x, y in zip(a, b)]
     apart = [i for i, r in enumerate(rel) if r > AGREE_REL]
     med = {k: statistics.median(v) for k, v in walls.items()}
-    return dict(m=base.m, N=base.n_particles, strain_max=strain_max, pushes=len(a), tau=tau,
-                repeat=repeat, wall_s_default=walls["default"], wall_s_slide=walls["slide"],
+    extra = {}
+    if in_run is not None:
+        extra = dict(peer_in_run=in_run)
+        if in_run.get("status") == "ok" and in_run["all_converged"]:
+            extra.update(ratio_default_in_run=in_run["wall_s_median"] / med["default"],
+                         ratio_slide_in_run=in_run["wall_s_median"] / med["slide"])
+    return extra | dict(m=base.m, N=base.n_particles, strain_max=strain_max, pushes=len(a), tau=tau,
+                repeat=len(walls["default"]), wall_s_default=walls["default"], wall_s_slide=walls["slide"],
                 median_default_s=med["default"], median_slide_s=med["slide"],
                 speedup=med["default"] / med["slide"],
                 per_push_default_s=[s.wall_s for s in a], per_push_slide_s=[s.wall_s for s in b],
@@ -88,10 +144,13 @@ def with_peer(row: dict, peer: dict | None) -> dict:
 
 
 def slide_benchmark(sweeps=SIZE_SWEEPS, tau=SLIDE_TAU, peers_dir=None, progress=None,
-                    repeat_small=3) -> SlideResult:
+                    repeat_small=3, peer_in_run=True) -> SlideResult:
     """``vacfrac bench slide``: :func:`slide_row` of each (m, strain_max) of ``sweeps``
     (``repeat_small`` runs of each kind up to m = 100, one at larger m), with the fastest
-    converging peer of the committed peers file of that sweep in ``peers_dir`` (None: none)."""
+    converging peer of the committed peers file of that sweep in ``peers_dir`` (None: none) and,
+    with ``peer_in_run``, that setting timed again in this run (3 runs after a warm-up at
+    m <= 20, 1 up to m = 100, its first and only run beyond, as ``vacfrac bench peers --repeat 0``;
+    the suite's pairs then run before and after it)."""
     say = progress or (lambda msg: None)
     head = header()
     warm_up_kernels(say)
@@ -100,8 +159,11 @@ def slide_benchmark(sweeps=SIZE_SWEEPS, tau=SLIDE_TAU, peers_dir=None, progress=
     rows = []
     for m, eps in sweeps:
         say(f"== slide: one-point m={m}, 0-{100 * eps:g} %, fire_through {tau:g}")
-        row = slide_row(m, eps, tau, repeat_small if m <= 100 else 1, say)
-        rows.append(with_peer(row, None if peers_dir is None else _peer_row(peers_dir, m, eps)))
+        peer = None if peers_dir is None else _peer_row(peers_dir, m, eps)
+        label = peer["label"] if (peer and peer_in_run) else None
+        row = slide_row(m, eps, tau, repeat_small if m <= 100 else 1, say, peer=label,
+                        peer_repeat=3 if m <= 20 else (1 if m <= 100 else 0))
+        rows.append(with_peer(row, peer))
     return SlideResult.from_json(head | dict(
         benchmark="slide", tau=tau, agree_rel=AGREE_REL, rows=rows,
         definitions=__doc__[__doc__.index("Definitions"):].strip()))
@@ -119,5 +181,10 @@ def slide_table(d: SlideResult) -> str:
             line += (f"; {r['peer']['label']} {r['peer']['wall_s']:.3g} s: x{r['ratio_default']:.1f} "
                      f"and x{r['ratio_slide']:.1f} (x{r['ratio_slide_in_peers_run']:.1f} scaled to "
                      f"the peers' run)")
+        p = r.get("peer_in_run")
+        if p:
+            line += (f"; in this run {p['label']} {p['wall_s_median']:.3g} s: "
+                     f"x{r['ratio_default_in_run']:.1f} and x{r['ratio_slide_in_run']:.1f}"
+                     if "ratio_slide_in_run" in r else f"; in this run {p['label']}: {p['status']}")
         lines.append(line)
     return "\n".join(lines)
