@@ -46,12 +46,15 @@ bench: $(STAMP)
 # LAMMPS FIRE sweep there takes 7-11 min, and a setting stops at 1500 s); then peers-sizes.json beside
 # peers.json (m = 20, from `make bench`). JAX-MD finished m = 100 only at dt_start 0.5, 2.6x slower
 # than LAMMPS FIRE dt 0.1, and is left out at m = 317. Last, costs.json: where the suite's sweep
-# spends its time at the three sizes, beside the peers' cost per force evaluation (~5 min).
+# spends its time at the three sizes, beside the peers' cost per force evaluation (~5 min); then
+# slide.json: the same sweeps with fire_through against Newton alone, the fastest peer setting
+# timed again in the same run (~22 min, m = 317 most of it).
 bench-sizes: $(STAMP) $(PEERS_STAMP)
 	$(BIN)/vacfrac bench peers --m 100 --strain-max 0.03 --repeat 1 --budget 120
 	$(BIN)/vacfrac bench peers --m 317 --strain-max 0.01 --peers lammps --repeat 0 --budget 1500
 	$(BIN)/vacfrac bench sizes
 	$(BIN)/vacfrac bench costs
+	$(BIN)/vacfrac bench slide
 
 # The size law's scans (validation.size_law reads their tables from scans/results): one worker
 # process; ~10 min on 2 cores for m <= 80, the large boxes longer (see scans/sizes-large.toml;
