@@ -216,7 +216,7 @@ def newton(pos, W, H, law, tol, fmax0, max_iter, skin, fire_args, chord=None, ma
     e_best = e
     since_best = 0
     it = 0
-    fired = slide_now = False  # fire_through: the slide is made once per relaxation
+    fired = False  # fire_through: the slide is made once per relaxation
     code = descent.MAX_ITER
     while it < max_iter:
         if not (math.isfinite(e) and math.isfinite(fm)):
@@ -225,24 +225,6 @@ def newton(pos, W, H, law, tol, fmax0, max_iter, skin, fire_args, chord=None, ma
         if fm <= tol:
             code = descent.CONVERGED
             break
-        if slide_now:
-            # a rearrangement: FIRE slides through it to a max force fire_through, once, and
-            # Newton resumes from there (the L-BFGS phase on the chord passed in, where there is
-            # one, then a fresh factorization)
-            slide_now, fired = False, True
-            n_fallback += 1
-            e, fm, nev, code_f, i_p, j_p = _fire(
-                pos, W, H, args, skin, max(tol, fire_through), SLIDE_MAX_ITER,
-                (SLIDE_DT_FACTOR * fire_args[0],) + tuple(fire_args[1:]), f, rcut)
-            n_eval += nev
-            pos_ref = pos.copy()
-            residuals.append(fm)
-            if code_f == descent.NON_FINITE:
-                code = descent.NON_FINITE
-                break
-            best, e_best, since_best = min(best, fm), min(e_best, e), 0
-            chord, qn_tried, n_hist, full_step = None, False, 0, False
-            continue
         if (chord is None and precond is not None and not qn_tried
                 and (quasi_newton_phase or (quasi_newton_phase is None
                                             and precond.kind == "cholmod"))):
@@ -271,7 +253,23 @@ def newton(pos, W, H, law, tol, fmax0, max_iter, skin, fire_args, chord=None, ma
             last_sigma = sigma
             qn_tried = False
             if fire_through is not None and sigma > 0.0 and not fired:
-                slide_now = True  # the first indefinite Hessian of this relaxation: slide from here
+                # the first indefinite Hessian of this relaxation, a rearrangement: FIRE slides
+                # through it to a max force fire_through, once, and Newton resumes from there
+                # (the L-BFGS phase on the chord passed in, where there is one, then a fresh
+                # factorization)
+                fired = True
+                n_fallback += 1
+                e, fm, nev, code_f, i_p, j_p = _fire(
+                    pos, W, H, args, skin, max(tol, fire_through), SLIDE_MAX_ITER,
+                    (SLIDE_DT_FACTOR * fire_args[0],) + tuple(fire_args[1:]), f, rcut)
+                n_eval += nev
+                pos_ref = pos.copy()
+                residuals.append(fm)
+                if code_f == descent.NON_FINITE:
+                    code = descent.NON_FINITE
+                    break
+                best, e_best, since_best = min(best, fm), min(e_best, e), 0
+                n_hist, full_step = 0, False
                 continue
             if fac is not None:
                 precond = fac

@@ -64,24 +64,38 @@ def test_figure_has_a_panel_per_size_and_rings_the_pushes_in_another_minimum(row
     assert list(fig.axes[0].get_lines()[0].get_ydata()) == row["per_push_default_s"]
 
 
-def test_the_peers_setting_names_parse_to_one_lammps_setting():
-    from validation.bench.slide import _lammps_setting
-    assert _lammps_setting("lammps table fire dt=0.1") == dict(min_styles=("fire",), timesteps=(0.1,))
-    assert _lammps_setting("lammps table fire dt=0.05") == dict(min_styles=("fire",), timesteps=(0.05,))
-    assert _lammps_setting("lammps table cg line=forcezero") == dict(min_styles=("cg",),
-                                                                     cg_lines=("forcezero",))
-    assert _lammps_setting("lammps table cg") == dict(min_styles=("cg",), cg_lines=(None,))
-    assert _lammps_setting("jax-md fire dt_start=0.5") is None
+@pytest.mark.parametrize("name", ["peers.json", "peers-m100-3pct.json", "peers-m317-1pct.json"])
+def test_the_committed_fastest_setting_narrows_the_peers_settings_to_itself(name):
+    import json
+
+    from validation.bench.costs import peer_row
+    from validation.bench.slide import lammps_settings
+    from validation.bench.sweep import sweep_scene
+    from validation.paths import BENCH_DIR
+    rec = read_bench(json.loads((BENCH_DIR / name).read_text()))
+    peer = peer_row(rec)
+    st = peer["setting"]
+    assert st["peer"] == "lammps" and peer["label"] == f"lammps {st['pair_style']} fire dt={st['timestep']:g}"
+    got = lammps_settings(sweep_scene("one-point", rec.m, strain_max=rec.strain_max), st, 1)
+    lam = got["lammps"]
+    assert lam["pair_styles"] == [st["pair_style"]] and lam["min_styles"] == [st["min_style"]]
+    assert lam["runs"] == [dict(min_style="fire", timestep=st["timestep"])]
+    cg = lammps_settings(sweep_scene("one-point", 20), dict(st, min_style="cg", line="forcezero"), 1)
+    assert [(r["min_style"], r["line"]) for r in cg["lammps"]["runs"]] == [("cg", "forcezero")]
+    assert lammps_settings(sweep_scene("one-point", 20), dict(st, peer="jax"), 1) is None
+    assert lammps_settings(sweep_scene("one-point", 20), None, 1) is None
 
 
 def test_a_peer_in_the_run_sits_between_two_halves_of_the_suites_timing(monkeypatch):
     import validation.bench.slide as sl
     calls = []
-    monkeypatch.setattr(sl, "peer_in_run", lambda scene, label, rep, **k: calls.append(
-        (scene.m, label, rep)) or dict(label=label, status="ok", wall_s_median=7.0, repeats=1,
-                                       force_evaluations=10, all_converged=True))
-    r = sl.slide_row(8, 0.005, repeat=1, peer="lammps table fire dt=0.1", peer_repeat=1)
-    assert calls == [(8, "lammps table fire dt=0.1", 1)]
+    monkeypatch.setattr(sl, "peer_in_run", lambda scene, label, setting, rep, **k: calls.append(
+        (scene.m, label, setting, rep)) or dict(label=label, status="ok", wall_s_median=7.0,
+                                                repeats=1, force_evaluations=10, all_converged=True))
+    setting = dict(peer="lammps", pair_style="table", min_style="fire", timestep=0.1, line=None)
+    r = sl.slide_row(8, 0.005, repeat=1, peer=dict(label="lammps table fire dt=0.1", setting=setting),
+                     peer_repeat=1)
+    assert calls == [(8, "lammps table fire dt=0.1", setting, 1)]
     assert r["repeat"] == 2 and len(r["wall_s_slide"]) == 2  # one pair before, one after
     assert r["ratio_default_in_run"] == pytest.approx(7.0 / r["median_default_s"])
     assert r["ratio_slide_in_run"] == pytest.approx(7.0 / r["median_slide_s"])

@@ -148,16 +148,22 @@ def sweep_costs(m, strain_max, progress=None):
 
 def peer_row(rec) -> dict | None:
     """The fastest converging peer setting of a peers record (PeersResult): label, wall_s,
-    force_evaluations, seconds_per_force_eval, suite_wall_s; None when none converged."""
+    force_evaluations, seconds_per_force_eval, suite_wall_s, and ``setting``: its run record's
+    peer, pair_style, min_style, timestep and line (what it takes to run it again; None where
+    the record has no such run); None when none converged."""
     if not isinstance(rec, PeersResult) or rec.fastest_peer is None:
         return None
     label = rec.fastest_peer["label"]
     for r in rec.rows:
         if r.get("label") == label and r.get("status") == "ok":
             fe = r["force_evaluations"]
+            run_ = next((x for x in (rec.peers.get(r.get("peer")) or {}).get("runs", [])
+                         if x.get("label") == label), None)
+            setting = None if run_ is None else {k: run_.get(k) for k in (
+                "peer", "pair_style", "min_style", "timestep", "line")}
             return dict(label=label, wall_s=r["wall_s_median"], force_evaluations=fe,
                         seconds_per_force_eval=r["wall_s_median"] / fe if fe else None,
-                        suite_wall_s=rec.suite["wall_s_median"])
+                        suite_wall_s=rec.suite["wall_s_median"], setting=setting)
     return None
 
 

@@ -16,12 +16,12 @@ agreement
     the lower one. After an instability the minimum a relaxation reaches depends on its path:
     FIRE is inertial, Newton's steps descend; both are certified minima.
 ratio_*
-    against the fastest converging peer setting of that sweep's committed peers file: ``peer_s``
-    over this run's suite time (``ratio_default``, ``ratio_slide``; the peer was timed in another
-    run), and ``ratio_slide_in_peers_run`` = the peers file's own ratio (suite and peer in one run)
-    times ``speedup``.
+    against the fastest converging peer setting of that sweep's committed peers file: its time
+    (``peer["wall_s"]``) over this run's suite time (``ratio_default``, ``ratio_slide``; the
+    peer was timed in another run), and ``ratio_slide_in_peers_run`` = the peers file's own
+    ratio (suite and peer in one run) times ``speedup``.
 peer_in_run, ratio_*_in_run
-    with ``peer_in_run`` (the default of ``vacfrac bench slide``): that same fastest setting (a
+    (the default of ``vacfrac bench slide``): that same fastest setting (a
     LAMMPS one) timed again in this run, between the suite's two halves (``repeat`` pairs of
     sweeps before it and ``repeat`` after, the medians over all), and its median over each
     kind's median (``ratio_default_in_run``, ``ratio_slide_in_run``): the suite's two settings and
@@ -36,6 +36,7 @@ from sim.protocol import run
 
 from .costs import _peer_row
 from .machine import header
+from .peers import AGREE_REL, build_request, default_settings, run_worker
 from .records import SlideResult
 from .sizes import SIZE_SWEEPS
 from .sweep import sweep_scene, warm_up, warm_up_kernels
@@ -43,7 +44,6 @@ from .sweep import sweep_scene, warm_up, warm_up_kernels
 #: fire_through's max force (units of the force unit): where the slides of the comparison sweeps
 #: were measured to end in a convex basin (1e-5 stopped some before the slide began)
 SLIDE_TAU = 1e-7
-AGREE_REL = 1e-9
 
 
 def _timed(scene):
@@ -52,28 +52,27 @@ def _timed(scene):
     return time.perf_counter() - t0, state
 
 
-def _lammps_setting(label):
-    """default_settings' keywords for one LAMMPS setting named as the peers files name it
-    ("lammps table fire dt=0.1", "lammps table cg line=forcezero"), or None (not LAMMPS)."""
-    words = label.split()
-    if not words or words[0] != "lammps":
+def lammps_settings(scene, setting, repeat) -> dict | None:
+    """:func:`validation.bench.peers.default_settings` of ``scene`` narrowed to the one LAMMPS
+    setting ``setting`` (a peers file's run record: peer, pair_style, min_style, timestep, line;
+    as :func:`validation.bench.costs.peer_row` gives it), or None when it is not a LAMMPS one."""
+    if not setting or setting.get("peer") != "lammps":
         return None
-    if "fire" in words:
-        return dict(min_styles=("fire",), timesteps=(float(label.split("dt=")[1].split()[0]),))
-    line = label.split("line=")[1].split()[0] if "line=" in label else None
-    return dict(min_styles=("cg",), cg_lines=(None if line in (None, "default", "None") else line,))
+    ms = setting["min_style"]
+    kw = (dict(timesteps=(setting["timestep"],)) if ms == "fire" else
+          dict(cg_lines=(setting.get("line"),)))
+    return default_settings(scene, repeat, min_styles=(ms,), pair_styles=(setting["pair_style"],),
+                            **kw)
 
 
-def peer_in_run(scene, label, repeat, python=None, progress=None) -> dict | None:
-    """The LAMMPS setting ``label`` on ``scene``'s sweep, ``repeat`` timed runs (0: one, as
-    ``vacfrac bench peers --repeat 0``), through the peers' worker (validation.bench.peers):
-    label, status, wall_s_median, repeats, force_evaluations, all_converged; None when ``label``
-    is not a LAMMPS setting."""
-    from .peers import build_request, default_settings, run_worker
-    kw = _lammps_setting(label)
-    if kw is None:
+def peer_in_run(scene, label, setting, repeat, python=None, progress=None) -> dict | None:
+    """The peers file's setting ``label`` (run record ``setting``) on ``scene``'s sweep,
+    ``repeat`` timed runs (0: one, as ``vacfrac bench peers --repeat 0``), through the peers'
+    worker (validation.bench.peers): label, status, wall_s_median, repeats, force_evaluations,
+    all_converged; None when it is not a LAMMPS setting."""
+    settings = lammps_settings(scene, setting, repeat)
+    if settings is None:
         return None
-    settings = default_settings(scene, repeat, pair_styles=("table",), **kw)
     res = run_worker(build_request("lammps", scene, settings), python, progress)
     if res.get("status") != "ok" or not res.get("runs") or res["runs"][0].get("status") != "ok":
         return dict(label=label, status=res.get("status", "error"), note=res.get("error"))
@@ -88,8 +87,9 @@ def peer_in_run(scene, label, repeat, python=None, progress=None) -> dict | None
 def slide_row(m, strain_max, tau=SLIDE_TAU, repeat=1, progress=None, peer=None,
               peer_repeat=0) -> dict:
     """Both sweeps of size ``m`` to ``strain_max``, ``repeat`` times each, alternating (default
-    first); with ``peer`` (a LAMMPS setting's label) that setting is timed between them and the
-    same number of alternating pairs after it. Returns the row of slide.json (module docstring)."""
+    first); with ``peer`` (a peers file's fastest setting, :func:`validation.bench.costs.peer_row`)
+    that setting, if a LAMMPS one, is timed between them and the same number of alternating pairs
+    after it. Returns the row of slide.json (module docstring)."""
     say = progress or (lambda msg: None)
     base = sweep_scene("one-point", m, strain_max=strain_max)
     slid = base.replace(fire_through=tau)
@@ -106,8 +106,8 @@ def slide_row(m, strain_max, tau=SLIDE_TAU, repeat=1, progress=None, peer=None,
                 say(f"m={m} {name} run {k + 1}: {w:.2f} s")
     pairs(0)
     if peer is not None:
-        say(f"m={m}: {peer} in this run")
-        in_run = peer_in_run(base, peer, peer_repeat, progress=say)
+        say(f"m={m}: {peer['label']} in this run")
+        in_run = peer_in_run(base, peer["label"], peer.get("setting"), peer_repeat, progress=say)
         if in_run is not None:
             pairs(repeat)
     a, b = states["default"].steps, states["slide"].steps
@@ -144,24 +144,23 @@ def with_peer(row: dict, peer: dict | None) -> dict:
 
 
 def slide_benchmark(sweeps=SIZE_SWEEPS, tau=SLIDE_TAU, peers_dir=None, progress=None,
-                    repeat_small=3, peer_in_run=True) -> SlideResult:
+                    repeat_small=3, time_peer=True) -> SlideResult:
     """``vacfrac bench slide``: :func:`slide_row` of each (m, strain_max) of ``sweeps``
     (``repeat_small`` runs of each kind up to m = 100, one at larger m), with the fastest
     converging peer of the committed peers file of that sweep in ``peers_dir`` (None: none) and,
-    with ``peer_in_run``, that setting timed again in this run (3 runs after a warm-up at
+    with ``time_peer``, that setting timed again in this run (3 runs after a warm-up at
     m <= 20, 1 up to m = 100, its first and only run beyond, as ``vacfrac bench peers --repeat 0``;
     the suite's pairs then run before and after it)."""
     say = progress or (lambda msg: None)
     head = header()
     warm_up_kernels(say)
     warm_up(sweep_scene("one-point", 20, strain_max=0.10))
-    warm_up(sweep_scene("one-point", 20, strain_max=0.10, fire_through=tau))
     rows = []
     for m, eps in sweeps:
         say(f"== slide: one-point m={m}, 0-{100 * eps:g} %, fire_through {tau:g}")
         peer = None if peers_dir is None else _peer_row(peers_dir, m, eps)
-        label = peer["label"] if (peer and peer_in_run) else None
-        row = slide_row(m, eps, tau, repeat_small if m <= 100 else 1, say, peer=label,
+        row = slide_row(m, eps, tau, repeat_small if m <= 100 else 1, say,
+                        peer=peer if time_peer else None,
                         peer_repeat=3 if m <= 20 else (1 if m <= 100 else 0))
         rows.append(with_peer(row, peer))
     return SlideResult.from_json(head | dict(
