@@ -4,6 +4,7 @@ Pure string builders over the files' records (validation.bench.records.read_benc
 as recorded by the benchmark."""
 from __future__ import annotations
 
+from validation.bench.budget import TARGET, budget
 from validation.bench.records import (AccuracyResult, CostsResult, PeersResult, PeersSizes, ScalingResult,
                                       SlideResult, SweepSet)
 from validation.bench.verdicts import SWEEP_TARGET_S, default_setting, sweep_target  # noqa: F401 (SWEEP_TARGET_S re-exported for tests)
@@ -166,7 +167,31 @@ def slide_markdown(d: SlideResult) -> list[str]:
                   "ratio, Newton / fire_through", "fire_through, scaled to the peers' run",
                   "that peer in this run: time, ratio Newton / fire_through"),
                  rows) + [""]
-    return out
+    return out + budget_markdown(d)
+
+
+def budget_markdown(d: SlideResult) -> list[str]:
+    """What the 10x target would take at each size with a peer timed in the same run
+    (validation.bench.budget): the budget, the best of both kinds per push, the floor of a sweep
+    without hard pushes, and the slowest pushes that alone exceed the budget."""
+    rows = []
+    for b in filter(None, (budget(r) for r in d.rows)):
+        over = (f"{len(b.over_budget_strains)} of {b.pushes}: "
+                + ", ".join(pct(s, 1) for s in b.over_budget_strains)
+                + f" ({_g(b.over_budget_s)} s)") if b.over_budget_strains else "none"
+        rows.append([_g(b.m), _g(b.N), f"{b.peer_label}, {_g(b.peer_s)} s", _g(b.budget_s),
+                     f"{_g(b.best_s)} s ({b.best_ratio:.1f}x)", "yes" if b.met else "no",
+                     f"{_g(b.floor_s)} s ({100 * b.floor_share:.0f} %)", over])
+    if not rows:
+        return []
+    target = TARGET
+    return [f"What {target:g}x would take: the budget is the peer's time in this run over {target:g}. "
+            "*Best of both*: each push at the faster of the two kinds, summed. *Floor*: every push as "
+            "fast as the sweep's fastest push, each still relaxed and its minimum certified by one "
+            "Cholesky (its share of the budget). *Pushes over budget*: the fewest of the slowest "
+            "pushes, each at its best, whose times alone exceed the budget.", ""] + table(
+        ("m", "N", "peer in this run", f"budget at {target:g}x (s)", "best of both", "met",
+         "floor", "pushes over budget"), rows) + [""]
 
 
 def _in_run(r: dict) -> str:

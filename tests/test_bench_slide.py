@@ -105,3 +105,40 @@ def test_a_peer_in_the_run_sits_between_two_halves_of_the_suites_timing(monkeypa
     assert f"{r['ratio_default_in_run']:.1f}x / {r['ratio_slide_in_run']:.1f}x" in "\n".join(
         slide_markdown(d))
     assert "in this run lammps table fire dt=0.1 7 s" in slide_table(d)
+
+
+def _budget_row(peer_s, converged=True):
+    return dict(m=8, N=100, strain_max=0.004, strains=[0.001, 0.002, 0.003, 0.004],
+                per_push_default_s=[5.0, 1.0, 1.0, 2.0], per_push_slide_s=[3.0, 2.0, 1.0, 4.0],
+                peer_in_run=dict(label="lammps table fire dt=0.1", wall_s_median=peer_s,
+                                 all_converged=converged))
+
+
+def test_budget_of_a_manufactured_sweep():
+    from validation.bench.budget import budget
+    # best of both per push: 3, 1, 1, 2 (7 s); the fastest push 1 s
+    b = budget(_budget_row(40.0))
+    assert (b.budget_s, b.best_s, b.floor_s) == (4.0, 7.0, 4.0)
+    assert b.best_ratio == pytest.approx(40.0 / 7.0) and b.floor_share == 1.0 and not b.met
+    # the two slowest pushes at their best (3 + 2 s) alone exceed the 4 s budget
+    assert b.over_budget_strains == (0.001, 0.004) and b.over_budget_s == 5.0
+    # a 5 s budget needs three of the four pushes: the excess is spread, not in a few pushes
+    spread = budget(_budget_row(50.0))
+    assert spread.over_budget_strains == () and not spread.met
+    met = budget(_budget_row(80.0))
+    assert met.met and met.over_budget_strains == () and met.to_json()["over_budget_strains"] == []
+    # no budget without a converged peer timed in the same run
+    assert budget(_budget_row(40.0, converged=False)) is None
+    assert budget(dict(_budget_row(40.0), peer_in_run=None)) is None
+
+
+def test_budget_table_in_the_report():
+    from report.bench_text import budget_markdown
+    d = SlideResult.from_json(dict(date="d", machine={}, versions={}, blas="none", benchmark="slide",
+                                   tau=1e-7, agree_rel=AGREE_REL, definitions="Definitions",
+                                   rows=[_budget_row(40.0), dict(_budget_row(40.0), peer_in_run=None)]))
+    lines = budget_markdown(d)
+    assert sum(ln.startswith("| 8 |") for ln in lines) == 1  # the row without a peer has no budget
+    text = "\n".join(lines)
+    assert "| 8 | 100 | lammps table fire dt=0.1, 40 s | 4 | 7 s (5.7x) | no | 4 s (100 %) |" in text
+    assert "2 of 4: 0.1 %, 0.4 % (5 s)" in text
