@@ -117,3 +117,27 @@ def test_compiled_cache_is_keyed_by_the_theory_source(tmp_path, monkeypatch):
         assert theory_numbers(0.3, 1.2) == out
     finally:
         compiled.load.cache_clear()
+
+
+@pytest.mark.parametrize("damage", ["truncate", "edit", "unsealed"])
+def test_a_damaged_compiled_cache_is_reported_and_built_again(tmp_path, monkeypatch, capsys, damage):
+    """A cache file cut short, edited, or without its sha256 line is never run: one line on stderr
+    names it, the module is built again, and the numbers are the sympy path's."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    compiled.load.cache_clear()
+    try:
+        out = theory_numbers(0.3, 1.2)
+        path = compiled.cache_path()
+        sealed = path.read_text()
+        body = sealed.partition("\n")[2]
+        path.write_text({"truncate": sealed[: len(sealed) // 2],
+                         "edit": sealed.replace("SHAPES =", "SHAPES = None #", 1),
+                         "unsealed": body}[damage])
+        compiled.load.cache_clear()
+        capsys.readouterr()
+        assert theory_numbers(0.3, 1.2) == out == theory_numbers(0.3, 1.2, fn=compiled.reference())
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and str(path) in err[0] and "sha256 does not match" in err[0]
+        assert path.read_text() == sealed  # built again, sealed
+    finally:
+        compiled.load.cache_clear()

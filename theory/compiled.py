@@ -6,7 +6,9 @@ single expression. ``load()`` returns a namespace with the functions ``theory.su
 strings. It runs a module printed from the lambdified expressions (``theory.codegen.printed``, the
 very code ``numeric`` runs, so the numbers are identical bit for bit), cached under
 ``$XDG_CACHE_HOME/vacfrac/theory`` (default ``~/.cache``) keyed by a hash of the theory sources and
-the sympy version; when it is missing it is built with sympy (a few seconds, once).
+the sympy version; when it is missing it is built with sympy (a few seconds, once). The file's first
+line is the sha256 of the rest: a file that does not match it (truncated, damaged, or edited) is
+reported in one line on stderr and built again, never run.
 ``reference()`` is the same namespace made of the theory modules' own functions: the tests check that
 both give the same numbers.
 """
@@ -15,6 +17,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import os
+import sys
 from importlib import metadata
 from pathlib import Path
 from types import SimpleNamespace
@@ -78,17 +81,35 @@ def build_source() -> str:
                       f"CLOSED_FORMS = {closed_forms()!r}", ""])
 
 
+def _seal(text: str) -> str:
+    """``text`` under a first line carrying its sha256."""
+    return f"# sha256 {hashlib.sha256(text.encode()).hexdigest()}\n{text}"
+
+
+def _unseal(sealed: str) -> str | None:
+    """The text of a :func:`_seal`-ed file, or None when its first line does not match the rest."""
+    head, _, text = sealed.partition("\n")
+    return text if head == f"# sha256 {hashlib.sha256(text.encode()).hexdigest()}" else None
+
+
 def _module_text() -> tuple[str, str]:
     path = cache_path()
     try:
-        return path.read_text(), str(path)
+        text = _unseal(path.read_text(encoding="utf-8"))
+        if text is not None:
+            return text, str(path)
+        why = "its sha256 does not match its text"
     except FileNotFoundError:
-        pass
+        why = None
+    except (OSError, UnicodeDecodeError) as exc:
+        why = f"unreadable ({exc.__class__.__name__})"
+    if why is not None:
+        print(f"vacfrac: theory cache {path}: {why}; building it again", file=sys.stderr)
     text = build_source()
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(text)
+        tmp.write_text(_seal(text), encoding="utf-8")
         os.replace(tmp, path)
     except OSError:                      # a read-only cache: compile in memory every time
         pass
