@@ -53,8 +53,9 @@ def fig_costs(costs) -> Figure:
 
 def fig_slide(slide) -> Figure:
     """Per size (one panel each), the wall time of every push of the verified sweep with Newton
-    alone and with ``fire_through`` (slide.json; log scale); a ring marks the pushes that ended in
-    another minimum (|dU/U| above the file's agree_rel)."""
+    alone and with ``fire_through`` (slide.json; log scale), and of the peer timed in the same run
+    where its run timed each push; a ring marks the pushes that ended in another minimum (|dU/U|
+    above the file's agree_rel)."""
     rows = slide.rows
     fig = Figure(figsize=(7.6, 2.8), layout="constrained")
     axes = fig.subplots(1, len(rows), squeeze=False)[0]
@@ -64,6 +65,10 @@ def fig_slide(slide) -> Figure:
                     label=f"Newton alone, {r['median_default_s']:.3g} s")
         ax.semilogy(eps, r["per_push_slide_s"], "s-", ms=2.5, lw=0.8, color=SCENE_COLOURS[1],
                     label=f"fire_through {r['tau']:g}, {r['median_slide_s']:.3g} s")
+        peer = r.get("peer_in_run") or {}
+        if peer.get("per_push_s") and len(peer["per_push_s"]) == len(eps):
+            ax.semilogy(eps, peer["per_push_s"], "^-", ms=2.5, lw=0.8, color="0.55",
+                        label=f"{peer['label']} (same run), {peer['wall_s_median']:.3g} s")
         apart = [(x, y) for x, y, d in zip(eps, r["per_push_slide_s"], r["rel_diff"])
                  if d > slide.agree_rel]
         if apart:

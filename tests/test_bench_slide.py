@@ -142,3 +142,40 @@ def test_budget_table_in_the_report():
     text = "\n".join(lines)
     assert "| 8 | 100 | lammps table fire dt=0.1, 40 s | 4 | 7 s (5.7x) | no | 4 s (100 %) |" in text
     assert "2 of 4: 0.1 %, 0.4 % (5 s)" in text
+
+
+def test_budget_per_push_against_the_peer():
+    from report.bench_text import budget_markdown
+    from validation.bench.budget import budget
+    row = _budget_row(40.0)
+    row["peer_in_run"]["per_push_s"] = [6.0, 10.0, 20.0, 4.0]  # over the best 3, 1, 1, 2 s
+    b = budget(row)
+    assert b.per_push_ratio == (2.0, 10.0, 20.0, 2.0)
+    assert b.under_target == ((0.001, 2.0), (0.004, 2.0))  # 10x itself is not under 10x
+    assert budget(_budget_row(40.0)).per_push_ratio is None  # the peer did not time its pushes
+    d = SlideResult.from_json(dict(date="d", machine={}, versions={}, blas="none", benchmark="slide",
+                                   tau=1e-7, agree_rel=AGREE_REL, definitions="Definitions",
+                                   rows=[row]))
+    assert "| 2 of 4: 0.1 % 2.0x, 0.4 % 2.0x |" in "\n".join(budget_markdown(d))
+
+
+def test_peer_per_push_times_are_medians_over_the_timed_runs():
+    from validation.bench.peer_law import run_summary
+    steps = [dict(n_force_evals=3, n_iter=2, reason="ftol")] * 2
+    out = run_summary(steps, [1.0, 3.0, 2.0], [[0.4, 0.6], [1.0, 2.0], [0.5, 1.5]])
+    assert out["per_push_s"] == [0.5, 1.5] and out["wall_s_median"] == 2.0
+    assert "per_push_s" not in run_summary(steps, [1.0])
+
+
+def test_figure_draws_the_peers_pushes_where_its_run_timed_them(row):
+    from report.bench_figures import fig_slide
+    timed = dict(row, peer_in_run=dict(label="lammps table fire dt=0.1", wall_s_median=1.0,
+                                       per_push_s=[0.05] * row["pushes"]))
+    d = SlideResult.from_json(dict(date="d", machine={}, versions={}, blas="none", benchmark="slide",
+                                   tau=1e-7, agree_rel=AGREE_REL, definitions="Definitions",
+                                   rows=[timed, with_peer(row, None)]))
+    fig = fig_slide(d)
+    peer_lines = [[ln for ln in ax.get_lines() if ln.get_label().startswith("lammps")]
+                  for ax in fig.axes]
+    assert len(peer_lines[0]) == 1 and list(peer_lines[0][0].get_ydata()) == [0.05] * row["pushes"]
+    assert peer_lines[1] == []

@@ -16,6 +16,10 @@ over_budget
     strains; empty when no such set leaves the rest of the sweep anything: when even all pushes
     together fit, or the excess is spread over the sweep rather than in a few hard pushes, i.e.
     more than half the pushes are needed).
+per_push_ratio
+    where the peer's run recorded its per-push times: the peer's time of each push over the
+    suite's best of that push; ``under_target``: the pushes below the target, as (strain, ratio),
+    the lowest ratio first.
 
 A row without a peer timed in the same run has no budget (None).
 """
@@ -46,13 +50,18 @@ class Budget:
     floor_share: float
     over_budget_strains: tuple
     over_budget_s: float
+    per_push_ratio: tuple | None = None
+    under_target: tuple = ()
 
     @property
     def met(self) -> bool:
         return self.best_s <= self.budget_s
 
     def to_json(self) -> dict:
-        return asdict(self) | dict(over_budget_strains=list(self.over_budget_strains))
+        return asdict(self) | dict(
+            over_budget_strains=list(self.over_budget_strains),
+            per_push_ratio=None if self.per_push_ratio is None else list(self.per_push_ratio),
+            under_target=[list(u) for u in self.under_target])
 
 
 def budget(row: dict, target: float = TARGET) -> Budget | None:
@@ -75,6 +84,12 @@ def budget(row: dict, target: float = TARGET) -> Budget | None:
     if acc <= cap or len(over) > len(best) // 2:
         over, acc = [], 0.0
     floor = len(best) * min(best)
+    ratio, under = None, ()
+    peer_push = p.get("per_push_s")
+    if peer_push and len(peer_push) == len(best):
+        ratio = tuple(a / b for a, b in zip(peer_push, best))
+        under = tuple(sorted(((e, q) for e, q in zip(row["strains"], ratio) if q < target),
+                             key=lambda u: u[1]))
     return Budget(row["m"], row["N"], row["strain_max"], len(best), target, p["label"], peer_s,
                   cap, total, peer_s / total, floor, floor / cap,
-                  tuple(row["strains"][i] for i in sorted(over)), acc)
+                  tuple(row["strains"][i] for i in sorted(over)), acc, ratio, under)

@@ -321,11 +321,14 @@ def _lammps_run(req, wd, pair_style, setting, label, n_push, repeat, progress):
     log = os.path.join(wd, f"warm-{pair_style}-{min_style}.log")
     ls = LammpsScene(req, min_style, pair_style, wd, log_path=log, **kw)
     steps = []
+    warm_push = []
     over = False
     try:
         t0 = time.perf_counter()
         for k in range(1, n_push + 1):
+            tk = time.perf_counter()
             ls.push(k)
+            warm_push.append(time.perf_counter() - tk)
             e, f, x = ls.state()
             steps.append(dict(step=k, energy=e, fmax=fmax(f), pos=x.tolist()))
             if budget is not None and time.perf_counter() - t0 > budget and k < n_push:
@@ -343,16 +346,20 @@ def _lammps_run(req, wd, pair_style, setting, label, n_push, repeat, progress):
                  converged=bool(s["fmax"] <= req["settings"]["ftol"]))
     # timed sweeps: fresh instance each, no log, only the push loop timed
     walls = [warm_s] if over or repeat == 0 else []  # repeat 0: the logged sweep is the timing
+    per_push = [warm_push] if walls else []
     identical = True
     for r in range(0 if over else repeat):
         ls = LammpsScene(req, min_style, pair_style, wd, **kw)
         try:
-            es = []
+            es, pp = [], []
             t0 = time.perf_counter()
             for k in range(1, n_push + 1):
+                tk = time.perf_counter()
                 ls.push(k)
+                pp.append(time.perf_counter() - tk)
                 es.append(ls.lmp.get_thermo("pe"))
             walls.append(time.perf_counter() - t0)
+            per_push.append(pp)
         finally:
             ls.close()
         identical &= es == [s["energy"] for s in steps]
@@ -374,7 +381,7 @@ def _lammps_run(req, wd, pair_style, setting, label, n_push, repeat, progress):
         status="ok", settings=settings, warm_up_s=float(warm_s), timestep=kw["timestep"],
         line=kw["line"], over_budget=over, pushes_done=len(steps),
         bit_identical_repeats=bool(identical) and not over,
-        **run_summary(steps, walls))
+        **run_summary(steps, walls, per_push))
     progress(f"{label}: median {res['wall_s_median']:.3f} s, "
              f"{res['force_evaluations']} force evaluations")
     return res

@@ -144,12 +144,16 @@ def fmax(f_n2):
     return float(np.max(np.hypot(f[:, 0], f[:, 1]))) if len(f) else 0.0
 
 
-def run_summary(steps, walls) -> dict:
+def run_summary(steps, walls, per_push=None) -> dict:
     """The totals of one peer sweep: force evaluations, iterations and stop reasons over its
     ``steps`` (dicts with n_force_evals, n_iter, reason), the steps themselves, and the median,
-    least and every wall time of its repeats ``walls``."""
-    return dict(force_evaluations=int(sum(s["n_force_evals"] for s in steps)),
-                iterations=int(sum(s["n_iter"] for s in steps)),
-                stop_reasons=sorted({s["reason"] for s in steps}), steps=steps,
-                wall_s_median=float(statistics.median(walls)), wall_s_min=float(min(walls)),
-                wall_s_all=[float(w) for w in walls], repeats=len(walls))
+    least and every wall time of its repeats ``walls``; with ``per_push`` (one list of per-push
+    wall times per timed run), ``per_push_s``: each push's median over the runs."""
+    out = dict(force_evaluations=int(sum(s["n_force_evals"] for s in steps)),
+               iterations=int(sum(s["n_iter"] for s in steps)),
+               stop_reasons=sorted({s["reason"] for s in steps}), steps=steps,
+               wall_s_median=float(statistics.median(walls)), wall_s_min=float(min(walls)),
+               wall_s_all=[float(w) for w in walls], repeats=len(walls))
+    if per_push:
+        out["per_push_s"] = [float(statistics.median(ts)) for ts in zip(*per_push)]
+    return out

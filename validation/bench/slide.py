@@ -69,7 +69,8 @@ def peer_in_run(scene, label, setting, repeat, python=None, progress=None) -> di
     """The peers file's setting ``label`` (run record ``setting``) on ``scene``'s sweep,
     ``repeat`` timed runs (0: one, as ``vacfrac bench peers --repeat 0``), through the peers'
     worker (validation.bench.peers): label, status, wall_s_median, repeats, force_evaluations,
-    all_converged; None when it is not a LAMMPS setting."""
+    all_converged, per_push_s (each push's median wall time over the timed runs) and
+    per_push_force_evaluations (of the logged run); None when it is not a LAMMPS setting."""
     settings = lammps_settings(scene, setting, repeat)
     if settings is None:
         return None
@@ -81,7 +82,9 @@ def peer_in_run(scene, label, setting, repeat, python=None, progress=None) -> di
     return dict(label=r["label"], status="ok", wall_s_median=float(r["wall_s_median"]),
                 repeats=r.get("repeats"), force_evaluations=r["force_evaluations"],
                 all_converged=bool(len(r["steps"]) == n_push
-                                   and all(st["converged"] for st in r["steps"])))
+                                   and all(st["converged"] for st in r["steps"])),
+                per_push_s=r.get("per_push_s"),
+                per_push_force_evaluations=[int(st["n_force_evals"]) for st in r["steps"]])
 
 
 def slide_row(m, strain_max, tau=SLIDE_TAU, repeat=1, progress=None, peer=None,
