@@ -143,7 +143,8 @@ FIGURES = (
                "against N, beside the fastest converging peer's seconds per force evaluation.", _costs),
     FigureSpec("fig_slide", "Each push of the peers' sweeps timed with Newton alone and with "
                "fire_through (report/out/bench/slide.json; FIRE slides through each rearrangement, "
-               "Newton finishes, every minimum certified); rings: pushes that ended in another minimum.",
+               "Newton finishes, every minimum certified), beside each push of the fastest converging "
+               "peer timed in the same run (grey); rings: pushes that ended in another minimum.",
                _slide),
 )
 
