@@ -179,3 +179,14 @@ def test_figure_draws_the_peers_pushes_where_its_run_timed_them(row):
                   for ax in fig.axes]
     assert len(peer_lines[0]) == 1 and list(peer_lines[0][0].get_ydata()) == [0.05] * row["pushes"]
     assert peer_lines[1] == []
+
+
+def test_plain_table_names_the_budget_where_a_peer_ran():
+    from validation.bench.slide import slide_table
+    row = dict(_budget_row(40.0), N=100, tau=1e-7, median_default_s=7.5, median_slide_s=7.2,
+               speedup=1.04, pushes=4, pushes_apart=0, slide_lower=0, max_rel_diff=0.0)
+    row["peer_in_run"]["status"] = "ok"
+    d = SlideResult.from_json(dict(date="d", machine={}, versions={}, blas="none", benchmark="slide",
+                                   tau=1e-7, agree_rel=AGREE_REL, definitions="Definitions",
+                                   rows=[row]))
+    assert slide_table(d).endswith("; 10x budget 4 s: best of both per push 7 s (x5.7), floor 100 % of it")

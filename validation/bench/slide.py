@@ -34,6 +34,7 @@ import time
 
 from sim.protocol import run
 
+from .budget import budget
 from .costs import _peer_row
 from .machine import header
 from .peers import AGREE_REL, build_request, default_settings, run_worker
@@ -172,7 +173,8 @@ def slide_benchmark(sweeps=SIZE_SWEEPS, tau=SLIDE_TAU, peers_dir=None, progress=
 
 
 def slide_table(d: SlideResult) -> str:
-    """Plain text: per size both medians, the speedup, the agreement and the peer ratios."""
+    """Plain text: per size both medians, the speedup, the agreement, the peer ratios and, with
+    a peer timed in the run, the 10x budget (validation.bench.budget)."""
     lines = []
     for r in d.rows:
         line = (f"m={r['m']} (N={r['N']}), 0-{100 * r['strain_max']:g} %: Newton alone "
@@ -188,5 +190,9 @@ def slide_table(d: SlideResult) -> str:
             line += (f"; in this run {p['label']} {p['wall_s_median']:.3g} s: "
                      f"x{r['ratio_default_in_run']:.1f} and x{r['ratio_slide_in_run']:.1f}"
                      if "ratio_slide_in_run" in r else f"; in this run {p['label']}: {p['status']}")
+        b = budget(r)
+        if b is not None:
+            line += (f"; {b.target:g}x budget {b.budget_s:.3g} s: best of both per push "
+                     f"{b.best_s:.3g} s (x{b.best_ratio:.1f}), floor {100 * b.floor_share:.0f} % of it")
         lines.append(line)
     return "\n".join(lines)
