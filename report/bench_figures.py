@@ -57,7 +57,7 @@ def fig_slide(slide) -> Figure:
     where its run timed each push; a ring marks the pushes that ended in another minimum (|dU/U|
     above the file's agree_rel)."""
     rows = slide.rows
-    fig = Figure(figsize=(7.6, 2.8), layout="constrained")
+    fig = Figure(figsize=(7.6, 3.5), layout="constrained")
     axes = fig.subplots(1, len(rows), squeeze=False)[0]
     for ax, r in zip(axes, rows):
         eps = [100.0 * e for e in r["strains"]]
@@ -76,6 +76,7 @@ def fig_slide(slide) -> Figure:
                         label="another minimum")
         ax.set_title(f"m = {r['m']} (N = {r['N']}): x{r['speedup']:.2f}", fontsize=8)
         ax.set_xlabel("strain (%)")
-        ax.legend(fontsize=5.5)
+        # under the panel: the curves fill it from the first push to the last
+        ax.legend(fontsize=5.5, loc="upper center", bbox_to_anchor=(0.5, -0.2), frameon=False)
     axes[0].set_ylabel("wall time of the push (s)")
     return fig
