@@ -179,25 +179,24 @@ def budget_markdown(d: SlideResult) -> list[str]:
         over = (f"{len(b.over_budget_strains)} of {b.pushes}: "
                 + ", ".join(pct(s, 1) for s in b.over_budget_strains)
                 + f" ({_g(b.over_budget_s)} s)") if b.over_budget_strains else "none"
-        under = ("—" if b.per_push_ratio is None else
-                 f"{len(b.under_target)} of {b.pushes}" + (": " + ", ".join(
-                     f"{pct(e, 1)} {q:.1f}x" for e, q in b.under_target[:4])
-                     + (", ..." if len(b.under_target) > 4 else "") if b.under_target else ""))
+        under = "—" if b.per_push_ratio is None else f"{len(b.under_target)} of {b.pushes}"
+        if b.under_target:
+            under += ": " + ", ".join(f"{pct(e, 1)} {q:.1f}x" for e, q in b.under_target[:4])
+            under += ", ..." if len(b.under_target) > 4 else ""
         rows.append([_g(b.m), _g(b.N), f"{b.peer_label}, {_g(b.peer_s)} s", _g(b.budget_s),
                      f"{_g(b.best_s)} s ({b.best_ratio:.1f}x)", "yes" if b.met else "no",
                      f"{_g(b.floor_s)} s ({100 * b.floor_share:.0f} %)", over, under])
     if not rows:
         return []
-    target = TARGET
-    return [f"What {target:g}x would take: the budget is the peer's time in this run over {target:g}. "
+    return [f"What {TARGET:g}x would take: the budget is the peer's time in this run over {TARGET:g}. "
             "*Best of both*: each push at the faster of the two kinds, summed. *Floor*: every push as "
             "fast as the sweep's fastest push, each still relaxed and its minimum certified by one "
             "Cholesky (its share of the budget). *Pushes over budget*: the fewest of the slowest "
             "pushes, each at its best, whose times alone exceed the budget. *Pushes under "
-            f"{target:g}x*: the peer's time of a push over the suite's best of it, where the peer's run "
+            f"{TARGET:g}x*: the peer's time of a push over the suite's best of it, where the peer's run "
             "timed each push (the lowest first).", ""] + table(
-        ("m", "N", "peer in this run", f"budget at {target:g}x (s)", "best of both", "met",
-         "floor", "pushes over budget", f"pushes under {target:g}x"), rows) + [""]
+        ("m", "N", "peer in this run", f"budget at {TARGET:g}x (s)", "best of both", "met",
+         "floor", "pushes over budget", f"pushes under {TARGET:g}x"), rows) + [""]
 
 
 def _in_run(r: dict) -> str:

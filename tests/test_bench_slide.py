@@ -190,3 +190,13 @@ def test_plain_table_names_the_budget_where_a_peer_ran():
                                    tau=1e-7, agree_rel=AGREE_REL, definitions="Definitions",
                                    rows=[row]))
     assert slide_table(d).endswith("; 10x budget 4 s: best of both per push 7 s (x5.7), floor 100 % of it")
+
+
+def test_budget_table_counts_zero_pushes_under_target():
+    from report.bench_text import budget_markdown
+    row = _budget_row(40.0)
+    row["peer_in_run"]["per_push_s"] = [30.0, 10.0, 20.0, 40.0]  # 10x or more on every push
+    d = SlideResult.from_json(dict(date="d", machine={}, versions={}, blas="none", benchmark="slide",
+                                   tau=1e-7, agree_rel=AGREE_REL, definitions="Definitions",
+                                   rows=[row]))
+    assert budget_markdown(d)[-2].endswith("| 0 of 4 |")
