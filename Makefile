@@ -40,6 +40,7 @@ report: $(STAMP)
 bench: $(STAMP)
 	$(PYTEST) -q -m slow
 	$(BIN)/vacfrac bench all
+	$(BIN)/vacfrac bench checkpoint
 
 # The peers at their best at the larger sizes of the comparison (after `make peers`): m = 100,
 # 0-3 % (~20 min on 2 cores) and m = 317, 0-1 %, LAMMPS only, each sweep timed once (1-2.5 h: a

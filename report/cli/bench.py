@@ -23,6 +23,9 @@
                                                                     against Newton alone
     vacfrac bench fold     [--scene NAME] [--m M] [--repeat K] [--json]  -> the fold by continuation
                                                                     against the bisection
+    vacfrac bench checkpoint [--json] [--out DIR]               -> DIR/checkpoint.json: the time
+                                                                    and bytes of a checkpoint save
+                                                                    at 2500 and 10000 pushes
     vacfrac bench all      [--out DIR]                           -> sweep.json, accuracy.json,
                                                                     scaling.json, peers.json,
                                                                     peers-sizes.json and a table
@@ -247,6 +250,12 @@ def scaling_table(d) -> str:
     return "\n".join(lines)
 
 
+def cmd_checkpoint(args) -> int:
+    from validation.bench.checkpoint import checkpoint_benchmark, checkpoint_table
+    _out_dir(args)
+    return _emit(args, "checkpoint.json", checkpoint_benchmark(progress=_say), checkpoint_table)
+
+
 def cmd_all(args) -> int:
     from validation.bench.accuracy import accuracy_benchmark
     from validation.bench.records import SweepSet
@@ -431,6 +440,12 @@ def register(sub) -> None:
     fo.add_argument("--repeat", type=REPEAT_ARG, default=3, help="timed runs of each (default 3)")
     fo.add_argument("--json", action="store_true", help="print one JSON object")
     fo.set_defaults(func=cmd_fold)
+
+    ck = bs.add_parser("checkpoint", help="what a checkpoint save costs at 2500 and 10000 pushes "
+                                          "(m = 4); writes checkpoint.json")
+    ck.add_argument("--json", action="store_true", help="print one JSON object")
+    ck.add_argument("--out", default=None, help="default report/out/bench/")
+    ck.set_defaults(func=cmd_checkpoint)
 
     al = bs.add_parser("all", help="sweep, accuracy, scaling and peers; writes the JSONs, prints a table")
     al.add_argument("--repeat", type=REPEAT_ARG, default=3)

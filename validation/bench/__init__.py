@@ -6,6 +6,7 @@ accuracy     run time against error on the paper's main scene, per minimizer set
 scaling      cost against the number of particles, up to N = 1e6
 peers        LAMMPS and JAX-MD on the same scene beside the suite: time and agreement
 fold         the vanishing strain by continuation against the bisection, timed
+checkpoint   what a checkpoint save costs (time, bytes) at the first and the last of 10000 pushes
 verdicts     what the benchmark files decide (the default minimizer, the sweep's target)
 peer_worker  the peers' side, run in the peers' interpreter (with peer_law, peer_lammps,
              peer_jax); imports nothing of the suite
