@@ -422,17 +422,12 @@ def load_scene_toml(path) -> Scene:
     TOML, and any bad field."""
     if "\x00" in str(path):
         raise ValueError(f"scene file {str(path)!r}: a path cannot hold a NUL byte")
+    from .entry import FileRefused, read_regular
     try:
-        with open(path, "rb") as fh:
-            raw = fh.read(MAX_SCENE_BYTES + 1)
-    except IsADirectoryError:
-        raise ValueError(f"scene file {path} is a folder; give a TOML file or --scene NAME") from None
-    except FileNotFoundError:
-        raise ValueError(f"scene file {path} does not exist; give a TOML file or --scene NAME") from None
-    except OSError as exc:
-        raise ValueError(f"scene file {path} cannot be read: {exc.strerror or exc}") from None
-    if len(raw) > MAX_SCENE_BYTES:
-        raise ValueError(f"scene file {path} is over {MAX_SCENE_BYTES // 2 ** 20} MB: not a scene")
+        raw = read_regular(path, MAX_SCENE_BYTES, "scene file")
+    except FileRefused as exc:
+        hint = "; give a TOML file or --scene NAME" if exc.kind in ("missing", "not regular") else ""
+        raise ValueError(f"{exc}{hint}") from None
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:

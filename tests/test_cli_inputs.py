@@ -163,12 +163,12 @@ def test_a_tampered_checkpoint_is_refused_with_the_command_that_starts_afresh(ca
     scene.write_text(TINY)
     assert main(["run", str(scene), "--out", str(out), "--quiet"]) == 0
     capsys.readouterr()
-    ck = out / "checkpoint.npz"
+    ck = out / "checkpoint.journal"
     raw = bytearray(ck.read_bytes())
     raw[len(raw) // 3] ^= 0x10
     ck.write_bytes(bytes(raw))
     line = _one_line(capsys, main(["run", str(scene), "--out", str(out), "--quiet"]), 2,
-                     ["cannot resume", "checkpoint.npz", "start afresh with: vacfrac run"])
+                     ["cannot resume", "checkpoint.journal", "start afresh with: vacfrac run"])
     assert line.endswith("--force")
     assert main(["run", str(scene), "--out", str(out), "--quiet", "--force"]) == 0
 

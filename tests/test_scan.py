@@ -271,7 +271,7 @@ def test_two_scans_on_one_store_at_once(sweep, serial, tmp_path):
     for t in threads:
         t.join()
     assert len(tables) == 2 and all(_physics(t) == _physics(serial[1]) for t in tables)
-    assert not list((tmp_path / "scan" / "points").glob(".*.tmp"))
+    assert not list((tmp_path / "scan" / "points").glob(".*.vacfrac-tmp-*"))
     assert run_scan(sweep, tmp_path).n_computed == 0
 
 

@@ -7,8 +7,14 @@ strings. It runs a module printed from the lambdified expressions (``theory.code
 very code ``numeric`` runs, so the numbers are identical bit for bit), cached under
 ``$XDG_CACHE_HOME/vacfrac/theory`` (default ``~/.cache``) keyed by a hash of the theory sources and
 the sympy version; when it is missing it is built with sympy (a few seconds, once). The file's first
-line is the sha256 of the rest: a file that does not match it (truncated, damaged, or edited) is
-reported in one line on stderr and built again, never run.
+line is the sha256 of the rest: a file that does not match it (truncated, damaged, or edited), is
+not a regular file under THEORY_CACHE_MAX_BYTES (a folder, a FIFO, a symlink to /dev/zero:
+refused before it is opened for reading), or that matches but does not run and give every
+function, shape and closed form (a resealed edit) is reported in one line on stderr and built
+again. The cache is written atomically (a temporary file named as ``sim.entry`` names the suite's,
+then a rename). theory imports nothing of ours (tests/test_layering.py), so this file reads and
+writes its one file itself, by the rules of ``sim.entry.read_regular`` and
+``sim.entry.atomic_write_bytes``.
 ``reference()`` is the same namespace made of the theory modules' own functions: the tests check that
 both give the same numbers.
 """
@@ -17,7 +23,9 @@ from __future__ import annotations
 import functools
 import hashlib
 import os
+import stat
 import sys
+import tempfile
 from importlib import metadata
 from pathlib import Path
 from types import SimpleNamespace
@@ -29,6 +37,8 @@ from theory.codegen import vectorize
 from theory.roots import smallest_fixed_point
 
 THEORY_DIR = Path(__file__).resolve().parent
+#: the cache's size cap (the module is about 3 kB)
+THEORY_CACHE_MAX_BYTES = 2 ** 20
 
 #: compiled name -> (theory module, expression function, symbols of theory.symbols in call order)
 EXPRESSIONS = {
@@ -92,28 +102,91 @@ def _unseal(sealed: str) -> str | None:
     return text if head == f"# sha256 {hashlib.sha256(text.encode()).hexdigest()}" else None
 
 
-def _module_text() -> tuple[str, str]:
-    path = cache_path()
+def _read_cache(path) -> bytes | None:
+    """The bytes of the regular file ``path`` of at most THEORY_CACHE_MAX_BYTES, None if missing;
+    ValueError (why) if it is no regular file, is larger or cannot be read: checked before it is
+    opened for reading, and again on the file opened."""
+    def check(st):
+        if not stat.S_ISREG(st.st_mode):
+            kind = "a folder" if stat.S_ISDIR(st.st_mode) else "a FIFO" if stat.S_ISFIFO(
+                st.st_mode) else "a character device" if stat.S_ISCHR(st.st_mode) else "not a file"
+            raise ValueError(f"is {kind}, not a regular file")
+        if st.st_size > THEORY_CACHE_MAX_BYTES:
+            raise ValueError(f"is over {THEORY_CACHE_MAX_BYTES // 2 ** 20} MB, the cap for it")
     try:
-        text = _unseal(path.read_text(encoding="utf-8"))
-        if text is not None:
-            return text, str(path)
-        why = "its sha256 does not match its text"
+        check(os.stat(path))
+        with open(os.open(path, os.O_RDONLY | os.O_NONBLOCK), "rb") as fh:
+            check(os.fstat(fh.fileno()))
+            return fh.read(THEORY_CACHE_MAX_BYTES)
     except FileNotFoundError:
-        why = None
-    except (OSError, UnicodeDecodeError) as exc:
-        why = f"unreadable ({exc.__class__.__name__})"
+        return None
+    except OSError as exc:
+        raise ValueError(f"cannot be read ({exc.strerror or exc})") from None
+
+
+def _write_cache(path, text: str) -> None:
+    """``text`` to ``path`` atomically (OSError if the cache cannot be written)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.vacfrac-tmp-{os.getpid()}-")
+    try:
+        with open(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+
+
+def _cached_text(path) -> tuple[str | None, str | None]:
+    """(text of the cache at ``path``, None), or (None, why it cannot be used; None if missing)."""
+    try:
+        raw = _read_cache(path)
+    except ValueError as exc:
+        return None, str(exc)
+    if raw is None:
+        return None, None
+    try:
+        text = _unseal(raw.decode("utf-8"))
+    except UnicodeDecodeError:
+        return None, "not UTF-8 text"
+    return (text, None) if text is not None else (None, "its sha256 does not match its text")
+
+
+def _namespace(text: str, filename: str) -> dict:
+    """The module ``text`` run: its functions, SHAPES and CLOSED_FORMS, each checked to be there
+    and of its kind (TypeError, KeyError or whatever running it raised otherwise)."""
+    ns: dict = {}
+    exec(compile(text, filename, "exec"), ns)
+    shapes, forms = ns["SHAPES"], ns["CLOSED_FORMS"]
+    if not (isinstance(forms, dict) and all(isinstance(k, str) and isinstance(v, str)
+                                            for k, v in forms.items())):
+        raise TypeError("CLOSED_FORMS is not a dict of strings")
+    for name in EXPRESSIONS:
+        shape = shapes[name]
+        if not (callable(ns[name]) and isinstance(shape, tuple)
+                and all(type(d) is int and d > 0 for d in shape)):
+            raise TypeError(f"{name} is not a function with a shape")
+    return ns
+
+
+def _module() -> dict:
+    """The compiled module's namespace: from the cache when it is usable, else built (and cached
+    when the cache folder can be written)."""
+    path = cache_path()
+    text, why = _cached_text(path)
+    if text is not None:
+        try:
+            return _namespace(text, str(path))
+        except Exception as exc:  # noqa: BLE001 -- whatever a resealed edit raises: build again
+            why = f"does not run ({type(exc).__name__}: {' '.join(str(exc).split())[:120]})"
     if why is not None:
         print(f"vacfrac: theory cache {path}: {why}; building it again", file=sys.stderr)
     text = build_source()
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(_seal(text), encoding="utf-8")
-        os.replace(tmp, path)
+        _write_cache(path, _seal(text))
     except OSError:                      # a read-only cache: compile in memory every time
         pass
-    return text, str(path)
+    return _namespace(text, str(path))
 
 
 def _split(sigma_22):
@@ -124,9 +197,7 @@ def _split(sigma_22):
 @functools.lru_cache(maxsize=1)
 def load() -> SimpleNamespace:
     """The compiled namespace (built and cached on first use after a change of the theory)."""
-    text, filename = _module_text()
-    ns: dict = {}
-    exec(compile(text, filename, "exec"), ns)
+    ns = _module()
     f = SimpleNamespace(**{name: vectorize(ns[name], args, ns["SHAPES"][name], name)
                            for name, (_, _, args) in EXPRESSIONS.items()})
 

@@ -18,7 +18,7 @@ from sim.forcefield import evaluate
 from sim.contact import Law
 from sim.neighbours import cell_list_pairs
 from sim.protocol import energy_drops, run
-from sim.entry import read_cache_entry, write_json_entry
+from sim.entry import read_cache_entry, write_cache_entry
 from sim.version import code_version
 
 from .critical import DEFAULT_RESOLUTION, EVENTS, critical_strains
@@ -91,9 +91,10 @@ def analyse_scene(scene, *, resolution=DEFAULT_RESOLUTION, events=EVENTS, cache_
     tag = f"{sc.key()}-{code_version()}-r{resolution:g}-{'.'.join(events)}"
     path = Path(cache_dir) / f"{sc.name}-{tag}.json" if cache_dir else None
     if path is not None and not force:  # checksummed and keyed: a damaged entry is recomputed
-        cached = read_cache_entry(path, key=tag, version=code_version())
+        cached = read_cache_entry(path, key=tag, version=code_version(),
+                                  decode=SceneAnalysis.from_json)
         if cached is not None:
-            return SceneAnalysis.from_json(cached)
+            return cached
     t0 = time.perf_counter()
     state = run(sc, progress=progress, should_stop=rows_stop_rule(sc, scene.stop_after))
     t_run = time.perf_counter() - t0
@@ -137,5 +138,5 @@ def analyse_scene(scene, *, resolution=DEFAULT_RESOLUTION, events=EVENTS, cache_
                       total_s=time.perf_counter() - t0, n_steps=len(rows)),
     )
     if path is not None:
-        write_json_entry(path, result.to_json(), key=tag, version=code_version())
+        write_cache_entry(path, result.to_json(), key=tag, version=code_version())
     return result

@@ -54,7 +54,7 @@ def run_task(task, cache_dir, force: bool):
     """One task of :func:`branch_tasks`, read from or written to the cache. Returns its record
     (validation.branch_records.Branches or UncheckedRun, read back from the JSON the cache holds
     whether just computed or not; the analysis task's SceneAnalysis), or an AnalysisError."""
-    from sim.entry import read_cache_entry, write_json_entry
+    from sim.entry import read_cache_entry, write_cache_entry
     from sim.store import json_safe
     from sim.version import code_version
 
@@ -68,9 +68,10 @@ def run_task(task, cache_dir, force: bool):
     folder = Path(cache_dir) / "branches"  # apart from the scenes' analyses
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{kind}-{sc.name}-{tag}.json"
-    cached = None if force else read_cache_entry(path, key=tag, version=code_version())
+    cached = None if force else read_cache_entry(path, key=tag, version=code_version(),
+                                                 decode=record.from_json)
     if cached is not None:
-        return record.from_json(cached)
+        return cached
     try:
         if kind == "branches":
             from .branches import scene_branches
@@ -82,7 +83,7 @@ def run_task(task, cache_dir, force: bool):
         from .scene_analysis import AnalysisError
         return AnalysisError(f"{type(exc).__name__}: {exc}")
     data = json_safe(res.to_json())
-    write_json_entry(path, data, key=tag, version=code_version())
+    write_cache_entry(path, data, key=tag, version=code_version())
     return record.from_json(data)
 
 

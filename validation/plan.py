@@ -97,15 +97,16 @@ def analyse_one(scene, cache_dir, force: bool, on_step=None):
     """``analyse_scene`` of one scene. Returns (SceneAnalysis or AnalysisError, computed), computed =
     the sweep ran in this call (not a cache hit). A failure is stored beside the cache for this
     code version. ``on_step()`` is called after every push of a sweep that runs."""
-    from sim.entry import read_cache_entry, write_json_entry
+    from sim.entry import read_cache_entry, write_cache_entry
     from sim.version import code_version
 
     from .analysis import analyse_scene
     from .scene_analysis import AnalysisError
     fail = _failure_path(cache_dir, scene)
-    failed = None if force else read_cache_entry(fail, key=scene.key(), version=code_version())
+    failed = None if force else read_cache_entry(fail, key=scene.key(), version=code_version(),
+                                                 decode=AnalysisError.from_json)
     if failed is not None:  # checksummed and keyed like the results
-        return AnalysisError.from_json(failed), False
+        return failed, False
     ran = [0]
 
     def tick(_state):
@@ -116,9 +117,9 @@ def analyse_one(scene, cache_dir, force: bool, on_step=None):
         res = analyse_scene(scene, cache_dir=cache_dir, force=force, progress=tick)
     except Exception as exc:  # noqa: BLE001 -- shown in the report, not swallowed
         err = AnalysisError(f"{type(exc).__name__}: {exc}", scene.to_dict(), scene.key())
-        write_json_entry(fail, err.to_json(), key=scene.key(), version=code_version())
+        write_cache_entry(fail, err.to_json(), key=scene.key(), version=code_version())
         return err, True
-    if fail.exists():
+    if fail.is_file():
         fail.unlink()
     return res, ran[0] > 0
 
@@ -218,7 +219,7 @@ def stress_result(main_result, stress_m: int, cache_dir, force: bool):
     scenes by code version; ``main_result`` (an analyse_scene result of the same size) adds the
     critical load. Returns the validation.stress_records.StressAnalysis (read back from the cache
     entry's JSON when cached), or an AnalysisError when it fails."""
-    from sim.entry import read_cache_entry, write_json_entry
+    from sim.entry import read_cache_entry, write_cache_entry
     from sim.version import code_version
 
     from .scene_analysis import AnalysisError, ok
@@ -228,12 +229,13 @@ def stress_result(main_result, stress_m: int, cache_dir, force: bool):
     key = "none" if crit is None else crit.scene_key
     path = Path(cache_dir) / f"stress-m{stress_m}-{code_version()}-{key}.json"
     tag = f"stress-m{stress_m}-{key}"
-    cached = None if force else read_cache_entry(path, key=tag, version=code_version())
+    cached = None if force else read_cache_entry(path, key=tag, version=code_version(),
+                                                 decode=StressAnalysis.from_json)
     if cached is not None:  # checksummed and keyed like the results
-        return StressAnalysis.from_json(cached)
+        return cached
     try:
         res = stress_analysis(m=stress_m, n=stress_m - 1, critical=crit)
     except ValueError as exc:
         return AnalysisError(str(exc))
-    write_json_entry(path, res.to_json(), key=tag, version=code_version())
+    write_cache_entry(path, res.to_json(), key=tag, version=code_version())
     return res
