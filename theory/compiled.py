@@ -131,6 +131,7 @@ def _write_cache(path, text: str) -> None:
     try:
         with open(fd, "w", encoding="utf-8") as fh:
             fh.write(text)
+        os.chmod(tmp, 0o644)  # mkstemp makes 0600
         os.replace(tmp, path)
     except BaseException:
         os.unlink(tmp)
