@@ -10,6 +10,8 @@ in R.
 """
 from __future__ import annotations
 
+import math
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -17,10 +19,9 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.ticker import NullFormatter, ScalarFormatter  # noqa: E402
 
-from sim.lattice import SQRT3  # noqa: E402
-
 from .figures import styled  # noqa: E402
 
+SQRT3 = math.sqrt(3.0)
 SERIES = (("one-point", "eps_vanish", "one-point: vanish", "#1f4fd6", "o"),
           ("perfect", "eps_vanish", "perfect: first row drop", "#d62728", "s"))
 #: W / H0 of the size series n = m - 1 for m -> infinity
