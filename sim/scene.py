@@ -415,29 +415,39 @@ def scene_from_dict(d: dict) -> Scene:
 MAX_SCENE_BYTES = 1 << 20
 
 
-def load_scene_toml(path) -> Scene:
-    """Load a scene from a TOML file whose top-level keys are Scene fields (and ``base``), or a
-    single ``[scene]`` table of them. Refused with one line (ValueError) naming the file: a path
-    that is missing, a folder or unreadable, a file that is empty, over 1 MB, not UTF-8 text or not
-    TOML, and any bad field."""
+def read_toml(path, what="scene file", hint="give a TOML file or --scene NAME",
+              max_bytes=MAX_SCENE_BYTES) -> dict:
+    """The parsed TOML file at ``path`` (a scene file, a sweep file), read by
+    :func:`sim.entry.read_regular` (a regular file of at most ``max_bytes``, never a FIFO or a
+    device). Refused with one line (ValueError) naming ``what`` and the path, ending with ``hint``
+    where the path is wrong: missing, not a regular file, over the cap, unreadable, not UTF-8
+    text, not TOML or nested too deeply for the parser."""
     if "\x00" in str(path):
-        raise ValueError(f"scene file {str(path)!r}: a path cannot hold a NUL byte")
+        raise ValueError(f"{what} {str(path)!r}: a path cannot hold a NUL byte")
     from .entry import FileRefused, read_regular
     try:
-        raw = read_regular(path, MAX_SCENE_BYTES, "scene file")
+        raw = read_regular(path, max_bytes, what)
     except FileRefused as exc:
-        hint = "; give a TOML file or --scene NAME" if exc.kind in ("missing", "not regular") else ""
-        raise ValueError(f"{exc}{hint}") from None
+        where = f"; {hint}" if exc.kind in ("missing", "not regular") else ""
+        raise ValueError(f"{exc}{where}") from None
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise ValueError(f"scene file {path} is not UTF-8 text, so not TOML (byte {exc.start})") from None
+        raise ValueError(f"{what} {path} is not UTF-8 text, so not TOML (byte {exc.start})") from None
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"scene file {path}: not valid TOML: {exc}") from None
+        raise ValueError(f"{what} {path}: not valid TOML: {exc}") from None
     except RecursionError:
-        raise ValueError(f"scene file {path}: not valid TOML (nested too deeply)") from None
+        raise ValueError(f"{what} {path}: not valid TOML (nested too deeply)") from None
+
+
+def load_scene_toml(path) -> Scene:
+    """Load a scene from a TOML file whose top-level keys are Scene fields (and ``base``), or a
+    single ``[scene]`` table of them. Refused with one line (ValueError) naming the file: a path
+    that is missing, a folder, not a regular file or unreadable, a file that is empty, over 1 MB,
+    not UTF-8 text or not TOML (:func:`read_toml`), and any bad field."""
+    data = read_toml(path)
     if "scene" in data and isinstance(data["scene"], dict) and len(data) == 1:
         data = data["scene"]
     if not data:

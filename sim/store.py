@@ -523,6 +523,40 @@ def check_out_folder(folder) -> None:
                              f"({exc.strerror or exc})") from None
 
 
+def holds_run(folder) -> bool:
+    """Whether ``folder`` holds files of a vacfrac run (a checkpoint or a run's outputs)."""
+    return _folder_key(Path(folder)) is not None
+
+
+class FolderLock:
+    """The exclusive lock of an output folder (``LOCK`` in it, the folder made if need be), held
+    while one vacfrac command writes there: a run (:class:`RunFolder`) or a scan's table (``vacfrac
+    sweep --out``). Entering it refuses (RunFolderError) a folder another command holds."""
+
+    def __init__(self, folder):
+        self.folder, self._fh = Path(folder), None
+
+    def __enter__(self) -> "FolderLock":
+        try:
+            self.folder.mkdir(parents=True, exist_ok=True)
+            self._fh = open(self.folder / LOCK, "a")
+        except OSError as exc:
+            raise RunFolderError(f"output folder {self.folder}: {exc.strerror or exc}") from None
+        try:
+            fcntl.flock(self._fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            self._fh.close()
+            raise RunFolderError(f"output folder {self.folder} is in use by another vacfrac run") from None
+        return self
+
+    def __exit__(self, *exc):
+        if self._fh is not None:
+            fcntl.flock(self._fh, fcntl.LOCK_UN)
+            self._fh.close()
+            self._fh = None
+        return False
+
+
 class RunFolder:
     """The output folder of one scene's run, held (an exclusive lock) while the run writes there.
 
@@ -534,22 +568,13 @@ class RunFolder:
 
     def __init__(self, folder, scene, *, force=False, restart=None):
         self.folder, self.scene, self.force, self.restart = Path(folder), scene, force, restart
-        self._fh = None
+        self._lock = None
 
     def __enter__(self) -> "RunFolder":
         check_out_folder(self.folder)
         if self.folder.is_dir():  # refuse before writing anything there (checked again, locked)
             self._claim(dry=True)
-        try:
-            self.folder.mkdir(parents=True, exist_ok=True)
-            self._fh = open(self.folder / LOCK, "a")
-        except OSError as exc:
-            raise RunFolderError(f"output folder {self.folder}: {exc.strerror or exc}") from None
-        try:
-            fcntl.flock(self._fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            self._fh.close()
-            raise RunFolderError(f"output folder {self.folder} is in use by another vacfrac run") from None
+        self._lock = FolderLock(self.folder).__enter__()
         try:
             self._claim()
         except BaseException:
@@ -591,10 +616,9 @@ class RunFolder:
         return Checkpoint(self.folder, self.scene, restart=self.restart)
 
     def __exit__(self, *exc):
-        if self._fh is not None:
-            fcntl.flock(self._fh, fcntl.LOCK_UN)
-            self._fh.close()
-            self._fh = None
+        if self._lock is not None:
+            self._lock.__exit__()
+            self._lock = None
         return False
 
 
