@@ -329,3 +329,88 @@ def test_point_rows_read_back_unchanged():
         table = table_from_record(record)
         assert table.to_record() == record
         assert table.to_csv() == path.with_suffix(".csv").read_text()
+
+
+# -- issue 23: a table depends on its sweep alone ---------------------------------------------------
+SCAN_A = 'name = "A"\nbase = {strain_step = 0.005}\nresolution = 1e-3\n[grid]\nm = [8]\nn = [7]\n'
+SCAN_B = ('name = "B"\nbase = {m = 8, n = 7, strain_step = 0.005}\nresolution = 1e-3\n'
+          '[grid]\nseed = [0, 1]\n[claim]\nclaim = "x"\nby = "seed"\n')
+TABLE_FILES = ("B.csv", "B.json", "B-claims.csv", "B-claims.json")
+
+
+def _scan_and_write(path, store):
+    """Run the sweep at ``path`` on ``store`` as `vacfrac sweep` does (serially: the cluster's
+    table is the serial one, test above) and return its written files' texts."""
+    import re
+    sw = load_sweep(path)
+    table = run_scan(sw, store)
+    PointStore(store).write_table(table, scan_claims(table, **sw.claim), folder=store / "out")
+    texts = {n: (store / "out" / n).read_text() for n in TABLE_FILES}
+    # what may depend on the store's history: the measured wall times, and how many points this
+    # run computed or reused (the CSV's wall_s column; the record's wall_s, n_computed, n_reused)
+    rows = [line.split(",") for line in texts["B.csv"].splitlines()]
+    k = rows[0].index("wall_s")
+    texts["B.csv"] = "\n".join(",".join(r[:k] + r[k + 1:]) for r in rows)
+    texts["B.json"] = re.sub(r'"(wall_s|n_computed|n_reused)": [0-9.e+-]+', r'"\1": _', texts["B.json"])
+    return table, texts
+
+
+def test_a_scans_table_does_not_depend_on_the_store(tmp_path):
+    """Scan A (grid m = [8], n = [7]) then scan B (base m = 8, n = 7, grid seed = [0, 1], claim by
+    seed) on one store: B's table and claims, CSV and JSON, are byte for byte those of B on a
+    fresh store (before: B's first row kept A's params, and its claim read "None, seeds ['?']")."""
+    (tmp_path / "A.toml").write_text(SCAN_A)
+    (tmp_path / "B.toml").write_text(SCAN_B)
+    run_scan(load_sweep(tmp_path / "A.toml"), tmp_path / "shared")
+    after_a, texts = _scan_and_write(tmp_path / "B.toml", tmp_path / "shared")
+    fresh, fresh_texts = _scan_and_write(tmp_path / "B.toml", tmp_path / "fresh")
+    assert (after_a.n_reused, fresh.n_reused) == (1, 0)       # A's point was there, and reused
+    assert texts == fresh_texts
+    assert [r.params for r in after_a.rows] == [{"seed": 0}, {"seed": 1}]
+    assert "x: 0," in texts["B-claims.csv"] and "'?'" not in texts["B-claims.csv"]
+    for entry in (tmp_path / "shared" / "scan" / "points").glob("*.json"):   # keyed by the scene
+        assert '"params"' not in entry.read_text()
+
+
+def test_points_of_one_scene_are_a_row_each_with_their_own_params(tmp_path):
+    """m = [8, 8.0]: one scene, computed once, two rows, each with its own params (before: the
+    first point's params on every row)."""
+    sw = sweep_from_dict({"base": {"strain_step": 0.005, "n": 7}, "resolution": 1e-3,
+                          "grid": {"m": [8, 8.0]}})
+    table = run_scan(sw, tmp_path)
+    assert (table.n_computed, table.n_reused) == (1, 0)
+    assert [r.params for r in table.rows] == [{"m": 8}, {"m": 8.0}]
+    assert table.rows[0].physics() | {"params": None} == table.rows[1].physics() | {"params": None}
+    lines = table.to_csv().splitlines()
+    assert lines[0].startswith("name,m,scene_key,") and lines[1].startswith("custom,8,")
+    assert lines[1].replace("custom,8,", "custom,8.0,", 1) == lines[2]
+
+
+def test_cli_out_rewrites_its_own_table_only(sweep, serial, client, tmp_path, capsys):
+    """--out: the same sweep again replaces its own table (`make sizes` into scans/results);
+    another sweep of the same name is refused, files unchanged, unless --force."""
+    store_s, _ = serial
+    path, out = tmp_path / "grid.toml", tmp_path / "out"
+    path.write_text(GRID)
+    argv = ["sweep", str(path), "--scheduler", client.scheduler.address, "--store", str(store_s),
+            "--out", str(out)]
+    assert main(argv) == 0 and main(argv) == 0
+    capsys.readouterr()
+    first = (out / "grid.json").read_text()
+    path.write_text(GRID.replace("seed = [0, 1]", "seed = [0]"))
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: --out: ") and "grid.csv, grid.json" in err and "\n" not in err
+    assert (out / "grid.json").read_text() == first
+    assert main(argv + ["--force"]) == 0
+    assert len(json.loads((out / "grid.json").read_text())["rows"]) == 2
+
+
+def test_a_dask_worker_is_not_a_scheduler(client, tmp_path, capsys):
+    worker = next(iter(client.scheduler_info()["workers"]))
+    path = tmp_path / "grid.toml"
+    path.write_text(GRID)
+    assert main(["sweep", str(path), "--scheduler", worker, "--timeout", "2",
+                 "--store", str(tmp_path / "store")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"error: --scheduler {worker}: answers as \"Worker\"") and "\n" not in err

@@ -52,10 +52,12 @@ def scan_claims(table: ScanTable, claim: str, *, paper: float | None = None, key
     for label, rows in groups.items():
         vals = values(rows, key)
         verdicts[label] = verdict(rows)
-        seeds = [r.params.get("seed", "?") for r in rows]
+        seeds = ""  # which seeds, where the sweep sets them
+        if any("seed" in r.params for r in rows):
+            seeds = f" (seeds {[r.params.get('seed', '?') for r in rows]})"
         out.append(dict(claim=f"{claim}: {label}", paper=paper_text or "happens", theory=None,
                         suite=_pct_range(vals),
-                        bracket_or_error=f"{spread(vals)} over {len(rows)} points (seeds {seeds})",
+                        bracket_or_error=f"{spread(vals)} over {len(rows)} points{seeds}",
                         verdict=verdicts[label],
                         reason=f"{rule}; {len(vals)} of {len(rows)} show {key}; {also} "
                                f"{_pct_range(values(rows, also))}"))
