@@ -523,11 +523,6 @@ def check_out_folder(folder) -> None:
                              f"({exc.strerror or exc})") from None
 
 
-def holds_run(folder) -> bool:
-    """Whether ``folder`` holds files of a vacfrac run (a checkpoint or a run's outputs)."""
-    return _folder_key(Path(folder)) is not None
-
-
 class FolderLock:
     """The exclusive lock of an output folder (``LOCK`` in it, the folder made if need be), held
     while one vacfrac command writes there: a run (:class:`RunFolder`) or a scan's table (``vacfrac

@@ -242,11 +242,11 @@ def test_out_never_overwrites_a_run_folder(no_work, capsys, tmp_path):
     files = _run_folder(out)
     path = _sweep_file(tmp_path, BASE.replace('name = "t"', 'name = "summary"'))
     _refused(capsys, ["sweep", str(path), "--out", str(out), "--store", str(tmp_path / "st")],
-             "--out", "holds a vacfrac run", "--force")
+             "--out", "holds a vacfrac run's files (steps.csv, trajectory.xyz, summary.json)", "--force")
     assert {n: (out / n).read_text() for n in files} == files
     path = _sweep_file(tmp_path, BASE.replace('name = "t"', 'name = "other"'))   # any name
     _refused(capsys, ["sweep", str(path), "--out", str(out), "--store", str(tmp_path / "st")],
-             "holds a vacfrac run")
+             "holds a vacfrac run's files")
 
 
 def test_out_never_overwrites_another_sweeps_table(no_work, capsys, tmp_path):

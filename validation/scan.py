@@ -58,7 +58,8 @@ from pathlib import Path
 
 from sim.entry import EntryError, read_json_entry, write_json_entry
 from sim.scene import NAME_RE, Scene, read_regular_file, read_toml, scene_from_dict
-from sim.store import atomic_write_text, holds_run, json_safe, safe_filename
+from sim.store import (CHECKPOINT, FRAMES, LEGACY_CHECKPOINT, OUTPUTS, atomic_write_text,
+                       json_safe, safe_filename)
 from sim.version import code_version
 
 from .resolution import DEFAULT_RESOLUTION, check_resolution
@@ -447,18 +448,18 @@ def table_folder_conflict(folder, sweep: Sweep) -> str | None:
     folder = Path(folder)
     if not folder.is_dir():
         return None
-    if holds_run(folder):
-        return f"{folder} holds a vacfrac run (its checkpoint or outputs)"
     there = [n for n in (t.format(sweep.name) for t in TABLE_FILES)
              if (folder / n).exists() or (folder / n).is_symlink()]
-    if not there:
-        return None
     record = folder / f"{sweep.name}.json"
-    try:
-        ours = _same_sweep(read_regular_file(record, "table", "", MAX_RECORD_BYTES), sweep)
+    try:  # first: a sweep named "summary" or "steps" has files that look like a run's
+        if there and _same_sweep(read_regular_file(record, "table", "", MAX_RECORD_BYTES), sweep):
+            return None
     except ValueError:
-        ours = False
-    if ours:
+        pass
+    run = [n for n in (CHECKPOINT, LEGACY_CHECKPOINT, FRAMES) + OUTPUTS if (folder / n).exists()]
+    if run:
+        return f"{folder} holds a vacfrac run's files ({', '.join(run)})"
+    if not there:
         return None
     return (f"{folder} holds {', '.join(there)}, and {record.name} is not a table of this sweep "
             f"(another sweep named {sweep.name}, or other files)")
@@ -559,14 +560,16 @@ def run_scan(sweep: Sweep, store, *, client=None, force=False, retries=RETRIES, 
                                 key=f"vacfrac-point-{pstore.key(p.scene, res)}-{version}",
                                 priority=p.scene.n_particles, pure=False)
             futs[fut] = (key, p)
-        for fut in as_completed(list(futs)):
+        # the results are gathered by the client's event loop, not by fut.result() here: this
+        # thread only waits in as_completed (plain Python), where a Ctrl-C is safe to raise (one
+        # inside distributed.utils.sync, just begun, makes dask log a NameError traceback)
+        for fut, got in as_completed(list(futs), with_results=True, raise_errors=False):
             key, p = futs[fut]
-            try:
-                row, computed = fut.result()
-            except Exception as exc:  # noqa: BLE001
+            if fut.status == "error" or isinstance(got, BaseException):  # (type, exc, tb) or a
+                exc = got if isinstance(got, BaseException) else got[1]  # CancelledError
                 failed[key] = f"{type(exc).__name__}: {exc}"
                 continue
-            finish(key, p, row, computed)
+            finish(key, p, *got)
     if failed:
         why = {}
         for k, e in failed.items():

@@ -26,6 +26,7 @@ by this process.
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import os
@@ -65,7 +66,7 @@ def _nonempty(flag):
 
     def parse(text):
         if not text.strip():
-            raise argparse.ArgumentTypeError(f"is empty; give a {flag} or leave the flag out")
+            raise argparse.ArgumentTypeError(f"is empty; give {flag} or leave the flag out")
         return text
     parse.__name__ = flag
     return parse
@@ -80,7 +81,8 @@ def register(sub) -> None:
     p.add_argument("sweep_file", metavar="SWEEP.toml",
                    help="the scan: a base scene, a [grid] and/or [[scenes]] (see scans/*.toml); "
                         "at most 10^4 points, each row with the params of its own point")
-    p.add_argument("--scheduler", metavar="ADDRESS", default=None, type=_nonempty("address"),
+    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   type=_nonempty("a scheduler address"),
                    help="join this dask scheduler (e.g. tcp://127.0.0.1:8786); refused unless it "
                         "answers as one within --timeout; default: start a LocalCluster on "
                         "loopback")
@@ -88,9 +90,9 @@ def register(sub) -> None:
                                              "the cores", 1, MAX_WORKERS), default=None,
                    help=f"worker processes of the LocalCluster, in [1, {MAX_WORKERS}] (4 x the "
                         f"cores; default: the number of cores); not with --scheduler")
-    p.add_argument("--store", metavar="DIR", default=None, type=_nonempty("folder"),
+    p.add_argument("--store", metavar="DIR", default=None, type=_nonempty("a folder"),
                    help="where points and the table are kept (default: the report's cache)")
-    p.add_argument("--out", metavar="DIR", default=None, type=_nonempty("folder"),
+    p.add_argument("--out", metavar="DIR", default=None, type=_nonempty("a folder"),
                    help="also write the table (NAME.csv, NAME.json) and its claims here; refused "
                         "if it holds a vacfrac run or another sweep's table of this name, unless "
                         "--force")
@@ -160,8 +162,12 @@ def connect(address, timeout):
         who = _identity(address, timeout)
     except (KeyboardInterrupt, SystemExit):
         raise
-    except (OSError, TimeoutError) as exc:
-        raise ValueError(f"{where}: no dask scheduler answered within {timeout:g} s "
+    except TimeoutError:  # before OSError: asyncio's TimeoutError is one
+        raise ValueError(f"{where}: no dask scheduler answered within {timeout:g} s (the port is "
+                         f"silent, or a server there is not one); give the address of a "
+                         f"`dask scheduler`, or a longer --timeout") from None
+    except OSError as exc:
+        raise ValueError(f"{where}: no dask scheduler reachable within {timeout:g} s "
                          f"({type(exc).__name__}: {' '.join(str(exc).split())[:200]})") from None
     except BaseException as exc:  # noqa: BLE001 -- a peer can make the exchange fail in any way
         raise ValueError(f"{where}: answers, but not as a dask scheduler ({type(exc).__name__} "
@@ -228,21 +234,35 @@ def resume_command(args) -> str:
 
 
 class _Shutdown:
-    """While held: the first SIGINT raises KeyboardInterrupt as usual, and from then on SIGINT is
-    ignored, so a second Ctrl-C cannot cut the cluster's shutdown short (and print a traceback).
-    The previous handler is restored on exit. Off the main thread (no signals there) it does
-    nothing."""
+    """While held: the first SIGINT raises KeyboardInterrupt, and from then on SIGINT is ignored,
+    so a second Ctrl-C cannot cut the cluster's shutdown short (and print a traceback). Inside
+    :meth:`deferred` (short calls into dask's client: a KeyboardInterrupt inside
+    ``distributed.utils.sync`` just begun makes dask log a NameError traceback) the first SIGINT
+    is held and raised on leaving it. The previous handler is restored on exit. Off the main
+    thread (no signals there) it does nothing."""
 
     def __enter__(self):
-        self.old = None
+        self.old, self.defer, self.pending = None, False, False
         if threading.current_thread() is threading.main_thread():
             self.old = signal.signal(signal.SIGINT, self._first)
         return self
 
-    @staticmethod
-    def _first(signum, frame):
+    def _first(self, signum, frame):
+        if self.defer:
+            self.pending = True
+            return
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         raise KeyboardInterrupt
+
+    @contextlib.contextmanager
+    def deferred(self):
+        self.defer = True
+        try:
+            yield
+        finally:
+            self.defer = False
+        if self.pending:
+            self._first(signal.SIGINT, None)
 
     def __exit__(self, *exc):
         if self.old is not None:
@@ -267,9 +287,9 @@ def run(args) -> int:
     from validation.scan import PointStore
     store = PointStore(args.store or DEFAULT_CACHE)
     bar = _Bar(None)
-    with _Shutdown():
+    with _Shutdown() as sigint:
         try:
-            return _sweep(args, store, bar)
+            return _sweep(args, store, bar, sigint)
         except KeyboardInterrupt:
             bar.close()
             done = "" if bar.total is None else f" ({bar.done} of {bar.total} points done)"
@@ -280,7 +300,7 @@ def run(args) -> int:
             return INTERRUPTED
 
 
-def _sweep(args, store, bar) -> int:
+def _sweep(args, store, bar, sigint) -> int:
     from pathlib import Path
 
     from report.cli.inputs import InputError, writable_folder
@@ -300,21 +320,22 @@ def _sweep(args, store, bar) -> int:
             except RunFolderError as exc:
                 raise InputError(f"--out: {exc}") from None
     bar.name = sweep.name
-    if args.scheduler is not None:
-        client, cluster = connect(args.scheduler, args.timeout), None
-        what = f"the cluster at {args.scheduler}"
-    else:
-        n = args.workers or os.cpu_count() or 1
-        cluster = _local_cluster(n)
-        client, what = None, f"a LocalCluster of {n} worker process(es)"
+    client = cluster = None
     try:
-        if client is None:
-            from distributed import Client
-            client = Client(cluster)
+        if args.scheduler is not None:
+            client, what = connect(args.scheduler, args.timeout), f"the cluster at {args.scheduler}"
+        with sigint.deferred():  # short calls into the client: a Ctrl-C waits for their end
+            if client is None:
+                from distributed import Client
+                n = args.workers or os.cpu_count() or 1
+                what = f"a LocalCluster of {n} worker process(es)"
+                cluster = _local_cluster(n)
+                client = Client(cluster)
+            n_workers, dashboard = len(client.scheduler_info()["workers"]), _dashboard(client)
         n_distinct = len({p.scene.key() for p in sweep.points})
         print(f"sweep {sweep.name}: {len(sweep.points)} points ({n_distinct} distinct) on {what} "
-              f"(scheduler {client.scheduler.address}, {len(client.scheduler_info()['workers'])} "
-              f"workers); {_dashboard(client)}; store {store.folder}", file=sys.stderr)
+              f"(scheduler {client.scheduler.address}, {n_workers} workers); {dashboard}; "
+              f"store {store.folder}", file=sys.stderr)
         try:
             table = run_scan(sweep, store.folder, client=client, force=args.force, progress=bar,
                              warn=lambda text: print(f"warning: {text}", file=sys.stderr))
