@@ -138,7 +138,7 @@ def test_cli_joins_a_scheduler_and_prints_json(sweep, serial, client, tmp_path, 
     path.write_text(GRID)
     rc = main(["sweep", str(path), "--scheduler", client.scheduler.address, "--store", str(store_s),
                "--json"])
-    out = json.loads(capsys.readouterr().out)
+    out = json.loads(capsys.readouterr().out, parse_constant=lambda t: pytest.fail(f"not JSON: {t}"))
     assert rc == 0 and (out["n_computed"], out["n_reused"]) == (0, 4)
     assert set(out["rows"][0]) == {"params", "scene_key", "eps_symmetry_break", "eps_split",
                                    "eps_vanish", "wall_s"}

@@ -275,6 +275,21 @@ def test_out_never_overwrites_another_sweeps_table(no_work, capsys, tmp_path):
     assert (out / "t.csv").read_text() == "my own notes\n"
 
 
+def test_a_sweep_named_like_a_run_file_owns_its_table(tmp_path):
+    """A sweep named "summary" writes summary.json, a run's file name: its own rerun is still its
+    own (not refused as a run folder), another sweep named "summary" is refused."""
+    from validation.scan import PointResult, PointStore, ScanTable, load_sweep
+    mine = load_sweep(_sweep_file(tmp_path, BASE.replace('"t"', '"summary"')))
+    other = load_sweep(_sweep_file(tmp_path, BASE.replace('"t"', '"summary"') + "[grid]\nseed = [1]\n"))
+    p = mine.points[0]
+    row = PointResult(params=p.params, name=p.scene.name, scene_key=p.scene.key(), code_version="v",
+                      resolution=mine.resolution, eps_symmetry_break=None, eps_split=None,
+                      eps_vanish=None, wall_s=1.0)
+    PointStore(tmp_path).write_table(ScanTable("summary", (row,), 1, 0), folder=tmp_path / "out")
+    assert table_folder_conflict(tmp_path / "out", mine) is None
+    assert "summary.json" in table_folder_conflict(tmp_path / "out", other)
+
+
 def test_out_takes_the_run_lock(no_work, capsys, tmp_path):
     """--out in use by a `vacfrac run` (its lock held) is refused before any work."""
     from sim.store import FolderLock
