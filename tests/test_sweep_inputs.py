@@ -302,7 +302,9 @@ def test_out_takes_the_run_lock(no_work, capsys, tmp_path):
 
 def test_committed_tables_are_their_sweeps_own():
     """`make sizes` reruns a committed scan into scans/results: each committed table is its own
-    sweep's (same name, points, resolution), so the rerun replaces it without --force."""
+    sweep's (same name, scenes, resolution), so the rerun replaces it without --force (also
+    stiff.json and vacancy-count.json, whose rows 9, and 1 and 3, hold pushes.toml's params: they
+    were written before a row's params were its own point's)."""
     from validation.scan import load_sweep
     for toml in sorted((ROOT / "scans").glob("*.toml")):
         sweep = load_sweep(toml)
@@ -419,5 +421,5 @@ def test_the_scene_files_reader_is_the_same(tmp_path, kind):
         os.mkfifo(path)
     else:
         path.symlink_to("/dev/zero")
-    with pytest.raises(ValueError, match=f"scene file {path} is not a regular file"):
+    with pytest.raises(ValueError, match=re.escape(f"scene file {path} is a ") + ".*, not a regular file"):
         load_scene_toml(path)

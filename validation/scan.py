@@ -56,10 +56,9 @@ import time
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
-from sim.entry import EntryError, read_json_entry, write_json_entry
-from sim.scene import NAME_RE, Scene, read_regular_file, read_toml, scene_from_dict
-from sim.store import (CHECKPOINT, FRAMES, LEGACY_CHECKPOINT, OUTPUTS, atomic_write_text,
-                       json_safe, safe_filename)
+from sim.entry import EntryError, read_json_entry, read_regular, write_json_entry
+from sim.scene import NAME_RE, Scene, read_toml, scene_from_dict
+from sim.store import RUN_FILES, atomic_write_text, json_safe, safe_filename
 from sim.version import code_version
 
 from .resolution import DEFAULT_RESOLUTION, check_resolution
@@ -428,12 +427,13 @@ TABLE_FILES = ("{}.csv", "{}.json", "{}-claims.csv", "{}-claims.json")
 
 def _same_sweep(raw: bytes, sweep: Sweep) -> bool:
     """Whether ``raw`` is the record (NAME.json) of a table of ``sweep``: its name, and each row's
-    params, scene key and resolution in order (the code version may differ: a rerun after a code
-    change replaces its own table)."""
+    scene key and resolution in order. The code version may differ (a rerun after a code change
+    replaces its own table) and so may the params: they label the scenes (m = 8 or 8.0), and
+    tables written before the params were the point's own may hold another scan's."""
     try:
         rec = json.loads(raw.decode("utf-8"))
-        rows = [(r["params"], r["scene_key"], r["resolution"]) for r in rec["rows"]]
-        return rec["name"] == sweep.name and rows == [(p.params, p.scene.key(), sweep.resolution)
+        rows = [(r["scene_key"], r["resolution"]) for r in rec["rows"]]
+        return rec["name"] == sweep.name and rows == [(p.scene.key(), sweep.resolution)
                                                       for p in sweep.points]
     except (ValueError, TypeError, KeyError, RecursionError):
         return False
@@ -443,7 +443,8 @@ def table_folder_conflict(folder, sweep: Sweep) -> str | None:
     """Why ``folder`` cannot take ``sweep``'s table (NAME.csv, NAME.json, NAME-claims.csv, .json)
     without being told to replace what is there, or None: it holds a vacfrac run (its files, or a
     run in progress), or one of those files and NAME.json is not a table of this very sweep (same
-    name, and same points in the same order: then the files are this sweep's, and are rewritten).
+    name, and the same scenes in the same order: then the files are this sweep's, and are
+    rewritten).
     Other files are left alone."""
     folder = Path(folder)
     if not folder.is_dir():
@@ -452,11 +453,11 @@ def table_folder_conflict(folder, sweep: Sweep) -> str | None:
              if (folder / n).exists() or (folder / n).is_symlink()]
     record = folder / f"{sweep.name}.json"
     try:  # first: a sweep named "summary" or "steps" has files that look like a run's
-        if there and _same_sweep(read_regular_file(record, "table", "", MAX_RECORD_BYTES), sweep):
+        if there and _same_sweep(read_regular(record, MAX_RECORD_BYTES, "table"), sweep):
             return None
     except ValueError:
         pass
-    run = [n for n in (CHECKPOINT, LEGACY_CHECKPOINT, FRAMES) + OUTPUTS if (folder / n).exists()]
+    run = [n for n in RUN_FILES if (folder / n).exists() or (folder / n).is_symlink()]
     if run:
         return f"{folder} holds a vacfrac run's files ({', '.join(run)})"
     if not there:
