@@ -14,7 +14,7 @@ a dask worker), and an ``--out`` that holds a vacfrac run or another sweep's tab
 ``--out`` takes the lock of ``vacfrac run`` (``.vacfrac.lock``: a folder in use by a run or by
 another sweep's write is refused) and its ownership rule: the sweep's files there (NAME.csv,
 NAME.json, NAME-claims.csv, .json) are replaced only when NAME.json is the table of this same
-sweep (name and points in order), never a run's files or another sweep's table, unless
+sweep (name and scenes in order), never a run's files or another sweep's table, unless
 ``--force`` (which also recomputes every point). It is checked before any work and again, under
 the lock, when the table is written.
 
@@ -35,12 +35,12 @@ import signal
 import sys
 import threading
 
-#: --workers: a LocalCluster worker is one single-threaded process (numba: one core each, and
-#: ~150 MB of memory with its nanny); more than the cores only share them, so up to 4 x the cores
-#: is allowed (e.g. to watch a scan interleave) and more is a mistake (100000 took 25 s and 472 MB
-#: of nannies before failing).
+#: --workers: a LocalCluster worker is one single-threaded process (numba: one core each; 61 MB
+#: idle, 216 MB once it has run an m = 8 point, measured), so more than the cores only share them;
+#: up to 4 x the cores is allowed (e.g. to watch a scan interleave) and more is a mistake (100000
+#: took 25 s and 472 MB of nannies before failing).
 MAX_WORKERS = 4 * (os.cpu_count() or 1)
-#: --timeout's default and range, seconds
+#: --timeout's default, seconds (its range: (0, 3600])
 DEFAULT_TIMEOUT = 5.0
 
 
@@ -51,7 +51,7 @@ the table: one row per point in the file's order, each with the params of its ow
   refused. Finished points are kept in the store and reused by any later sweep.
 --out: the lock and ownership checks of `vacfrac run`: a folder holding a run, or another
   sweep's NAME.csv/NAME.json/NAME-claims.*, is refused unless --force; this sweep's own files
-  (same name, same points) are rewritten.
+  (same name, the same scenes in order) are rewritten.
 Ctrl-C: exit code 130 and one line; the finished points stay in the store and the same command
   resumes (a second Ctrl-C during the shutdown is ignored).
 exit codes: 0 done; 1 points failed (the others stored); 2 bad input, before any work; 130
