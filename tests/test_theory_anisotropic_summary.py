@@ -73,3 +73,96 @@ def test_cli_theory_bad_moduli_exit_2_one_line(capsys, bad):
     assert main(["theory", "--moduli", bad]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("error: --moduli") and "\n" not in err and "Traceback" not in err
+
+
+# ---------------------------------------------------------------- ranges (issue 23)
+import warnings  # noqa: E402
+
+import numpy as np  # noqa: E402
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from theory import anisotropic as an  # noqa: E402
+from theory.anisotropic_summary import DIMENSIONAL, MODULI_SCALE_RANGE  # noqa: E402
+
+
+@st.composite
+def admitted(draw):
+    """An orthotropic stiffness the checks admit, down to the smallest eigenvalue ratio 1e-6."""
+    c = [1.0, 1.0, 1.0]
+    c[draw(st.integers(0, 2))] = 10.0 ** draw(st.floats(-5.9, 0.0))
+    cxx, cyy, css = c
+    cxy = draw(st.floats(-0.9, 0.9).filter(lambda t: t == 0 or abs(t) > 1e-3)) * math.sqrt(cxx * cyy)
+    return [3.0 * cxx, 3.0 * cyy, min(cxy, 0.9 * 3.0 * cyy), css]
+
+
+@settings(max_examples=40, deadline=None)
+@given(moduli=admitted(), k=st.sampled_from([-800, -300, -1, 1, 300, 800]),
+       hb=st.sampled_from([1e-6, 1.0, 1e6]))
+def test_numbers_are_scale_free_to_the_bit(moduli, k, hb):
+    """The physics is scale-free and so are the numbers: moduli times 2^k (k up to 800, which
+    overflows or underflows any product of two moduli) give the same dimensionless numbers to
+    the bit and the dimensional ones times 2^k, all finite and non-zero, with no warning."""
+    try:
+        ref = anisotropic_numbers(moduli, h_over_b=hb)
+    except ValueError as exc:  # the Mandel ratio of a few draws is under 1e-6
+        assert "nearly singular" in str(exc)
+        return
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        out = anisotropic_numbers([math.ldexp(v, k) for v in moduli], h_over_b=hb)
+    for key, value in ref.items():
+        scaled = math.ldexp(value, k) if key in DIMENSIONAL or key.startswith("C_") else value
+        assert out[key] == scaled and math.isfinite(out[key]), key
+        assert (out[key] == 0) == (value == 0), key  # nothing underflows to zero
+
+
+def test_the_issue_s_moduli():
+    """1e308-sized moduli gave overflow warnings then "Eigenvalues did not converge"; 1e200-scaled
+    ones were "not positive definite" by overflow; an all-positive stiffness was a "zero-energy
+    strain" by an unstated 1e-12 threshold."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        big = anisotropic_numbers("3e200,3e200,1e200,1e200")
+        with pytest.raises(ValueError, match="nearly singular, its smallest eigenvalue 2e-308"):
+            anisotropic_numbers("1e308,1e308,1,1")
+        with pytest.raises(ValueError, match=r"largest modulus must lie in \[1e-250, 1e\+250\]"):
+            anisotropic_numbers("3e300,3e300,1e300,1e300")
+    unit = anisotropic_numbers("3,3,1,1")
+    assert big["concentration_factor"] == pytest.approx(unit["concentration_factor"], rel=1e-15)
+    assert big["E_x"] == pytest.approx(1e200 * unit["E_x"], rel=1e-15)
+    with pytest.raises(ValueError) as exc:
+        anisotropic_numbers("1e12,1,0,1")
+    assert "zero" not in str(exc.value) and "1e-12 of its largest" in str(exc.value)
+    assert MODULI_SCALE_RANGE == (1e-250, 1e250)
+
+
+@settings(max_examples=60, deadline=None)
+@given(moduli=admitted(), turn=st.floats(0.0, math.pi))
+def test_the_eigenvalue_threshold_keeps_nine_digits_and_does_not_depend_on_the_frame(moduli, turn):
+    """MIN_EIGEN_RATIO's reason, checked: at every admitted stiffness the numeric Lekhnitskii
+    concentration factor equals its closed form to 1e-9; the check uses the Mandel eigenvalues,
+    so the stiffness turned by any angle passes or fails with it."""
+    try:
+        C = an.orthotropic_stiffness(moduli)
+    except ValueError:
+        with pytest.raises(ValueError, match="nearly singular"):
+            an.voigt_stiffness(an.rotate_stiffness(_voigt(moduli), turn))
+        return
+    ky, _ = an.orthotropic_concentration_closed_form(C)
+    assert an.concentration_factor(C, [[0.0, 0.0], [0.0, 1.0]]) == pytest.approx(ky, rel=1e-9)
+    an.voigt_stiffness(an.rotate_stiffness(C, turn))  # admitted in every frame
+
+
+def _voigt(m):
+    cxx, cyy, cxy, css = m
+    return np.array([[cxx, cxy, 0.0], [cxy, cyy, 0.0], [0.0, 0.0, css]])
+
+
+def test_a_singular_or_indefinite_stiffness_is_named_as_such():
+    with pytest.raises(ValueError, match="must be positive definite.*zero or negative energy"):
+        an.voigt_stiffness(_voigt([1.0, 1.0, 1.0, -0.5]))
+    with pytest.raises(ValueError, match="nearly singular"):
+        an.voigt_stiffness(_voigt([1.0, 1.0, 0.0, 1e-7]))
+    assert an.MIN_EIGEN_RATIO == 1e-6
+    an.voigt_stiffness(_voigt([1.0, 1.0, 0.0, 1.01e-6]))  # just inside: the Mandel 2 C66 = 2e-6

@@ -47,5 +47,5 @@ def test_depends_on_nu_and_is_pure():
 
 
 def test_bad_nu():
-    with pytest.raises(ValueError, match=r"^nu must lie in the open interval"):
+    with pytest.raises(ValueError, match=r"^nu must lie in \[-0.999999, 0.999999\]"):
         theory_markdown(1.0)

@@ -73,10 +73,12 @@ def test_table_lists_every_number_aligned():
 
 
 @pytest.mark.parametrize("kwargs, message", [
-    ({"nu": 1.0}, r"^nu must lie in the open interval \(-1.0, 1.0\)"),
-    ({"nu": -1.2}, r"^nu must lie in the open interval"),
+    ({"nu": 1.0}, r"^nu must lie in \[-0.999999, 0.999999\]"),
+    ({"nu": -1.2}, r"^nu must lie in \[-0.999999, 0.999999\]"),
+    ({"nu": 1 - 1e-7}, r"^nu must lie in \[-0.999999, 0.999999\]"),
     ({"nu": float("nan")}, r"^nu must be finite"),
-    ({"h_over_b": 0.0}, r"^h_over_b must be > 0"),
+    ({"h_over_b": 0.0}, r"^h_over_b must lie in \[1e-06, 1e\+06\]"),
+    ({"h_over_b": 5e-324}, r"^h_over_b must lie in \[1e-06, 1e\+06\]"),
     ({"h_over_b": float("inf")}, r"^h_over_b must be finite"),
     ({"nu": [0.1, 0.2]}, r"^nu must be a scalar"),
 ])

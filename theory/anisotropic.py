@@ -42,6 +42,7 @@ Tension-positive; stresses in the units of the load, lengths in any common unit.
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
 import sympy as sp
@@ -179,27 +180,57 @@ def uniform_airy_expr() -> sp.Expr:
 
 # ---------------------------------------------------------------- numeric: the material
 
+#: The smallest eigenvalue of a stiffness over its largest must be at least this (the eigenvalues
+#: of its Mandel form diag(1, 1, sqrt 2) C diag(1, 1, sqrt 2), those of the fourth-order tensor
+#: acting on strains: the same in every frame). The check is relative, so it does not depend on
+#: the unit of the moduli; its reason is round-off: every number goes through C^-1 and the
+#: characteristic roots, whose float64 error grows as the inverse of that ratio (measured on random
+#: orthotropic stiffnesses: the numeric Lekhnitskii concentration factor and its closed form
+#: differ by at most 1.2e-10 down to a ratio of 1e-6, 5.5e-8 at 1e-10, 3.1e-6 at 1e-12). At 1e-6
+#: the numbers keep 9 digits (the 1e-9 the summary's own cross-check asks); a stiffness below it
+#: is, to float64, one with a strain of zero energy. Compared to 1e-9 relative, so a stiffness
+#: and its rotations (equal ratios up to round-off) pass or fail together.
+MIN_EIGEN_RATIO = 1e-6
+MANDEL = np.array([1.0, 1.0, math.sqrt(2.0)])
+
+
+def binary_exponent(C) -> int:
+    """e with max |C| in [2^(e-1), 2^e): ``np.ldexp(C, -e)`` is C in a unit of its own scale,
+    exactly (a power of two: every later operation rounds as it would have on C)."""
+    return int(np.frexp(np.abs(np.asarray(C, dtype=np.float64)).max())[1])
+
+
 def voigt_stiffness(C_33, name: str = "C_33") -> np.ndarray:
-    """A validated in-plane stiffness (3, 3): finite, symmetric (to 1e-12 of its norm) and positive
-    definite, else ValueError naming ``name``."""
+    """A validated in-plane stiffness (3, 3): finite, symmetric (to 1e-12 of its largest entry)
+    and positive definite with its eigenvalues within a factor 1 / MIN_EIGEN_RATIO of each other
+    (checked on the stiffness over a power of two near its largest entry, so the scale drops out
+    and nothing overflows), else ValueError naming ``name``."""
     C = checks.finite(name, C_33)
     if C.shape != (3, 3):
         raise ValueError(f"{name} must be a 3x3 Voigt stiffness, got shape {C.shape}")
-    scale = np.abs(C).max()
-    if not np.allclose(C, C.T, rtol=0.0, atol=1e-12 * scale):
+    if not np.any(C):
+        raise ValueError(f"{name} must be positive definite, got the zero stiffness")
+    e = binary_exponent(C)
+    unit = np.ldexp(C, -e)
+    if not np.allclose(unit, unit.T, rtol=0.0, atol=1e-12):
         raise ValueError(f"{name} must be symmetric (a stiffness with major symmetry), got {C.tolist()}")
-    C = 0.5 * (C + C.T)
-    eig = np.linalg.eigvalsh(C)
-    if scale == 0 or eig.min() <= 1e-12 * scale:
-        raise ValueError(f"{name} must be positive definite (eigenvalues {eig.tolist()}): "
-                         "the solid would have a zero-energy strain")
-    return C
+    sym = 0.5 * C + 0.5 * C.T  # = 0.5 (C + C^T) to the bit, without overflow
+    eig = np.linalg.eigvalsh(MANDEL[:, None] * np.ldexp(sym, -e) * MANDEL[None, :])
+    if eig[0] <= 0:
+        raise ValueError(f"{name} must be positive definite (eigenvalues {np.ldexp(eig, e).tolist()}): "
+                         "the solid would have a strain of zero or negative energy")
+    if eig[0] < MIN_EIGEN_RATIO * (1.0 - 1e-9) * eig[-1]:
+        raise ValueError(f"{name}: the stiffness is nearly singular, its smallest eigenvalue "
+                         f"{eig[0] / eig[-1]:.3g} of its largest; valid: at least {MIN_EIGEN_RATIO:g} "
+                         "(below, float64 round-off leaves fewer than 9 digits)")
+    return sym
 
 
 def orthotropic_stiffness(moduli, name: str = "moduli") -> np.ndarray:
     """The Voigt stiffness (3, 3) of the four orthotropic moduli (C_xxxx, C_yyyy, C_xxyy, C_xyxy);
     ValueError naming ``name`` for a wrong count, a non-finite value or a stiffness that is not
-    positive definite (C_xxxx > 0, C_yyyy > 0, C_xyxy > 0 and C_xxyy^2 < C_xxxx C_yyyy).
+    positive definite (C_xxxx > 0, C_yyyy > 0, C_xyxy > 0 and C_xxyy^2 < C_xxxx C_yyyy) or
+    nearly singular (:func:`voigt_stiffness`).
 
     >>> orthotropic_stiffness([3, 3, 1, 1]).tolist()
     [[3.0, 1.0, 0.0], [1.0, 3.0, 0.0], [0.0, 0.0, 1.0]]
@@ -212,10 +243,11 @@ def orthotropic_stiffness(moduli, name: str = "moduli") -> np.ndarray:
         raise ValueError(f"{name} must be four numbers C_xxxx, C_yyyy, C_xxyy, C_xyxy, got {vals.size}")
     if not np.all(np.isfinite(vals)):
         raise ValueError(f"{name} must be finite, got {vals.tolist()}")
-    cxx, cyy, cxy, css = vals
+    cxx, cyy, cxy, css = np.ldexp(vals, -binary_exponent(vals)) if np.any(vals) else vals  # no overflow
     if not (cxx > 0 and cyy > 0 and css > 0 and cxy * cxy < cxx * cyy):
         raise ValueError(f"{name} must be positive definite (C_xxxx > 0, C_yyyy > 0, C_xyxy > 0, "
                          f"C_xxyy^2 < C_xxxx C_yyyy), got {vals.tolist()}")
+    cxx, cyy, cxy, css = vals
     return voigt_stiffness([[cxx, cxy, 0.0], [cxy, cyy, 0.0], [0.0, 0.0, css]], name)
 
 
@@ -258,7 +290,7 @@ def characteristic_roots(C_33) -> tuple[complex, complex]:
     [1j, 1j]
     """
     C = voigt_stiffness(C_33)
-    comp = np.linalg.inv(C)
+    comp = np.linalg.inv(np.ldexp(C, -binary_exponent(C)))  # the roots do not depend on the unit
     A11, A12, A16 = comp[0, 0], comp[0, 1], comp[0, 2]
     A22, A26, A66 = comp[1, 1], comp[1, 2], comp[2, 2]
     if C[0, 2] == 0.0 and C[1, 2] == 0.0:

@@ -15,6 +15,7 @@ import numpy as np
 from theory import anisotropic as an
 from theory import anisotropic_glide as ag
 from theory import checks
+from theory.summary import H_OVER_B_RANGE
 
 #: key -> meaning, in table order
 MEANINGS = {
@@ -58,11 +59,38 @@ def parse_moduli(text: str, name: str = "--moduli") -> np.ndarray:
     return an.orthotropic_stiffness(values, name)
 
 
+#: The largest |modulus|, in any unit. The numbers are computed for the moduli over their scale
+#: (a power of two, so exactly; the physics is scale-free) and those in the unit of the moduli are
+#: scaled back: within a factor 1e14 of the scale for every stiffness the checks admit
+#: (``theory.anisotropic.MIN_EIGEN_RATIO``, ``theory.summary.H_OVER_B_RANGE``), so within this
+#: range none overflows or underflows (float64 ends at 1.8e308 and, normal, 2.2e-308).
+MODULI_SCALE_RANGE = (1e-250, 1e250)
+#: the numbers in the unit of the moduli (the others are dimensionless)
+DIMENSIONAL = ("E_x", "E_y", "G_xy", "energy_factor_x", "energy_factor_y", "energy_factor_glide",
+               "passing_stress_estimate", "passing_stress_pair", "passing_stress_largest",
+               "critical_P")
+
+
+def _checked_moduli(moduli, name):
+    C = parse_moduli(moduli, name) if isinstance(moduli, str) else an.orthotropic_stiffness(moduli, name)
+    top = float(np.abs(C).max())
+    lo, hi = MODULI_SCALE_RANGE
+    if not lo <= top <= hi:
+        raise ValueError(f"{name}: the largest modulus must lie in [{lo:g}, {hi:g}] (any unit: "
+                         f"the numbers do not depend on it), got {top:g}")
+    if C[0, 1] >= C[1, 1]:
+        raise ValueError(f"{name}: C_xxyy must be < C_yyyy (else the box's load resolves no shear on "
+                         f"the glide planes), got {C[0, 1]} >= {C[1, 1]}")
+    return C
+
+
 def anisotropic_numbers(moduli, h_over_b: float = 1.0, name: str = "--moduli") -> dict:
     """The numbers of the module for the orthotropic ``moduli`` (four numbers or the string
-    'CXXXX,CYYYY,CXXYY,CXYXY'), dipole height h/b > 0; a dict of floats keyed as ``MEANINGS``
-    plus h_over_b. ValueError naming ``name`` for bad moduli (wrong count, non-finite, not positive
-    definite, or C_xxyy >= C_yyyy: no resolved shear).
+    'CXXXX,CYYYY,CXXYY,CXYXY'), dipole height h/b in ``theory.summary.H_OVER_B_RANGE``; a dict of
+    floats keyed as ``MEANINGS`` plus h_over_b. ValueError naming ``name`` for bad moduli (wrong
+    count, non-finite, not positive definite or nearly singular, the largest outside
+    MODULI_SCALE_RANGE, or C_xxyy >= C_yyyy: no resolved shear). Scale-free: moduli times a power
+    of two give the same dimensionless numbers to the bit and the others times it.
 
     >>> out = anisotropic_numbers("3,3,1,1")       # isotropic, nu = 1/3
     >>> round(out['concentration_factor_uniaxial_y'], 10), round(out['concentration_factor'], 10)
@@ -70,11 +98,10 @@ def anisotropic_numbers(moduli, h_over_b: float = 1.0, name: str = "--moduli") -
     >>> round(out['passing_strain'], 6), round(out['passing_strain_paper'], 6)
     (0.061259, 0.068916)
     """
-    C = parse_moduli(moduli, name) if isinstance(moduli, str) else an.orthotropic_stiffness(moduli, name)
-    if C[0, 1] >= C[1, 1]:
-        raise ValueError(f"{name}: C_xxyy must be < C_yyyy (else the box's load resolves no shear on "
-                         f"the glide planes), got {C[0, 1]} >= {C[1, 1]}")
-    h_over_b = float(checks.positive("h_over_b", h_over_b))
+    given = _checked_moduli(moduli, name)
+    h_over_b = float(checks.closed_interval("h_over_b", h_over_b, *H_OVER_B_RANGE))
+    e = an.binary_exponent(given)
+    C = np.ldexp(given, -e)  # the moduli in a unit of their own scale, exactly
     mu1, mu2 = an.characteristic_roots(C)
     comp = np.linalg.inv(C)
     rho = C[0, 1] / C[1, 1]
@@ -82,7 +109,6 @@ def anisotropic_numbers(moduli, h_over_b: float = 1.0, name: str = "--moduli") -
     glide = ag.box_glide_frame(C)
     exact = ag.passing_strain_exact(C, ag.GLIDE_ANGLE, h_over_b)
     out = {
-        "C_xxxx": C[0, 0], "C_yyyy": C[1, 1], "C_xxyy": C[0, 1], "C_xyxy": C[2, 2],
         "mu_1_re": mu1.real, "mu_1_im": mu1.imag, "mu_2_re": mu2.real, "mu_2_im": mu2.imag,
         "E_x": 1.0 / comp[0, 0], "E_y": 1.0 / comp[1, 1], "G_xy": 1.0 / comp[2, 2],
         "nu_yx": -comp[0, 1] / comp[1, 1],
@@ -105,7 +131,10 @@ def anisotropic_numbers(moduli, h_over_b: float = 1.0, name: str = "--moduli") -
         "passing_strain_paper": math.sqrt(3.0) / (8.0 * math.pi),
     }
     assert abs(kx - out["concentration_factor_uniaxial_x"]) < 1e-9 * max(1.0, kx)
-    result = {key: float(value) for key, value in out.items()}
+    result = {"C_xxxx": given[0, 0], "C_yyyy": given[1, 1], "C_xxyy": given[0, 1], "C_xyxy": given[2, 2]}
+    result.update({key: float(np.ldexp(value, e)) if key in DIMENSIONAL else float(value)
+                   for key, value in out.items()})
+    result = {key: float(result[key]) for key in MEANINGS}
     result["h_over_b"] = h_over_b
     return result
 

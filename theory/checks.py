@@ -44,6 +44,14 @@ def open_interval(name: str, value, lower: float, upper: float) -> np.ndarray:
     return arr
 
 
+def closed_interval(name: str, value, lower: float, upper: float) -> np.ndarray:
+    """Finite and in [lower, upper], else ValueError naming the interval."""
+    arr = finite(name, value)
+    if np.any((arr < lower) | (arr > upper)):
+        raise ValueError(f"{name} must lie in [{lower:g}, {upper:g}], got {value!r}")
+    return arr
+
+
 def poisson_ratio(value, name: str = "nu") -> np.ndarray:
     """The 2D isotropic Poisson ratio: finite and in (-1, 1) (positive-definite 2D elasticity)."""
     return open_interval(name, value, -1.0, 1.0)

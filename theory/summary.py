@@ -14,6 +14,15 @@ import numpy as np
 
 from theory import checks, compiled
 
+#: The inputs' ranges, each with its reason. nu: 2D isotropic elasticity needs -1 < nu < 1; the
+#: numbers carry 1/(1 - nu)^2 and 1/(1 + nu), and 1 -+ nu in float64 carries a relative round-off
+#: of 1.1e-16 / (1 -+ nu): within 1e-6 of the ends it is at most 1.1e-10, so every digit the
+#: table prints (six) is exact.
+NU_RANGE = (-1.0 + 1e-6, 1.0 - 1e-6)
+#: h/b: the numbers scale as b/h or not at all; within [1e-6, 1e6] they stay within a factor 1e6
+#: of their values at h = b, far inside float64 (h/b = 5e-324 overflowed).
+H_OVER_B_RANGE = (1e-6, 1e6)
+
 #: key -> meaning, in table order
 MEANINGS = {
     "passing_strain": "|u_yy,P|, strain of the box at the passing stress",
@@ -39,7 +48,8 @@ def _scalar_inputs(nu_value, h_over_b) -> tuple[float, float]:
     for name, value in (("nu", nu_value), ("h_over_b", h_over_b)):
         if np.ndim(value) != 0:
             raise ValueError(f"{name} must be a scalar, got shape {np.shape(value)}")
-    return float(checks.poisson_ratio(nu_value)), float(checks.positive("h_over_b", h_over_b))
+    return (float(checks.closed_interval("nu", nu_value, *NU_RANGE)),
+            float(checks.closed_interval("h_over_b", h_over_b, *H_OVER_B_RANGE)))
 
 
 def _values(nu_value: float, h_over_b: float, fn) -> dict:
@@ -78,7 +88,7 @@ def theory_numbers(nu=1.0 / 3.0, h_over_b=1.0, fn=None) -> dict:
     passing_stress_over_mu, critical_P_over_E, lattice_*...) its value and
     ``key + '_closed_form'``; ``self_consistent_passing_strain_alpha_2_5`` only when that equation
     has a root. Also ``lattice_precompressed_{K,mu,nu,E}_closed_form`` (equal bonds f, k,
-    spacing a). nu in (-1, 1), h_over_b > 0, both finite scalars (ValueError otherwise).
+    spacing a). nu in NU_RANGE, h_over_b in H_OVER_B_RANGE, both scalars (ValueError otherwise).
 
     >>> out = theory_numbers()
     >>> round(out['passing_strain'], 6), out['passing_strain_closed_form']
