@@ -167,7 +167,7 @@ def peer_row(rec) -> dict | None:
     return None
 
 
-def _peer_row(folder, m, strain_max):
+def peers_file_row(folder, m, strain_max):
     """:func:`peer_row` of the committed peers file of this sweep in ``folder`` (its name added
     as ``file``), or None."""
     path = Path(folder) / peers_file_name(m, strain_max)
@@ -201,7 +201,7 @@ def costs_benchmark(sweeps=SIZE_SWEEPS, peers_dir=None, progress=None) -> CostsR
     for m, eps in sweeps:
         say(f"== costs: one-point m={m}, 0-{100 * eps:g} %")
         row, _ = sweep_costs(m, eps, say)
-        row["peer"] = None if peers_dir is None else _peer_row(peers_dir, m, eps)
+        row["peer"] = None if peers_dir is None else peers_file_row(peers_dir, m, eps)
         rows.append(row)
     return CostsResult.from_json(head | dict(
         benchmark="costs", events=list(EVENTS) + ["other"], rows=rows,

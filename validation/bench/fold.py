@@ -26,6 +26,11 @@ BISECTION_RESOLUTION = 1e-4
 FOLD_TOLERANCE = 1e-9
 
 
+class NoFold(RuntimeError):
+    """The continuation from the last minimum before the vanishing met no fold before the next
+    push: the scene's vacancy does not vanish at a fold of its stable branch."""
+
+
 def _last_before_vanish(scene, state):
     from validation.order import count_rows
     frames = {f.step: f.pos_n2 for f in state.frames if f.pos_n2 is not None}
@@ -51,7 +56,9 @@ def _continue(scene, lo, hi, pos):
     br = continue_branch(packing.system(x0), x0, lo.strain, ds=DEFAULT_STEP / 8,
                          p_max=hi.strain + scene.strain_step, max_folds=1, tol=RESIDUAL_TOL)
     if not br.folds or br.folds[0] is None:
-        raise RuntimeError(f"no fold between {lo.strain} and {hi.strain}: {br.stop_reason}")
+        raise NoFold(f"no fold between the strains {lo.strain:g} and {hi.strain:g} (the continuation "
+                     f"stopped: {br.stop_reason}): this scene's vacancy does not vanish at a fold "
+                     "of its stable branch")
     f = br.folds[0]
     return dict(value=f.p, error=f.error, residual=f.residual, converged=f.converged,
                 points=len(br.points), newton_iterations=f.n_iter)

@@ -107,15 +107,25 @@ def make_jax_relaxer(req, dt_start, dt_max, pairs="neighbor_list"):
     return jax.jit(total), relax, allocate
 
 
-def run_jax(req, progress):
+def missing() -> str | None:
+    """Why JAX-MD cannot run in this interpreter (one line), or None when it can."""
     try:
         import jax
         jax.config.update("jax_enable_x64", True)
-        import jax.numpy as jnp
         import jax_md  # noqa: F401
-        info = jax_versions()
+        jax_versions()
     except Exception as exc:
-        return dict(status="missing", error=f"{type(exc).__name__}: {exc}", install=INSTALL)
+        return f"{type(exc).__name__}: {exc}"
+    return None
+
+
+def run_jax(req, progress):
+    why = missing()
+    if why is not None:
+        return dict(status="missing", error=why, install=INSTALL)
+    import jax
+    import jax.numpy as jnp
+    info = jax_versions()
     sc = req["scene"]
     heights = [float(h) for h in sc["heights"]]
     n_push = len(heights) - 1

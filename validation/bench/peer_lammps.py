@@ -253,13 +253,22 @@ def _read_pair_write(path):
     return np.array(rows)
 
 
-def run_lammps(req, progress):
+def missing() -> str | None:
+    """Why LAMMPS cannot run in this interpreter (one line), or None when it can."""
     try:
         _preload_mpi()
         import lammps  # noqa: F401
-        info = lammps_version()
+        lammps_version()
     except Exception as exc:  # ImportError, OSError (libmpi), ...
-        return dict(status="missing", error=f"{type(exc).__name__}: {exc}", install=INSTALL)
+        return f"{type(exc).__name__}: {exc}"
+    return None
+
+
+def run_lammps(req, progress):
+    why = missing()
+    if why is not None:
+        return dict(status="missing", error=why, install=INSTALL)
+    info = lammps_version()
     st = req["settings"]["lammps"]
     n_push = len(req["scene"]["heights"]) - 1
     repeat = int(req["settings"]["repeat"])

@@ -5,6 +5,7 @@ This file runs in the interpreter that has the peers installed (``make peers`` m
 :mod:`validation.bench.peers` as
 
     python -m validation.bench.peer_worker REQUEST.json RESULT.json
+    python -m validation.bench.peer_worker --probe     # {peer: why it cannot run, or null}
 
 It and its modules import only numpy and the standard library at the top (so the tests can use
 the law functions without any peer) and never ``sim``: the request carries everything, the start
@@ -37,10 +38,14 @@ from . import peer_jax, peer_lammps
 PEERS = ("lammps", "jax-md")
 INSTALL_HINT = {"lammps": peer_lammps.INSTALL, "jax-md": peer_jax.INSTALL}
 RUNNERS = {"lammps": peer_lammps.run_lammps, "jax-md": peer_jax.run_jax}
+PROBES = {"lammps": peer_lammps.missing, "jax-md": peer_jax.missing}
 
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    if argv == ["--probe"]:
+        print(json.dumps({peer: probe() for peer, probe in PROBES.items()}))
+        return 0
     if len(argv) != 2:
         print("usage: python -m validation.bench.peer_worker REQUEST.json RESULT.json",
               file=sys.stderr)

@@ -12,8 +12,9 @@ thread (XLA_FLAGS, OMP_NUM_THREADS), as the suite's sweep runs on one core.
 
 Which interpreter: ``$VACFRAC_PEERS_PYTHON``, else ``<repo>/.venv-peers/bin/python`` (``make
 peers``), else this interpreter (peers installed with ``pip install -e '.[peers]'``). A peer that
-is not importable there is reported with ``status = "missing"`` and the install hint; nothing here
-is needed by the test suite.
+is not importable there is reported with ``status = "missing"`` and the install hint
+(``vacfrac bench`` asks :func:`unavailable` first and refuses before any work instead); nothing
+here is needed by the test suite.
 
 Definitions (per peer run, i.e. per peer and min_style)
 
@@ -144,14 +145,12 @@ def build_request(peer, scene, settings, check_states=(), n_push=None) -> dict:
                 settings=settings)
 
 
-def run_worker(req, python=None, progress=None, timeout=3600) -> dict:
-    """Run one peer in ``python`` (default :func:`peers_python`); returns its result dict, or
-    status "missing" (no such interpreter, or the peer is not importable there) / "error"."""
-    say = progress or (lambda msg: None)
-    python = python or peers_python()
-    peer = req["peer"]
-    if not (os.path.isfile(python) and os.access(python, os.X_OK)) and shutil.which(python) is None:
-        return _missing(peer, f"no interpreter at {python}")
+def _is_interpreter(python) -> bool:
+    return (os.path.isfile(python) and os.access(python, os.X_OK)) or shutil.which(python) is not None
+
+
+def _worker_env(python) -> tuple[dict, str]:
+    """The peers' worker's environment for ``python`` and the lib/ folder it adds."""
     env = dict(os.environ)
     lib = str(Path(python).parent.parent / "lib")  # a venv's lib/ (mpich's libmpi.so.12)
     env["LD_LIBRARY_PATH"] = lib + (os.pathsep + env["LD_LIBRARY_PATH"] if env.get("LD_LIBRARY_PATH") else "")
@@ -161,6 +160,38 @@ def run_worker(req, python=None, progress=None, timeout=3600) -> dict:
     env.setdefault("JAX_PLATFORMS", "cpu")
     # the worker runs as a module of this repository's validation.bench package
     env["PYTHONPATH"] = str(REPO_ROOT) + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+    return env, lib
+
+
+def unavailable(peers=PEERS, python=None, timeout=300) -> dict:
+    """peer -> why it cannot run in ``python`` (default :func:`peers_python`), for those of
+    ``peers`` that cannot ({} when all can): the peers' worker imports each peer and answers
+    (``peer_worker --probe``, a few seconds). Asked before any work, so that a benchmark with
+    a peer missing refuses instead of writing a result without it."""
+    python = python or peers_python()
+    if not _is_interpreter(python):
+        return {p: f"no interpreter at {python}" for p in peers}
+    env, _ = _worker_env(python)
+    try:
+        proc = subprocess.run([python, "-m", worker.__name__, "--probe"], capture_output=True,
+                              text=True, env=env, timeout=timeout)
+        found = json.loads(proc.stdout.strip().splitlines()[-1]) if proc.returncode == 0 else None
+    except (OSError, subprocess.TimeoutExpired, ValueError, IndexError):
+        found = None
+    if not isinstance(found, dict):
+        return {p: f"the peers' worker does not run in {python}" for p in peers}
+    return {p: str(found.get(p, "not known to the worker")) for p in peers if found.get(p, "") is not None}
+
+
+def run_worker(req, python=None, progress=None, timeout=3600) -> dict:
+    """Run one peer in ``python`` (default :func:`peers_python`); returns its result dict, or
+    status "missing" (no such interpreter, or the peer is not importable there) / "error"."""
+    say = progress or (lambda msg: None)
+    python = python or peers_python()
+    peer = req["peer"]
+    if not _is_interpreter(python):
+        return _missing(peer, f"no interpreter at {python}")
+    env, lib = _worker_env(python)
     with tempfile.TemporaryDirectory(prefix="vacfrac-peers-") as d:
         rq, rs = Path(d) / "request.json", Path(d) / "result.json"
         rq.write_text(json.dumps(req))

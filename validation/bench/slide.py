@@ -35,7 +35,7 @@ import time
 from sim.protocol import run
 
 from .budget import budget
-from .costs import _peer_row
+from .costs import peers_file_row
 from .machine import header
 from .peers import AGREE_REL, build_request, default_settings, run_worker
 from .records import SlideResult
@@ -162,7 +162,7 @@ def slide_benchmark(sweeps=SIZE_SWEEPS, tau=SLIDE_TAU, peers_dir=None, progress=
     rows = []
     for m, eps in sweeps:
         say(f"== slide: one-point m={m}, 0-{100 * eps:g} %, fire_through {tau:g}")
-        peer = None if peers_dir is None else _peer_row(peers_dir, m, eps)
+        peer = None if peers_dir is None else peers_file_row(peers_dir, m, eps)
         row = slide_row(m, eps, tau, repeat_small if m <= 100 else 1, say,
                         peer=peer if time_peer else None,
                         peer_repeat=3 if m <= 20 else (1 if m <= 100 else 0))
