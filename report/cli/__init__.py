@@ -8,6 +8,7 @@ and only ``vacfrac report`` loads matplotlib.
 from __future__ import annotations
 
 import argparse
+import sys
 
 from report.cli import bench, branches, report, run, sweep, theory, validate
 from report.cli.inputs import Parser, guarded, parse
@@ -25,5 +26,9 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
     args, code = parse(parser(), argv)  # a usage error: one line, exit 2 (inputs.Parser)
-    return code if args is None else guarded(args.func, args)  # exit codes: report/cli/inputs.py
+    if args is None:
+        return code
+    args.argv = argv  # the command as typed, for the line an interrupt prints (cli.interrupts)
+    return guarded(args.func, args)  # exit codes: report/cli/inputs.py

@@ -44,6 +44,7 @@ import sys
 from pathlib import Path
 
 from report.cli.inputs import integer, real, writable_folder
+from report.cli.interrupts import starts_again
 
 M_ARG = integer("particles per long row", 2)
 REPEAT_ARG = integer("timed runs", 1)
@@ -337,6 +338,7 @@ def register(sub) -> None:
     """Add ``bench`` (with sub-subcommands sweep, accuracy, scaling, peers, all) to the vacfrac parser."""
     b = sub.add_parser("bench", help="benchmarks: sweep time, time against accuracy, scaling")
     bs = b.add_subparsers(dest="bench_command", required=True)
+    again = starts_again()
 
     s = bs.add_parser("sweep", help="time one scene's quasi-static sweep (0 to 10 %%)")
     s.add_argument("--scene", default="one-point", help="a built-in case (default one-point)")
@@ -357,14 +359,14 @@ def register(sub) -> None:
                    help="skip the Hessian check of every state")
     s.add_argument("--json", action="store_true", help="print one JSON object")
     _blas_arg(s, None)
-    s.set_defaults(func=cmd_sweep)
+    s.set_defaults(func=cmd_sweep, resume=again)
 
     a = bs.add_parser("accuracy", help="run time against error, main scene; writes accuracy.json")
     a.add_argument("--repeat", type=REPEAT_ARG, default=3)
     a.add_argument("--out", default=None, help="default report/out/bench/")
     a.add_argument("--json", action="store_true")
     _blas_arg(a, 1)
-    a.set_defaults(func=cmd_accuracy)
+    a.set_defaults(func=cmd_accuracy, resume=again)
 
     c = bs.add_parser("scaling", help="cost against N = 1e2..1e6; writes scaling.json")
     c.add_argument("--max-m", type=M_ARG, default=1000, dest="max_m",
@@ -383,7 +385,7 @@ def register(sub) -> None:
     c.add_argument("--out", default=None, help="default report/out/bench/")
     c.add_argument("--json", action="store_true")
     _blas_arg(c, 1)
-    c.set_defaults(func=cmd_scaling)
+    c.set_defaults(func=cmd_scaling, resume=again)
 
     pe = bs.add_parser("peers", help="LAMMPS and JAX-MD on the main scene beside the suite; "
                                      "writes peers.json")
@@ -403,13 +405,13 @@ def register(sub) -> None:
                     help="also JAX-MD over all N^2 pairs (energy.soft_sphere_pair; ~3 min a sweep)")
     pe.add_argument("--out", default=None, help="default report/out/bench/")
     pe.add_argument("--json", action="store_true")
-    pe.set_defaults(func=cmd_peers)
+    pe.set_defaults(func=cmd_peers, resume=again)
 
     sz = bs.add_parser("sizes", help="the peers files of m = 20, 100, 317 side by side: the ratios "
                                      "and the cost exponent in N; writes peers-sizes.json")
     sz.add_argument("--out", default=None, help="default report/out/bench/ (read and written)")
     sz.add_argument("--json", action="store_true")
-    sz.set_defaults(func=cmd_sizes)
+    sz.set_defaults(func=cmd_sizes, resume=again)
 
     co = bs.add_parser("costs", help="where the suite's verified sweep spends its time at m = 20, "
                                      "100, 317 (the peers' sweeps); writes costs.json")
@@ -418,7 +420,7 @@ def register(sub) -> None:
                                        "m = 317 takes about 4 minutes)")
     co.add_argument("--out", default=None, help="default report/out/bench/ (peers files read there)")
     co.add_argument("--json", action="store_true")
-    co.set_defaults(func=cmd_costs)
+    co.set_defaults(func=cmd_costs, resume=again)
 
     sl = bs.add_parser("slide", help="the peers' sweeps at m = 20, 100, 317 with FIRE through "
                                      "each rearrangement (Scene.fire_through) against Newton "
@@ -431,7 +433,7 @@ def register(sub) -> None:
                     default=1e-7, help="fire_through's max force (default 1e-7)")
     sl.add_argument("--out", default=None, help="default report/out/bench/ (peers files read there)")
     sl.add_argument("--json", action="store_true")
-    sl.set_defaults(func=cmd_slide)
+    sl.set_defaults(func=cmd_slide, resume=again)
 
     fo = bs.add_parser("fold", help="the vanishing fold by continuation (1e-9) against the "
                                     "bisection (1e-4), timed from the same state")
@@ -439,7 +441,7 @@ def register(sub) -> None:
     fo.add_argument("--m", type=M_ARG, default=None, help="size series: m per long row, n = m - 1")
     fo.add_argument("--repeat", type=REPEAT_ARG, default=3, help="timed runs of each (default 3)")
     fo.add_argument("--json", action="store_true", help="print one JSON object")
-    fo.set_defaults(func=cmd_fold)
+    fo.set_defaults(func=cmd_fold, resume=again)
 
     ck = bs.add_parser("checkpoint", help="what a checkpoint save costs at 2500 and 10000 pushes "
                                           "(m = 4); writes checkpoint.json")
@@ -450,4 +452,4 @@ def register(sub) -> None:
     al = bs.add_parser("all", help="sweep, accuracy, scaling and peers; writes the JSONs, prints a table")
     al.add_argument("--repeat", type=REPEAT_ARG, default=3)
     al.add_argument("--out", default=None, help="default report/out/bench/")
-    al.set_defaults(func=cmd_all)
+    al.set_defaults(func=cmd_all, resume=starts_again("the files written so far are complete"))

@@ -6,6 +6,7 @@ import math
 import sys
 
 from report.cli.inputs import add_scene_args, scene_from_args
+from report.cli.interrupts import starts_again
 
 POINTS = ("fold_stable", "pitchfork", "fold_symmetric")
 
@@ -19,7 +20,7 @@ def register(sub) -> None:
     b.add_argument("--strain-max", type=float, default=0.6,
                    help="largest strain continued to, in (0, 0.9) (default 0.6)")
     b.add_argument("--json", action="store_true", help="print one JSON object (strains as fractions)")
-    b.set_defaults(func=run)
+    b.set_defaults(func=run, resume=starts_again())
 
 
 def _row(name, p):

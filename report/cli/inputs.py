@@ -3,8 +3,8 @@
 Exit codes: 0 done; 2 bad input, refused before any work with one line on stderr naming the flag,
 field or path and its valid range (argparse usage errors included: :class:`Parser`); 1 work that
 ran and failed, one line saying what to change (a relaxation that did not converge, a file system
-that failed midway); 130 interrupted (a run resumes from its checkpoint). No traceback, unless
-``VACFRAC_DEBUG=1`` asks for one.
+that failed midway); 130 interrupted (one line naming the command that resumes the work,
+:mod:`report.cli.interrupts`). No traceback, unless ``VACFRAC_DEBUG=1`` asks for one.
 """
 from __future__ import annotations
 
@@ -125,9 +125,20 @@ def parse(parser, argv):
 
 
 def guarded(func, args) -> int:
-    """Run a command: its refusals and failures become one line on stderr and an exit code."""
+    """Run a command: its refusals and failures become one line on stderr and an exit code;
+    Ctrl-C and SIGTERM as report.cli.interrupts says (the line names ``args.resume``'s command)."""
     if os.environ.get("VACFRAC_DEBUG") == "1":
         return int(func(args) or 0)
+    from report.cli.interrupts import Interrupts, interrupted_line
+    with Interrupts(args) as stop:
+        try:
+            return _checked(func, args)
+        except KeyboardInterrupt:
+            stop.said()
+            return _fail(INTERRUPTED, interrupted_line(args))
+
+
+def _checked(func, args) -> int:
     try:
         return int(func(args) or 0)
     except RuntimeError as exc:
@@ -142,8 +153,6 @@ def guarded(func, args) -> int:
     except OSError as exc:
         where = f"{exc.filename}: " if exc.filename else ""
         return _fail(FAILED, f"{where}{exc.strerror or exc}")
-    except KeyboardInterrupt:
-        return _fail(INTERRUPTED, "interrupted; `vacfrac run` resumes from its checkpoint when run again")
 
 
 def _fail(code, text) -> int:

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import sys
 
+from report.cli.interrupts import resumes
+
 
 def _positive_int(text):
     import argparse
@@ -27,7 +29,7 @@ def register(sub) -> None:
                    help="run the scenes on the workers of this dask scheduler (as vacfrac sweep)")
     p.add_argument("--cache-dir", default=None, dest="cache_dir",
                    help="result cache (default $VACFRAC_CACHE or .cache/vacfrac in the repository)")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, resume=resumes("with the scenes finished so far (cached)"))
 
 
 def run(args) -> int:

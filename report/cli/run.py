@@ -5,6 +5,7 @@ import json
 import sys
 
 from report.cli.inputs import add_scene_args, restart_command, scene_from_args
+from report.cli.interrupts import resumes
 
 
 def register(sub) -> None:
@@ -17,7 +18,7 @@ def register(sub) -> None:
                         "be resumed) and start afresh")
     r.add_argument("--json", action="store_true")
     r.add_argument("--quiet", action="store_true", help="no progress line")
-    r.set_defaults(func=run)
+    r.set_defaults(func=run, resume=resumes("from the checkpoint of its last finished step"))
 
 
 def _progress_printer(stream=None):

@@ -5,6 +5,7 @@ import json
 import sys
 
 from report.cli.inputs import real
+from report.cli.interrupts import starts_again
 
 
 def register(sub) -> None:
@@ -18,7 +19,7 @@ def register(sub) -> None:
                    help="an orthotropic in-plane stiffness (units of E): the anisotropic hole and "
                         "passing numbers instead (theory.anisotropic_summary)")
     t.add_argument("--json", action="store_true", help="print one JSON object")
-    t.set_defaults(func=run)
+    t.set_defaults(func=run, resume=starts_again())
 
 
 def run_moduli(args) -> int:

@@ -4,6 +4,7 @@ from __future__ import annotations
 import json
 
 from report.cli.inputs import add_scene_args, real, scene_from_args
+from report.cli.interrupts import starts_again
 from validation.resolution import RESOLUTION_RANGE
 
 KEYS = ("eps_symmetry_break", "eps_split", "eps_vanish", "eps_instability", "energy_drop",
@@ -19,7 +20,7 @@ def register(sub) -> None:
     v.add_argument("--force", action="store_true", help="recompute even if cached")
     v.add_argument("--json", action="store_true",
                    help="print one JSON object per scene (strains as fractions)")
-    v.set_defaults(func=run)
+    v.set_defaults(func=run, resume=starts_again("nothing is cached before the analysis ends"))
 
 
 def _fmt(ev):
