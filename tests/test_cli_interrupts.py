@@ -217,3 +217,31 @@ def test_command_line_drops_force_and_its_abbreviations():
         assert command_line(args, drop_force=True) == "vacfrac report --out 'a b'"
         assert command_line(args) == f"vacfrac report {force} --out 'a b'"
     assert command_line(Namespace(argv=["report", "--", "--fast"]), drop_force=True) == "vacfrac report -- --fast"
+
+
+def test_a_signal_landing_where_python_would_swallow_it_is_delivered_again(monkeypatch):
+    """A KeyboardInterrupt raised in a finalizer or in a hook of os.fork (logging's lock release,
+    where a Ctrl-C once landed while the report's pool forked) is lost with an "Exception ignored"
+    traceback: there the handler raises nothing and sends the signal again, 50 ms later."""
+    from argparse import Namespace
+
+    import report.cli.interrupts as it
+
+    def __del__():
+        return sys._getframe()
+
+    def _releaseLock():
+        return sys._getframe()
+
+    def plain():
+        return sys._getframe()
+    assert it.swallowing(__del__()) and it.swallowing(_releaseLock()) and not it.swallowing(plain())
+    sent = []
+    monkeypatch.setattr(it, "_resend", lambda signum: sent.append(signum))
+    stop = it.Interrupts(Namespace(argv=["demo"]))
+    stop._handle(signal.SIGINT, __del__())  # deferred: no KeyboardInterrupt here
+    _wait_for(lambda: sent == [signal.SIGINT], "the signal sent again", 5.0)
+    assert stop.signals == 0
+    with pytest.raises(KeyboardInterrupt):
+        stop._handle(signal.SIGINT, plain())
+    assert stop.signals == 1

@@ -3,7 +3,9 @@ work, exit code 130, never a traceback, however many signals arrive and whenever
 
 :class:`Interrupts` (entered by ``report.cli.inputs.guarded`` around each command):
 
-- the first signal raises KeyboardInterrupt in the main thread, so the command unwinds as it
+- the first signal raises KeyboardInterrupt in the main thread (unless it landed where Python
+  would swallow the exception with an "Exception ignored" traceback, a finalizer or a hook of
+  os.fork: then it is delivered again 50 ms later), so the command unwinds as it
   would on Ctrl-C (a run keeps the checkpoint of its last finished step, the report its finished
   scenes in the cache), and terminates the worker processes the command forked
   (``concurrent.futures`` pools): they ignore SIGINT (the parent owns the interrupt, so no worker
@@ -67,6 +69,35 @@ def _terminate(forked_only: bool) -> None:
             pass
 
 
+#: functions in which Python swallows an exception, printing "Exception ignored in ..." with a
+#: traceback: finalizers, and the hooks os.fork runs (logging's locks; multiprocessing forks
+#: from popen_fork's _launch, whose only Python callees at the fork are those hooks)
+SWALLOWING = frozenset({"__del__", "_acquireLock", "_releaseLock", "_after_at_fork_child_reinit_locks"})
+#: seconds after which a signal that landed in one of them is delivered again
+DEFER_S = 0.05
+
+
+def swallowing(frame) -> bool:
+    """Whether ``frame`` (where a signal landed) runs inside a function that would swallow the
+    KeyboardInterrupt raised there (:data:`SWALLOWING`, or anything os.fork calls back)."""
+    f = frame
+    while f is not None:
+        code = f.f_code
+        if code.co_name in SWALLOWING:
+            return True
+        if f is not frame and code.co_name == "_launch" and code.co_filename.endswith("popen_fork.py"):
+            return True
+        f = f.f_back
+    return False
+
+
+def _resend(signum) -> None:
+    try:
+        os.kill(os.getpid(), signum)
+    except OSError:
+        pass
+
+
 def command_line(args, drop_force: bool = False) -> str:
     """The command as typed (``args.argv``, set by ``report.cli.main``), shell-quoted; with
     ``drop_force`` without ``--force`` (or an abbreviation of it)."""
@@ -115,6 +146,9 @@ class Interrupts:
         self.printed = True
 
     def _handle(self, signum, frame):
+        if self.signals == 0 and swallowing(frame):  # raised there, it would be lost: soon again
+            threading.Timer(DEFER_S, _resend, (signum,)).start()
+            return
         self.signals += 1
         if self.signals == 1:
             _terminate(forked_only=True)
