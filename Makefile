@@ -1,7 +1,8 @@
 # Two commands do all the set-up on a fresh machine with only python3:
 #   make test    create .venv if missing, install, run the test suite (slow checks excluded)
 #   make report  create .venv if missing, install, regenerate report/out/
-# and one more for the long checks and the benchmarks:
+# and one more for the long checks and the benchmarks (it makes the peers' venv first and replaces
+# the committed results in report/out/bench: `vacfrac bench ... --force`):
 #   make bench
 # The peers of `vacfrac bench peers` (LAMMPS, JAX-MD) live in their own venv, made by
 #   make peers
@@ -37,10 +38,10 @@ test: $(STAMP)
 report: $(STAMP)
 	$(BIN)/vacfrac report
 
-bench: $(STAMP)
+bench: $(STAMP) $(PEERS_STAMP)
 	$(PYTEST) -q -m slow
-	$(BIN)/vacfrac bench all
-	$(BIN)/vacfrac bench checkpoint
+	$(BIN)/vacfrac bench all --force
+	$(BIN)/vacfrac bench checkpoint --force
 
 # The peers at their best at the larger sizes of the comparison (after `make peers`): m = 100,
 # 0-3 % (~20 min on 2 cores) and m = 317, 0-1 %, LAMMPS only, each sweep timed once (1-2.5 h: a
@@ -51,11 +52,11 @@ bench: $(STAMP)
 # slide.json: the same sweeps with fire_through against Newton alone, the fastest peer setting
 # timed again in the same run (~22 min, m = 317 most of it).
 bench-sizes: $(STAMP) $(PEERS_STAMP)
-	$(BIN)/vacfrac bench peers --m 100 --strain-max 0.03 --repeat 1 --budget 120
-	$(BIN)/vacfrac bench peers --m 317 --strain-max 0.01 --peers lammps --repeat 0 --budget 1500
-	$(BIN)/vacfrac bench sizes
-	$(BIN)/vacfrac bench costs
-	$(BIN)/vacfrac bench slide
+	$(BIN)/vacfrac bench peers --m 100 --strain-max 0.03 --repeat 1 --budget 120 --force
+	$(BIN)/vacfrac bench peers --m 317 --strain-max 0.01 --peers lammps --repeat 0 --budget 1500 --force
+	$(BIN)/vacfrac bench sizes --force
+	$(BIN)/vacfrac bench costs --force
+	$(BIN)/vacfrac bench slide --force
 
 # The size law's scans (validation.size_law reads their tables from scans/results): one worker
 # process; ~10 min on 2 cores for m <= 80, the large boxes longer (see scans/sizes-large.toml;

@@ -56,7 +56,7 @@ def test_validate_json_keys(capsys):
 
 def test_run_bad_scene_name(capsys):
     assert main(["run", "--scene", "four-point"]) == 2
-    assert "scene name must be one of" in capsys.readouterr().err
+    assert "argument --scene: must be one of" in capsys.readouterr().err
 
 
 def test_run_seed_selects_the_jitter(capsys, tmp_path):
@@ -84,7 +84,7 @@ def test_bench_scaling_needs_two_sizes(capsys, tmp_path):
     """One size cannot give an exponent: refused before any work, naming --max-m and its range."""
     assert main(["bench", "scaling", "--max-m", "11", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
-    assert "--max-m must be >= 23" in err
+    assert "argument --max-m: must be an integer in [23, 1000]" in err
     assert not any(tmp_path.iterdir())
 
 
@@ -102,3 +102,34 @@ def test_console_script_entry_point():
     out = subprocess.run([sys.executable, "-m", "report.cli", "theory", "--json"],
                          capture_output=True, text=True, check=True).stdout
     assert json.loads(out)["nu"] == pytest.approx(1 / 3)
+
+
+def test_branches_ds_range_ends_find_the_same_special_points(capsys):
+    """--ds's range (report/cli/branches.py DS_RANGE) holds the default, and at both ends the
+    continuation of the main scene finds the same fold, pitchfork and symmetric fold (each located
+    exactly: to 1e-9 in strain whatever the step)."""
+    from report.cli.branches import DS_RANGE
+    from validation.branches import DEFAULT_STEP
+    assert DS_RANGE[0] <= DEFAULT_STEP <= DS_RANGE[1]
+    found = []
+    for ds in DS_RANGE:
+        assert main(["branches", "--m", "12", "--ds", str(ds), "--json"]) == 0
+        cap = capsys.readouterr()
+        assert "warning" not in cap.err, cap.err
+        found.append(json.loads(cap.out))
+    for name in ("fold_stable", "pitchfork", "fold_symmetric"):
+        a, b = (f[name]["value"] for f in found)
+        assert a == pytest.approx(b, abs=1e-9), name
+
+
+def test_a_branch_stopped_at_its_cap_of_points_is_warned_about():
+    from types import SimpleNamespace as NS
+
+    from report.cli.branches import capped_branches
+    pts = [NS(strain=0.001 * k) for k in range(1, 401)]
+    res = NS(branches=[NS(stop_reason="max_steps (400)", points=pts, symmetric=True),
+                       NS(stop_reason="1 fold(s) passed", points=pts, symmetric=False)])
+    (line,) = capped_branches(res)
+    assert line.startswith("warning: the symmetric branch stopped at its cap of 400 points at "
+                           "strain 40.000 % before a fold")
+    assert "--ds" in line

@@ -84,12 +84,12 @@ def test_bad_scene_file(no_work, capsys, tmp_path, command, what, words):
 
 
 ARGS = [
-    (["run", "--scene", "one-point", "--m", "1000000"], ["m, n", "sites", "at most"]),
+    (["run", "--scene", "one-point", "--m", "1000000"], ["argument --m", "integer in [2, 10000]"]),
     (["run", "--scene", "one-point", "--m", "5000"], ["estimated", "GB", "valid: up to about"]),
     (["run", "--scene", "one-point", "--m", "abc"], ["argument --m", "integer in [2, "]),
     (["run", "--scene", "one-point", "--m", "1"], ["argument --m", "integer in [2, "]),
     (["run", "--scene", "one-point", "--seed", "-1"], ["argument --seed", "[0, "]),
-    (["run", "--scene", "four-point"], ["scene name must be one of"]),
+    (["run", "--scene", "four-point"], ["argument --scene", "must be one of", "one-point"]),
     (["run"], ["give SCENE.toml or --scene NAME"]),
     (["run", "x.toml", "--scene", "one-point"], ["not both"]),
     (["run", "--scene", "one-point", "--bogus"], ["unrecognized arguments: --bogus"]),
@@ -100,19 +100,71 @@ ARGS = [
     (["validate", "--resolution", "-1"], ["argument --resolution"]),
     (["validate", "--resolution", "abc"], ["argument --resolution", "real number"]),
     (["validate", "--m", "0"], ["argument --m"]),
-    (["theory", "--nu", "1.5"], ["argument --nu", "(-1, 1)"]),
+    (["theory", "--nu", "1.5"], ["argument --nu", "[-0.999999, 0.999999]"]),
     (["theory", "--nu", "inf"], ["argument --nu"]),
-    (["theory", "--h-over-b", "0"], ["argument --h-over-b", "(0, 1e+06]"]),
-    (["bench", "sweep", "--m", "1"], ["argument --m", ">= 2"]),
-    (["bench", "sweep", "--repeat", "0"], ["argument --repeat", ">= 1"]),
-    (["bench", "sweep", "--blas-threads", "0"], ["argument --blas-threads", ">= 1"]),
-    (["bench", "sweep", "--tol-abs", "1e300"], ["tol_abs", "[1e-18, 1e-05]"]),
+    (["theory", "--h-over-b", "0"], ["argument --h-over-b", "[1e-06, 1e+06]"]),
+    (["bench", "sweep", "--m", "1"], ["argument --m", "[2, 10000]"]),
+    (["bench", "sweep", "--repeat", "0"], ["argument --repeat", "[1, 100]"]),
+    (["bench", "sweep", "--blas-threads", "0"], ["argument --blas-threads", "[1, "]),
+    (["bench", "sweep", "--tol-abs", "1e300"], ["argument --tol-abs", "[1e-18, 1e-05]"]),
     (["bench", "accuracy", "--out", "/proc/vacfrac-test"], ["--out", "not writable"]),
     (["bench", "peers", "--out", "/proc/vacfrac-test"], ["--out", "not writable"]),
     (["bench", "slide", "--tau", "1"], ["argument --tau", "[1e-18, 0.001]"]),
     (["bench", "slide", "--tau", "nan"], ["argument --tau"]),
-    (["bench", "slide", "--max-m", "3"], ["argument --max-m", ">= 20"]),
+    (["bench", "slide", "--max-m", "3"], ["argument --max-m", "[20, 317]"]),
+    # the ranges of issue 23 (each named, checked before work)
+    (["branches", "--ds", "1e-300"], ["argument --ds", "[0.001, 0.004]"]),
+    (["branches", "--ds", "10"], ["argument --ds", "[0.001, 0.004]"]),
+    (["branches", "--ds", "1e308"], ["argument --ds", "[0.001, 0.004]"]),
+    (["branches", "--ds", "nan"], ["argument --ds"]),
+    (["branches", "--strain-max", "0.95"], ["argument --strain-max", "(0, 0.9)"]),
+    (["branches", "--m", "2"], ["--m must be an integer in [3, 10000] for the one-point scene"]),
+    (["run", "--scene", "two-vacancies", "--m", "8"], ["--m", "[9, 10000]", "two-vacancies"]),
+    (["validate", "--scene", "three-point", "--m", "2"], ["--m", "[3, 10000]", "three-point"]),
+    (["bench", "sweep", "--m", "2"], ["--m", "[3, 10000]", "one-point"]),
+    (["bench", "fold", "--scene", "two-vacancies", "--m", "5"], ["--m", "[9, 10000]"]),
+    (["bench", "peers", "--m", "2"], ["--m", "[3, 10000]"]),
+    (["report", "--jobs", "0"], ["argument --jobs", "[1, "]),
+    (["report", "--jobs", "100000"], ["argument --jobs", "[1, ", "twice this machine's CPUs"]),
+    (["theory", "--nu", "0.9999999"], ["argument --nu", "[-0.999999, 0.999999]"]),
+    (["theory", "--h-over-b", "1e-7"], ["argument --h-over-b", "[1e-06, 1e+06]"]),
+    (["theory", "--moduli", "1e308,1e308,1,1"], ["--moduli", "nearly singular", "1e-06"]),
+    (["theory", "--moduli", "1e12,1,0,1"], ["--moduli", "nearly singular", "1e-12 of its largest"]),
+    (["theory", "--moduli", "1,1,0.999999999999,1"], ["--moduli", "nearly singular"]),
+    (["theory", "--moduli", "1,1,1.5,1"], ["--moduli", "positive definite"]),
+    (["theory", "--moduli", "3e300,3e300,1e300,1e300"], ["--moduli", "[1e-250, 1e+250]"]),
+    (["theory", "--moduli", "5,1,1.5,1"], ["--moduli", "C_xxyy must be < C_yyyy"]),
+    (["theory", "--moduli", ""], ["--moduli", "four numbers"]),
+    (["bench", "peers", "--peers", ""], ["argument --peers", "lammps,jax-md"]),
+    (["bench", "peers", "--peers", "lammps,gromacs"], ["argument --peers", "lammps,jax-md"]),
+    (["bench", "peers", "--strain-max", "1e-4"], ["argument --strain-max", "[0.001, 0.9]"]),
+    (["bench", "peers", "--repeat", "101"], ["argument --repeat", "[0, 100]"]),
+    (["bench", "sweep", "--scene", ""], ["argument --scene", "must be one of"]),
+    (["bench", "sweep", "--tol-rel", "0.5"], ["argument --tol-rel", "[1e-12, 0.1]"]),
+    (["bench", "sweep", "--step-size", "2"], ["argument --step-size", "(0, 1]"]),
+    (["bench", "sweep", "--max-iter", "0"], ["argument --max-iter", "[1, 1000000000]"]),
+    (["bench", "scaling", "--big-max-iter", "0"], ["argument --big-max-iter"]),
+    (["bench", "costs", "--max-m", "1000"], ["argument --max-m", "[20, 317]"]),
+    (["validate", "--scene", ""], ["argument --scene", "must be one of"]),
 ]
+
+#: every flag that takes a path or an address, with the command before it: "" is refused naming it
+EMPTY = [
+    (["run", "--scene", "one-point"], "--out"), (["report"], "--out"), (["report"], "--cache-dir"),
+    (["report"], "--scheduler"), (["bench", "scaling"], "--cache-dir"),
+] + [(["bench", b], "--out") for b in ("accuracy", "scaling", "peers", "sizes", "costs", "slide",
+                                      "checkpoint", "all")]
+
+
+@pytest.mark.parametrize("argv, flag", EMPTY, ids=[" ".join(a + [f]) for a, f in EMPTY])
+@pytest.mark.parametrize("empty", ["", "  "])
+def test_empty_path_or_address_is_refused_naming_the_flag(no_work, capsys, argv, flag, empty):
+    _one_line(capsys, main(argv + [flag, empty]), 2, [f"argument {flag}", "must be a non-empty"])
+
+
+@pytest.mark.parametrize("command", ["run", "validate", "branches"])
+def test_an_empty_scene_file_name_is_refused(no_work, capsys, command):
+    _one_line(capsys, main([command, ""]), 2, ["argument SCENE.toml", "non-empty path"])
 
 
 @pytest.mark.parametrize("argv, words", ARGS, ids=[" ".join(a) for a, _ in ARGS])

@@ -201,7 +201,7 @@ def test_size_comparison_reads_the_size_sweeps_files(tmp_path):
     assert peer_sizes.peers_file_name(20, 0.10) == "peers.json"
     assert peer_sizes.peers_file_name(100, 0.03) == "peers-m100-3pct.json"
     assert peer_sizes.peers_file_name(317, 0.01) == "peers-m317-1pct.json"
-    assert main(["bench", "sizes", "--out", str(tmp_path)]) == 1  # nothing to compare
+    assert main(["bench", "sizes", "--out", str(tmp_path)]) == 2  # nothing to compare: refused
     main_scene = committed_bench("peers")
     (tmp_path / "peers.json").write_text(json.dumps(main_scene.to_json()))
     assert main(["bench", "sizes", "--out", str(tmp_path)]) == 0

@@ -1,25 +1,42 @@
 """``vacfrac branches``: a scene's equilibrium branches by continuation, and their special points."""
 from __future__ import annotations
 
-import json
-import math
 import sys
 
-from report.cli.inputs import add_scene_args, scene_from_args
+from report.cli.inputs import add_scene_args, real, scene_from_args
 from report.cli.interrupts import starts_again
+from report.cli.output import dumps
 
 POINTS = ("fold_stable", "pitchfork", "fold_symmetric")
+#: --ds, the continuation's arclength step (weighted norm, about sqrt(2) x the strain increment).
+#: Measured on the built-in scenes (one-point at m = 6, 8, 10, 12, 20, 40 and every other case at
+#: m = 20, default strain_max 0.6): every step in this range finds the same special points (each
+#: located exactly, to 1e-9 in strain, whatever the step). Below it a branch's 400-point cap
+#: (sim.continuation) can end the branch before its fold (one-point m = 8 loses its symmetric
+#: fold at 46.9 % with 2.5e-4, m = 20 with 3e-5; 1e-300 gave 400 points at one strain); above it a
+#: step can pass over the symmetric fold unseen (m = 40 at 6e-3, m = 20 at 0.02).
+DS_RANGE = (1e-3, 4e-3)
+#: the strain the continuation may explore (validation.branches.STRAIN_LIMITS)
+STRAIN_MAX_RANGE = (0.0, 0.9)
+#: the stop reason of a branch that ran into the continuation's cap of points (sim.continuation)
+CAPPED = "max_steps"
 
 
 def register(sub) -> None:
     b = sub.add_parser("branches", help="equilibrium branches by continuation: folds and the "
                                         "pitchfork, located exactly")
     add_scene_args(b, "a built-in case (default one-point)")
-    b.add_argument("--ds", type=float, default=None,
-                   help="continuation step (arclength, about sqrt(2) x strain), > 0 (default 0.004)")
-    b.add_argument("--strain-max", type=float, default=0.6,
-                   help="largest strain continued to, in (0, 0.9) (default 0.6)")
-    b.add_argument("--json", action="store_true", help="print one JSON object (strains as fractions)")
+    b.add_argument("--ds", type=real("continuation step, arclength", *DS_RANGE), default=None,
+                   help=f"continuation step (arclength, about sqrt(2) x strain), in [{DS_RANGE[0]:g}, "
+                        f"{DS_RANGE[1]:g}] (default validation.branches.DEFAULT_STEP, 0.004; "
+                        "report/cli/branches.py says why)")
+    b.add_argument("--strain-max", type=real("largest strain continued to", *STRAIN_MAX_RANGE,
+                                             lo_open=True, hi_open=True),
+                   default=0.6, help="largest strain continued to, in (0, 0.9) and above the "
+                                     "scene's strain step (default 0.6)")
+    b.add_argument("--json", action="store_true",
+                   help="print one JSON object (strains as fractions; a special point not found, "
+                        "or a number that is not finite, is null)")
     b.set_defaults(func=run, resume=starts_again())
 
 
@@ -30,23 +47,32 @@ def _row(name, p):
             f"energy {p.energy:.10g}   residual {p.residual:.1e}")
 
 
+def capped_branches(res) -> list[str]:
+    """One warning per branch that stopped at the continuation's cap of points (not at a fold
+    or a branch point), with the strain it reached."""
+    out = []
+    for br in res.branches:
+        if br.stop_reason.startswith(CAPPED) and br.points:
+            kind = "the symmetric branch" if br.symmetric else "a branch of the stable path"
+            out.append(f"warning: {kind} stopped at its cap of {len(br.points)} points at strain "
+                       f"{100 * max(p.strain for p in br.points):.3f} % before a fold; a larger --ds "
+                       f"(up to {DS_RANGE[1]:g}) reaches further")
+    return out
+
+
 def run(args) -> int:
     from validation.branches import DEFAULT_STEP, check_strain_range, scene_branches
+    scene = scene_from_args(args, default="one-point")  # bad input: exit 2 (inputs.guarded)
     try:
-        ds = DEFAULT_STEP if args.ds is None else args.ds
-        if not (math.isfinite(ds) and ds > 0):
-            raise ValueError(f"--ds (continuation step) must be finite and > 0, got {ds}")
-        scene = scene_from_args(args, default="one-point")
-        try:
-            check_strain_range(scene.strain_step, args.strain_max)
-        except ValueError as exc:
-            raise ValueError(f"--strain-max: {exc}") from None
+        check_strain_range(scene.strain_step, args.strain_max)
     except ValueError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    res = scene_branches(scene, ds=ds, strain_max=args.strain_max)
+        raise ValueError(f"--strain-max: {exc}") from None
+    res = scene_branches(scene, ds=DEFAULT_STEP if args.ds is None else args.ds,
+                         strain_max=args.strain_max)
+    for line in capped_branches(res):
+        print(line, file=sys.stderr)
     if args.json:
-        print(json.dumps(res.to_json()))
+        print(dumps(res.to_json()))
         return 0
     print(f"scene {scene.name}: m = {scene.m}, n = {scene.n}, alpha = {scene.alpha}, "
           f"vacancies {list(scene.vacancies)}, jitter seed {scene.seed}")

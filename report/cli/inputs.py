@@ -61,16 +61,77 @@ def real(what, lo, hi, lo_open=False, hi_open=False):
     return parse
 
 
+def path(what, noun="path"):
+    """An argparse type: a ``noun`` (path, address) that is not empty (an empty path would quietly
+    mean the current folder) and holds no NUL byte; the error names ``what``."""
+    def parse(text):
+        if not text.strip():
+            raise argparse.ArgumentTypeError(f"must be a non-empty {noun} ({what}), got {text!r}")
+        if "\x00" in text:
+            raise argparse.ArgumentTypeError(f"must be a {noun} without NUL bytes ({what})")
+        return text
+    parse.__name__ = noun
+    return parse
+
+
+def one_of(what, options):
+    """An argparse type: one of ``options`` (the error lists them)."""
+    def parse(text):
+        if text not in options:
+            raise argparse.ArgumentTypeError(f"must be one of {', '.join(options)} ({what}), got {text!r}")
+        return text
+    parse.__name__ = "name"
+    return parse
+
+
+def m_max() -> int:
+    """The largest m of the size series (n = m - 1) within the scene's site cap (10000)."""
+    from sim.scene import MAX_SITES, n_sites
+    m = math.isqrt(MAX_SITES) + 1
+    while n_sites(m, m - 1) > MAX_SITES:
+        m -= 1
+    return m
+
+
+def m_min(name) -> int:
+    """The smallest m of the built-in case ``name`` (n = m - 1): the first that places its
+    vacancies (m = 2 has no site at x = W/2; two-vacancies needs a site 4 beyond the centre)."""
+    from sim.scene import named_scene
+    for m in range(2, 64):
+        try:
+            named_scene(name, m=m)
+            return m
+        except ValueError:
+            continue
+    raise ValueError(f"no size of {name} up to m = 63 places its vacancies")  # not reached
+
+
+def check_m(name, m, flag="--m") -> None:
+    """Refuse (InputError naming ``flag`` and the case's range) an m the case ``name`` cannot
+    take; None (the default size) passes."""
+    if m is None:
+        return
+    lo, hi = m_min(name), m_max()
+    if not lo <= m <= hi:
+        raise InputError(f"{flag} must be an integer in [{lo}, {hi}] for the {name} scene "
+                         f"(n = m - 1; below {lo} its vacancies have no lattice site, above {hi} "
+                         f"the scene exceeds 1e8 sites), got {m}")
+
+
 def add_scene_args(p, default_help="a built-in case") -> None:
     """SCENE.toml, --scene, --m and --seed, one definition for every command that takes a scene."""
-    from sim.scene import MAX_SITES, NAMED
-    p.add_argument("scene_file", nargs="?", metavar="SCENE.toml", help="a scene file (TOML)")
-    p.add_argument("--scene", metavar="NAME", help=f"{default_help}: {', '.join(NAMED)}")
-    p.add_argument("--m", type=integer("particles per long row; n = m - 1", 2, MAX_SITES), default=None,
-                   help="size series: m particles per long row, n = m - 1 (an integer >= 2)")
+    from sim.scene import NAMED
+    p.add_argument("scene_file", nargs="?", metavar="SCENE.toml", type=path("a scene file"),
+                   help="a scene file (TOML)")
+    p.add_argument("--scene", metavar="NAME", type=one_of("a built-in scene", NAMED),
+                   help=f"{default_help}: {', '.join(NAMED)}")
+    p.add_argument("--m", type=integer("particles per long row; n = m - 1", 2, m_max()), default=None,
+                   help=f"size series: m particles per long row, n = m - 1: an integer in [3, "
+                        f"{m_max()}] ([2, ...] for perfect, [9, ...] for two-vacancies; "
+                        "this machine's memory may allow less)")
     p.add_argument("--seed", type=integer("the jitter's seed", 0, 2 ** 63 - 1), default=None,
-                   help="seed of the symmetry-breaking jitter, an integer >= 0 (default 0; the "
-                        "three-point vacancy takes one of two branches depending on it)")
+                   help="seed of the symmetry-breaking jitter, an integer in [0, 2^63 - 1] (default "
+                        "0; the three-point vacancy takes one of two branches depending on it)")
 
 
 def scene_from_args(args, default=None):
@@ -86,8 +147,10 @@ def scene_from_args(args, default=None):
             raise InputError("--m applies to a built-in --scene; set m and n in the TOML file")
         scene = load_scene_toml(args.scene_file)
     elif args.scene or default:
+        name = args.scene or default
+        check_m(name, args.m)
         seed = {} if args.seed is None else {"seed": args.seed}
-        scene = named_scene(args.scene or default, m=args.m, **seed)
+        scene = named_scene(name, m=args.m, **seed)
     else:
         raise InputError("give SCENE.toml or --scene NAME")
     scene.check_memory()

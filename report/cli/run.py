@@ -1,22 +1,24 @@
 """``vacfrac run``: one scene's quasi-static compression, written to a run folder."""
 from __future__ import annotations
 
-import json
 import sys
 
-from report.cli.inputs import add_scene_args, restart_command, scene_from_args
+from report.cli.inputs import add_scene_args, path, restart_command, scene_from_args
 from report.cli.interrupts import resumes
+from report.cli.output import dumps
 
 
 def register(sub) -> None:
     r = sub.add_parser("run", help="run one scene's quasi-static compression")
     add_scene_args(r)
-    r.add_argument("--out", help="output folder (default runs/NAME-KEY); refused when it holds "
-                                 "another scene's run, unless --force")
+    r.add_argument("--out", type=path("output folder"),
+                   help="output folder (default runs/NAME-KEY); refused when it holds another "
+                        "scene's run or files that are not a run, unless --force")
     r.add_argument("--force", action="store_true",
                    help="replace the run in --out (another scene's, or a checkpoint that cannot "
                         "be resumed) and start afresh")
-    r.add_argument("--json", action="store_true")
+    r.add_argument("--json", action="store_true",
+                   help="print the summary's main keys and the folder as one JSON object")
     r.add_argument("--quiet", action="store_true", help="no progress line")
     r.set_defaults(func=run, resume=resumes("from the checkpoint of its last finished step"))
 
@@ -48,9 +50,8 @@ def run(args) -> int:
                           progress=None if args.quiet else _progress_printer())
         summ = write_outputs(out, scene, state)
     if args.json:
-        print(json.dumps({k: summ[k] for k in ("scene_key", "code_version", "finished",
-                                                "stop_reason", "n_steps", "wall_s_total")}
-                         | {"out": str(out)}, indent=1))
+        keys = ("scene_key", "code_version", "finished", "stop_reason", "n_steps", "wall_s_total")
+        print(dumps({k: summ[k] for k in keys} | {"out": str(out)}, indent=1))
     else:
         print(f"wrote {out}/summary.json, steps.csv, trajectory.xyz ({summ['n_steps']} steps, "
               f"{summ['wall_s_total']:.2f} s, stopped: {summ['stop_reason']})")

@@ -1,10 +1,9 @@
 """``vacfrac validate``: one scene's critical strains and its rows of the comparison table."""
 from __future__ import annotations
 
-import json
-
 from report.cli.inputs import add_scene_args, real, scene_from_args
 from report.cli.interrupts import starts_again
+from report.cli.output import dumps
 from validation.resolution import RESOLUTION_RANGE
 
 KEYS = ("eps_symmetry_break", "eps_split", "eps_vanish", "eps_instability", "energy_drop",
@@ -19,7 +18,8 @@ def register(sub) -> None:
                                       f"[{RESOLUTION_RANGE[0]:g}, {RESOLUTION_RANGE[1]:g}] (default 1e-4)")
     v.add_argument("--force", action="store_true", help="recompute even if cached")
     v.add_argument("--json", action="store_true",
-                   help="print one JSON object per scene (strains as fractions)")
+                   help="print one JSON object per scene (strains as fractions; an event not seen, "
+                        "or a number that is not finite, is null)")
     v.set_defaults(func=run, resume=starts_again("nothing is cached before the analysis ends"))
 
 
@@ -39,7 +39,7 @@ def run(args) -> int:
         out = {k: d[k] for k in KEYS}
         out.update(scene=scene.name, scene_key=d["scene_key"], code_version=d["code_version"],
                    all_minima=d["all_minima"])
-        print(json.dumps(out))
+        print(dumps(out))
         return 0
     print(f"scene {scene.name}: m = {scene.m}, n = {scene.n}, alpha = {scene.alpha}, "
           f"vacancies {list(scene.vacancies)}, minimizer {scene.minimizer}, "
