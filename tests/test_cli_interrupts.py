@@ -110,15 +110,15 @@ def test_report_interrupted_while_its_pool_works(tmp_path, first, gap):
 
 
 def test_run_interrupted_twice_then_resumed(tmp_path):
-    """A real ``vacfrac run`` gets Ctrl-C twice in a row while it sweeps: exit 130, the line names
-    the same command (without --force) as the one that resumes; run again, it resumes from the
-    checkpoint and finishes the sweep."""
+    """A real ``vacfrac run`` (8000 pushes of m = 4) gets Ctrl-C twice in a row while it sweeps:
+    exit 130, the line names the same command (without --force) as the one that resumes; run
+    again, it resumes from the checkpoint and finishes the sweep."""
     scene = tmp_path / "s.toml"
-    scene.write_text("m = 4\nn = 3\nstrain_step = 1e-4\nstrain_max = 0.08\nstop = \"strain_max\"\n")
+    scene.write_text("m = 4\nn = 3\nstrain_step = 1e-5\nstrain_max = 0.08\nstop = \"strain_max\"\n")
     out = tmp_path / "run"
     argv = ["run", str(scene), "--out", str(out), "--quiet", "--force"]
     proc = _start(VACFRAC + argv)
-    _wait_for(lambda: proc.poll() is not None or (out / "checkpoint.npz").exists(), "a checkpoint")
+    _wait_for(lambda: proc.poll() is not None or any(out.glob("checkpoint*")), "a checkpoint")
     assert proc.poll() is None, proc.communicate()
     os.killpg(proc.pid, signal.SIGINT)
     time.sleep(0.02)
@@ -134,7 +134,7 @@ def test_run_interrupted_twice_then_resumed(tmp_path):
     done = subprocess.run(VACFRAC + resume.split()[1:] + ["--json"], cwd=REPO, capture_output=True,
                           text=True, timeout=HANG_GUARD)
     assert done.returncode == 0, done.stderr
-    assert '"n_steps": 800' in done.stdout and '"finished": true' in done.stdout
+    assert '"n_steps": 8000' in done.stdout and '"finished": true' in done.stdout
 
 
 SLOW_SHUTDOWN = textwrap.dedent("""
@@ -245,3 +245,31 @@ def test_a_signal_landing_where_python_would_swallow_it_is_delivered_again(monke
     with pytest.raises(KeyboardInterrupt):
         stop._handle(signal.SIGINT, plain())
     assert stop.signals == 1
+
+
+OWN_LINE = textwrap.dedent("""
+    import sys, time
+    from argparse import Namespace
+    from report.cli.inputs import guarded
+
+    def command(args):  # handles the interrupt itself and says so, as vacfrac sweep does
+        try:
+            print("ready", flush=True)
+            time.sleep(60)
+        except KeyboardInterrupt:
+            print("error: interrupted; the command's own line", file=sys.stderr)
+            return 130
+
+    sys.exit(guarded(command, Namespace(command="demo", argv=["demo"])))
+""")
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_a_command_that_handles_the_signal_itself_keeps_its_own_line(tmp_path, sig):
+    script = tmp_path / "own.py"
+    script.write_text(OWN_LINE)
+    proc = _start([sys.executable, str(script)], env=dict(os.environ, PYTHONPATH=str(REPO)))
+    assert proc.stdout.readline().strip() == "ready"
+    os.killpg(proc.pid, sig)
+    rc, err = _finish(proc)
+    assert rc == 130 and _one_interrupted_line(err) == "error: interrupted; the command's own line"

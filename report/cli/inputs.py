@@ -195,10 +195,11 @@ def guarded(func, args) -> int:
     from report.cli.interrupts import Interrupts, interrupted_line
     with Interrupts(args) as stop:
         try:
-            return _checked(func, args)
+            code = _checked(func, args)
         except KeyboardInterrupt:
-            stop.said()
-            return _fail(INTERRUPTED, interrupted_line(args))
+            code = _fail(INTERRUPTED, interrupted_line(args))
+        stop.said(code)  # a command that handled a signal itself (vacfrac sweep) said its line
+    return code
 
 
 def _checked(func, args) -> int:

@@ -125,13 +125,16 @@ def interrupted_line(args) -> str:
 
 class Interrupts:
     """Context manager: SIGINT and SIGTERM as the module docstring says, in the main thread only
-    (elsewhere, and with VACFRAC_DEBUG=1, Python's own handling is left alone). ``said()`` marks
-    the line printed. A KeyboardInterrupt raised without a signal (tests) just unwinds."""
+    (elsewhere, and with VACFRAC_DEBUG=1, Python's own handling is left alone). ``said(code)``
+    marks the command's output complete (its line printed, or its own if it handled the signal,
+    as vacfrac sweep does for SIGINT). A KeyboardInterrupt raised without a signal (tests) just
+    unwinds."""
 
     def __init__(self, args):
         self.args = args
         self.signals = 0
         self.printed = False
+        self.code = EXIT_CODE
         self._old = None
 
     def __enter__(self) -> "Interrupts":
@@ -142,8 +145,9 @@ class Interrupts:
             _State.active = self
         return self
 
-    def said(self) -> None:
-        self.printed = True
+    def said(self, code: int = EXIT_CODE) -> None:
+        """The command ended with ``code`` and said what happened (its line, if interrupted)."""
+        self.printed, self.code = True, code
 
     def _handle(self, signum, frame):
         if self.signals == 0 and swallowing(frame):  # raised there, it would be lost: soon again
@@ -157,7 +161,8 @@ class Interrupts:
 
     def stop_now(self):
         """Terminate every worker process, say the line once (on a line of its own: a progress
-        bar may have been cut mid-line), exit with 130 without unwinding any further."""
+        bar may have been cut mid-line), exit without unwinding any further: with 130, or the
+        code the command returned when it handled the signal itself."""
         _terminate(forked_only=False)
         for stream in (sys.stdout, sys.stderr):
             try:
@@ -170,7 +175,7 @@ class Interrupts:
                 os.write(2, f"\nerror: {interrupted_line(self.args)}\n".encode("utf-8", "replace"))
             except OSError:
                 pass
-        os._exit(EXIT_CODE)
+        os._exit(self.code)
 
     def __exit__(self, *exc):
         if self._old is None:
