@@ -58,14 +58,14 @@ bench-sizes: $(STAMP) $(PEERS_STAMP)
 	$(BIN)/vacfrac bench costs --force
 	$(BIN)/vacfrac bench slide --force
 
-# The size law's scans (validation.size_law reads their tables from scans/results): one worker
+# The size law's scans (validation.scans.size_law reads their tables from scans/results): one worker
 # process; ~10 min on 2 cores for m <= 80, the large boxes longer (see scans/sizes-large.toml;
 # m = 317, scans/sizes-317.toml: 15 min)
 sizes: $(STAMP)
 	$(BIN)/vacfrac sweep scans/sizes.toml --workers 1 --out scans/results
 	$(BIN)/vacfrac sweep scans/sizes-large.toml --workers 1 --out scans/results
 	$(BIN)/vacfrac sweep scans/sizes-317.toml --workers 1 --out scans/results
-	$(BIN)/python -c "from validation.size_law import write_size_law; write_size_law('scans/results')"
+	$(BIN)/python -c "from validation.scans.size_law import write_size_law; write_size_law('scans/results')"
 
 clean:
 	rm -rf $(VENV) $(PEERS_VENV) .pytest_cache .hypothesis

@@ -1,5 +1,5 @@
 """The benchmark figure of where the suite's sweep spends its time (costs.json,
-validation.bench.costs)."""
+validation.bench.peers.costs)."""
 from __future__ import annotations
 
 from matplotlib.figure import Figure

@@ -4,10 +4,10 @@ Pure string builders over the files' records (validation.bench.records.read_benc
 as recorded by the benchmark."""
 from __future__ import annotations
 
-from validation.bench.budget import TARGET, budget
+from validation.bench.peers.budget import TARGET, budget
 from validation.bench.records import (AccuracyResult, CostsResult, PeersResult, PeersSizes, ScalingResult,
                                       SlideResult, SweepSet)
-from validation.bench.verdicts import SWEEP_TARGET_S, default_setting, sweep_target  # noqa: F401 (SWEEP_TARGET_S re-exported for tests)
+from validation.bench.suite.verdicts import SWEEP_TARGET_S, default_setting, sweep_target  # noqa: F401 (SWEEP_TARGET_S re-exported for tests)
 
 from .format import g as _g
 from .format import pct, table
@@ -15,7 +15,7 @@ from .format import pct, table
 
 def default_setting_paragraph(d) -> list[str]:
     """Which setting the suite uses by default and why, from the
-    :class:`validation.bench.verdicts.DefaultSetting` ``d`` (nothing when it is None)."""
+    :class:`validation.bench.suite.verdicts.DefaultSetting` ``d`` (nothing when it is None)."""
     if d is None:
         return []
     lo, hi = d.lo, d.hi
@@ -131,7 +131,7 @@ def bench_markdown(bench: dict) -> list[str]:
             out += ["(not a JSON object)", ""]
     costs = bench.get("costs")
     if isinstance(costs, CostsResult):
-        from validation.bench.costs import with_peers
+        from validation.bench.peers.costs import with_peers
         out += costs_markdown(with_peers(costs, bench))
     slide = bench.get("slide")
     if isinstance(slide, SlideResult):
@@ -141,7 +141,7 @@ def bench_markdown(bench: dict) -> list[str]:
 
 def slide_markdown(d: SlideResult) -> list[str]:
     """FIRE through each rearrangement against Newton alone, per size (``slide.json``,
-    validation.bench.slide): both sweeps' times, the speedup, where they end in other minima, and
+    validation.bench.peers.slide): both sweeps' times, the speedup, where they end in other minima, and
     the ratio to the fastest converging peer either way."""
     out = ["### FIRE through the rearrangements (`slide.json`)", "",
            f"The same sweeps with `fire_through = {d.tau:g}` (a scene field): at the first Hessian of a "
@@ -172,7 +172,7 @@ def slide_markdown(d: SlideResult) -> list[str]:
 
 def budget_markdown(d: SlideResult) -> list[str]:
     """What the 10x target would take at each size with a peer timed in the same run
-    (validation.bench.budget): the budget, the best of both kinds per push, the floor of a sweep
+    (validation.bench.peers.budget): the budget, the best of both kinds per push, the floor of a sweep
     without hard pushes, and the slowest pushes that alone exceed the budget."""
     rows = []
     for b in filter(None, (budget(r) for r in d.rows)):
@@ -242,7 +242,7 @@ def push_markdown(p: dict) -> list[str]:
 
 
 def sizes_markdown(d: PeersSizes) -> list[str]:
-    """The comparison across sizes from ``peers-sizes.json`` (validation.bench.sizes): per size the
+    """The comparison across sizes from ``peers-sizes.json`` (validation.bench.peers.sizes): per size the
     suite's sweep against the fastest converging peer setting, and the cost exponents in N."""
     out = ["### The peers across sizes (`peers-sizes.json`)", "",
            f"Per size one run of `vacfrac bench peers` (the peers' settings as in the tables below); "
@@ -263,7 +263,7 @@ def sizes_markdown(d: PeersSizes) -> list[str]:
 
 
 def peers_markdown(d: dict, name: str = "peers.json") -> list[str]:
-    """The peers table from ``name`` (the PeersResult of validation.bench.peers.peers_benchmark):
+    """The peers table from ``name`` (the PeersResult of validation.bench.peers.benchmark.peers_benchmark):
     one row per peer run (or its status when missing), with the suite's own sweep in the first row."""
     su = d.suite
     tol = d.agree_rel
@@ -342,7 +342,7 @@ def peers_markdown(d: dict, name: str = "peers.json") -> list[str]:
 
 
 def costs_markdown(d: CostsResult) -> list[str]:
-    """Where the suite's sweep spends its time, per size (``costs.json``, validation.bench.costs),
+    """Where the suite's sweep spends its time, per size (``costs.json``, validation.bench.peers.costs),
     beside the fastest converging peer's cost per force evaluation."""
     out = ["### Where the suite's time goes (`costs.json`)", "",
            "One instrumented run of each size's comparison sweep (the same scene and pushes as the "
@@ -380,7 +380,7 @@ def costs_markdown(d: CostsResult) -> list[str]:
             f"costs {ev['solve']['seconds_per_call'] / p['seconds_per_force_eval']:.1f} peer evaluations.")
     if lines:
         out += ["Against the peer, per size (the peers file of the same sweep):", "", *lines, ""]
-        from validation.bench.costs import cost_growth
+        from validation.bench.peers.costs import cost_growth
         gr = cost_growth(d)
         names = (("factor_ok", "a factorization"), ("solve", "a solve"),
                  ("force_eval", "the suite's force evaluation"),

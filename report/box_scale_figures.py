@@ -1,5 +1,5 @@
 """Height and width apart: one pure figure function and one table, the EventScale records of
-:mod:`validation.box_scale` (or their ``to_json()`` dicts) in.
+:mod:`validation.layering.box_scale` (or their ``to_json()`` dicts) in.
 
 Figure panels: (a) eps / eps_rows (eps_rows = sqrt(3) R / H0) against the aspect ratio W / H0 for
 every box of the scans, the vacancy's eps_vanish and the perfect lattice's first row drop, with

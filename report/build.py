@@ -1,5 +1,5 @@
-"""Build the report: compute (or read from the cache) the scenes of :func:`validation.plan.report_plan`
-and the branch study (:func:`validation.branch_study.compute_branch_study`), read the findings off them (:func:`validation.findings.findings`), draw the figures and write
+"""Build the report: compute (or read from the cache) the scenes of :func:`validation.paper.plan.report_plan`
+and the branch study (:func:`validation.branch_study.compute_branch_study`), read the findings off them (:func:`validation.paper.findings.findings`), draw the figures and write
 REPORT.md, index.html, figures/*.png, claims.csv/json and the run-time note TIMING.md /
 timing.json into the output folder (default :data:`validation.paths.OUT_DIR`, report/out).
 
@@ -15,11 +15,11 @@ from pathlib import Path
 from validation.bench.records import OtherBench, read_bench
 from validation.branch_claims import branch_findings
 from validation.branch_study import compute_branch_study
-from validation.claims import claims_csv, claims_json
-from validation.findings import findings
+from validation.paper.claims import claims_csv, claims_json
+from validation.paper.findings import findings
 from validation.paths import BENCH_DIR, DEFAULT_CACHE, OUT_DIR
-from validation.plan import compute_scenes, report_plan, stress_result
-from validation.scene_analysis import AnalysisError, ok
+from validation.paper.plan import compute_scenes, report_plan, stress_result
+from validation.analysis.records import AnalysisError, ok
 
 from . import figures as F
 from .document import compose

@@ -1,4 +1,4 @@
-"""REPORT.md from the :class:`validation.findings.Findings` (pure: every input passed in). The
+"""REPORT.md from the :class:`validation.paper.findings.Findings` (pure: every input passed in). The
 prose is the template ``templates/REPORT.md.j2``; tables come from :mod:`report.tables`,
 :mod:`report.table1_text` and :mod:`report.bench_text`; every number from the findings."""
 from __future__ import annotations
@@ -9,8 +9,8 @@ from pathlib import Path
 
 import jinja2
 
-from validation.findings import ok
-from validation.plan import CASES
+from validation.paper.findings import ok
+from validation.paper.plan import CASES
 
 from . import tables as T
 from .bench_text import bench_markdown

@@ -1,5 +1,5 @@
 """Where a packing fails first: one pure figure function and one table, the FailureSite records
-of :mod:`validation.failure_site` (or their ``to_json()`` dicts) in.
+of :mod:`validation.layering.failure_site` (or their ``to_json()`` dicts) in.
 
 Figure: one panel per box, the state just before its first rearrangement, each particle coloured
 by its share of the failing mode |v_i|^2 / sum |v|^2 (log scale; the fold's null vector, or the

@@ -1,5 +1,5 @@
 """The report's figures, listed explicitly: for each, its file name, its caption and what it draws
-from the :class:`validation.findings.Findings` (one pure function of :mod:`report.figures` or
+from the :class:`validation.paper.findings.Findings` (one pure function of :mod:`report.figures` or
 :mod:`report.stress_section` each). A figure whose data are missing is left out."""
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ from dataclasses import dataclass
 from typing import Callable
 
 from validation.bench.records import AccuracyResult, CostsResult, SlideResult
-from validation.findings import ok
-from validation.plan import CASES
-from validation.table1 import PAPER_TABLE1_S, PAPER_TABLE1_TAU
+from validation.paper.findings import ok
+from validation.paper.plan import CASES
+from validation.paper.table1 import PAPER_TABLE1_S, PAPER_TABLE1_TAU
 
 from validation.branch_study import DIAGRAM_SCENES
 
@@ -78,7 +78,7 @@ def _costs(f, bench):
     costs = bench.get("costs")
     if not (isinstance(costs, CostsResult) and costs.rows):
         return None
-    from validation.bench.costs import with_peers
+    from validation.bench.peers.costs import with_peers
     return fig_costs(with_peers(costs, bench))
 
 

@@ -1,5 +1,5 @@
 """Every figure of the report: one pure function per figure, taking analysis results
-(validation.scene_analysis.SceneAnalysis records), records of validation (``Story``, ``Table1Run``)
+(validation.analysis.records.SceneAnalysis records), records of validation (``Story``, ``Table1Run``)
 or a scene and returning a matplotlib ``Figure``; :mod:`report.figure_list` says which figures the
 report draws.
 
@@ -23,7 +23,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.patches import Circle, Rectangle  # noqa: E402
 from matplotlib.ticker import NullFormatter  # noqa: E402
 
-from validation.scene_analysis import ok  # noqa: E402
+from validation.analysis.records import ok  # noqa: E402
 
 from .format import EVENT_TITLES, EVENTS  # noqa: E402
 
@@ -64,7 +64,7 @@ def _box(ax, W, H, piston=True):
 # -- Fig. 1 ---------------------------------------------------------------------------------------
 @styled
 def fig_scene(scene) -> Figure:
-    """The paper's Fig. 1 drawn from ``scene`` (a :class:`validation.story.Layout`): the box
+    """The paper's Fig. 1 drawn from ``scene`` (a :class:`validation.paper.stories.Layout`): the box
     [0, W] x [0, H0], the piston, the lattice as circles of radius R and the vacancies (dashed)."""
     W, H = scene.W, scene.H0
     fig = Figure(figsize=(5.2, 5.2 * (H + 6) / (W + 4) + 0.5), layout="constrained")
@@ -130,7 +130,7 @@ def _energy_panel(fig, ax, story, panel):
 
 @styled
 def fig_fractionalization(story, title: str | None = None, energy: bool = True) -> Figure:
-    """The paper's Fig. 2 (and Fig. 5) for one :class:`validation.story.Story`: Delaunay
+    """The paper's Fig. 2 (and Fig. 5) for one :class:`validation.paper.stories.Story`: Delaunay
     triangulations (top row) and per-particle energy maps (bottom row) at the story strains, with
     the glide paths of the dislocations drawn as arrows up to each panel's step."""
     panels, tracks = story.panels, story.tracks
@@ -167,7 +167,7 @@ def fig_fractionalization(story, title: str | None = None, energy: bool = True) 
 
 @styled
 def fig_delaunay_grid(stories: dict, title: str = "") -> Figure:
-    """The paper's Fig. 4: for each :class:`validation.story.Story` (row; ``stories`` = {row
+    """The paper's Fig. 4: for each :class:`validation.paper.stories.Story` (row; ``stories`` = {row
     title: Story}) the Delaunay triangulations at its story strains (columns), defects coloured as
     in Fig. 2."""
     rows = list(stories.items())
@@ -321,7 +321,7 @@ def fig_table1(grid, references=(), paper_tau=None, paper_s=None) -> Figure:
     instability strains (brackets as error bars) and its first push without the vacancy, against
     tau (at s = 0.001) and against s (at tau = 0.001), with the paper's values (stars) and the
     converged newton runs as horizontal bands (brackets). ``grid``, ``references``:
-    :class:`validation.table1.Table1Run`."""
+    :class:`validation.paper.table1.Table1Run`."""
     fig = Figure(figsize=(7.2, 4.1), layout="constrained")
     axes = fig.subplots(1, 2, sharey=True)
     panels = (("τ (relative force tolerance)", [(r.tau, r) for r in grid if abs(r.s - 0.001) < 1e-12], paper_tau),

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import re
 
-#: Order and names of the bracketed events (validation.critical).
+#: Order and names of the bracketed events (validation.analysis.critical).
 EVENTS = ("symmetry_break", "split", "vanish", "instability")
 EVENT_TITLES = {"symmetry_break": "mirror symmetry lost", "split": "split (fission)",
                 "vanish": "vanish (rows drop)", "instability": "instability (jump)"}
@@ -31,7 +31,7 @@ def pct(value, digits: int = 3) -> str:
 def bracket(ev, digits: int = 3) -> str:
     """The bisection bracket of an event in percent, ``'[5.881, 5.888] %'``; None -> 'not seen'.
 
-    >>> from validation.scene_analysis import EventValue
+    >>> from validation.analysis.records import EventValue
     >>> bracket(EventValue(0.0588, (0.05881, 0.05888)))
     '[5.881, 5.888] %'
     """
@@ -42,7 +42,7 @@ def bracket(ev, digits: int = 3) -> str:
 
 
 def event_cell(ev, digits: int = 3) -> str:
-    """Value and bracket of an event (validation.scene_analysis.EventValue) in one cell:
+    """Value and bracket of an event (validation.analysis.records.EventValue) in one cell:
     ``'5.884 % [5.881, 5.888]'``."""
     if not ev:
         return "not seen"

@@ -1,5 +1,5 @@
 """The layering transition loaded and unloaded: one pure figure function and one table, the loops
-of :mod:`validation.hysteresis` (records or their ``to_json()`` dicts) in.
+of :mod:`validation.layering.hysteresis` (records or their ``to_json()`` dicts) in.
 
 Figure: one column per loop. Top: the energy against strain, drawn as U - c eps^(5/2) with c
 fitted to the loading path's n-row states (Hertz contacts make U ~ eps^(5/2) under homogeneous
@@ -16,7 +16,7 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from validation.hysteresis import Hysteresis  # noqa: E402
+from validation.layering.hysteresis import Hysteresis  # noqa: E402
 
 from .figures import styled  # noqa: E402
 

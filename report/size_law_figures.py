@@ -1,5 +1,5 @@
 """The size law of the critical strains: one pure figure function and one table, a
-:class:`validation.size_law.SizeLaw` (or its ``to_json()`` dict) in.
+:class:`validation.scans.size_law.SizeLaw` (or its ``to_json()`` dict) in.
 
 Figure panels: (a) the strains against 1/m, so that m -> infinity is the left edge: the one-point
 vacancy's eps_vanish and eps_split and the perfect lattice's first instability, each size's seeds
@@ -17,7 +17,7 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from validation.size_law import eps_rows, law_value  # noqa: E402
+from validation.scans.size_law import eps_rows, law_value  # noqa: E402
 
 from .figures import styled  # noqa: E402
 

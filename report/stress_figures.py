@@ -1,4 +1,4 @@
-"""Report section 7's figures, built from one :func:`validation.stress.stress_analysis` result
+"""Report section 7's figures, built from one :func:`validation.stress.linear_regime.stress_analysis` result
 (pure functions: no file I/O): the stress maps, the ring profiles, the far field and concentration
 factor, the anisotropic passing estimate; simulation beside Kirsch and the anisotropic hole.
 

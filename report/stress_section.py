@@ -1,5 +1,5 @@
 """Report section 7, "Theory against simulation in the linear regime": the Markdown built from one
-:func:`validation.stress.stress_analysis` result (pure functions: no file I/O), Kirsch and the
+:func:`validation.stress.linear_regime.stress_analysis` result (pure functions: no file I/O), Kirsch and the
 anisotropic hole beside the particle stresses; the figures are :mod:`report.stress_figures`
 (imported here, where the report finds a section's ``fig_*`` functions).
 """
@@ -142,7 +142,7 @@ def _axis_deviation(vac, core) -> str:
 
 
 def stress_markdown(result: dict) -> str:
-    """The Markdown of report section 7 from a :func:`validation.stress.stress_analysis` result
+    """The Markdown of report section 7 from a :func:`validation.stress.linear_regime.stress_analysis` result
     (numbers with their errors; the explanations quote the measured values)."""
     p = result.params
     vac = result.vacancy

@@ -1,8 +1,8 @@
 """Section 6 of the report: the rerun of the paper's Table 1 and what its numbers correspond to,
-rendered from :class:`validation.table1.Table1Run` and :class:`validation.table1.Table1Comparison`."""
+rendered from :class:`validation.paper.table1.Table1Run` and :class:`validation.paper.table1.Table1Comparison`."""
 from __future__ import annotations
 
-from validation.table1 import TABLE1_EVENTS
+from validation.paper.table1 import TABLE1_EVENTS
 
 from .format import EVENT_TITLES, event_cell, pct, table
 
@@ -38,7 +38,7 @@ def table1_markdown(grid, references) -> list[str]:
 
 
 def table1_explanation(c) -> list[str]:
-    """One paragraph from the :class:`validation.table1.Table1Comparison` ``c``."""
+    """One paragraph from the :class:`validation.paper.table1.Table1Comparison` ``c``."""
     lines = []
     if not c.n_points:
         lines.append("No steepest-descent run of the grid finished, so the paper's Table 1 cannot be "

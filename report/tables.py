@@ -2,16 +2,16 @@
 claims, the events of each scene, the jitter seeds, the size series, the energy fits, the
 parameters of every scene and the run times.
 
-Results are validation.scene_analysis.SceneAnalysis records keyed by a report label; a result that
+Results are validation.analysis.records.SceneAnalysis records keyed by a report label; a result that
 failed is an AnalysisError and shows as such where its numbers would be.
 """
 from __future__ import annotations
 
-from validation.scene_analysis import ok
+from validation.analysis.records import ok
 
 from .format import EVENTS, event_cell, pct, table, value_err
 
-#: Headline-table columns (validation.claims.COLUMNS).
+#: Headline-table columns (validation.paper.claims.COLUMNS).
 COLUMNS = ("claim", "paper", "theory", "suite", "bracket_or_error", "verdict", "reason", "mechanism")
 
 
@@ -84,7 +84,7 @@ def seed_table(items) -> list[str]:
 
 def size_scaling_table(items) -> list[str]:
     """How the critical strains scale with size: ``items`` = [(label, result, Layering)] (see
-    :mod:`validation.layering`): the split and vanish strains, the piston displacement at the
+    :mod:`validation.layering.geometry`): the split and vanish strains, the piston displacement at the
     vanishing eps_vanish H0 (R), eps_rows = sqrt(3) R / H0 and their ratio."""
     rows = []
     for label, r, lay in items:

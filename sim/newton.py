@@ -20,7 +20,7 @@ from .neighbours import cell_list_pairs, needs_rebuild
 
 #: fire_through's slide: FIRE's iterations at most, and its time step as a fraction of fire_args'
 #: dt0 (0.5: 0.05 sqrt(m / k0), 0.109 for the Hertz scenes, near LAMMPS FIRE's fastest converging
-#: dt 0.1 of validation.bench.peers; its dt 0.2 was 6.6 times slower at m = 20)
+#: dt 0.1 of validation.bench.peers.benchmark; its dt 0.2 was 6.6 times slower at m = 20)
 SLIDE_MAX_ITER = 400000
 SLIDE_DT_FACTOR = 0.5
 

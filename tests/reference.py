@@ -1,7 +1,7 @@
 """Shared test helpers: reference fields and configurations (append only)."""
 
 
-# --- validation.defects / validation.order (tests/test_defects.py) ---
+# --- validation.analysis.defects / validation.analysis.order (tests/test_defects.py) ---
 def edge_dislocation_displacement(xy_n2, b_2, nu=1.0 / 3.0):
     """Displacement (N, 2) of an isotropic-elasticity edge dislocation at the origin, Burgers
     vector ``b_2``, line direction +z (Hirth & Lothe, Theory of Dislocations, eq. 3-45, in the frame
@@ -170,14 +170,14 @@ def hertz_lattice_stress(e1_2, e2_2, H_22, alpha=2.5, c=1.0, d0=2.0):
 # --- synthetic analysis results (tests/test_branch_claims.py, tests/test_claims_seeds.py) ---
 def bracketed(lo, hi):
     """A bisected event with bracket [lo, hi] and value its midpoint."""
-    from validation.scene_analysis import EventValue
+    from validation.analysis.records import EventValue
     return EventValue(0.5 * (lo + hi), (lo, hi))
 
 
 def synthetic_analysis(scene: dict, **fields):
     """A SceneAnalysis of ``scene`` (a scene dict, only the keys a test reads) with no steps, no
     events and no fits, except the ``fields`` given (``eps_split=bracketed(lo, hi)``, ...)."""
-    from validation.scene_analysis import SceneAnalysis
+    from validation.analysis.records import SceneAnalysis
     base = dict(scene=scene, scene_key="synthetic", code_version="test", resolution=1e-4, steps=(),
                 events={}, reconfigurations=None, eps_symmetry_break=None, eps_split=None,
                 eps_vanish=None, eps_instability=None, energy_drop=None, energy_drops=(),

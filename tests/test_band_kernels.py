@@ -16,7 +16,7 @@ from sim.contact import Law
 from sim.factor import Factor
 from sim.neighbours import cell_list_pairs
 from sim.newton import anderson_step, step_stats, trial_point
-from validation.bench.scaling import compressed_start
+from validation.bench.suite.scaling import compressed_start
 
 
 def _band(dense, kd):

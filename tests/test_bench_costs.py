@@ -1,4 +1,4 @@
-"""validation.bench.costs: the instrumented sweep changes no number, its ledger adds up (per push
+"""validation.bench.peers.costs: the instrumented sweep changes no number, its ledger adds up (per push
 to the totals, nested timers within the wall time), every verified minimum is one successful
 factorization, and the relaxer's functions are restored afterwards; the report renders it."""
 import numpy as np
@@ -7,9 +7,9 @@ import pytest
 import sim.factor as fac
 import sim.newton as newton
 from sim.protocol import run
-from validation.bench.costs import EVENTS, Ledger, costs_table, instrumented, sweep_costs
+from validation.bench.peers.costs import EVENTS, Ledger, costs_table, instrumented, sweep_costs
 from validation.bench.records import CostsResult
-from validation.bench.sweep import sweep_scene
+from validation.bench.suite.sweep import sweep_scene
 
 
 @pytest.mark.parametrize("m, eps", [(8, 0.03), (40, 0.003)])  # the banded path; CHOLMOD's (m > 37)
@@ -72,7 +72,7 @@ def test_costs_render_as_table_markdown_and_figure():
 
 
 def test_cost_growth_recovers_manufactured_power_laws():
-    from validation.bench.costs import cost_growth
+    from validation.bench.peers.costs import cost_growth
     rows = []
     for m, n in ((20, 370), (100, 9850), (317, 100013)):
         ev = {e: dict(count=10, seconds=1.0, seconds_per_call=None) for e in EVENTS}
@@ -94,7 +94,7 @@ def test_the_report_shows_the_peers_file_as_it_is_now():
     """A peers file measured again after the costs run replaces the costs record's snapshot."""
     import json
 
-    from validation.bench.costs import with_peers
+    from validation.bench.peers.costs import with_peers
     from validation.bench.records import read_bench
     from validation.paths import BENCH_DIR
     peers20 = read_bench(json.loads((BENCH_DIR / "peers.json").read_text()))

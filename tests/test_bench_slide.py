@@ -1,10 +1,10 @@
-"""validation.bench.slide: both sweeps of a size, the agreement arithmetic, the peer ratios, the
+"""validation.bench.peers.slide: both sweeps of a size, the agreement arithmetic, the peer ratios, the
 record's round trip and the report's table."""
 import pytest
 
 from report.bench_text import slide_markdown
 from validation.bench.records import SlideResult, read_bench
-from validation.bench.slide import AGREE_REL, slide_row, slide_table, with_peer
+from validation.bench.peers.slide import AGREE_REL, slide_row, slide_table, with_peer
 
 
 @pytest.fixture(scope="module")
@@ -68,9 +68,9 @@ def test_figure_has_a_panel_per_size_and_rings_the_pushes_in_another_minimum(row
 def test_the_committed_fastest_setting_narrows_the_peers_settings_to_itself(name):
     import json
 
-    from validation.bench.costs import peer_row
-    from validation.bench.slide import lammps_settings
-    from validation.bench.sweep import sweep_scene
+    from validation.bench.peers.costs import peer_row
+    from validation.bench.peers.slide import lammps_settings
+    from validation.bench.suite.sweep import sweep_scene
     from validation.paths import BENCH_DIR
     rec = read_bench(json.loads((BENCH_DIR / name).read_text()))
     peer = peer_row(rec)
@@ -87,7 +87,7 @@ def test_the_committed_fastest_setting_narrows_the_peers_settings_to_itself(name
 
 
 def test_a_peer_in_the_run_sits_between_two_halves_of_the_suites_timing(monkeypatch):
-    import validation.bench.slide as sl
+    import validation.bench.peers.slide as sl
     calls = []
     monkeypatch.setattr(sl, "peer_in_run", lambda scene, label, setting, rep, **k: calls.append(
         (scene.m, label, setting, rep)) or dict(label=label, status="ok", wall_s_median=7.0,
@@ -115,7 +115,7 @@ def _budget_row(peer_s, converged=True):
 
 
 def test_budget_of_a_manufactured_sweep():
-    from validation.bench.budget import budget
+    from validation.bench.peers.budget import budget
     # best of both per push: 3, 1, 1, 2 (7 s); the fastest push 1 s
     b = budget(_budget_row(40.0))
     assert (b.budget_s, b.best_s, b.floor_s) == (4.0, 7.0, 4.0)
@@ -146,7 +146,7 @@ def test_budget_table_in_the_report():
 
 def test_budget_per_push_against_the_peer():
     from report.bench_text import budget_markdown
-    from validation.bench.budget import budget
+    from validation.bench.peers.budget import budget
     row = _budget_row(40.0)
     row["peer_in_run"]["per_push_s"] = [6.0, 10.0, 20.0, 4.0]  # over the best 3, 1, 1, 2 s
     b = budget(row)
@@ -160,7 +160,7 @@ def test_budget_per_push_against_the_peer():
 
 
 def test_peer_per_push_times_are_medians_over_the_timed_runs():
-    from validation.bench.peer_law import run_summary
+    from validation.bench.peers.law import run_summary
     steps = [dict(n_force_evals=3, n_iter=2, reason="ftol")] * 2
     out = run_summary(steps, [1.0, 3.0, 2.0], [[0.4, 0.6], [1.0, 2.0], [0.5, 1.5]])
     assert out["per_push_s"] == [0.5, 1.5] and out["wall_s_median"] == 2.0
@@ -182,7 +182,7 @@ def test_figure_draws_the_peers_pushes_where_its_run_timed_them(row):
 
 
 def test_plain_table_names_the_budget_where_a_peer_ran():
-    from validation.bench.slide import slide_table
+    from validation.bench.peers.slide import slide_table
     row = dict(_budget_row(40.0), N=100, tau=1e-7, median_default_s=7.5, median_slide_s=7.2,
                speedup=1.04, pushes=4, pushes_apart=0, slide_lower=0, max_rel_diff=0.0)
     row["peer_in_run"]["status"] = "ok"

@@ -1,4 +1,4 @@
-"""validation.bench.scaling: the quasi-static push record (the single relaxation at 2 % as
+"""validation.bench.suite.scaling: the quasi-static push record (the single relaxation at 2 % as
 the protocol performs it) is the protocol's own step, reuses its cached preparation and is
 deterministic; Newton on the supernodal sparse path reaches the banded path's minimum."""
 import numpy as np
@@ -12,7 +12,7 @@ from sim.scene import named_scene
 from dataclasses import replace
 
 from validation.bench.records import SweepSet
-from validation.bench.scaling import compressed_start, quasi_static_push_record
+from validation.bench.suite.scaling import compressed_start, quasi_static_push_record
 
 from tests.reference import committed_bench
 
@@ -90,7 +90,7 @@ def test_a_sweep_timed_once_is_the_reference_run():
     a tiny scene, its state returned, the same numbers as an untimed run of the scene."""
     from sim.protocol import run
     from sim.scene import named_scene
-    from validation.bench.sweep import time_sweep
+    from validation.bench.suite.sweep import time_sweep
     sc = named_scene("one-point", m=6, strain_step=5e-3, strain_max=0.02,
                      observables=("positions",))
     out, state = time_sweep(sc, repeat=0, keep_state=True)

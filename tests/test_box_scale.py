@@ -1,4 +1,4 @@
-"""Height and width apart (validation.box_scale): the fits recover manufactured laws, and the
+"""Height and width apart (validation.layering.box_scale): the fits recover manufactured laws, and the
 committed scans give the regimes the findings state."""
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from sim.lattice import SQRT3, box_width, stress_free_height
-from validation.box_scale import (BoxPoint, box_points, box_scale, event_scale, power_fit,
+from validation.layering.box_scale import (BoxPoint, box_points, box_scale, event_scale, power_fit,
                                   table_rows, two_length_fit, two_length_value)
 from validation.paths import REPO_ROOT
 

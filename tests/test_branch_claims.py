@@ -9,8 +9,8 @@ import pytest
 from validation.branch_records import Branches, UncheckedRun
 from validation.branch_claims import (Mechanisms, bracket_check, diagram_marks, mechanism_text,
                                       unchecked_row)
-from validation.claims import claims_table, headline_rows, passing_claim
-from validation.scene_analysis import AnalysisError
+from validation.paper.claims import claims_table, headline_rows, passing_claim
+from validation.analysis.records import AnalysisError
 
 from tests.reference import bracketed, synthetic_analysis
 
@@ -134,7 +134,7 @@ def test_unchecked_row_holds_when_they_ride_the_saddle_to_its_fold():
 
 def test_passing_row_has_the_anisotropic_estimate_and_the_energy_factor():
     paper, iso = math.sqrt(3) / (8 * math.pi), 1 / (3 * math.sqrt(3) * math.pi)
-    from validation.anisotropic_stress import AnisotropicPassing
+    from validation.stress.anisotropic import AnisotropicPassing
     passing = AnisotropicPassing(20, 19, 1.0, (), dict(vacancy=dict(estimate=0.074, pair=0.075,
                                                                     largest=None)), paper, iso)
     row = passing_claim(passing, _result("one-point", 0.06366, 0.0656))

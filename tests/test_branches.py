@@ -6,7 +6,7 @@ import pytest
 
 from sim.equilibria import Packing
 from sim.scene import named_scene
-from validation.analysis import analyse_scene
+from validation.analysis.scene import analyse_scene
 from validation.branches import RESIDUAL_TOL, scene_branches, symmetric_branch
 
 

@@ -1,8 +1,8 @@
-"""validation.claims: a critical strain measured over several jitter seeds carries its spread,
+"""validation.paper.claims: a critical strain measured over several jitter seeds carries its spread,
 and a verdict that holds for every seed, for none, or only for some ("partly")."""
-from validation.claims import claims_table, seed_values
+from validation.paper.claims import claims_table, seed_values
 
-from validation.scene_analysis import EventValue
+from validation.analysis.records import EventValue
 
 from tests.reference import synthetic_analysis
 

@@ -20,12 +20,12 @@ class _Work(Exception):
 @pytest.fixture
 def no_work(monkeypatch):
     import sim.protocol
-    import validation.analysis
+    import validation.analysis.scene
 
     def boom(*a, **k):
         raise _Work
     monkeypatch.setattr(sim.protocol, "run", boom)
-    monkeypatch.setattr(validation.analysis, "analyse_scene", boom)
+    monkeypatch.setattr(validation.analysis.scene, "analyse_scene", boom)
 
 
 def _one_line(capsys, rc, code, words):

@@ -15,16 +15,16 @@ BENCH = Path(__file__).resolve().parent.parent / "report" / "out" / "bench"
 
 #: each writer, the file it would replace there, and the function doing its work
 WRITERS = [
-    (["bench", "accuracy"], "accuracy.json", "validation.bench.accuracy.accuracy_benchmark"),
-    (["bench", "scaling"], "scaling.json", "validation.bench.scaling.scaling_benchmark"),
-    (["bench", "peers", "--repeat", "0"], "peers.json", "validation.bench.peers.peers_benchmark"),
+    (["bench", "accuracy"], "accuracy.json", "validation.bench.suite.accuracy.accuracy_benchmark"),
+    (["bench", "scaling"], "scaling.json", "validation.bench.suite.scaling.scaling_benchmark"),
+    (["bench", "peers", "--repeat", "0"], "peers.json", "validation.bench.peers.benchmark.peers_benchmark"),
     (["bench", "peers", "--m", "100", "--strain-max", "0.03"], "peers-m100-3pct.json",
-     "validation.bench.peers.peers_benchmark"),
-    (["bench", "sizes"], "peers-sizes.json", "validation.bench.sizes.size_summary_from"),
-    (["bench", "costs"], "costs.json", "validation.bench.costs.costs_benchmark"),
-    (["bench", "slide", "--no-peer"], "slide.json", "validation.bench.slide.slide_benchmark"),
-    (["bench", "checkpoint"], "checkpoint.json", "validation.bench.checkpoint.checkpoint_benchmark"),
-    (["bench", "all"], "sweep.json", "validation.bench.sweep.sweep_benchmark"),
+     "validation.bench.peers.benchmark.peers_benchmark"),
+    (["bench", "sizes"], "peers-sizes.json", "validation.bench.peers.sizes.size_summary_from"),
+    (["bench", "costs"], "costs.json", "validation.bench.peers.costs.costs_benchmark"),
+    (["bench", "slide", "--no-peer"], "slide.json", "validation.bench.peers.slide.slide_benchmark"),
+    (["bench", "checkpoint"], "checkpoint.json", "validation.bench.suite.checkpoint.checkpoint_benchmark"),
+    (["bench", "all"], "sweep.json", "validation.bench.suite.sweep.sweep_benchmark"),
 ]
 
 
@@ -39,14 +39,14 @@ def _boom(*a, **k):
 @pytest.fixture
 def bench_dir(tmp_path, monkeypatch):
     """A copy of the committed report/out/bench standing in for it, and peers that can run."""
-    import validation.bench.peers
+    import validation.bench.peers.benchmark
     import validation.paths
     d = tmp_path / "bench"
     d.mkdir()
     for p in BENCH.glob("*.json"):
         (d / p.name).write_bytes(p.read_bytes())
     monkeypatch.setattr(validation.paths, "BENCH_DIR", d)
-    monkeypatch.setattr(validation.bench.peers, "unavailable", lambda peers, *a, **k: {})
+    monkeypatch.setattr(validation.bench.peers.benchmark, "unavailable", lambda peers, *a, **k: {})
     return d
 
 
@@ -88,7 +88,7 @@ def test_a_benchmark_without_its_peers_refuses_before_any_work(capsys, monkeypat
     """The issue's case: ``vacfrac bench peers --repeat 0`` with no peer installed wrote
     peers.json down from 8388 lines to 43. Now: one line, exit 2, naming what is missing and
     ``make peers``, nothing run and nothing written."""
-    import validation.bench.peers
+    import validation.bench.peers.benchmark
     import validation.paths
     stub = tmp_path / "stub"
     for pkg in ("lammps", "jax"):
@@ -103,8 +103,8 @@ def test_a_benchmark_without_its_peers_refuses_before_any_work(capsys, monkeypat
     bench.mkdir()
     (bench / "peers.json").write_bytes((BENCH / "peers.json").read_bytes())
     monkeypatch.setattr(validation.paths, "BENCH_DIR", bench)
-    _patch(monkeypatch, "validation.bench.peers.peers_benchmark")
-    _patch(monkeypatch, "validation.bench.sweep.sweep_benchmark")
+    _patch(monkeypatch, "validation.bench.peers.benchmark.peers_benchmark")
+    _patch(monkeypatch, "validation.bench.suite.sweep.sweep_benchmark")
     out = tmp_path / "out"
     before = _digests(bench)
     rc = main([str(out) if a == "OUT" else a for a in argv])
@@ -118,9 +118,9 @@ def test_a_benchmark_without_its_peers_refuses_before_any_work(capsys, monkeypat
 
 
 def test_slide_needs_lammps_only_to_time_the_peers_fastest_setting(capsys, monkeypatch, tmp_path):
-    import validation.bench.slide
+    import validation.bench.peers.slide
     monkeypatch.setenv("VACFRAC_PEERS_PYTHON", str(tmp_path / "no" / "python"))
-    monkeypatch.setattr(validation.bench.slide, "slide_benchmark", _boom)
+    monkeypatch.setattr(validation.bench.peers.slide, "slide_benchmark", _boom)
     out = tmp_path / "out"
     out.mkdir()
     with pytest.raises(_Work):  # no peers file there: no peer to time, nothing needed

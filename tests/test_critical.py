@@ -5,8 +5,8 @@ import pytest
 
 from sim.protocol import run
 from sim.scene import named_scene
-from validation.analysis import analyse_scene
-from validation.sweep import describe_state
+from validation.analysis.scene import analyse_scene
+from validation.analysis.topology import describe_state
 
 
 @pytest.fixture(scope="module")
@@ -33,7 +33,7 @@ def test_bracket_contains_the_vanishing_seen_by_a_fine_sweep(small):
     fine = s.replace(strain_step=2e-5, strain_max=hi + 2e-4, stop="strain_max",
                      observables=("positions",), verify=False)
     st = run(fine)
-    from validation.order import count_rows
+    from validation.analysis.order import count_rows
     frames = {f.step: f.pos_n2 for f in st.frames}
     first = next(x.strain for x in st.steps if count_rows(frames[x.step]) < 7)
     assert lo - 2e-5 <= first <= hi + 2e-5, (first, lo, hi)

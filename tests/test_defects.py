@@ -1,4 +1,4 @@
-"""Topological defects (validation.defects) and layers / square order (validation.order).
+"""Topological defects (validation.analysis.defects) and layers / square order (validation.analysis.order).
 
 Every test states the configuration and what its topology must be: the perfect lattice in its box
 has no defect; a planted Volterra edge dislocation is exactly one 5-7 pair with its Burgers vector;
@@ -13,9 +13,9 @@ from sim.lattice import centre_site, site_position
 from tests import tolerances as tol
 from tests.reference import (affine_lattice, edge_dislocation_displacement, square_patch,
                              triangular_patch)
-from validation.defects import (Dislocation, burgers_vector, find_defects, pair_disclinations,
+from validation.analysis.defects import (Dislocation, burgers_vector, find_defects, pair_disclinations,
                                 track_dislocations, triangulate)
-from validation.order import (bond_order, count_rows, rows_per_strip, square_belt,
+from validation.analysis.order import (bond_order, count_rows, rows_per_strip, square_belt,
                               square_cells_n)
 
 LATTICES = [(20, 19), (8, 7), (5, 4), (6, 6)]

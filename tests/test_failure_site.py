@@ -1,4 +1,4 @@
-"""Where a packing fails first (validation.failure_site): the regions and the field statistics
+"""Where a packing fails first (validation.layering.failure_site): the regions and the field statistics
 on manufactured fields, and the first failure of the m = 20 boxes."""
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from sim.scene import named_scene
-from validation.failure_site import REGIONS, failure_site, field_site, region_of
+from validation.layering.failure_site import REGIONS, failure_site, field_site, region_of
 
 
 def test_regions_of_known_positions():

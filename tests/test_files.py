@@ -493,7 +493,7 @@ def test_the_bytes_written_per_save_do_not_grow_with_the_steps(tmp_path):
     """Every byte a save hands to the kernel (/proc/self/io), at the first and at the last saves
     of a sweep of 40 and of one of 160 pushes: the same, whatever the step (a checkpoint that
     rewrote the sweep would write 40 and 160 times more at the last)."""
-    from validation.bench.checkpoint import TimedCheckpoint, bench_scene, written_bytes
+    from validation.bench.suite.checkpoint import TimedCheckpoint, bench_scene, written_bytes
     if written_bytes() is None:
         pytest.skip("no /proc/self/io here")
     per_save = {}
@@ -626,7 +626,7 @@ CACHE_SCENE = dict(m=5, strain_step=1e-2, strain_max=0.05, stop="strain_max")
 def _analyse(cache, capsys=None):
     """(result, steps run) of validation's analysis of a tiny scene cached in ``cache``."""
     from sim.scene import named_scene
-    from validation.analysis import analyse_scene
+    from validation.analysis.scene import analyse_scene
     ran = []
     res = analyse_scene(named_scene("one-point", **CACHE_SCENE), cache_dir=cache,
                         progress=lambda st: ran.append(st.step))
@@ -682,8 +682,8 @@ def test_a_damaged_failure_record_is_recomputed(tmp_path, capsys):
     """The report's record of a failed scene is a checksummed entry too: garbage there is
     reported and the scene analysed again, not shown as its error."""
     from sim.scene import named_scene
-    from validation.plan import _failure_path, analyse_one
-    from validation.scene_analysis import ok
+    from validation.paper.plan import _failure_path, analyse_one
+    from validation.analysis.records import ok
     scene = named_scene("one-point", **CACHE_SCENE)
     fail = _failure_path(tmp_path, scene)
     fail.write_text('{"error": "ValueError: made up"}')
@@ -695,7 +695,7 @@ def test_a_damaged_failure_record_is_recomputed(tmp_path, capsys):
 def test_the_analysis_record_round_trips_through_its_json(cache_entry):
     """SceneAnalysis.to_json is the cache entry's data; from_json of it gives the same JSON back,
     and so does a failure record (AnalysisError)."""
-    from validation.scene_analysis import AnalysisError, SceneAnalysis
+    from validation.analysis.records import AnalysisError, SceneAnalysis
     res, _, path = cache_entry
     d = res.to_json()
     assert read_json_entry(path) == d

@@ -1,12 +1,12 @@
-"""Per-track glide angles (validation.glide_angles) of manufactured tracks."""
+"""Per-track glide angles (validation.analysis.glide_angles) of manufactured tracks."""
 from __future__ import annotations
 
 import math
 
 import pytest
 
-from validation.glide import GlidePoint, GlideTrack
-from validation.glide_angles import compressed_bond_angle, track_angles
+from validation.analysis.glide import GlidePoint, GlideTrack
+from validation.analysis.glide_angles import compressed_bond_angle, track_angles
 
 
 def _track(angle_path, angle_b, strains):

@@ -1,4 +1,4 @@
-"""The layering transition loaded and unloaded (validation.hysteresis): the Maxwell strain of
+"""The layering transition loaded and unloaded (validation.layering.hysteresis): the Maxwell strain of
 manufactured branches, and the loop of a small box checked against its own definitions."""
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ import pytest
 
 from sim.contact import Law
 from sim.scene import named_scene
-from validation.hysteresis import (JUMP_DISTANCE, Hysteresis, branch_crossings, grid_crossing,
+from validation.layering.hysteresis import (JUMP_DISTANCE, Hysteresis, branch_crossings, grid_crossing,
                                    hysteresis_loop, relax_at)
-from validation.order import count_rows
+from validation.analysis.order import count_rows
 
 
 def test_grid_crossing_of_manufactured_hertz_branches():
@@ -57,7 +57,7 @@ def test_loop_ends_bracket_their_folds_and_order(loop_m10):
     assert h.down.best < h.maxwell < h.up.best
     assert h.width == pytest.approx(h.up.best - h.down.best)
     assert h.gap_up > 0  # the jump at the loading end releases energy at fixed strain
-    # the loading end is validation.critical's eps_vanish of the same scene (bisected there to 1e-4)
+    # the loading end is validation.analysis.critical's eps_vanish of the same scene (bisected there to 1e-4)
     assert abs(h.up.best - 0.11240625) < 1e-4
 
 
@@ -65,7 +65,7 @@ def test_both_states_are_minima_with_equal_energy_at_the_maxwell_strain(loop_m10
     h = loop_m10
     sc = named_scene("one-point", m=10).replace(observables=("positions",), stop="strain_max")
     law = Law.from_scene(sc)
-    from validation.hysteresis import loading_path, unloading_path
+    from validation.layering.hysteresis import loading_path, unloading_path
     sc, load, pos = loading_path(sc, after=3)
     _, _, _, rows = load.arrays()
     drop = int(np.argmax(rows < rows[0]))

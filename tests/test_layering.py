@@ -77,11 +77,15 @@ def test_no_private_names_across_packages(pkg):
 
 
 def test_peer_worker_imports_nothing_of_the_suite():
-    """The peers' side runs in the peers' interpreter: of ours, only its own peer_* modules and
-    their package, whose __init__ imports nothing."""
-    bench = ROOT / "validation" / "bench"
-    assert not list(_imports(bench / "__init__.py"))
-    for f in sorted(bench.glob("peer_*.py")):
+    """The peers' side runs in the peers' interpreter: of ours, only the modules of that side
+    (worker, run_jax, run_lammps, law) and their packages, whose __init__ imports nothing."""
+    peers = ROOT / "validation" / "bench" / "peers"
+    side = ("worker", "run_jax", "run_lammps", "law")
+    for init in (ROOT / "validation", peers.parent, peers):
+        assert not list(_imports(init / "__init__.py"))
+    for f in [peers / f"{name}.py" for name in side]:
         for mod in _imports(f):
-            if mod.split(".")[0] in OURS and mod != "validation.bench":
-                assert mod.startswith("validation.bench.peer_"), f"{f.relative_to(ROOT)} imports {mod}"
+            if mod.split(".")[0] in OURS and mod not in ("validation.bench.peers",):
+                own = [f"validation.bench.peers.{s}" for s in side]
+                assert any(mod == o or mod.startswith(o + ".") for o in own), \
+                    f"{f.relative_to(ROOT)} imports {mod}"

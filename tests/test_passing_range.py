@@ -1,4 +1,4 @@
-"""The passing estimate's readings (validation.passing_range): closed forms of the isotropic
+"""The passing estimate's readings (validation.stress.passing_range): closed forms of the isotropic
 readings, their 1 / h scaling, and the parsing of measured cases."""
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from validation.passing_range import HEIGHTS, isotropic_estimates, measured_cases
+from validation.stress.passing_range import HEIGHTS, isotropic_estimates, measured_cases
 
 
 def test_isotropic_readings_closed_forms():

@@ -1,4 +1,4 @@
-"""The peers benchmark (validation.bench.peers, validation.bench.peer_worker): the scene as the peers see it
+"""The peers benchmark (validation.bench.peers.benchmark, validation.bench.peers.worker): the scene as the peers see it
 equals sim's, a missing peer says so, and (slow, only where the peers are installed) one
 relaxation of LAMMPS and of JAX-MD lands on the suite's minimum."""
 import math
@@ -12,14 +12,14 @@ from sim.forcefield import evaluate
 from sim.contact import Law
 from sim.neighbours import cell_list_pairs
 from sim.protocol import advance, initial_state
-from validation.bench import peer_law as pw
-from validation.bench import peer_worker, peers, sizes as peer_sizes
+from validation.bench.peers import law as pw
+from validation.bench.peers import worker as peer_worker, benchmark as peers, sizes as peer_sizes
 
 TRANSLATION_RTOL = 1e-12  # the peers' law is the same formula: only round-off may differ
 
 
 def _scene():
-    from validation.bench.sweep import sweep_scene
+    from validation.bench.suite.sweep import sweep_scene
     return sweep_scene("one-point")
 
 
@@ -115,7 +115,7 @@ def test_benchmark_with_missing_peers_renders(monkeypatch):
 def test_peers_are_tried_at_every_setting():
     """Each peer at its best: LAMMPS FIRE at every time step, CG with forcezero and the default
     line search, JAX-MD at every dt_start; the fastest setting is chosen among converged ones."""
-    from validation.bench.peer_lammps import lammps_settings, setting_label
+    from validation.bench.peers.run_lammps import lammps_settings, setting_label
     st = peers.default_settings(_scene(), 1)
     labels = [setting_label(s) for s in lammps_settings(st["lammps"])]
     assert labels == [f"fire dt={dt:g}" for dt in peers.LAMMPS_TIMESTEPS] + ["cg line=forcezero", "cg"]

@@ -8,9 +8,9 @@ import pytest
 from report.box_scale_figures import box_scale_table, fig_box_scale
 from report.failure_site_figures import failure_sites_table, fig_failure_sites
 from report.hysteresis_figures import fig_hysteresis, hertz_reference, hysteresis_table
-from validation.box_scale import BoxPoint, event_scale, two_length_value
-from validation.failure_site import FieldSite
-from validation.hysteresis import Hysteresis, Path, PathPoint, Spinodal
+from validation.layering.box_scale import BoxPoint, event_scale, two_length_value
+from validation.layering.failure_site import FieldSite
+from validation.layering.hysteresis import Hysteresis, Path, PathPoint, Spinodal
 
 
 def _loop():
@@ -45,7 +45,7 @@ def test_box_scale_figure_and_table():
                     float(two_length_value(2 + (n - 1) * 3 ** 0.5, 2.0 * m, 1.1, 0.95, 3.5)))
            for m in (10, 20, 40, 80) for n in (11, 19, 39, 79)]
     es = event_scale(pts)
-    from validation.box_scale import EventScale
+    from validation.layering.box_scale import EventScale
     es = EventScale("one-point", "eps_vanish", *[getattr(es, f) for f in (
         "points", "power_all", "power_wide", "power_tall", "cuts_height", "cuts_width",
         "two_length", "wide_ratio_mean", "wide_ratio_std")])

@@ -18,9 +18,9 @@ from sim.entry import read_json_entry
 from sim.protocol import energy_drops
 from tests import tolerances as T
 from tests.reference import synthetic_analysis
-from validation.glide import glide_summary, glide_tracks
-from validation.layering import layering
-from validation.scene_analysis import EventValue, SceneAnalysis
+from validation.analysis.glide import glide_summary, glide_tracks
+from validation.layering.geometry import layering
+from validation.analysis.records import EventValue, SceneAnalysis
 
 SECTIONS = ("## 1. Headline", "## 2. The scene", "## 3. Fractionalization", "## 4. Energy against strain",
             "## 5. Other vacancies", "## 6. The paper's Table 1", "## 7. Theory against simulation",
@@ -244,9 +244,9 @@ def test_size_scaling_reads_the_layering_geometry():
 
 def test_claims_table_written_as_csv_and_json(built):
     """The comparison table is also written as claims.csv and claims.json, the same rows as the
-    headline table, with the columns of validation.claims.COLUMNS."""
+    headline table, with the columns of validation.paper.claims.COLUMNS."""
     import csv
-    from validation.claims import COLUMNS
+    from validation.paper.claims import COLUMNS
     out = built[0]
     rows = json.loads((out / "claims.json").read_text())
     assert rows and all(tuple(r) == COLUMNS for r in rows)
@@ -271,7 +271,7 @@ def test_default_setting_paragraph_quotes_the_measured_rows():
         dict(label="fire tol_abs=1e-06", wall_s_median=0.3, energy_rel_error_max=0.03, n_not_minima=7),
         dict(label="sd s=0.001 tau=0.1", wall_s_median=0.4, energy_rel_error_max=0.3, n_not_minima=40),
     ]
-    from validation.bench.verdicts import default_setting
+    from validation.bench.suite.verdicts import default_setting
     text = bench_text.default_setting_paragraph(default_setting(entries))[0]
     assert "tol_abs = 1e-9" in text and "verified" in text
     assert "20 % more time" in text and "does not move" in text
@@ -298,7 +298,7 @@ def test_progress_hears_every_scene_from_its_start(tmp_path):
 
     from report.progress import SceneProgress
     from sim.scene import named_scene
-    from validation.plan import compute_scenes
+    from validation.paper.plan import compute_scenes
     scenes = {"small": named_scene("one-point", m=4), "same": named_scene("one-point", m=4)}
     events = []
     stream = io.StringIO()
@@ -331,7 +331,7 @@ def test_table1_comparison_reads_the_observable():
     """Two grid points whose first push without the vacancy is the paper's value and one that is
     one push off: 2 of 3 agree; the split strain closest to the paper's values is named; a
     reference run gives the sd - newton ranges."""
-    from validation.table1 import Table1Run, compare_table1
+    from validation.paper.table1 import Table1Run, compare_table1
     ev = lambda v: EventValue(v, (v - 1e-4, v + 1e-4))  # noqa: E731
 
     def run(tau, s, paper, first, split, vanish):

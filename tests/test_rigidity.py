@@ -1,12 +1,12 @@
-"""Stiffness from the piston force (validation.rigidity) on manufactured branches: a Hertz
+"""Stiffness from the piston force (validation.layering.rigidity) on manufactured branches: a Hertz
 branch, a branch ending at a fold, and the runs of one branch."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from validation.hysteresis import PathPoint
-from validation.rigidity import centred_slope, end_slope, regular_slope, smooth_run
+from validation.layering.hysteresis import PathPoint
+from validation.layering.rigidity import centred_slope, end_slope, regular_slope, smooth_run
 
 
 def test_end_slope_of_a_hertz_branch_is_its_derivative():

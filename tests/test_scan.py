@@ -1,4 +1,4 @@
-"""Scans (validation.scan, vacfrac sweep): a two-worker LocalCluster on loopback gives the serial
+"""Scans (validation.scans.runner, vacfrac sweep): a two-worker LocalCluster on loopback gives the serial
 table bit for bit, a rerun computes nothing, a damaged store entry is recomputed, a worker killed
 mid-scan costs only its task, and a bad SWEEP.toml or scheduler is refused before any work.
 
@@ -14,8 +14,8 @@ import pytest
 
 from report.cli import main
 from sim import lattice
-from validation.scan import PointStore, ScanTable, load_sweep, run_scan, sweep_from_dict
-from validation.scan_claims import scan_claims
+from validation.scans.runner import PointStore, ScanTable, load_sweep, run_scan, sweep_from_dict
+from validation.scans.claims import scan_claims
 
 distributed = pytest.importorskip("distributed")
 
@@ -144,7 +144,7 @@ def test_cli_joins_a_scheduler_and_prints_json(sweep, serial, client, tmp_path, 
                                    "eps_vanish", "wall_s"}
     assert set(out["rows"][0]["eps_vanish"]) == {"value", "bracket"}
     assert (store_s / "scan" / "grid.csv").read_text().startswith("name,base,m,seed,scene_key,")
-    from validation.scan import table_from_record
+    from validation.scans.runner import table_from_record
     record = json.loads((store_s / "scan" / "grid.json").read_text())
     assert [r.physics() for r in table_from_record(record).rows] == _physics(serial[1])
 
@@ -230,8 +230,8 @@ def test_scan_files_in_the_repository():
 def test_scan_claims_spread_and_paper_value():
     """Claims rows from a table: the spread over the seeds per group, and whether any group
     gives the paper's value (within the claims' 10 %)."""
-    from validation.scan import PointResult
-    from validation.scene_analysis import EventValue
+    from validation.scans.runner import PointResult
+    from validation.analysis.records import EventValue
 
     def row(name, seed, split):
         ev = EventValue(split, (split - 1e-4, split + 1e-4))
@@ -276,10 +276,10 @@ def test_two_scans_on_one_store_at_once(sweep, serial, tmp_path):
 
 
 def test_report_scenes_on_the_cluster(client, tmp_path):
-    """vacfrac report --scheduler: validation.plan.compute_scenes on the cluster's workers gives
+    """vacfrac report --scheduler: validation.paper.plan.compute_scenes on the cluster's workers gives
     the analyses of the process pool's path, number for number."""
     from sim.scene import named_scene
-    from validation.plan import compute_scenes
+    from validation.paper.plan import compute_scenes
     scenes = {"a": named_scene("one-point", m=6, strain_step=0.005),
               "b": named_scene("one-point", m=6, strain_step=0.005)}       # one scene, two labels
     on_cluster, comp = compute_scenes(scenes, tmp_path / "c", client=client)
@@ -313,8 +313,8 @@ def test_point_rows_read_back_unchanged():
     (scans/results) reads back to the same record and CSV."""
     from pathlib import Path
 
-    from validation.scan import PointResult, table_from_record
-    from validation.scene_analysis import EventValue
+    from validation.scans.runner import PointResult, table_from_record
+    from validation.analysis.records import EventValue
     row = PointResult(params={"m": 8, "seed": 1}, name="one-point", scene_key="k", code_version="v",
                       resolution=1e-4, eps_symmetry_break=None,
                       eps_split=EventValue(0.05, (0.0499, 0.0501)),

@@ -1,13 +1,13 @@
-"""Sectors centred on the lattice's directions (validation.sector_residuals): the folding of the
-angle, the bins against validation.particle_stress's for its own edges, and zero residuals of a
+"""Sectors centred on the lattice's directions (validation.stress.sectors): the folding of the
+angle, the bins against validation.stress.particles's for its own edges, and zero residuals of a
 field against itself."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from validation.particle_stress import ring_profiles
-from validation.sector_residuals import EDGES_30, EDGES_45, sector_bins, sector_deviations, sector_index
+from validation.stress.particles import ring_profiles
+from validation.stress.sectors import EDGES_30, EDGES_45, sector_bins, sector_deviations, sector_index
 
 
 def test_sector_index_folds_the_angle_by_the_box_mirrors():

@@ -5,7 +5,7 @@ run by `make bench`."""
 import pytest
 
 from sim.scene import named_scene
-from validation.analysis import analyse_scene
+from validation.analysis.scene import analyse_scene
 
 SEEDS = range(8)
 

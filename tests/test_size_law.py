@@ -7,16 +7,16 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from validation.scan import EVENT_KEYS, PointResult, ScanTable
-from validation.scene_analysis import EventValue
-from validation.size_law import (eps_rows, event_law, fit_law, size_law, size_law_claims,
+from validation.scans.runner import EVENT_KEYS, PointResult, ScanTable
+from validation.analysis.records import EventValue
+from validation.scans.size_law import (eps_rows, event_law, fit_law, size_law, size_law_claims,
                                  size_points)
 
 M = (10, 14, 20, 28, 40, 57, 80, 113, 160)
 
 
 def _row(base, m, seed, **events):
-    """A scan row (validation.scan.PointResult) with the events ``events`` (name -> (value,
+    """A scan row (validation.scans.runner.PointResult) with the events ``events`` (name -> (value,
     half-width of its bracket)), the others not seen."""
     return PointResult(params={"base": base, "m": m, "seed": seed}, name=base,
                        scene_key=f"{base}-{m}-{seed}", code_version="v", resolution=1e-4,
@@ -139,7 +139,7 @@ def _manufactured_law():
 
 
 def test_claims_rows_state_the_limit_and_the_crossover():
-    from validation.claims import COLUMNS
+    from validation.paper.claims import COLUMNS
     rows = size_law_claims(_manufactured_law())
     assert all(tuple(r) == COLUMNS for r in rows)
     assert len(rows) == 4
@@ -171,11 +171,11 @@ def test_a_negative_limit_is_not_chosen():
 
 
 def test_the_scans_brackets_hold_the_continuations_exact_folds():
-    # two independent measurements of eps_vanish: the scan's bisected bracket (validation.scan,
+    # two independent measurements of eps_vanish: the scan's bisected bracket (validation.scans.runner,
     # scans/results/sizes.json) and the continuation's located fold (MEASURED)
     from pathlib import Path
 
-    from validation.size_law import size_rows
+    from validation.scans.size_law import size_rows
     folder = Path(__file__).resolve().parent.parent / "scans" / "results"
     rows = [r for r in size_rows(folder) if r.params["base"] == "one-point"]
     if not rows:
@@ -211,7 +211,7 @@ def test_the_fit_window_of_an_exact_law_is_flat():
 def test_write_size_law_round_trip(tmp_path):
     import json
 
-    from validation.size_law import write_size_law
+    from validation.scans.size_law import write_size_law
     assert write_size_law(tmp_path) is None  # no tables: nothing written
     rows = _rows("one-point", lambda m: 0.01 + 0.6 / m) + _rows("perfect", lambda m: 0.02 + 0.36 / m)
     (tmp_path / "sizes.json").write_text(json.dumps(ScanTable("sizes", tuple(rows), 0, 0).to_record()))

@@ -1,11 +1,11 @@
-"""eps_split read closely (validation.split_glide): a threshold on a steady glide, and the
+"""eps_split read closely (validation.layering.split_glide): a threshold on a steady glide, and the
 1 % push's split a reading at the vanishing, not another minimum."""
 from __future__ import annotations
 
 import pytest
 
 from sim.scene import named_scene
-from validation.split_glide import glide_is_steady, split_glide, threshold_crossing
+from validation.layering.split_glide import glide_is_steady, split_glide, threshold_crossing
 
 
 def test_threshold_crossing_reads_the_first_push_past_it():

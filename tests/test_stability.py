@@ -21,7 +21,7 @@ from sim.neighbours import cell_list_pairs
 from sim.protocol import ConvergenceError, initial_state, run
 from sim.scene import Scene, named_scene
 from tests import tolerances as tol
-from validation.bench.sweep import eps_vanish
+from validation.bench.suite.sweep import eps_vanish
 
 
 def _assert_verified(state, scene=None):

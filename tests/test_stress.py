@@ -1,4 +1,4 @@
-"""validation.stress and report.stress_section: simulated stresses in the linear regime against
+"""validation.stress.linear_regime and report.stress_section: simulated stresses in the linear regime against
 the theory (paper, Sec. "Stress analysis of vacancy structure").
 
 Identities run on small scenes (m = 8..10); the Kirsch comparison needs rings outside the core
@@ -24,9 +24,9 @@ from theory.passing import passing_stress_over_mu, resolved_shear_over_P
 from tolerances import (AFFINE_ONE_THIRD_ATOL, AFFINE_RATIO_RTOL, CONCENTRATION_SIGMAS,
                         CORE_RESIDUAL_FACTOR, KIRSCH_FIT_ATOL, STRESS_MEAN_ROUNDOFF_RTOL,
                         STRESS_VIRIAL_SUM_RTOL, VORONOI_AREA_SUM_RTOL)
-from validation import hole_fit, stress
-from validation import particle_stress as ps
-from validation.scene_analysis import EventValue
+from validation.stress import hole_fit, linear_regime as stress
+from validation.stress import particles as ps
+from validation.analysis.records import EventValue
 
 
 @pytest.fixture(scope="module")
@@ -259,8 +259,8 @@ def test_result_is_json(paper_result):
 def test_result_reads_back_unchanged(paper_result):
     """to_json -> from_json -> to_json is the identity on the analysis (the cache entry), with a
     critical load and a passing record in it too."""
-    from validation import anisotropic_stress as an_s
-    from validation.stress_records import CriticalLoad, EventLoad, StressAnalysis
+    from validation.stress import anisotropic as an_s
+    from validation.stress.records import CriticalLoad, EventLoad, StressAnalysis
     tans = {e: (an_s.Tangent.of("vacancy", e, _iso_tangent()),) for e in (0.05, 0.06)}
     load = EventLoad(0.06, 1.3, 0.4, 2.0, 0.05, 0.2, 6.5, 0.9)
     full = replace(paper_result, passing=an_s.anisotropic_passing(tans, 20, 19),
@@ -291,7 +291,7 @@ def test_markdown_renders_the_passing_estimate(paper_result):
     """With a passing record (an isotropic tangent at three strains) section 7.5 quotes its
     self-consistent value and the paper's."""
     from report.stress_section import stress_markdown
-    from validation import anisotropic_stress as an_s
+    from validation.stress import anisotropic as an_s
     tans = {e: (an_s.Tangent.of("vacancy", e, _iso_tangent()),) for e in (0.05, 0.06, 0.07)}
     res = replace(paper_result, passing=an_s.anisotropic_passing(tans, 20, 19))
     text = stress_markdown(res)
@@ -328,7 +328,7 @@ def _iso_tangent(lam=1.0, mu=1.0):
 def test_symmetric_stiffness_choices():
     """The symmetric part of a symmetric tensor is itself; 'lateral' takes C_xxyy, 'transposed'
     C_yyxx; a shear coupling is dropped and reported."""
-    from validation.anisotropic_stress import symmetric_stiffness
+    from validation.stress.anisotropic import symmetric_stiffness
     C = _iso_tangent()
     V, dropped = symmetric_stiffness(C)
     np.testing.assert_allclose(V, [[3, 1, 0], [1, 3, 0], [0, 0, 1]], atol=1e-15)
@@ -349,7 +349,7 @@ def test_affine_tangent_is_a_mechanism():
     below zero, so no anisotropic hole solution exists for the affine tangent."""
     from theory.compressed_lattice import box_lattice_state
     from theory.lattice_moduli import lattice_tangent
-    from validation.anisotropic_stress import symmetric_stiffness
+    from validation.stress.anisotropic import symmetric_stiffness
     e1, e2, f3, k3 = box_lattice_state(0.005)
     born, _ = symmetric_stiffness(lattice_tangent(e1, e2, 0 * f3, k3))
     assert abs(born[0, 0] * born[1, 1] - born[0, 1] ** 2) <= 1e-12 * born[1, 1] ** 2
@@ -360,7 +360,7 @@ def test_affine_tangent_is_a_mechanism():
 def test_anisotropic_comparison_with_an_isotropic_tangent_is_kirsch(paper_result):
     """The comparison's pipeline with an isotropic tangent reproduces the Kirsch entry (same fitted
     a, profiles, residuals, concentration factors), and its Kirsch entry is the section's fit."""
-    from validation import anisotropic_stress as an_s
+    from validation.stress import anisotropic as an_s
     sc = named_scene("one-point", m=20, n=19)
     st, = stress.relaxed_states(sc, [0.005])
     pos, vir, H = st["pos_n2"], st["virial_n22"], st["H"]
@@ -400,7 +400,7 @@ def test_section_compares_kirsch_and_the_anisotropic_hole(paper_result):
 def test_passing_fixed_point_and_isotropic_tangents():
     """The self-consistent crossing of a manufactured e_P(eps) = 0.02 + 0.5 eps is eps = 0.04; an
     isotropic tangent gives the 2D isotropic passing strain 1/(3 sqrt(3) pi) at every strain."""
-    from validation import anisotropic_stress as an_s
+    from validation.stress import anisotropic as an_s
     assert an_s._crossing([0.01, 0.03, 0.05], [0.025, 0.035, 0.045]) == pytest.approx(0.04)
     assert an_s._crossing([0.01, 0.03], [0.0, 0.01]) is None
     tans = {e: (an_s.Tangent.of("vacancy", e, _iso_tangent()),) for e in (0.05, 0.06, 0.07)}
@@ -429,7 +429,7 @@ def test_glide_table_has_the_anisotropic_shear(paper_result):
     C12/C22 of the vacancy far-field tangent) and, outside the fitted hole, the anisotropic hole
     field's sigma_x'y' at the core; far from the hole the latter would tend to the former."""
     from theory.anisotropic_glide import box_glide_frame
-    from validation.anisotropic_stress import symmetric_stiffness
+    from validation.stress.anisotropic import symmetric_stiffness
     a = paper_result.vacancy.anisotropic
     tan = next(t for t in a.tangents if t.source == "vacancy")
     V, _ = symmetric_stiffness(np.array(tan.C_2222).reshape(2, 2, 2, 2))

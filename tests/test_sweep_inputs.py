@@ -20,7 +20,7 @@ from pathlib import Path
 import pytest
 
 from report.cli import main
-from validation.scan import MAX_DEPTH, MAX_POINTS, sweep_from_dict, table_folder_conflict
+from validation.scans.runner import MAX_DEPTH, MAX_POINTS, sweep_from_dict, table_folder_conflict
 
 ROOT = Path(__file__).resolve().parent.parent
 BASE = 'name = "t"\nbase = {base = "one-point", m = 8, strain_step = 0.005}\nresolution = 1e-3\n'
@@ -34,11 +34,11 @@ class _Work(Exception):
 def no_work(monkeypatch):
     """Any cluster start or point computation fails the test."""
     import report.cli.sweep
-    import validation.scan
+    import validation.scans.runner
 
     def boom(*a, **k):
         raise _Work
-    monkeypatch.setattr(validation.scan, "run_scan", boom)
+    monkeypatch.setattr(validation.scans.runner, "run_scan", boom)
     monkeypatch.setattr(report.cli.sweep, "_local_cluster", boom)
 
 
@@ -109,7 +109,7 @@ def test_sweep_file_must_be_a_small_regular_file(no_work, capsys, tmp_path, kind
 def test_a_symlink_to_a_sweep_file_is_followed(tmp_path):
     real = _sweep_file(tmp_path, BASE + "[grid]\nseed = [0, 1]\n", "real.toml")
     (tmp_path / "link.toml").symlink_to(real)
-    from validation.scan import load_sweep
+    from validation.scans.runner import load_sweep
     assert [p.params for p in load_sweep(tmp_path / "link.toml").points] == [{"seed": 0}, {"seed": 1}]
 
 
@@ -125,9 +125,9 @@ def test_points_of_one_scene_keep_their_own_params():
 
 def test_the_cap_is_checked_before_any_point_is_built(monkeypatch):
     """10^6 points are refused without building one Scene (before: 35 s and 840 MB to load)."""
-    import validation.scan
+    import validation.scans.runner
     built = []
-    monkeypatch.setattr(validation.scan, "scene_from_dict", lambda d: built.append(d))
+    monkeypatch.setattr(validation.scans.runner, "scene_from_dict", lambda d: built.append(d))
     with pytest.raises(ValueError, match="1000000 points"):
         sweep_from_dict({"base": "one-point", "grid": {"seed": list(range(1000)),
                                                        "m": list(range(8, 1008))}})
@@ -252,7 +252,7 @@ def test_out_never_overwrites_a_run_folder(no_work, capsys, tmp_path):
 def test_out_never_overwrites_another_sweeps_table(no_work, capsys, tmp_path):
     """--out holding NAME.json of another sweep named NAME (other points), or a NAME.csv that is
     no sweep's: refused before any work, the files unchanged."""
-    from validation.scan import PointResult, PointStore, ScanTable, load_sweep
+    from validation.scans.runner import PointResult, PointStore, ScanTable, load_sweep
     out = tmp_path / "out"
     out.mkdir()
     other = load_sweep(_sweep_file(tmp_path, BASE + "[grid]\nseed = [5, 6]\n", "other.toml"))
@@ -278,7 +278,7 @@ def test_out_never_overwrites_another_sweeps_table(no_work, capsys, tmp_path):
 def test_a_sweep_named_like_a_run_file_owns_its_table(tmp_path):
     """A sweep named "summary" writes summary.json, a run's file name: its own rerun is still its
     own (not refused as a run folder), another sweep named "summary" is refused."""
-    from validation.scan import PointResult, PointStore, ScanTable, load_sweep
+    from validation.scans.runner import PointResult, PointStore, ScanTable, load_sweep
     mine = load_sweep(_sweep_file(tmp_path, BASE.replace('"t"', '"summary"')))
     other = load_sweep(_sweep_file(tmp_path, BASE.replace('"t"', '"summary"') + "[grid]\nseed = [1]\n"))
     p = mine.points[0]
@@ -305,7 +305,7 @@ def test_committed_tables_are_their_sweeps_own():
     sweep's (same name, scenes, resolution), so the rerun replaces it without --force (also
     stiff.json and vacancy-count.json, whose rows 9, and 1 and 3, hold pushes.toml's params: they
     were written before a row's params were its own point's)."""
-    from validation.scan import load_sweep
+    from validation.scans.runner import load_sweep
     for toml in sorted((ROOT / "scans").glob("*.toml")):
         sweep = load_sweep(toml)
         if (ROOT / "scans" / "results" / f"{sweep.name}.json").exists():
@@ -322,8 +322,8 @@ def _strict(text):
 def test_tables_with_non_finite_numbers_are_valid_json(tmp_path):
     """A non-finite number (none is ever stored: entries are checked) would be written as null,
     never as NaN or Infinity."""
-    from validation.scan import PointResult, PointStore, ScanTable, json_text
-    from validation.scene_analysis import EventValue
+    from validation.scans.runner import PointResult, PointStore, ScanTable, json_text
+    from validation.analysis.records import EventValue
     row = PointResult(params={"seed": 0}, name="one-point", scene_key="k", code_version="v",
                       resolution=1e-3, eps_symmetry_break=None,
                       eps_split=EventValue(float("nan"), (0.01, float("inf"))), eps_vanish=None,
@@ -343,7 +343,7 @@ def test_a_resealed_entry_with_a_nan_is_recomputed(tmp_path):
     table); an entry's params (an older version wrote the asking scan's) are never read."""
     from sim.entry import EntryError, write_json_entry
     from sim.version import code_version
-    from validation.scan import PointStore
+    from validation.scans.runner import PointStore
     sw = sweep_from_dict({"base": {"base": "one-point", "m": 8}})
     scene, ps = sw.points[0].scene, PointStore(tmp_path)
     good = {"params": {"m": 99}, "name": scene.name, "scene_key": scene.key(),

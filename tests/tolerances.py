@@ -29,7 +29,7 @@ LATTICE_CONTACT_REL = 1e-9
 #: (Newton converges quadratically, so this is round-off of forces ~1e-2 over ~30 contacts).
 FF_EQUILIBRIUM_FMAX = 1e-12
 
-# --- validation.defects / validation.order (tests/test_defects.py) ---
+# --- validation.analysis.defects / validation.analysis.order (tests/test_defects.py) ---
 # A planted Volterra edge dislocation (isotropic field, |b| = 2R): the circuit edges around the
 # 5-7 core are strained by ~b/(2 pi r) ~ 10 %, so the local mean bond (|b| found) is ~2 % short.
 BURGERS_MAGNITUDE_RTOL = 0.10
@@ -81,7 +81,7 @@ NEWTON_ORDER_MIN = 1.6
 #: size ~10 R over ~50 particles, relative to |virial| ~ 1e-2.
 VIRIAL_PISTON_RTOL = 1e-8
 
-# --- validation.stress / report.stress_section (tests/test_stress.py) ---
+# --- validation.stress.linear_regime / report.stress_section (tests/test_stress.py) ---
 #: Voronoi areas (mirror trick) summed over the particles against W H: a sum of N shoelace
 #: polygon areas, each exact up to a few roundings of O(R^2) terms.
 VORONOI_AREA_SUM_RTOL = 1e-12

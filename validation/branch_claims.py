@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from .branch_records import Branches, FoldScaling, UncheckedRun
 from .branches import mechanism
 from .branch_study import DIAGRAM_SCENES, UNCHECKED_MINIMIZERS
-from .scene_analysis import ok as _ok
+from .analysis.records import ok as _ok
 
 POINTS = ("fold_stable", "pitchfork", "fold_symmetric")
 #: the bisected event each special point is checked against (None: no bisected counterpart)
@@ -48,7 +48,7 @@ class BracketCheck:
 
 def bracket_check(scene: str, point: str, record: Branches | None, analysis) -> BracketCheck:
     """``record.point(point)`` against the bisected ``BISECTED[point]`` of ``analysis``. Outside above
-    the vanishing bracket: the rows, counted by a geometric threshold (validation.order), dropped
+    the vanishing bracket: the rows, counted by a geometric threshold (validation.analysis.order), dropped
     on the stable branch just before it ends."""
     sp = None if record is None else record.point(point)
     event = BISECTED[point]
@@ -99,7 +99,7 @@ def mechanism_text(paper_value: float, record, push=PAPER_PUSH) -> str | None:
 @dataclass(frozen=True)
 class Mechanisms:
     """The mechanism of a strain claim, from the branch records at the main size (scene name ->
-    :class:`Branches`) and the size series ({m: Branches}); called by validation.claims."""
+    :class:`Branches`) and the size series ({m: Branches}); called by validation.paper.claims."""
 
     records: dict
     sizes: dict = field(default_factory=dict)

@@ -6,7 +6,7 @@ the exactly symmetric start (:func:`validation.branches.unchecked_symmetric_run`
 
 Each task is a checksummed cache entry (sim.entry) keyed by its scene and the code version, as the
 scenes' analyses are, in the cache's ``branches/`` folder; a task that fails is recorded as a
-validation.scene_analysis.AnalysisError and shown as such.
+validation.analysis.records.AnalysisError and shown as such.
 """
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ import multiprocessing
 import os
 from pathlib import Path
 
-from .plan import CASES, Plan
+from .paper.plan import CASES, Plan
 
 #: scenes whose branches the report computes at the main size (mirror-symmetric or not)
 BRANCH_CASES = CASES + ("perfect",)
@@ -61,7 +61,7 @@ def run_task(task, cache_dir, force: bool):
     from .branch_records import Branches, UncheckedRun
     kind, sc, mz = task
     if kind == "analysis":
-        from .plan import analyse_one
+        from .paper.plan import analyse_one
         return analyse_one(sc, cache_dir, force)[0]
     record = Branches if kind == "branches" else UncheckedRun
     tag = f"{kind}-{mz or ''}-{sc.key()}-{code_version()}"
@@ -80,7 +80,7 @@ def run_task(task, cache_dir, force: bool):
             from .branches import unchecked_symmetric_run
             res = unchecked_symmetric_run(sc, minimizer=mz, strain_max=UNCHECKED_STRAIN_MAX)
     except Exception as exc:  # noqa: BLE001 -- shown in the report, not swallowed
-        from .scene_analysis import AnalysisError
+        from .analysis.records import AnalysisError
         return AnalysisError(f"{type(exc).__name__}: {exc}")
     data = json_safe(res.to_json())
     write_cache_entry(path, data, key=tag, version=code_version())

@@ -7,7 +7,7 @@ minimum of the protocol the branch is continued (sim.continuation on sim.equilib
 folds, where the fold is located exactly, or meets a branch point; then the continuation starts
 again from the protocol's first minimum beyond that strain (:func:`stable_path`). ``folds`` lists
 the folds met, ``fold_stable`` is the last one at or before the push after which the packing has
-fewer rows than at the start (the vanishing of the vacancy, validation.critical's eps_vanish).
+fewer rows than at the start (the vanishing of the vacancy, validation.analysis.critical's eps_vanish).
 
 The scene's jitter breaks the mirror symmetry of the start only: the energy is mirror symmetric, so
 the symmetric branch is an exact branch of equilibria and its loss of stability is a true
@@ -33,8 +33,8 @@ from sim.protocol import blas_threads, energy_drops, run
 
 from .branch_records import (BranchPoint, BranchRecord, Branches, FoldScaling,  # noqa: F401
                              Mechanism, SpecialPoint, UncheckedRun)
-from .order import count_rows
-from .sweep import ASYMMETRY_THRESHOLD
+from .analysis.order import count_rows
+from .analysis.topology import ASYMMETRY_THRESHOLD
 
 #: the strain range continuation may explore (fractions)
 STRAIN_LIMITS = (0.0, 0.9)
@@ -287,7 +287,7 @@ def fold_scaling(packing, system, fold, arclengths=SCALING_ARCLENGTHS) -> FoldSc
 def sweep_for_branches(scene, after=3):
     """The scene's quasi-static sweep with positions recorded, stopped ``after`` steps after the
     rows first fell below their starting count."""
-    from .analysis import rows_stop_rule
+    from .analysis.scene import rows_stop_rule
     sc = scene.replace(observables=tuple(sorted(set(scene.observables) | {"positions"})),
                        stop="strain_max")
     return sc, run(sc, should_stop=rows_stop_rule(sc, after))
@@ -351,7 +351,7 @@ def mechanism(paper_value, record: Branches, push=None, rel_tol=None) -> Mechani
     paper's ``push`` (its strain resolution, e.g. 0.01), the first push after each of them (a
     protocol of pushes records an event at the first push beyond it). Returns the nearest as a
     :class:`Mechanism` (``explains``: within rel_tol, default the claims' 10 %)."""
-    from .claims import ABOUT_RTOL
+    from .paper.claims import ABOUT_RTOL
     rel_tol = ABOUT_RTOL if rel_tol is None else rel_tol
     cands = {}
     for key in ("fold_stable", "pitchfork", "fold_symmetric"):

@@ -60,7 +60,7 @@ REPEAT_ARG = integer("timed runs", 1, REPEAT_MAX)
 #: the peers' sweeps may be timed once (0: the first, logged sweep is the timing; for sizes where
 #: one sweep takes minutes)
 PEER_REPEAT_ARG = integer("timed runs (0: time the first sweep)", 0, REPEAT_MAX)
-#: the sizes of the peers' comparison sweeps (validation.bench.sizes.SIZE_SWEEPS)
+#: the sizes of the peers' comparison sweeps (validation.bench.peers.sizes.SIZE_SWEEPS)
 SIZE_M_ARG = integer("largest size m of the sweeps: 20, 100 or 317 keep those up to it", 20, 317)
 #: iteration caps (Scene.max_iter's range)
 ITER_ARG = integer("iterations", 1, 10 ** 9)
@@ -91,7 +91,7 @@ def _targets(args, *names) -> Path:
 def _require_peers(peers, what) -> None:
     """Refuse (exit 2, before any work) when one of ``peers`` cannot run in the peers'
     interpreter: the one line names each, why, and how to get it."""
-    from validation.bench.peers import peers_python, unavailable
+    from validation.bench.peers.benchmark import peers_python, unavailable
     gone = unavailable(peers)
     if gone:
         why = "; ".join(f"{p}: {w}" for p, w in gone.items())
@@ -126,7 +126,7 @@ def _emit(args, out, name, data, text) -> int:
 def _scene_checked(name, m, **kw):
     """The named scene of a benchmark, checked before any work (--m's range for the case, the
     fields, this machine's memory)."""
-    from validation.bench.sweep import sweep_scene
+    from validation.bench.suite.sweep import sweep_scene
     check_m(name, m)
     scene = sweep_scene(name, m, **kw)
     scene.check_memory()
@@ -134,7 +134,7 @@ def _scene_checked(name, m, **kw):
 
 
 def _sweep(args, progress=_say):
-    from validation.bench.sweep import sweep_benchmark
+    from validation.bench.suite.sweep import sweep_benchmark
     tol_abs = "default" if args.tol_abs is None else args.tol_abs
     extra = {}
     if args.step_size is not None:
@@ -168,7 +168,7 @@ def _sweep_line(d) -> str:
 
 
 def cmd_accuracy(args) -> int:
-    from validation.bench.accuracy import accuracy_benchmark
+    from validation.bench.suite.accuracy import accuracy_benchmark
     out = _targets(args, "accuracy.json")
     data = accuracy_benchmark(repeat=args.repeat, blas=args.blas_threads, progress=_say)
     return _emit(args, out, "accuracy.json", data, accuracy_table)
@@ -182,7 +182,7 @@ def _default_cache():
 def cmd_scaling(args) -> int:
     if args.cache_dir is None:
         args.cache_dir = _default_cache()
-    from validation.bench.scaling import SCALING_MS, scaling_benchmark
+    from validation.bench.suite.scaling import SCALING_MS, scaling_benchmark
     ms = tuple(m for m in SCALING_MS if m <= args.max_m)
     if len(ms) < 2:
         raise InputError(f"--max-m must be >= {SCALING_MS[1]} (the series needs two sizes of "
@@ -199,7 +199,7 @@ def cmd_scaling(args) -> int:
 def _peer_list(text):
     """--peers: a comma-separated subset of the peers, at least one."""
     import argparse
-    from validation.bench.peer_worker import PEERS
+    from validation.bench.peers.worker import PEERS
     peers = tuple(dict.fromkeys(p.strip() for p in text.split(",") if p.strip()))
     unknown = [p for p in peers if p not in PEERS]
     if unknown or not peers:
@@ -209,7 +209,7 @@ def _peer_list(text):
 
 
 def _peers(args, progress=_say):
-    from validation.bench.peers import peers_benchmark
+    from validation.bench.peers.benchmark import peers_benchmark
     return peers_benchmark(repeat=args.repeat, peers=args.peers, m=args.m, strain_max=args.strain_max,
                            budget_s=args.budget,
                            pair_styles=("table", "lepton") if args.lepton else ("table",),
@@ -218,8 +218,8 @@ def _peers(args, progress=_say):
 
 
 def cmd_peers(args) -> int:
-    from validation.bench.peers import peers_table
-    from validation.bench.sizes import peers_file_name
+    from validation.bench.peers.benchmark import peers_table
+    from validation.bench.peers.sizes import peers_file_name
     scene = _scene_checked("one-point", args.m, strain_max=args.strain_max)
     name = peers_file_name(scene.m, args.strain_max)
     out = _targets(args, name)
@@ -243,7 +243,7 @@ def sizes_table(d) -> str:
 
 
 def cmd_sizes(args) -> int:
-    from validation.bench.sizes import size_summary_from
+    from validation.bench.peers.sizes import size_summary_from
     out = _targets(args, "peers-sizes.json")
     data, missing = size_summary_from(out)
     if data is None:
@@ -300,7 +300,7 @@ def scaling_table(d) -> str:
 
 
 def cmd_checkpoint(args) -> int:
-    from validation.bench.checkpoint import checkpoint_benchmark, checkpoint_table
+    from validation.bench.suite.checkpoint import checkpoint_benchmark, checkpoint_table
     out = _targets(args, "checkpoint.json")
     return _emit(args, out, "checkpoint.json", checkpoint_benchmark(progress=_say), checkpoint_table)
 
@@ -310,12 +310,12 @@ ALL_FILES = ("sweep.json", "accuracy.json", "scaling.json", "peers.json", "peers
 
 
 def cmd_all(args) -> int:
-    from validation.bench.accuracy import accuracy_benchmark
+    from validation.bench.suite.accuracy import accuracy_benchmark
     from validation.bench.records import SweepSet
-    from validation.bench.scaling import scaling_benchmark
-    from validation.bench.sweep import sweep_benchmark
-    from validation.bench.peers import PEERS, peers_benchmark, peers_table
-    from validation.bench.sizes import size_summary_from
+    from validation.bench.suite.scaling import scaling_benchmark
+    from validation.bench.suite.sweep import sweep_benchmark
+    from validation.bench.peers.benchmark import PEERS, peers_benchmark, peers_table
+    from validation.bench.peers.sizes import size_summary_from
     out = _targets(args, *ALL_FILES)
     _require_peers(PEERS, "vacfrac bench all (its peers part)")
     sweeps = {}
@@ -349,8 +349,8 @@ def cmd_all(args) -> int:
 
 
 def cmd_costs(args) -> int:
-    from validation.bench.costs import costs_benchmark, costs_table
-    from validation.bench.sizes import SIZE_SWEEPS
+    from validation.bench.peers.costs import costs_benchmark, costs_table
+    from validation.bench.peers.sizes import SIZE_SWEEPS
     out = _targets(args, "costs.json")
     sweeps = tuple((m, eps) for m, eps in SIZE_SWEEPS if m <= args.max_m)
     data = costs_benchmark(sweeps, peers_dir=out, progress=_say)
@@ -358,9 +358,9 @@ def cmd_costs(args) -> int:
 
 
 def cmd_slide(args) -> int:
-    from validation.bench.costs import peers_file_row
-    from validation.bench.sizes import SIZE_SWEEPS
-    from validation.bench.slide import slide_benchmark, slide_table
+    from validation.bench.peers.costs import peers_file_row
+    from validation.bench.peers.sizes import SIZE_SWEEPS
+    from validation.bench.peers.slide import slide_benchmark, slide_table
     out = _targets(args, "slide.json")
     sweeps = tuple((m, eps) for m, eps in SIZE_SWEEPS if m <= args.max_m)
     timed = [] if args.no_peer else [row for m, eps in sweeps if (row := peers_file_row(out, m, eps))

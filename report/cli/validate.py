@@ -30,8 +30,8 @@ def _fmt(ev):
 
 
 def run(args) -> int:
-    from validation.analysis import analyse_scene
-    from validation.claims import claims_table
+    from validation.analysis.scene import analyse_scene
+    from validation.paper.claims import claims_table
     scene = scene_from_args(args, default="one-point")  # bad input: exit 2 (inputs.guarded)
     res = analyse_scene(scene, resolution=args.resolution, force=args.force)
     if args.json:

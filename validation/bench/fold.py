@@ -1,10 +1,10 @@
 """The fold benchmark (``vacfrac bench fold``): the strain at which the vacancy vanishes, located
-by continuation to 1e-9 against the bisection to 1e-4 that validation.critical does, timed in one
+by continuation to 1e-9 against the bisection to 1e-4 that validation.analysis.critical does, timed in one
 run from the same state.
 
 Both start from the same sweep (sim.protocol, positions recorded): the last recorded minimum
 before the push after which the packing has fewer rows than at the start. The bisection
-(:func:`validation.critical.bisect_event`, event "vanish") halves (eps_lo, eps_hi] with a verified
+(:func:`validation.analysis.critical.bisect_event`, event "vanish") halves (eps_lo, eps_hi] with a verified
 relaxation per trial; the continuation (validation.branches' path) follows the branch from that
 state to its fold and locates it by the minimally augmented system. Timings are wall-clock seconds
 after an untimed warm-up run of both (numba kernels compiled or loaded), the sweep's own time
@@ -32,7 +32,7 @@ class NoFold(RuntimeError):
 
 
 def _last_before_vanish(scene, state):
-    from validation.order import count_rows
+    from validation.analysis.order import count_rows
     frames = {f.step: f.pos_n2 for f in state.frames if f.pos_n2 is not None}
     steps = [s for s in state.steps if s.step in frames]
     rows0 = count_rows(frames[steps[0].step], scene.R)
@@ -43,7 +43,7 @@ def _last_before_vanish(scene, state):
 
 
 def _bisect(scene, lo, hi, pos, rows0):
-    from validation.critical import bisect_event
+    from validation.analysis.critical import bisect_event
     a, b, trials = bisect_event(scene, "vanish", pos, lo.strain, hi.strain, rows0=rows0,
                                 resolution=BISECTION_RESOLUTION)
     return dict(bracket=[a, b], value=0.5 * (a + b), error=0.5 * (b - a), trials=trials)

@@ -48,7 +48,7 @@ class BenchHeader(_Record):
 
 @dataclass(frozen=True)
 class SweepResult(BenchHeader):
-    """One timed sweep (``vacfrac bench sweep``, validation.bench.sweep): the BLAS threads asked
+    """One timed sweep (``vacfrac bench sweep``, validation.bench.suite.sweep): the BLAS threads asked
     for (None: as loaded); the median, minimum and every timed run's wall time of ``repeat`` runs
     after a warm-up; whether the repeats were bit-identical; the counts of the last run (steps,
     force evaluations, iterations, final energy, eps_vanish, convergence and its ``reasons``,
@@ -99,7 +99,7 @@ class SweepSet:
 
 @dataclass(frozen=True)
 class AccuracyResult(BenchHeader):
-    """``accuracy.json`` (validation.bench.accuracy): run time against error on the main scene.
+    """``accuracy.json`` (validation.bench.suite.accuracy): run time against error on the main scene.
     ``entries``: one object per minimizer setting (label, minimizer, tolerances, wall_s_median,
     force_evaluations, the errors against the reference, pareto flags, ...); ``reference``: the
     reference run's label, time and counts; ``pareto_front`` / ``pareto_front_evals``: the front
@@ -125,7 +125,7 @@ class AccuracyResult(BenchHeader):
 
 @dataclass(frozen=True)
 class ScalingResult(BenchHeader):
-    """``scaling.json`` (validation.bench.scaling): cost against N. ``rows``: one object per size
+    """``scaling.json`` (validation.bench.suite.scaling): cost against N. ``rows``: one object per size
     (m, n, N, kernel timings, ``relax``: minimizer -> relaxation record, peak_rss_mb); ``fits``:
     quantity -> log-log exponent and prefactor; ``relax_max_n``: the largest N each minimizer
     relaxed; ``big_relaxation``: the N = 1e5 relaxation (with ``newton_one_factorization``);
@@ -150,7 +150,7 @@ class ScalingResult(BenchHeader):
 
 @dataclass(frozen=True)
 class PeersResult(BenchHeader):
-    """``peers.json`` and ``peers-mM-Epct.json`` (validation.bench.peers): the suite's sweep
+    """``peers.json`` and ``peers-mM-Epct.json`` (validation.bench.peers.benchmark): the suite's sweep
     (``suite``: time_sweep's object with the energies and strains of its pushes) and every peer
     setting's on the same scene. ``peers``: peer -> status, version, settings, tabulation error and
     its ``runs``; ``rows``: one object per peer run (status, times, ratio to the suite,
@@ -176,7 +176,7 @@ class PeersResult(BenchHeader):
 
 @dataclass(frozen=True)
 class PeersSizes(_Record):
-    """``peers-sizes.json`` (validation.bench.sizes.size_summary): per size a row (m, N, pushes,
+    """``peers-sizes.json`` (validation.bench.peers.sizes.size_summary): per size a row (m, N, pushes,
     suite_s, the fastest converging peer and its peer_s, their ratio against ``target_ratio``,
     met, the load average), ``fits``: the exponent of the cost per push against N (suite, peer);
     ``suite_only``: the suite's sweeps at sizes no peer ran, when given."""
@@ -216,7 +216,7 @@ class FoldResult(BenchHeader):
 
 @dataclass(frozen=True)
 class CostsResult(BenchHeader):
-    """``vacfrac bench costs`` (validation.bench.costs): ``events``, the event names in order;
+    """``vacfrac bench costs`` (validation.bench.peers.costs): ``events``, the event names in order;
     per size a row (m, N, strain_max, pushes, wall_s, force_evaluations, iterations, all_minima,
     final_energy; ``events``: per event count, seconds, seconds_per_call; ``per_push``: strain,
     wall_s, n_iter, force_evaluations, per event the count and ``seconds``; ``peer``: the fastest
@@ -231,7 +231,7 @@ class CostsResult(BenchHeader):
 
 @dataclass(frozen=True)
 class SlideResult(BenchHeader):
-    """``vacfrac bench slide`` (validation.bench.slide): the sweeps with Newton alone and with
+    """``vacfrac bench slide`` (validation.bench.peers.slide): the sweeps with Newton alone and with
     ``Scene.fire_through`` = ``tau``; per size a row (m, N, strain_max, pushes, tau, repeat; both
     kinds' wall times, medians and per-push times; speedup; strains, rel_diff per push,
     max_rel_diff, pushes_apart (above ``agree_rel``), slide_lower; all_minima of each; force

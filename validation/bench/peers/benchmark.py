@@ -1,0 +1,508 @@
+"""Peers on the identical scene: LAMMPS and JAX-MD timed beside the suite and checked to reach
+the same minima.
+
+The scene is the sweep benchmark's (:func:`validation.bench.suite.sweep.sweep_scene`: one-point vacancy,
+m = 20, n = 19, 0 to 10 % in pushes of 0.1 %). Every code starts from the suite's own jittered
+lattice (:func:`sim.protocol.initial_state`, bit for bit), pushes with the same predictor (every y
+scaled by H_new / H_old, the heights computed by ``Scene.height``) and relaxes to a max per-particle
+force of ``ftol`` = the scene's tol_abs (1e-9 E R). The peers run in their own interpreter
+(:mod:`validation.bench.peers.worker`, started as a subprocess with the request as JSON), because
+JAX-MD and LAMMPS bring ~80 packages the suite does not need; the subprocess is pinned to one
+thread (XLA_FLAGS, OMP_NUM_THREADS), as the suite's sweep runs on one core.
+
+Which interpreter: ``$VACFRAC_PEERS_PYTHON``, else ``<repo>/.venv-peers/bin/python`` (``make
+peers``), else this interpreter (peers installed with ``pip install -e '.[peers]'``). A peer that
+is not importable there is reported with ``status = "missing"`` and the install hint
+(``vacfrac bench`` asks :func:`unavailable` first and refuses before any work instead); nothing
+here is needed by the test suite.
+
+Definitions (per peer run, i.e. per peer and min_style)
+
+rel_diff_k
+    |U_peer,k - U_suite,k| / |U_suite,k| at push k, U the energy each code reports for its own
+    relaxed state (the LAMMPS energy includes its tabulation error, measured separately);
+    ``exact_rel_diff_k`` the same with U_peer replaced by the suite's force field at the peer's
+    positions (tabulation error removed).
+agree
+    rel_diff_k <= AGREE_REL (1e-9).
+first_disagreement
+    the first push k with rel_diff_k > AGREE_REL; ``split`` the first push from which every later
+    push disagrees (the peer left on another branch); ``disagreeing_runs`` every maximal run of
+    disagreeing pushes, with the lowest Hessian eigenvalue (sim.factor) of the peer's state at its
+    first push (negative: the peer sits on a saddle, which the suite left) and whether the suite
+    escaped a saddle there.
+ratio_to_suite
+    the peer's median wall time of the whole sweep over the suite's (validation.bench.suite.sweep.
+    time_sweep of the same scene, in the same run, the suite's default minimizer). With repeats,
+    the suite is timed both before and after the peers (``wall_s_all_before``,
+    ``wall_s_all_after``) and its median is over both sets: this shared machine's speed drifts by
+    up to 1.5x over minutes, and the peers run in between.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from sim.contact import Law
+from sim.factor import hessian, lowest_mode
+from sim.forcefield import evaluate
+from sim.neighbours import cell_list_pairs
+from sim.protocol import energy_drops, initial_state, run
+from validation.paths import REPO_ROOT
+
+from . import worker
+from ..machine import header
+from ..records import PeersResult
+from ..suite.sweep import sweep_scene, time_sweep
+
+PEERS = worker.PEERS
+INSTALL_HINT = worker.INSTALL_HINT
+#: Relative energy agreement asked of a peer: the same minimum to round-off of the energy sums.
+AGREE_REL = 1e-9
+#: Pushes whose suite minima are sent to the peers to measure their energy/force error there.
+CHECK_STEPS = (1, 2, 5, 10, 15, 20, 22, 23, 25, 30, 40, 50, 60, 66, 70, 80, 90, 100)
+#: LAMMPS pair and wall table lengths (pair_style table spline N, fix wall/table spline N): the
+#: pair force error measured by pair_write is 2.4e-10 at N = 1e5 and 8e-12 at 3e5 (ftol 1e-9).
+TABLE_N = 300_000
+PEERS_VENV = REPO_ROOT / ".venv-peers"
+
+
+def peers_python() -> str:
+    """The interpreter that runs the peers (see the module docstring)."""
+    env = os.environ.get("VACFRAC_PEERS_PYTHON")
+    if env:
+        return env
+    p = PEERS_VENV / "bin" / "python"
+    return str(p) if p.exists() else sys.executable
+
+
+def _missing(peer, why):
+    return dict(status="missing", error=why, install=INSTALL_HINT[peer])
+
+
+#: LAMMPS FIRE time steps tried (lj units, unit masses), CG line searches (None: LAMMPS's
+#: default, quadratic) and JAX-MD dt_start values (dt_max = 4 dt_start, its default ratio)
+LAMMPS_TIMESTEPS = (0.05, 0.1, 0.2, 0.5)
+CG_LINES = ("forcezero", None)
+JAX_DT_STARTS = (0.05, 0.1, 0.2, 0.5)
+
+
+def default_settings(scene, repeat=3, *, min_styles=("fire", "cg"), pair_styles=("table",),
+                     table_n=TABLE_N, jax_pairs=("neighbor_list",), timesteps=LAMMPS_TIMESTEPS,
+                     cg_lines=CG_LINES, jax_dt_starts=JAX_DT_STARTS, budget_s=None) -> dict:
+    """The peers' settings for ``scene``, each peer at its best: its tol_abs as ftol; LAMMPS FIRE
+    at every time step of ``timesteps`` and CG with every line search of ``cg_lines``; JAX-MD's
+    fire_descent at every dt_start of ``jax_dt_starts`` (dt_max = 4 dt_start, its default ratio
+    0.4 / 0.1; the suite's own dt0 = 0.1 sqrt(m / k0) with dt_max = 10 dt0 did not survive:
+    no convergence in 2e5 steps at 2.4 %, NaN at 2.5 %). ``budget_s``: a setting's sweep that
+    takes longer stops at that push and is reported so (None: no limit)."""
+    law = Law.from_scene(scene)
+    dt0 = 0.1 * math.sqrt(1.0 / (law.c_pp * scene.R ** (scene.alpha - 2.0)))
+    runs = []
+    for ms in min_styles:
+        if ms == "fire":
+            runs += [dict(min_style="fire", timestep=float(dt)) for dt in timesteps]
+        else:
+            runs += [dict(min_style=ms, timestep=float(dt0), line=ln) for ln in cg_lines]
+    # JAX-MD's cell list needs no N^2 distance matrix; below ~2000 particles the dense build is faster
+    dense_build = scene.n_particles < 2000
+    return dict(
+        ftol=float(scene.tol_abs), repeat=int(repeat),
+        lammps=dict(pair_styles=list(pair_styles), min_styles=list(min_styles), runs=runs,
+                    maxiter=100000, maxeval=1000000, timestep=float(dt0), skin=float(scene.skin),
+                    pair_table_n=int(table_n), pair_rlo=1.5 * scene.R, wall_table_n=int(table_n),
+                    wall_hlo=0.5 * scene.R, budget_s=budget_s),
+        jax=dict(max_steps=int(scene.max_iter), skin=float(scene.skin), budget_s=budget_s,
+                 neighbor_list=dict(disable_cell_list=dense_build, capacity_multiplier=1.25),
+                 variants=[dict(dt_start=float(dt), dt_max=4.0 * float(dt), pairs=p,
+                                note="JAX-MD's default time steps" if dt == 0.1 else "")
+                           for p in jax_pairs for dt in jax_dt_starts]),
+    )
+
+
+def build_request(peer, scene, settings, check_states=(), n_push=None) -> dict:
+    """The JSON request for :mod:`validation.bench.peers.worker`: the scene's numbers, the piston heights
+    H_0..H_K (``Scene.height``; K = n_push, default the whole sweep), the suite's start
+    coordinates and the check states."""
+    law = Law.from_scene(scene)
+    if n_push is None:
+        n_push = int(round(scene.strain_max / scene.strain_step))
+    heights = [scene.height(k * scene.strain_step) for k in range(n_push + 1)]
+    return dict(peer=peer,
+                scene=dict(R=scene.R, alpha=scene.alpha, c_pp=law.c_pp, c_pw=law.c_pw, W=scene.W,
+                           H0=scene.H0, heights=heights, n_particles=scene.n_particles),
+                pos0=initial_state(scene).pos_n2.tolist(), check_states=list(check_states),
+                settings=settings)
+
+
+def _is_interpreter(python) -> bool:
+    return (os.path.isfile(python) and os.access(python, os.X_OK)) or shutil.which(python) is not None
+
+
+def _worker_env(python) -> tuple[dict, str]:
+    """The peers' worker's environment for ``python`` and the lib/ folder it adds."""
+    env = dict(os.environ)
+    lib = str(Path(python).parent.parent / "lib")  # a venv's lib/ (mpich's libmpi.so.12)
+    env["LD_LIBRARY_PATH"] = lib + (os.pathsep + env["LD_LIBRARY_PATH"] if env.get("LD_LIBRARY_PATH") else "")
+    env["XLA_FLAGS"] = (env.get("XLA_FLAGS", "") + " --xla_cpu_multi_thread_eigen=false "
+                        "intra_op_parallelism_threads=1").strip()
+    env["OMP_NUM_THREADS"] = "1"
+    env.setdefault("JAX_PLATFORMS", "cpu")
+    # the worker runs as a module of this repository's validation.bench package
+    env["PYTHONPATH"] = str(REPO_ROOT) + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+    return env, lib
+
+
+def unavailable(peers=PEERS, python=None, timeout=300) -> dict:
+    """peer -> why it cannot run in ``python`` (default :func:`peers_python`), for those of
+    ``peers`` that cannot ({} when all can): the peers' worker imports each peer and answers
+    (``peer_worker --probe``, a few seconds). Asked before any work, so that a benchmark with
+    a peer missing refuses instead of writing a result without it."""
+    python = python or peers_python()
+    if not _is_interpreter(python):
+        return {p: f"no interpreter at {python}" for p in peers}
+    env, _ = _worker_env(python)
+    try:
+        proc = subprocess.run([python, "-m", worker.__name__, "--probe"], capture_output=True,
+                              text=True, env=env, timeout=timeout)
+        found = json.loads(proc.stdout.strip().splitlines()[-1]) if proc.returncode == 0 else None
+    except (OSError, subprocess.TimeoutExpired, ValueError, IndexError):
+        found = None
+    if not isinstance(found, dict):
+        return {p: f"the peers' worker does not run in {python}" for p in peers}
+    return {p: str(found.get(p, "not known to the worker")) for p in peers if found.get(p, "") is not None}
+
+
+def run_worker(req, python=None, progress=None, timeout=3600) -> dict:
+    """Run one peer in ``python`` (default :func:`peers_python`); returns its result dict, or
+    status "missing" (no such interpreter, or the peer is not importable there) / "error"."""
+    say = progress or (lambda msg: None)
+    python = python or peers_python()
+    peer = req["peer"]
+    if not _is_interpreter(python):
+        return _missing(peer, f"no interpreter at {python}")
+    env, lib = _worker_env(python)
+    with tempfile.TemporaryDirectory(prefix="vacfrac-peers-") as d:
+        rq, rs = Path(d) / "request.json", Path(d) / "result.json"
+        rq.write_text(json.dumps(req))
+        t0 = time.perf_counter()
+        proc = subprocess.Popen([python, "-m", worker.__name__, str(rq), str(rs)],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
+        tail = []
+        for line in proc.stderr:
+            line = line.rstrip()
+            if "FutureWarning" in line or line.startswith("  warnings.warn"):
+                continue
+            tail = (tail + [line])[-30:]
+            say(f"  [{peer}] {line}")
+        rc = proc.wait(timeout=timeout)
+        wall = time.perf_counter() - t0
+        if rc != 0 or not rs.exists():
+            return dict(status="error", error=f"peer worker exited with {rc}", stderr_tail=tail,
+                        python=python)
+        out = json.loads(rs.read_text())
+    out["worker_wall_s"] = float(wall)
+    out["worker_env"] = dict(XLA_FLAGS=env["XLA_FLAGS"], OMP_NUM_THREADS="1",
+                             LD_LIBRARY_PATH_added=lib)
+    return out
+
+
+# -- comparison ----------------------------------------------------------------------------------
+def _evaluate(scene, law, pos, H):
+    pos = np.asarray(pos, dtype=np.float64)
+    i_p, j_p = cell_list_pairs(pos, scene.W, H, 2.0 * scene.R + scene.skin)
+    return evaluate(pos, i_p, j_p, scene.W, H, *law.args())
+
+
+def _lowest_eigenvalue(scene, law, pos, H):
+    """Lowest eigenvalue of the suite's Hessian at pos (sim.factor), or None."""
+    pos = np.asarray(pos, dtype=np.float64)
+    i_p, j_p = cell_list_pairs(pos, scene.W, H, 2.0 * scene.R + scene.skin)
+    fac_s, shift = hessian(pos, i_p, j_p, scene.W, H, *law.args()).factor_shifted()
+    if fac_s is None:
+        return None
+    lam, _ = lowest_mode(fac_s, shift=shift)
+    return float(lam)
+
+
+def check_state_errors(scene, law, checks, peer_checks) -> dict:
+    """Energy and force error of a peer's force field at the suite's own minima: max relative
+    energy error and max absolute force component error over the check states."""
+    out = {}
+    for style, rows in (peer_checks or {}).items():
+        e_rel, f_abs = [], []
+        for c, p in zip(checks, rows):
+            ev = _evaluate(scene, law, c["pos"], c["H"])
+            e_rel.append(abs(p["energy"] - ev.energy) / abs(ev.energy))
+            f_abs.append(float(np.max(np.abs(np.asarray(p["f_n2"]) - ev.f_n2))))
+        out[style] = dict(n_states=len(rows), steps=[c["step"] for c in checks],
+                          energy_rel_error_max=float(max(e_rel)), force_abs_error_max=float(max(f_abs)))
+    return out
+
+
+def compare_run(scene, law, run, suite_steps, suite_frames) -> dict:
+    """Per-push agreement of one peer run with the suite (definitions in the module docstring)."""
+    E = np.array([s.energy for s in suite_steps])
+    pos_suite = {f.step: f.pos_n2 for f in suite_frames}
+    steps = run["steps"]
+    n = min(len(steps), len(E))
+    Ep = np.array([s["energy"] for s in steps[:n]])
+    with np.errstate(invalid="ignore"):
+        rel = np.abs(Ep - E[:n]) / np.abs(E[:n])
+    exact_rel, dx, fmax_exact = [], [], []
+    for s in steps[:n]:
+        H = suite_steps[s["step"] - 1].H
+        pos = np.asarray(s["pos"])
+        if not np.all(np.isfinite(pos)):
+            exact_rel.append(math.nan)
+            dx.append(math.nan)
+            fmax_exact.append(math.nan)
+            continue
+        ev = _evaluate(scene, law, pos, H)
+        exact_rel.append(abs(ev.energy - E[s["step"] - 1]) / abs(E[s["step"] - 1]))
+        dx.append(float(np.max(np.hypot(*(pos - pos_suite[s["step"]]).T))))
+        fmax_exact.append(float(np.max(np.hypot(ev.f_n2[:, 0], ev.f_n2[:, 1]))))
+    bad = ~(rel <= AGREE_REL)  # NaN counts as disagreement
+    first = int(np.argmax(bad)) if bad.any() else None
+    split = None
+    if bad.any():
+        k = n
+        while k > 0 and bad[k - 1]:
+            k -= 1
+        split = k if k < n else None  # index of the first push of the final disagreeing run
+    out = dict(
+        agree_rel=AGREE_REL, n_steps=int(n), n_agree=int((~bad).sum()),
+        first_disagreement=None if first is None else dict(
+            step=int(first + 1), strain=float(suite_steps[first].strain), rel_diff=float(rel[first]),
+            peer_energy=float(Ep[first]), suite_energy=float(E[first])),
+        split=None if split is None else dict(
+            step=int(split + 1), strain=float(suite_steps[split].strain), rel_diff=float(rel[split]),
+            peer_energy=float(Ep[split]), suite_energy=float(E[split])),
+        disagreeing_steps_before_split=[int(i + 1) for i in np.nonzero(bad[: split if split is not None else n])[0]],
+        rel_diff_max_before_split=(float(np.max(before)) if len(before := rel[: split if split is not None else n])
+                                   else None),
+        rel_diff=[float(v) for v in rel], exact_rel_diff=[float(v) for v in exact_rel],
+        position_diff_max=[float(v) for v in dx], fmax_exact=[float(v) for v in fmax_exact],
+        first_push=dict(step=1, strain=float(suite_steps[0].strain), peer_energy=float(Ep[0]),
+                        suite_energy=float(E[0]), rel_diff=float(rel[0]), exact_rel_diff=float(exact_rel[0]),
+                        position_diff_max=float(dx[0]), peer_fmax_exact=float(fmax_exact[0]),
+                        agrees=bool(rel[0] <= AGREE_REL)),
+        eps_vanish_peer=_eps_vanish([s["energy"] for s in steps[:n]], [st.strain for st in suite_steps[:n]]),
+    )
+    runs = []  # maximal runs of disagreeing pushes, with the peer's lowest eigenvalue at the start
+    i = 0
+    while i < n:
+        if bad[i]:
+            j = i
+            while j + 1 < n and bad[j + 1]:
+                j += 1
+            lam = (_lowest_eigenvalue(scene, law, steps[i]["pos"], suite_steps[i].H)
+                   if np.all(np.isfinite(steps[i]["pos"])) else None)
+            runs.append(dict(from_step=int(i + 1), to_step=int(j + 1),
+                             from_strain=float(suite_steps[i].strain), to_strain=float(suite_steps[j].strain),
+                             rel_diff_first=float(rel[i]), rel_diff_max=float(np.nanmax(rel[i:j + 1])),
+                             peer_above_suite=bool(Ep[i] > E[i]),
+                             peer_lowest_eigenvalue_at_start=lam,
+                             suite_saddle_escape_at_start=bool(suite_steps[i].saddle_escapes)))
+            i = j + 1
+        else:
+            i += 1
+    out["disagreeing_runs"] = runs
+    return out
+
+
+def fastest_converging(rows):
+    """The row of the fastest peer setting (median wall time) whose every push converged, or None."""
+    ok = [r for r in rows if r.get("status") == "ok" and r.get("all_converged")]
+    return min(ok, key=lambda r: r["wall_s_median"]) if ok else None
+
+
+def _nanmax(v):
+    a = np.asarray(v, dtype=float)
+    return float(np.nanmax(a)) if a.size and not np.all(np.isnan(a)) else None
+
+
+def _eps_vanish(energies, strains):
+    drops = energy_drops(strains, energies)
+    return drops[0][1] if drops else None
+
+
+# -- the benchmark -------------------------------------------------------------------------------
+def peers_benchmark(repeat=3, peers=PEERS, *, m=None, strain_max=0.10, min_styles=("fire", "cg"),
+                    pair_styles=("table",), table_n=TABLE_N, jax_pairs=("neighbor_list",),
+                    timesteps=LAMMPS_TIMESTEPS, cg_lines=CG_LINES, jax_dt_starts=JAX_DT_STARTS,
+                    budget_s=None, python=None, progress=None) -> PeersResult:
+    """``vacfrac bench peers``: the suite's sweep (time_sweep, ``repeat`` runs) and each peer's at
+    every setting (:func:`default_settings`), in one run, on the one-point scene of size ``m``
+    (None: 20) from 0 to ``strain_max``; one :class:`~validation.bench.records.PeersResult`
+    (header, suite, per peer: status, version, settings, tabulation error, and per run
+    wall_s_median/min, repeats, force_evaluations, steps, agreement, ratio; ``fastest_peer`` the
+    fastest setting whose every push converged)."""
+    say = progress or (lambda msg: None)
+    head = header()
+    scene = sweep_scene("one-point", m, strain_max=strain_max)
+    law = Law.from_scene(scene)
+    if repeat == 0:  # one timed run, which is also the reference (positions kept)
+        say(f"suite: one timed sweep of {scene.name} m={scene.m} ({scene.minimizer})")
+        suite, ref = time_sweep(scene.replace(observables=("positions",)), repeat=0,
+                                progress=lambda m: say(f"  [suite] {m}"), keep_state=True)
+    else:
+        say(f"suite: reference sweep of {scene.name} m={scene.m} ({scene.minimizer}, "
+            f"tol_abs {scene.tol_abs:g})")
+        ref = run(scene.replace(observables=("positions",)))
+        say("suite: timing")
+        suite = time_sweep(scene, repeat=repeat, progress=lambda m: say(f"  [suite] {m}"))
+    suite_steps, suite_frames = ref.steps, ref.frames
+    suite_E = [s.energy for s in suite_steps]
+    suite.update(energies=suite_E, strains=[s.strain for s in suite_steps],
+                 all_minima_verified=bool(all(s.is_minimum for s in suite_steps)),
+                 saddle_escape_steps=[s.step for s in suite_steps if s.saddle_escapes])
+    n_push = len(suite_steps)
+    check_steps = sorted({k for k in CHECK_STEPS if k <= n_push} | {n_push})
+    checks = [dict(step=s.step, H=s.H, pos=f.pos_n2.tolist())
+              for s, f in zip(suite_steps, suite_frames) if s.step in check_steps]
+    settings = default_settings(scene, repeat, min_styles=min_styles, pair_styles=pair_styles,
+                                table_n=table_n, jax_pairs=jax_pairs, timesteps=timesteps,
+                                cg_lines=cg_lines, jax_dt_starts=jax_dt_starts, budget_s=budget_s)
+    python = python or peers_python()
+    out_peers = {}
+    rows = []
+    for peer in PEERS:
+        if peer not in peers:
+            continue
+        say(f"{peer}: running in {python}")
+        res = run_worker(build_request(peer, scene, settings, checks), python, say)
+        entry = {k: v for k, v in res.items() if k not in ("runs", "check_states")}
+        if res.get("status") != "ok":
+            out_peers[peer] = entry
+            rows.append(dict(peer=peer, label=peer, min_style="—", status=res.get("status"),
+                             note=res.get("install") or res.get("error")))
+            say(f"{peer}: {res.get('status')}: {res.get('error')}; install: {res.get('install', '-')}")
+            continue
+        entry["settings"] = settings["lammps" if peer == "lammps" else "jax"] | dict(ftol=settings["ftol"])
+        entry["tabulation_error"] = check_state_errors(scene, law, checks, res.get("check_states"))
+        if peer == "lammps":
+            scan = res.get("table_scan") or {}
+            entry["tabulation_error"]["table_pair_write_scan"] = scan
+            tab = entry["tabulation_error"].get("table")
+            if tab:
+                entry["tabulation_error"]["below_tolerance"] = bool(
+                    tab["force_abs_error_max"] < settings["ftol"]
+                    and scan.get("pair_force_abs_error_max", math.inf) < settings["ftol"]
+                    and tab["energy_rel_error_max"] < AGREE_REL)
+        entry["runs"] = []
+        for r in res["runs"]:
+            if r.get("status") != "ok":
+                entry["runs"].append(r)
+                rows.append(dict(peer=peer, label=r["label"], min_style=r.get("min_style"),
+                                 status=r.get("status"), note=r.get("error")))
+                continue
+            cmp_ = compare_run(scene, law, r, suite_steps, suite_frames)
+            ratio = r["wall_s_median"] / suite["wall_s_median"]  # final after the suite's 2nd timing
+            item = {k: v for k, v in r.items() if k != "steps"}
+            converged = bool(len(r["steps"]) == n_push and all(s["converged"] for s in r["steps"]))
+            item.update(
+                steps=len(r["steps"]), ratio_to_suite=float(ratio),
+                all_converged=converged,
+                n_unconverged=int(sum(not s["converged"] for s in r["steps"])),
+                max_fmax=float(max(s["fmax"] for s in r["steps"])),
+                energies=[s["energy"] for s in r["steps"]],
+                iterations_per_step=[s["n_iter"] for s in r["steps"]],
+                force_evaluations_per_step=[s["n_force_evals"] for s in r["steps"]],
+                agreement=cmp_)
+            entry["runs"].append(item)
+            fd, sp = cmp_["first_disagreement"], cmp_["split"]
+            rows.append(dict(
+                peer=peer, label=r["label"], min_style=r["min_style"], status="ok",
+                wall_s_median=item["wall_s_median"], wall_s_min=item["wall_s_min"],
+                repeats=item["repeats"], force_evaluations=item["force_evaluations"],
+                ratio_to_suite=item["ratio_to_suite"], all_converged=item["all_converged"],
+                over_budget=bool(r.get("over_budget")), pushes_done=len(r["steps"]),
+                rel_energy_deviation_max=_nanmax(cmp_["rel_diff"]),
+                n_agree=cmp_["n_agree"], n_steps=cmp_["n_steps"],
+                first_push_rel_diff=cmp_["first_push"]["rel_diff"],
+                first_disagreement_strain=None if fd is None else fd["strain"],
+                first_disagreement_rel_diff=None if fd is None else fd["rel_diff"],
+                split_strain=None if sp is None else sp["strain"],
+                split_rel_diff=None if sp is None else sp["rel_diff"],
+                rel_diff_max_before_split=cmp_["rel_diff_max_before_split"],
+                eps_vanish_peer=cmp_["eps_vanish_peer"]))
+            say(f"{r['label']}: {item['wall_s_median']:.3f} s (x{ratio:.1f} the suite), "
+                f"{item['force_evaluations']} force evaluations, agree on {cmp_['n_agree']}/{cmp_['n_steps']} "
+                f"pushes, split at {None if sp is None else sp['strain']}")
+        out_peers[peer] = entry
+    if repeat > 0 and any(e.get("runs") for e in out_peers.values()):  # a peer ran
+        say("suite: timing again, after the peers")
+        _pool_suite_timing(suite, time_sweep(scene, repeat=repeat,
+                                             progress=lambda m: say(f"  [suite] {m}")))
+        for entry in out_peers.values():
+            for item in entry.get("runs", []):
+                if "ratio_to_suite" in item:
+                    item["ratio_to_suite"] = float(item["wall_s_median"] / suite["wall_s_median"])
+        for row in rows:
+            if "ratio_to_suite" in row:
+                row["ratio_to_suite"] = float(row["wall_s_median"] / suite["wall_s_median"])
+    fastest = fastest_converging(rows)
+    return PeersResult.from_json(head | dict(
+        benchmark="peers", scene=scene.to_dict(), scene_key=scene.key(), n_particles=scene.n_particles,
+        m=scene.m, strain_max=scene.strain_max, budget_s=budget_s,
+        agree_rel=AGREE_REL, check_steps=check_steps, peers_python=python,
+        suite=suite, peers=out_peers, rows=rows,
+        fastest_peer=None if fastest is None else dict(label=fastest["label"],
+                                                       wall_s_median=fastest["wall_s_median"],
+                                                       ratio_to_suite=fastest["ratio_to_suite"]),
+        definitions=__doc__[__doc__.index("Definitions"):].strip(),
+    ))
+
+
+def _pool_suite_timing(suite, after) -> None:
+    """Pool the suite's timed runs from before (``suite``) and after the peers (``after``, a
+    time_sweep result) into ``suite``: every run kept, median and minimum over both, the repeats
+    bit-identical only if both sets were and gave the same sweep."""
+    before = list(suite["wall_s_all"])
+    pooled = before + list(after["wall_s_all"])
+    suite.update(wall_s_all_before=before, wall_s_all_after=list(after["wall_s_all"]),
+                 wall_s_all=pooled, wall_s_median=float(statistics.median(pooled)),
+                 wall_s_min=float(min(pooled)), repeat=len(pooled),
+                 bit_identical_repeats=bool(suite["bit_identical_repeats"]
+                                            and after["bit_identical_repeats"]
+                                            and after["final_energy"] == suite["final_energy"]))
+
+
+def peers_table(d) -> str:
+    """Plain-text table of :func:`peers_benchmark`'s rows (stdout of ``vacfrac bench peers``): every
+    setting, converged or not, its largest energy deviation from the suite's minima, and the
+    fastest setting that converged."""
+    s = d.suite
+    lines = [f"m = {d.m} (N = {d.n_particles}), 0-{100 * d.strain_max:g} %: "
+             f"suite ({s['minimizer']}, verify={s['verify']}): median {s['wall_s_median']:.3f} s, "
+             f"{s['force_evaluations']} force evaluations, eps_vanish {s['eps_vanish']}",
+             f"{'peer setting':<40s} {'time s':>8s} {'evals':>9s} {'x suite':>8s} {'conv':>5s} "
+             f"{'max dE/E':>9s} {'agree':>7s} {'split at':>9s}"]
+    for r in d.rows:
+        if r.get("status") != "ok":
+            lines.append(f"{r['label']:<40s} {r['status']}: {r.get('note')}")
+            continue
+        sp = r["split_strain"]
+        dev = r.get("rel_energy_deviation_max")
+        conv = ("yes" if r["all_converged"] else
+                f"{r.get('pushes_done', r['n_steps'])}p" if r.get("over_budget") else "no")
+        lines.append(f"{r['label']:<40s} {r['wall_s_median']:8.3f} {r['force_evaluations']:9d} "
+                     f"{r['ratio_to_suite']:8.1f} {conv:>5s} "
+                     f"{'-' if dev is None else format(dev, '.1e'):>9s} {r['n_agree']:>3d}/{r['n_steps']:<3d} "
+                     f"{'-' if sp is None else f'{100 * sp:.1f} %':>9s}")
+    f = d.fastest_peer
+    lines.append("fastest converging peer setting: " + (
+        "none" if f is None else f"{f['label']}, {f['wall_s_median']:.3f} s, "
+                                 f"{f['ratio_to_suite']:.1f}x the suite's time"))
+    return "\n".join(lines)

@@ -1,0 +1,389 @@
+"""The comparison table: each claim of the paper, the theory's value, this suite's value with
+its bracket or error, and a verdict with its reason.
+
+Input: a mapping of analysis results (validation.analysis.records.SceneAnalysis records, any keys);
+each result is recognised by its scene (name, size, contact exponent, minimizer), so callers may
+name them as they like. Rows are plain dicts (CSV/JSON-ready) with the keys of ``COLUMNS``.
+Nothing is tuned to agree: a verdict is computed from the numbers by the rule stated in
+``reason``.
+
+Which simulated event is the paper's "critical strain"? The paper says the vacancy "fissions"
+at eps_c (Fig. 2b, "fractionalization ... occurs when eps_y reaches about 6 %") and the
+dislocations then glide and vanish "in response to a small change of the external strain". The
+suite separates them: ``eps_split`` (the two dislocations separate beyond a bound pair) is
+compared with the paper's fission strain; ``eps_vanish`` (rows drop, energy drops) is reported
+beside it.
+"""
+from __future__ import annotations
+
+import math
+
+from theory.summary import theory_numbers
+
+from ..analysis.glide import glide_summary, tracks_before_vanishing
+from ..analysis.records import ok
+from .stories import belt
+from .table1 import PAPER_TABLE1_S, PAPER_TABLE1_TAU, table1_rows
+
+COLUMNS = ("claim", "paper", "theory", "suite", "bracket_or_error", "verdict", "reason", "mechanism")
+
+#: "about x %" read as x within 10 % of itself (the paper quotes one or two digits).
+ABOUT_RTOL = 0.10
+
+
+
+def _sc(r):
+    return r.scene
+
+
+def _is(r, name, m=None, alpha=None, default_min=True, seed=0):
+    """Whether result ``r`` is of the scene ``name`` (size m, exponent alpha; the default
+    minimizer unless ``default_min`` is False); ``seed``: the jitter seed (None: any). The
+    claims read seed 0, the scenes' default; other seeds only give the spread of a claim."""
+    s = _sc(r)
+    if s["name"] != name:
+        return False
+    if seed is not None and s.get("seed", 0) != seed:
+        return False
+    if m is not None and s["m"] != m:
+        return False
+    if alpha is not None and abs(s["alpha"] - alpha) > 1e-12:
+        return False
+    if default_min and s["minimizer"] == "sd":
+        return False
+    return True
+
+
+def _find(results, **kw):
+    for r in results.values():
+        if _is(r, **kw):
+            return r
+    return None
+
+
+def _ev(r, key):
+    return None if r is None else getattr(r, key)
+
+
+def _pct(v):
+    return None if v is None else 100.0 * v
+
+
+def _bracket_text(ev):
+    if ev is None:
+        return "event not seen"
+    lo, hi = ev.bracket
+    return f"[{100 * lo:.3f}, {100 * hi:.3f}] %"
+
+
+def _about(paper, value):
+    return value is not None and abs(value - paper) <= ABOUT_RTOL * paper
+
+
+def _size_spread(values):
+    """(spread, verdict) of a size series: "weakly dependent" = spread below 20 % of the mean."""
+    spread = max(values) - min(values)
+    return spread, "agrees" if spread <= 0.2 * (sum(values) / len(values)) else "differs"
+
+
+def _row(claim, paper, theory, suite, err, verdict, reason, mechanism=None):
+    return dict(claim=claim, paper=paper, theory=theory, suite=suite, bracket_or_error=err,
+                verdict=verdict, reason=reason, mechanism=mechanism)
+
+
+def seed_values(results, key="eps_split", **kw):
+    """[(seed, value or None)] of ``key`` over every jitter seed of the scene selected by ``kw``
+    (as :func:`_is`), sorted by seed, one per seed."""
+    out = {}
+    for r in results.values():
+        if _is(r, seed=None, **kw):
+            seed = _sc(r).get("seed", 0)
+            ev = getattr(r, key)
+            out.setdefault(seed, None if ev is None else ev.value)
+    return sorted(out.items())
+
+
+def _seed_spread(paper, values):
+    """(text for the bracket column, text for the reason, verdict over the seeds or None): the
+    distinct values over the seeds (to 0.01 %), how many seeds gave each, and whether all, some
+    or none of them agree with the paper."""
+    vals = [v for _, v in values]
+    if len(vals) < 2:
+        return "", "", None
+    seen = [v for v in vals if v is not None]
+    groups = {}
+    for v in seen:
+        groups[round(100 * v, 2)] = groups.get(round(100 * v, 2), 0) + 1
+    n_none = len(vals) - len(seen)
+    span = (f"; seeds {values[0][0]}-{values[-1][0]}: "
+            + (f"{100 * min(seen):.3f}-{100 * max(seen):.3f} %" if seen else "event not seen"))
+    parts = [f"{c} at {g:.2f} %" for g, c in sorted(groups.items())]
+    if n_none:
+        parts.append(f"{n_none} without the event")
+    ok = [_about(paper, v) for v in vals]
+    verdict = "agrees" if all(ok) else ("differs" if not any(ok) else "partly")
+    reason = (f"; over {len(vals)} jitter seeds (the symmetry-breaking noise): " + ", ".join(parts)
+              + ("" if len(groups) + (n_none > 0) == 1 else
+                 " - the state selects a branch at the first pushes, so the event strain "
+                 "depends on the seed")
+              + (f"; {sum(ok)} of {len(vals)} seeds agree" if verdict == "partly" else ""))
+    return span, reason, verdict
+
+
+def _strain_claim(claim, paper, r, key="eps_split", theory=None, also="eps_vanish", seeds=()):
+    ev = _ev(r, key)
+    if r is None:
+        return _row(claim, f"~{100 * paper:g} %", theory, None, None, "not computed",
+                    "scene not in this report")
+    val = None if ev is None else ev.value
+    verdict = "agrees" if _about(paper, val) else "differs"
+    other = _ev(r, also)
+    extra = (f"; {also} = {100 * other.value:.3f} % {_bracket_text(other)}" if other else "")
+    reason = (f"{key} within {int(ABOUT_RTOL * 100)} % of the paper's value" if verdict == "agrees"
+              else f"{key} outside {int(ABOUT_RTOL * 100)} % of the paper's value") + extra
+    span, seed_reason, seed_verdict = _seed_spread(paper, seeds)
+    if seed_verdict is not None:  # the verdict over all seeds; the reason says seed 0's first
+        verdict = seed_verdict
+        reason = f"seed 0: {reason}{seed_reason}"
+    return _row(claim, f"~{100 * paper:g} %", theory,
+                None if val is None else f"{100 * val:.3f} %", _bracket_text(ev) + span, verdict,
+                reason)
+
+
+def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0,
+                 mechanisms=None) -> list[dict]:
+    """Rows of the comparison table (see the module docstring). ``mechanisms``
+    (validation.branch_claims.Mechanisms): ``mechanisms(scene, paper_strain, push=None)`` gives
+    each strain row its mechanism column, ``mechanisms.size_text()`` the size rows'; without it
+    the column stays empty."""
+    th = theory_numbers(nu)
+    rows = []
+    def mech(scene, paper, push=None, row=None):
+        if mechanisms is None or (row is not None and row["verdict"] == "not computed"):
+            return None
+        return mechanisms(scene, paper) if push is None else mechanisms(scene, paper, push)
+    main = _find(results, name="one-point", m=main_m, alpha=2.5)
+    tp = f"{100 * th['passing_strain']:.2f} % (passing strain)"
+    r = _strain_claim("eps_c, one-point vacancy (alpha = 5/2)", 0.06, main, theory=tp,
+                      seeds=seed_values(results, name="one-point", m=main_m, alpha=2.5))
+    r["mechanism"] = mech("one-point", 0.06, row=r)
+    if main is not None and main.eps_split:
+        d = main.eps_split.value - th["passing_strain"]
+        r["reason"] += f"; suite - theory = {100 * d:+.2f} % (theory is an order-of-magnitude estimate)"
+    rows.append(r)
+    for name, paper, label in (("two-point", 0.048, "eps_c, two-point vacancy"),
+                               ("three-point", 0.048, "eps_c, three-point vacancy"),
+                               ("two-vacancies", 0.04, "eps_c, two one-point vacancies")):
+        rows.append(_strain_claim(label, paper, _find(results, name=name, m=main_m),
+                                  seeds=seed_values(results, name=name, m=main_m)))
+        rows[-1]["mechanism"] = mech(name, paper, row=rows[-1])
+    tv = _find(results, name="two-vacancies", m=main_m)
+    if tv is not None:
+        d = tv.energy_drops
+        last = tv.steps[-1] if tv.steps else {}
+        left = last.get("n_dislocations", 0)
+        both = left == 0 and len(d) >= 2
+        rows.append(_row("two one-point vacancies fission one after the other", "consecutive", None,
+                         f"{len(d)} energy drops at " + ", ".join(f"{100 * x.strain:.1f} %" for x in d)
+                         + f"; {left} dislocations left at {100 * last.get('strain', 0):.1f} %",
+                         f"step {100 * tv.scene['strain_step']:g} %",
+                         "agrees" if both else "differs",
+                         "both gone = no dislocation proper (b != 0) left at the last step; an energy "
+                         "drop alone can be the square belt healing"))
+    rows.append(_strain_claim("eps_c, stiffer contact alpha = 7/2", 0.10,
+                              _find(results, name="stiff-one-point", m=main_m),
+                              seeds=seed_values(results, name="stiff-one-point", m=main_m)))
+    rows[-1]["mechanism"] = mech("stiff-one-point", 0.10, row=rows[-1])
+    size_mech = None if mechanisms is None else mechanisms.size_text()
+    # size dependence
+    by_m = {}
+    for r in results.values():  # the size series: default protocol (0.1 % pushes), one per m
+        sc = r.scene
+        if (_is(r, "one-point", alpha=2.5) and sc["n"] == sc["m"] - 1
+                and abs(sc["strain_step"] - 1e-3) < 1e-12):
+            by_m.setdefault(sc["m"], r)
+    sizes = sorted(by_m.items(), key=lambda kv: kv[0])
+    vals = [(m, r.eps_split.value) for m, r in sizes if r.eps_split]
+    if len(vals) >= 2:
+        spread, verdict = _size_spread([x for _, x in vals])
+        v = [x for _, x in vals]
+        rows.append(_row("eps_c depends weakly on size (n = m - 1)", "weakly dependent", None,
+                         f"{100 * min(v):.2f} .. {100 * max(v):.2f} % over m = {vals[0][0]}..{vals[-1][0]}",
+                         f"spread {100 * spread:.2f} %", verdict,
+                         "weak = spread below 20 % of the mean", size_mech))
+    # the same series relaxed by the paper's protocol (validation.paper.table1.paper_protocol_scene)
+    sd_by_m = {}
+    for r in results.values():
+        sc = r.scene
+        if (_is(r, "one-point", alpha=2.5, default_min=False) and sc["minimizer"] == "sd"
+                and sc["n"] == sc["m"] - 1 and abs(sc["strain_step"] - 1e-3) < 1e-12
+                and sc["tol_rel"] == 1e-3 and sc["step_size"] == 1e-3 and r.eps_vanish):
+            sd_by_m.setdefault(sc["m"], r)
+    sd_vals = sorted((m, r.eps_vanish.value) for m, r in sd_by_m.items())
+    if len(sd_vals) >= 2:
+        spread, verdict = _size_spread([x for _, x in sd_vals])
+        rows.append(_row("eps_c depends weakly on size, with the paper's own relaxation "
+                         "(steepest descent s = 1e-3, tau = 1e-3, no minimum check)", "weakly dependent",
+                         None, ", ".join(f"m={m}: {100 * x:.2f} %" for m, x in sd_vals),
+                         f"spread {100 * spread:.2f} %; bisected to "
+                         f"{100 * max(r.eps_vanish.bracket[1] - r.eps_vanish.bracket[0] for r in sd_by_m.values()):.2f} %",
+                         verdict,
+                         "vanishing strain (the paper's eps_c); the strong size dependence does not come "
+                         "from the minimizer or from verifying minima", size_mech))
+    gaps = [(m, r.fits["gap"], r.fits["gap_err"]) for m, r in sizes if r.fits]
+    if len(gaps) >= 2:
+        g = [x[1] for x in gaps]
+        e = [x[2] for x in gaps]
+        falls = [(gaps[i][0], gaps[i + 1][0]) for i in range(len(g) - 1)
+                 if g[i + 1] < g[i] - 2.0 * math.hypot(e[i], e[i + 1])]
+        grows = g[-1] > g[0] + 2.0 * math.hypot(e[0], e[-1]) and not falls
+        rows.append(_row("energy gap grows with size", "grows", None,
+                         ", ".join(f"m={m}: {x:.4g}" for m, x, _ in gaps),
+                         "max fit error " + f"{max(e):.2g}",
+                         "agrees" if grows else "differs",
+                         "grows = larger at the largest than at the smallest size and no fall between "
+                         "neighbouring sizes beyond two standard errors"
+                         + ("" if not falls else f"; falls between m = {falls}")))
+    if main is not None and main.fits:
+        f = main.fits
+        ratio = f["rigidity_ratio"]
+        rows.append(_row("rigidity rises ~70 % once the vacancy is gone", "+70 %", None,
+                         f"{100 * (ratio - 1):+.1f} %", f"+- {100 * f['rigidity_ratio_err']:.1f} %",
+                         "agrees" if abs(ratio - 1.7) <= 0.1 * 1.7 else "differs",
+                         "quadratic coefficients of E(eps) after / before the vanishing "
+                         "(fit windows: every step before; after, up to 10 steps ending at the next rearrangement)"))
+        rows.append(_row("energy drop at the vanishing", "abrupt drop", None,
+                         f"{f['gap']:.5g} E R^2", f"+- {f['gap_err']:.2g}",
+                         "agrees" if f["gap"] > 0 else "differs", "gap of the two fits at eps_vanish"))
+    if main is not None:
+        rb, ra = main.rows_before, main.rows_after
+        n = main.scene["n"]
+        rows.append(_row("layering transition n -> n - 1 rows", f"{n} -> {n - 1}", None,
+                         f"{rb} -> {ra}", "exact count", "agrees" if (rb, ra) == (n, n - 1) else "differs",
+                         "rows counted by clustering y in vertical strips"))
+        bt = belt(main)
+        rows.append(_row("square-lattice belt appears, then heals", "appears, heals", None,
+                         f"max {bt.max_square} particles; last step {bt.last_square}",
+                         "particle count", "agrees" if bt.heals else "differs",
+                         "particles in locally square order after the vanishing"))
+        sb = main.eps_symmetry_break
+        rows.append(_row("mirror symmetry of the compressed vacancy", "not discussed", None,
+                         None if sb is None else f"lost at {100 * sb.value:.3f} %",
+                         _bracket_text(sb), "new", "the symmetric state turns into a saddle "
+                         "(pitchfork): a precise minimizer must leave it"))
+    # Table 1: the paper's observable is the first 1 % push after which the vacancy is gone
+    t1 = {(r["tau"], r["s"]): r for r in table1_rows(results) if r["minimizer"] == "sd"}
+    for par, table in (("tau", PAPER_TABLE1_TAU), ("s", PAPER_TABLE1_S)):
+        for v, paper in table.items():
+            key = (v, 0.001) if par == "tau" else (0.001, v)
+            r = t1.get(key)
+            label = f"Table 1: eps_c at {par} = {v:g} (the paper's steepest descent, 1 % pushes)"
+            if r is None:
+                rows.append(_row(label, f"{100 * paper:g} %", None, None, None, "not computed",
+                                 "scene not in this report"))
+                continue
+            fp = r["first_push_gone"]
+            ok = fp is not None and abs(fp - paper) <= 0.5 * r["push"] + 1e-12
+            br = r["vanish_bracket"]
+            rows.append(_row(label, f"{100 * paper:g} %", None,
+                             None if fp is None else f"{100 * fp:g} % (first push without vacancy)",
+                             None if br is None else f"bisected [{100 * br[0]:.2f}, {100 * br[1]:.2f}] %",
+                             "agrees" if ok else "differs",
+                             f"same push as the paper" if ok else
+                             f"first push differs from the paper's; {r['capped']} relaxations hit the iteration cap",
+                             mech("one-point", paper, r["push"])))
+    return rows
+
+
+PASSING_CLAIM = "passing-strain estimate of eps_c (h = b)"
+
+
+def passing_claim(passing, main) -> dict | None:
+    """The passing-strain row: the paper's sqrt(3)/(8 pi) beside the isotropic 2D value with the
+    right energy factor and the anisotropic estimates with the packing's own tangent
+    (``passing``: validation.stress.linear_regime.anisotropic_passing_strain's record), against the one-point
+    vacancy's eps_split and eps_vanish. The paper puts the 2D nu = 1/3 into the plane-strain
+    energy factor mu / (1 - nu); for a 2D solid it is mu (1 + nu) = mu / (1 - nu') (nu' the
+    plane-strain ratio), 9/8 smaller at nu = 1/3. Verdict: the paper's value against the
+    isotropic value with the right factor (within 10 %)."""
+    if not passing:
+        return None
+    paper, iso = passing.paper, passing.isotropic_2d
+    est, pair = passing.value("vacancy", "estimate"), passing.value("vacancy", "pair")
+    aniso = "; ".join(f"{lab} {100 * v:.2f} %" for lab, v in
+                      (("anisotropic, energy factor K(60°)", est), ("anisotropic, exact pair field", pair))
+                      if v is not None) or "anisotropic: no self-consistent crossing"
+    sp = None if main is None else main.eps_split
+    va = None if main is None else main.eps_vanish
+    suite = ", ".join(f"{k} {100 * e.value:.3f} %" for k, e in (("eps_split", sp), ("eps_vanish", va))
+                      if e) or None
+    near = [(lab, v) for lab, v in (("isotropic 2D", iso), ("energy factor", est), ("exact field", pair))
+            if v is not None]
+    dist = "" if not (sp and near) else "; eps_split lies " + ", ".join(
+        f"{100 * (sp.value - v) / v:+.1f} % from the {lab} value" for lab, v in near)
+    return _row(PASSING_CLAIM, f"sqrt(3)/(8 pi) = {100 * paper:.2f} %",
+                f"isotropic 2D, K = mu (1 + nu): 1/(3 sqrt(3) pi) = {100 * iso:.2f} %; {aniso} "
+                f"(m = {passing.m}, symmetric part of the tangent)", suite, "estimates, no error bar",
+                "agrees" if _about(iso, paper) else "differs",
+                f"the paper's value against the isotropic one with the 2D energy factor (within "
+                f"{int(ABOUT_RTOL * 100)} %): paper / isotropic = {paper / iso:.4f}" + dist,
+                "the edge energy factor of a 2D isotropic solid is K = mu (1 + nu) with the 2D Poisson "
+                "ratio nu, i.e. mu / (1 - nu') with the plane-strain ratio nu'; the paper puts the 2D "
+                "nu = 1/3 into mu / (1 - nu) and so "
+                f"overstates K by 9/8 = {paper / iso:.4f}: with the right K the isotropic passing strain "
+                f"is {100 * iso:.2f} %, not {100 * paper:.2f} %")
+
+
+GLIDE_CLAIM = "dislocations glide along ±60° (one-point)"
+
+
+def glide_claim(main) -> dict:
+    """The row of the paper's ±60° glide from the main one-point result: the line angle of each
+    traced dislocation path (first to last point) and of its Burgers vector
+    (:func:`validation.analysis.glide.glide_summary`), agreeing within max(2 std, 10°)."""
+    g = glide_summary(tracks_before_vanishing(main))
+    if g is None:
+        return _row(GLIDE_CLAIM, "±60°", "60° (b at π/3)", None, "no traced glide", "differs",
+                    "no dislocation with b ≠ 0 moved ≥ 1 R")
+    return _row(GLIDE_CLAIM, "±60°", "60° (b at π/3)",
+                f"{g.move_mean:.1f}° (path), {g.burgers_mean:.1f}° (b)",
+                f"± {g.move_std:.1f}° / ± {g.burgers_std:.1f}° (std over {g.n_tracks} tracks)",
+                "agrees" if g.along_60 else "differs",
+                "line angle of each traced dislocation path (first to last point) and of its Burgers "
+                "vector; agrees within max(2 std, 10°)")
+
+
+def headline_rows(results: dict, main_m: int, exclude=(), mechanisms=None, extra=()) -> list[dict]:
+    """The report's headline table: :func:`claims_table` of the results (those that did not fail,
+    less the labels ``exclude``: the newton runs at the paper's 1 % pushes, which it would read as
+    size-series points), the glide row of the main one-point result, then the rows ``extra``
+    (the branch study's and the passing strain's, decided elsewhere in validation)."""
+    done = {k: v for k, v in results.items() if ok(v) and k not in exclude}
+    rows = claims_table(done, main_m=main_m, mechanisms=mechanisms)
+    main = results.get("one-point")
+    if ok(main) and GLIDE_CLAIM not in {r["claim"] for r in rows}:
+        rows.append(glide_claim(main))
+    rows += [dict({k: None for k in COLUMNS}, **r) for r in extra if r is not None]
+    if mechanisms is not None:
+        for r in rows:
+            if r["verdict"] == "differs" and not r.get("mechanism"):
+                r["mechanism"] = "not a critical strain: no branch to trace"
+    return rows
+
+
+def claims_csv(rows: list[dict]) -> str:
+    """The comparison table as CSV text (columns COLUMNS; empty cells for None)."""
+    import csv
+    import io
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(COLUMNS), lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: "" if r.get(k) is None else r[k] for k in COLUMNS})
+    return buf.getvalue()
+
+
+def claims_json(rows: list[dict]) -> str:
+    """The comparison table as a JSON list of row objects (keys COLUMNS)."""
+    import json
+    return json.dumps([{k: r.get(k) for k in COLUMNS} for r in rows], indent=1)
