@@ -18,7 +18,7 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from .figures import styled  # noqa: E402
+from .figures.paper import styled  # noqa: E402
 
 BRANCH_COLOURS = {False: "#1f4fd6", True: "#d62728"}
 SPECIAL = {"fold_stable": ("v", "#000000", "fold (stable path)"),

@@ -21,14 +21,14 @@ from validation.paths import BENCH_DIR, DEFAULT_CACHE, OUT_DIR
 from validation.paper.plan import compute_scenes, report_plan, stress_result
 from validation.analysis.records import AnalysisError, ok
 
-from . import figures as F
+from .figures import paper as F
 from .document import compose
-from .figure_list import make_figures
+from .figures.catalogue import make_figures
 from .html import markdown_to_html
 from .progress import SceneProgress
-from .stress_section import stress_markdown
-from .tables import timing_markdown
-from .theory_section import theory_markdown
+from .sections.stress import stress_markdown
+from .sections.tables import timing_markdown
+from .sections.theory import theory_markdown
 
 
 def bench_data(bench_dir=BENCH_DIR) -> dict:

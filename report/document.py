@@ -1,6 +1,6 @@
 """REPORT.md from the :class:`validation.paper.findings.Findings` (pure: every input passed in). The
-prose is the template ``templates/REPORT.md.j2``; tables come from :mod:`report.tables`,
-:mod:`report.table1_text` and :mod:`report.bench_text`; every number from the findings."""
+prose is the template ``templates/REPORT.md.j2``; tables come from :mod:`report.sections.tables`,
+:mod:`report.sections.table1` and :mod:`report.sections.bench`; every number from the findings."""
 from __future__ import annotations
 
 import re
@@ -12,11 +12,11 @@ import jinja2
 from validation.paper.findings import ok
 from validation.paper.plan import CASES
 
-from . import tables as T
-from .bench_text import bench_markdown
+from .sections import tables as T
+from .sections.bench import bench_markdown
 from .format import demote_headings, event_cell, image, pct
-from .size_law_figures import size_law_table
-from .table1_text import table1_explanation, table1_markdown
+from .figures.size_law import size_law_table
+from .sections.table1 import table1_explanation, table1_markdown
 
 
 @lru_cache(maxsize=1)

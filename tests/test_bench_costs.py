@@ -58,8 +58,8 @@ def _record():
 
 
 def test_costs_render_as_table_markdown_and_figure():
-    from report.bench_figures import fig_costs
-    from report.bench_text import costs_markdown
+    from report.figures.bench import fig_costs
+    from report.sections.bench import costs_markdown
     d = _record()
     assert CostsResult.from_json(d.to_json()) == d
     assert "m=8 N=" in costs_table(d)

@@ -2,7 +2,7 @@
 record's round trip and the report's table."""
 import pytest
 
-from report.bench_text import slide_markdown
+from report.sections.bench import slide_markdown
 from validation.bench.records import SlideResult, read_bench
 from validation.bench.peers.slide import AGREE_REL, slide_row, slide_table, with_peer
 
@@ -50,7 +50,7 @@ def test_record_round_trip_and_rendering(row):
 
 
 def test_figure_has_a_panel_per_size_and_rings_the_pushes_in_another_minimum(row):
-    from report.bench_figures import fig_slide
+    from report.figures.bench import fig_slide
     apart = dict(row, rel_diff=[0.0] * (row["pushes"] - 2) + [1e-6, 1e-3])
     d = SlideResult.from_json(dict(date="d", machine={}, versions={}, blas="none", benchmark="slide",
                                    tau=1e-7, agree_rel=AGREE_REL, definitions="Definitions",
@@ -133,7 +133,7 @@ def test_budget_of_a_manufactured_sweep():
 
 
 def test_budget_table_in_the_report():
-    from report.bench_text import budget_markdown
+    from report.sections.bench import budget_markdown
     d = SlideResult.from_json(dict(date="d", machine={}, versions={}, blas="none", benchmark="slide",
                                    tau=1e-7, agree_rel=AGREE_REL, definitions="Definitions",
                                    rows=[_budget_row(40.0), dict(_budget_row(40.0), peer_in_run=None)]))
@@ -145,7 +145,7 @@ def test_budget_table_in_the_report():
 
 
 def test_budget_per_push_against_the_peer():
-    from report.bench_text import budget_markdown
+    from report.sections.bench import budget_markdown
     from validation.bench.peers.budget import budget
     row = _budget_row(40.0)
     row["peer_in_run"]["per_push_s"] = [6.0, 10.0, 20.0, 4.0]  # over the best 3, 1, 1, 2 s
@@ -168,7 +168,7 @@ def test_peer_per_push_times_are_medians_over_the_timed_runs():
 
 
 def test_figure_draws_the_peers_pushes_where_its_run_timed_them(row):
-    from report.bench_figures import fig_slide
+    from report.figures.bench import fig_slide
     timed = dict(row, peer_in_run=dict(label="lammps table fire dt=0.1", wall_s_median=1.0,
                                        per_push_s=[0.05] * row["pushes"]))
     d = SlideResult.from_json(dict(date="d", machine={}, versions={}, blas="none", benchmark="slide",
@@ -193,7 +193,7 @@ def test_plain_table_names_the_budget_where_a_peer_ran():
 
 
 def test_budget_table_counts_zero_pushes_under_target():
-    from report.bench_text import budget_markdown
+    from report.sections.bench import budget_markdown
     row = _budget_row(40.0)
     row["peer_in_run"]["per_push_s"] = [30.0, 10.0, 20.0, 40.0]  # 10x or more on every push
     d = SlideResult.from_json(dict(date="d", machine={}, versions={}, blas="none", benchmark="slide",

@@ -149,7 +149,7 @@ def test_diagram_marks_and_figure_list():
     marks = diagram_marks("one-point", _bisected(eps_vanish=_event(0.0655625, 0.065625)))
     assert marks["paper ~6 %"] == 0.06 and marks["bisected: vanish"] == (0.0655625, 0.065625)
     assert diagram_marks("perfect", None) == {}
-    from report.figure_list import FIGURES
+    from report.figures.catalogue import FIGURES
     names = {f.name for f in FIGURES}
     assert {"fig_branches_one_point", "fig_branches_stiff_one_point",
             "fig_branches_perfect"} <= names

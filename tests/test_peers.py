@@ -106,7 +106,7 @@ def test_benchmark_with_missing_peers_renders(monkeypatch):
     assert [r["status"] for r in d.rows] == ["missing", "missing"]
     assert all(d.peers[p]["status"] == "missing" for p in peers.PEERS)
     assert d.fastest_peer is None
-    from report.bench_text import bench_markdown
+    from report.sections.bench import bench_markdown
     md = "\n".join(bench_markdown({"peers": d}))
     assert "Peers on the identical scene" in md and md.count("| missing |") == 2
     assert "missing" in peers.peers_table(d)
@@ -215,7 +215,7 @@ def test_size_comparison_reads_the_size_sweeps_files(tmp_path):
 def test_section_9_shows_the_sizes_and_each_size_s_peers():
     """The size comparison renders as a table with each size's ratio, whether it meets the
     target, and the cost exponents; a peers file of another size gets its own table, named."""
-    from report.bench_text import bench_markdown
+    from report.sections.bench import bench_markdown
     from tests.reference import committed_bench
     sizes, big = committed_bench("peers-sizes"), committed_bench("peers-m100-3pct")
     md = "\n".join(bench_markdown({"peers-sizes": sizes, "peers-m100-3pct": big}))

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from report.box_scale_figures import box_scale_table, fig_box_scale
-from report.failure_site_figures import failure_sites_table, fig_failure_sites
-from report.hysteresis_figures import fig_hysteresis, hertz_reference, hysteresis_table
+from report.figures.box_scale import box_scale_table, fig_box_scale
+from report.figures.failure_site import failure_sites_table, fig_failure_sites
+from report.figures.hysteresis import fig_hysteresis, hertz_reference, hysteresis_table
 from validation.layering.box_scale import BoxPoint, event_scale, two_length_value
 from validation.layering.failure_site import FieldSite
 from validation.layering.hysteresis import Hysteresis, Path, PathPoint, Spinodal

@@ -11,7 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from report import bench_text, format as M, tables
+from report.sections import bench as bench_text, tables
+from report import format as M
 from report.cli import main
 from report.html import inline, markdown_to_html
 from sim.entry import read_json_entry
@@ -318,9 +319,9 @@ def test_progress_hears_every_scene_from_its_start(tmp_path):
 
 def test_figure_list_is_explicit_and_each_name_once():
     """Every figure of the report is listed once, with a caption; the stress figures are the
-    functions of report.stress_section, named after them."""
-    from report import stress_section
-    from report.figure_list import FIGURES
+    functions of report.sections.stress, named after them."""
+    from report.sections import stress as stress_section
+    from report.figures.catalogue import FIGURES
     names = [f.name for f in FIGURES]
     assert len(names) == len(set(names)) and all(f.caption.endswith(".") for f in FIGURES)
     stress = [n for n in names if n.startswith("stress_")]

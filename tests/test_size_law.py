@@ -148,7 +148,7 @@ def test_claims_rows_state_the_limit_and_the_crossover():
 
 
 def test_size_law_figure_and_table():
-    from report.size_law_figures import fig_size_law, size_law_table
+    from report.figures.size_law import fig_size_law, size_law_table
     law = _manufactured_law()
     fig = fig_size_law(law)
     assert len(fig.axes) == 2

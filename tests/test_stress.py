@@ -1,4 +1,4 @@
-"""validation.stress.linear_regime and report.stress_section: simulated stresses in the linear regime against
+"""validation.stress.linear_regime and report.sections.stress: simulated stresses in the linear regime against
 the theory (paper, Sec. "Stress analysis of vacancy structure").
 
 Identities run on small scenes (m = 8..10); the Kirsch comparison needs rings outside the core
@@ -271,7 +271,7 @@ def test_result_reads_back_unchanged(paper_result):
 
 
 def test_markdown_quotes_the_numbers(paper_result):
-    from report.stress_section import stress_markdown
+    from report.sections.stress import stress_markdown
     text = stress_markdown(paper_result)
     assert text.startswith("## 7. Theory against simulation in the linear regime")
     fit = paper_result.vacancy.fit
@@ -290,7 +290,7 @@ def test_markdown_quotes_the_numbers(paper_result):
 def test_markdown_renders_the_passing_estimate(paper_result):
     """With a passing record (an isotropic tangent at three strains) section 7.5 quotes its
     self-consistent value and the paper's."""
-    from report.stress_section import stress_markdown
+    from report.sections.stress import stress_markdown
     from validation.stress import anisotropic as an_s
     tans = {e: (an_s.Tangent.of("vacancy", e, _iso_tangent()),) for e in (0.05, 0.06, 0.07)}
     res = replace(paper_result, passing=an_s.anisotropic_passing(tans, 20, 19))
@@ -302,7 +302,7 @@ def test_markdown_renders_the_passing_estimate(paper_result):
 @pytest.mark.parametrize("name", ["fig_stress_maps", "fig_ring_profiles", "fig_far_field",
                                   "fig_anisotropic_passing"])
 def test_figures_have_labelled_axes(paper_result, name):
-    import report.stress_section as sec
+    import report.sections.stress as sec
     fig = getattr(sec, name)(paper_result)
     axes = fig.get_axes()
     assert axes

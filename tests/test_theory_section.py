@@ -1,9 +1,9 @@
-"""report.theory_section: the Markdown Theory section."""
+"""report.sections.theory: the Markdown Theory section."""
 import re
 
 import pytest
 
-from report.theory_section import TABLE_STRAINS, theory_markdown
+from report.sections.theory import TABLE_STRAINS, theory_markdown
 from theory.compressed_lattice import nu_eff
 
 

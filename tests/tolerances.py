@@ -81,7 +81,7 @@ NEWTON_ORDER_MIN = 1.6
 #: size ~10 R over ~50 particles, relative to |virial| ~ 1e-2.
 VIRIAL_PISTON_RTOL = 1e-8
 
-# --- validation.stress.linear_regime / report.stress_section (tests/test_stress.py) ---
+# --- validation.stress.linear_regime / report.sections.stress (tests/test_stress.py) ---
 #: Voronoi areas (mirror trick) summed over the particles against W H: a sum of N shoelace
 #: polygon areas, each exact up to a few roundings of O(R^2) terms.
 VORONOI_AREA_SUM_RTOL = 1e-12

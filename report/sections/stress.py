@@ -1,6 +1,6 @@
 """Report section 7, "Theory against simulation in the linear regime": the Markdown built from one
 :func:`validation.stress.linear_regime.stress_analysis` result (pure functions: no file I/O), Kirsch and the
-anisotropic hole beside the particle stresses; the figures are :mod:`report.stress_figures`
+anisotropic hole beside the particle stresses; the figures are :mod:`report.figures.stress`
 (imported here, where the report finds a section's ``fig_*`` functions).
 """
 from __future__ import annotations
@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 # the figures of the section, found by report.build as this module's fig_* functions
-from .stress_figures import (fig_anisotropic_passing, fig_far_field, fig_ring_profiles,  # noqa: F401
+from ..figures.stress import (fig_anisotropic_passing, fig_far_field, fig_ring_profiles,  # noqa: F401
                              fig_stress_maps)
 
 

@@ -1,6 +1,6 @@
 """The report's figures, listed explicitly: for each, its file name, its caption and what it draws
-from the :class:`validation.paper.findings.Findings` (one pure function of :mod:`report.figures` or
-:mod:`report.stress_section` each). A figure whose data are missing is left out."""
+from the :class:`validation.paper.findings.Findings` (one pure function of :mod:`report.figures.paper` or
+:mod:`report.sections.stress` each). A figure whose data are missing is left out."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -13,11 +13,11 @@ from validation.paper.table1 import PAPER_TABLE1_S, PAPER_TABLE1_TAU
 
 from validation.branch_study import DIAGRAM_SCENES
 
-from . import figures as F
-from . import stress_section as S
-from .bench_figures import fig_costs, fig_slide
-from .branch_figures import fig_bifurcation
-from .size_law_figures import fig_size_law
+from . import paper as F
+from ..sections import stress as S
+from .bench import fig_costs, fig_slide
+from ..branch_figures import fig_bifurcation
+from .size_law import fig_size_law
 
 
 @dataclass(frozen=True)

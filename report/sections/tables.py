@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from validation.analysis.records import ok
 
-from .format import EVENTS, event_cell, pct, table, value_err
+from ..format import EVENTS, event_cell, pct, table, value_err
 
 #: Headline-table columns (validation.paper.claims.COLUMNS).
 COLUMNS = ("claim", "paper", "theory", "suite", "bracket_or_error", "verdict", "reason", "mechanism")

@@ -1,6 +1,6 @@
 """Every figure of the report: one pure function per figure, taking analysis results
 (validation.analysis.records.SceneAnalysis records), records of validation (``Story``, ``Table1Run``)
-or a scene and returning a matplotlib ``Figure``; :mod:`report.figure_list` says which figures the
+or a scene and returning a matplotlib ``Figure``; :mod:`report.figures.catalogue` says which figures the
 report draws.
 
 No pyplot and no global state: figures are built on ``matplotlib.figure.Figure`` (rendered by the
@@ -25,7 +25,7 @@ from matplotlib.ticker import NullFormatter  # noqa: E402
 
 from validation.analysis.records import ok  # noqa: E402
 
-from .format import EVENT_TITLES, EVENTS  # noqa: E402
+from ..format import EVENT_TITLES, EVENTS  # noqa: E402
 
 STYLE = {
     "font.size": 8.5, "axes.titlesize": 9, "axes.labelsize": 8.5, "legend.fontsize": 7.5,

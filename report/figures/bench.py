@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from matplotlib.figure import Figure
 
-from .figures import SCENE_COLOURS, styled
+from .paper import SCENE_COLOURS, styled
 
 #: the events in the order of the bars, with their legend labels
 LABELS = {"factor_ok": "factorizations", "factor_failed": "failed factorizations (shift ladder)",

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from validation.paper.table1 import TABLE1_EVENTS
 
-from .format import EVENT_TITLES, event_cell, pct, table
+from ..format import EVENT_TITLES, event_cell, pct, table
 
 
 def table1_markdown(grid, references) -> list[str]:

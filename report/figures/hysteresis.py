@@ -18,7 +18,7 @@ from matplotlib.figure import Figure  # noqa: E402
 
 from validation.layering.hysteresis import Hysteresis  # noqa: E402
 
-from .figures import styled  # noqa: E402
+from .paper import styled  # noqa: E402
 
 LOAD, UNLOAD = "#1f4fd6", "#d62728"
 

@@ -16,7 +16,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 import matplotlib.ticker  # noqa: E402
 
-from .figures import styled  # noqa: E402
+from .paper import styled  # noqa: E402
 
 COMPONENTS = (("rr", r"\sigma_{rr}"), ("thth", r"\sigma_{\theta\theta}"), ("rth", r"\sigma_{r\theta}"))
 SECTOR_COLOURS = {0.0: "#1f77b4", 45.0: "#2ca02c", 90.0: "#d62728"}

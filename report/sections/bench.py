@@ -9,8 +9,8 @@ from validation.bench.records import (AccuracyResult, CostsResult, PeersResult, 
                                       SlideResult, SweepSet)
 from validation.bench.suite.verdicts import SWEEP_TARGET_S, default_setting, sweep_target  # noqa: F401 (SWEEP_TARGET_S re-exported for tests)
 
-from .format import g as _g
-from .format import pct, table
+from ..format import g as _g
+from ..format import pct, table
 
 
 def default_setting_paragraph(d) -> list[str]:

@@ -15,7 +15,7 @@ import numpy as np  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from .figures import _box, styled  # noqa: E402
+from .paper import _box, styled  # noqa: E402
 
 
 def _d(rec):

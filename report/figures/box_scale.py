@@ -19,7 +19,7 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.ticker import NullFormatter, ScalarFormatter  # noqa: E402
 
-from .figures import styled  # noqa: E402
+from .paper import styled  # noqa: E402
 
 SQRT3 = math.sqrt(3.0)
 SERIES = (("one-point", "eps_vanish", "one-point: vanish", "#1f4fd6", "o"),

@@ -19,7 +19,7 @@ from matplotlib.figure import Figure  # noqa: E402
 
 from validation.scans.size_law import eps_rows, law_value  # noqa: E402
 
-from .figures import styled  # noqa: E402
+from .paper import styled  # noqa: E402
 
 EVENTS = (("vanish", "eps_vanish (one-point)", "#1f4fd6", "o"),
           ("split", "eps_split (one-point)", "#2ca02c", "^"),
