@@ -64,4 +64,7 @@ def main(argv) -> int:
 
 
 if __name__ == "__main__":
+    # run as a script, Python puts tests/ first on the path, whose folders sim/, validation/, ...
+    # are the tests' own: the repository's root goes there instead
+    sys.path[0] = str(Path(__file__).resolve().parent.parent)
     sys.exit(main(sys.argv[1:]))

@@ -2,8 +2,9 @@
 import ast
 import sys
 from pathlib import Path
+from tests import REPO
 
-THEORY = Path(__file__).resolve().parents[1] / "theory"
+THEORY = REPO / "theory"
 ALLOWED = {"numpy", "sympy", "theory"}
 
 

@@ -14,10 +14,10 @@ import pytest
 
 from report.cli import parser
 from report.cli.interrupts import command_line, interrupted_line
+from tests import REPO
 
 pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc (Linux)")
 
-REPO = Path(__file__).resolve().parent.parent
 VACFRAC = [sys.executable, "-m", "report.cli"]
 HANG_GUARD = 120.0  # s: a command that has not exited by then is hung (the failure this prevents)
 

@@ -11,9 +11,10 @@ import pytest
 
 from report.cli import main
 from report.cli.output import dumps
+from tests import REPO
 
 TINY = 'm = 4\nn = 3\nstrain_step = 2e-3\nstrain_max = 4e-3\n'
-BENCH = Path(__file__).resolve().parent.parent / "report" / "out" / "bench"
+BENCH = REPO / "report" / "out" / "bench"
 
 
 def _refuse(token):

@@ -16,8 +16,9 @@ import pytest
 
 from sim.entry import is_temp_file, read_records
 from sim.store import JOURNAL
+from tests import REPO
 
-HOOK = Path(__file__).with_name("crash_hook.py")
+HOOK = REPO / "tests" / "crash_hook.py"
 SCENE = """m = 5
 n = 4
 vacancies = [[1, 1]]

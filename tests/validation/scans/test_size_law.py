@@ -12,6 +12,8 @@ from validation.analysis.records import EventValue
 from validation.scans.size_law import (eps_rows, event_law, fit_law, size_law, size_law_claims,
                                  size_points)
 
+from tests import REPO
+
 M = (10, 14, 20, 28, 40, 57, 80, 113, 160)
 
 
@@ -176,7 +178,7 @@ def test_the_scans_brackets_hold_the_continuations_exact_folds():
     from pathlib import Path
 
     from validation.scans.size_law import size_rows
-    folder = Path(__file__).resolve().parent.parent / "scans" / "results"
+    folder = REPO / "scans" / "results"
     rows = [r for r in size_rows(folder) if r.params["base"] == "one-point"]
     if not rows:
         pytest.skip("scans/results/sizes.json is not there (make sizes)")

@@ -21,8 +21,9 @@ import pytest
 
 from report.cli import main
 from validation.scans.runner import MAX_DEPTH, MAX_POINTS, sweep_from_dict, table_folder_conflict
+from tests import REPO
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = REPO
 BASE = 'name = "t"\nbase = {base = "one-point", m = 8, strain_step = 0.005}\nresolution = 1e-3\n'
 
 

@@ -16,10 +16,11 @@ from report.cli import main
 from sim import lattice
 from validation.scans.runner import PointStore, ScanTable, load_sweep, run_scan, sweep_from_dict
 from validation.scans.claims import scan_claims
+from tests import REPO
 
 distributed = pytest.importorskip("distributed")
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = REPO
 GRID = """
 name = "grid"
 base = {strain_step = 0.005}
@@ -321,7 +322,7 @@ def test_point_rows_read_back_unchanged():
                       eps_vanish=EventValue(0.06, (0.0599, 0.0601)), wall_s=1.5)
     assert PointResult.from_json(row.entry()).entry() == row.entry()
     assert row.to_json()["eps_split"] == {"value": 0.05, "bracket": [0.0499, 0.0501]}
-    folder = Path(__file__).resolve().parent.parent / "scans" / "results"
+    folder = REPO / "scans" / "results"
     for path in sorted(folder.glob("*.json")):
         record = json.loads(path.read_text())
         if "rows" not in record:

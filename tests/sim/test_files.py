@@ -17,7 +17,7 @@ from sim.entry import (EntryError, FileRefused, encode_record, read_json_entry, 
                        read_regular, write_json_entry)
 from sim.protocol import run
 from sim.scene import Scene
-from tests.test_protocol import _interrupted_then_resumed  # run, interrupt after step k, resume
+from tests.sim.test_protocol import _interrupted_then_resumed  # run, interrupt after step k, resume
 from sim.store import (JOURNAL, Checkpoint, CheckpointError, RunFolder, RunFolderError,
                        journal_cap, record_cap, safe_filename, write_outputs)
 

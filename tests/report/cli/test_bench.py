@@ -10,8 +10,9 @@ from pathlib import Path
 import pytest
 
 from report.cli import main
+from tests import REPO
 
-BENCH = Path(__file__).resolve().parent.parent / "report" / "out" / "bench"
+BENCH = REPO / "report" / "out" / "bench"
 
 #: each writer, the file it would replace there, and the function doing its work
 WRITERS = [

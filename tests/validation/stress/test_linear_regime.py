@@ -14,14 +14,14 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from reference import affine_lattice, synthetic_analysis
+from tests.reference import affine_lattice, synthetic_analysis
 from sim.contact import pair_potential, wall_potential
 from sim.contact import Law
 from sim.neighbours import cell_list_pairs
 from sim.scene import named_scene
 from theory.kirsch import kirsch_cartesian
 from theory.passing import passing_stress_over_mu, resolved_shear_over_P
-from tolerances import (AFFINE_ONE_THIRD_ATOL, AFFINE_RATIO_RTOL, CONCENTRATION_SIGMAS,
+from tests.tolerances import (AFFINE_ONE_THIRD_ATOL, AFFINE_RATIO_RTOL, CONCENTRATION_SIGMAS,
                         CORE_RESIDUAL_FACTOR, KIRSCH_FIT_ATOL, STRESS_MEAN_ROUNDOFF_RTOL,
                         STRESS_VIRIAL_SUM_RTOL, VORONOI_AREA_SUM_RTOL)
 from validation.stress import hole_fit, linear_regime as stress
