@@ -619,15 +619,20 @@ class RunFolder:
 
 # -- outputs ---------------------------------------------------------------------------------------
 def json_safe(obj):
-    """``obj`` made JSON-ready, recursively: numpy scalars to Python numbers, non-finite floats
-    (JSON has no NaN or inf) to None, tuples to lists."""
+    """``obj`` made JSON-ready, recursively: an object with a ``to_json`` method (a record) by
+    it, numpy scalars to Python numbers, non-finite floats (JSON has no NaN or inf) to None,
+    tuples and arrays to lists."""
+    if hasattr(obj, "to_json") and not isinstance(obj, type):
+        return obj.to_json()
+    if isinstance(obj, np.bool_):
+        return bool(obj)
     if isinstance(obj, np.integer):
         return int(obj)
     if isinstance(obj, (float, np.floating)):
         return float(obj) if math.isfinite(obj) else None
     if isinstance(obj, dict):
         return {k: json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
+    if isinstance(obj, (list, tuple, np.ndarray)):
         return [json_safe(v) for v in obj]
     return obj
 

@@ -362,7 +362,7 @@ def _sweep(args, store, bar, sigint) -> int:
                   file=sys.stderr)
             return 1
     if args.json:
-        print(json_text(table.to_json()))
+        print(json_text(table.summary()))
         return 0
     print(f"{'point':48s} {'eps_split':>10s} {'eps_vanish':>10s} {'wall_s':>8s}")
     for r in table.rows:

@@ -7,11 +7,12 @@ Results are frozen records with ``to_json``.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
 from .defects import Dislocation, track_dislocations
+from ..record import Record
 
 #: Largest jump (units of R) of a dislocation between two recorded steps that still counts as the
 #: same dislocation when glide paths are traced: glide moves one per push by about one bond (2 R).
@@ -23,7 +24,7 @@ GLIDE_ANGLE_SLACK_DEG = 10.0
 
 
 @dataclass(frozen=True)
-class GlidePoint:
+class GlidePoint(Record):
     """One dislocation (b != 0) at one recorded step: position (R), angle of b from +x (deg)."""
 
     step: int
@@ -34,8 +35,10 @@ class GlidePoint:
 
 
 @dataclass(frozen=True)
-class GlideTrack:
+class GlideTrack(Record):
     """One dislocation followed over consecutive recorded steps."""
+
+    NESTED = {"points": ("tuple", GlidePoint)}
 
     points: tuple[GlidePoint, ...]
 
@@ -45,15 +48,14 @@ class GlideTrack:
         a, b = self.points[0], self.points[-1]
         return math.hypot(b.x - a.x, b.y - a.y)
 
-    def to_json(self) -> list[dict]:
-        return [asdict(p) for p in self.points]
-
 
 @dataclass(frozen=True)
-class GlideSummary:
+class GlideSummary(Record):
     """Direction of the glide: line angles (deg, [0, 90]) of each track's displacement (``move``)
     and of the Burgers vectors along the tracks (``burgers``), mean and standard deviation over
     tracks; ``max_length`` the longest track (R)."""
+
+    DERIVED = ("along_60",)
 
     n_tracks: int
     move_mean: float
@@ -66,9 +68,6 @@ class GlideSummary:
     def along_60(self) -> bool:
         """The paper's ±60°: mean line angle within max(2 std, GLIDE_ANGLE_SLACK_DEG) of 60°."""
         return abs(self.move_mean - 60.0) <= max(2 * self.move_std, GLIDE_ANGLE_SLACK_DEG)
-
-    def to_json(self) -> dict:
-        return asdict(self) | {"along_60": self.along_60}
 
 
 def _dislocations(step) -> list[Dislocation]:

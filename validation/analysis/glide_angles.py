@@ -11,13 +11,19 @@ vector of the compressed lattice follows. Angles in degrees.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
+from pathlib import Path
 
-from .glide import line_angle
+from sim.scene import named_scene
+from sim.version import code_version
+
+from .glide import line_angle, tracks_before_vanishing
+from .scene import analyse_scene
+from ..record import Record
 
 
 @dataclass(frozen=True)
-class TrackAngle:
+class TrackAngle(Record):
     """One traced dislocation: its strain range, path length (R), path angle, Burgers-vector line
     angles (mean, min, max) and the compressed lattice's bond angle at its mean strain."""
 
@@ -29,9 +35,6 @@ class TrackAngle:
     burgers_min: float
     burgers_max: float
     lattice_angle: float
-
-    def to_json(self) -> dict:
-        return asdict(self)
 
 
 def compressed_bond_angle(eps: float) -> float:
@@ -60,23 +63,30 @@ STUDY_SIZES = (20, 40)
 RESULT_FILE = "glide-angles.json"
 
 
-def write_glide_angles(folder, sizes=STUDY_SIZES) -> dict:
+@dataclass(frozen=True)
+class GlideAngles(Record):
+    """``glide-angles.json``: the track angles per size m, with the code version."""
+
+    KEYED = {"tracks": int}
+
+    code_version: str
+    tracks: dict
+
+    @classmethod
+    def _read(cls, name, v):
+        if name == "tracks":
+            return {int(m): tuple(TrackAngle.from_json(t) for t in ts) for m, ts in v.items()}
+        return super()._read(name, v)
+
+
+def write_glide_angles(folder, sizes=STUDY_SIZES) -> GlideAngles:
     """``folder/glide-angles.json``: the track angles of the one-point vacancy up to its vanishing
     (validation.analysis.glide.tracks_before_vanishing of ``analyse_scene``) at each size (n = m - 1, seed
     0, the sweep stopped 3 pushes after the rows drop)."""
-    import json
-    from pathlib import Path
-
-    from sim.scene import named_scene
-    from sim.store import atomic_write_text, json_safe
-    from sim.version import code_version
-
-    from .scene import analyse_scene
-    from .glide import tracks_before_vanishing
-    out = {}
+    tracks = {}
     for m in sizes:
         res = analyse_scene(named_scene("one-point", m=m, stop_after=3), cache_dir=None)
-        out[str(m)] = [t.to_json() for t in track_angles(tracks_before_vanishing(res))]
-    atomic_write_text(Path(folder) / RESULT_FILE, json.dumps(json_safe(
-        dict(code_version=code_version(), tracks=out)), indent=1) + "\n")
+        tracks[m] = track_angles(tracks_before_vanishing(res))
+    out = GlideAngles(code_version(), tracks)
+    write_json(Path(folder) / RESULT_FILE, out)
     return out

@@ -3,39 +3,20 @@ and what the report reads back.
 
 Each record's fields are the keys of its JSON object, in the units the benchmark measured
 (seconds of wall time, strains as fractions, energies E R^2, forces E R). ``to_json`` gives the
-object the benchmark writes (``report.cli.bench`` adds ``sim.store.json_safe`` and sorts the
-keys); ``from_json`` reads a written file back and refuses one with missing or unknown keys.
+object the benchmark writes (``report.cli.bench`` sorts the keys); ``from_json`` reads a written
+file back and refuses one with missing or unknown keys (validation.record).
 Inner rows (per setting, per size, per peer run) stay the JSON objects the benchmark made; each
 field's docstring line says what they hold.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
-from typing import ClassVar
+from dataclasses import dataclass
 
-
-class _Record:
-    """to_json/from_json over the dataclass fields; ``OPTIONAL`` fields are left out of the JSON
-    when None (keys a benchmark writes only sometimes) and may be missing from it."""
-
-    OPTIONAL: ClassVar[tuple] = ()
-
-    def to_json(self) -> dict:
-        return {f.name: getattr(self, f.name) for f in fields(self)
-                if not (f.name in self.OPTIONAL and getattr(self, f.name) is None)}
-
-    @classmethod
-    def from_json(cls, d: dict):
-        names = [f.name for f in fields(cls)]
-        unknown = sorted(set(d) - set(names))
-        missing = [k for k in names if k not in d and k not in cls.OPTIONAL]
-        if unknown or missing:
-            raise ValueError(f"{cls.__name__}: unknown keys {unknown}, missing keys {missing}")
-        return cls(**d)
+from ..record import Record
 
 
 @dataclass(frozen=True)
-class BenchHeader(_Record):
+class BenchHeader(Record):
     """Where and when a benchmark ran (validation.bench.machine.header): ISO ``date``, ``machine``
     (platform, cpu, cpu_count, load_average, thread_env), library ``versions`` and the loaded
     ``blas`` libraries (threadpoolctl's list, or a note why there is none)."""
@@ -84,17 +65,20 @@ class SweepResult(BenchHeader):
 
 
 @dataclass(frozen=True)
-class SweepSet:
-    """``sweep.json``: configuration label (e.g. ``verify_blas_1``) -> :class:`SweepResult`."""
+class SweepSet(Record):
+    """``sweep.json``: configuration label (e.g. ``verify_blas_1``) -> :class:`SweepResult`. Its JSON
+    is that mapping itself (the labels are the keys), each run key-checked."""
+
+    NESTED = {"runs": ("dict", SweepResult)}
 
     runs: dict
 
     def to_json(self) -> dict:
-        return {k: r.to_json() for k, r in self.runs.items()}
+        return super().to_json()["runs"]
 
     @classmethod
     def from_json(cls, d: dict) -> SweepSet:
-        return cls({k: SweepResult.from_json(r) for k, r in d.items()})
+        return None if d is None else super().from_json({"runs": d})
 
 
 @dataclass(frozen=True)
@@ -132,7 +116,7 @@ class ScalingResult(BenchHeader):
     ``big_push``: the protocol's own push at that N (quasi_static_push_record), None when not
     run."""
 
-    OPTIONAL: ClassVar[tuple] = ("big_push",)
+    SPARSE = ("big_push",)
 
     benchmark: str
     strain: float
@@ -175,13 +159,13 @@ class PeersResult(BenchHeader):
 
 
 @dataclass(frozen=True)
-class PeersSizes(_Record):
+class PeersSizes(Record):
     """``peers-sizes.json`` (validation.bench.peers.sizes.size_summary): per size a row (m, N, pushes,
     suite_s, the fastest converging peer and its peer_s, their ratio against ``target_ratio``,
     met, the load average), ``fits``: the exponent of the cost per push against N (suite, peer);
     ``suite_only``: the suite's sweeps at sizes no peer ran, when given."""
 
-    OPTIONAL: ClassVar[tuple] = ("suite_only",)
+    SPARSE = ("suite_only",)
 
     benchmark: str
     target_ratio: float
@@ -246,6 +230,16 @@ class SlideResult(BenchHeader):
 
 
 @dataclass(frozen=True)
+class CheckpointResult(BenchHeader):
+    """What ``vacfrac bench checkpoint`` writes (checkpoint.json): one row of validation.bench.suite.checkpoint.time_saves
+    per number of pushes (keys as in the module docstring, plus m, n_particles, pushes, saves and
+    save_s_total)."""
+
+    benchmark: str
+    rows: list
+
+
+@dataclass(frozen=True)
 class OtherBench:
     """A benchmark file that is none of the records above, or could not be read (``data`` =
     {"error": text}): the report lists its scalar fields."""
@@ -259,7 +253,7 @@ class OtherBench:
 #: the record of each ``benchmark`` key
 _BY_BENCHMARK = {"accuracy": AccuracyResult, "scaling": ScalingResult, "peers": PeersResult,
                  "peers_sizes": PeersSizes, "fold": FoldResult, "costs": CostsResult,
-                 "slide": SlideResult}
+                 "slide": SlideResult, "checkpoint": CheckpointResult}
 
 
 def read_bench(data) -> object:

@@ -22,15 +22,16 @@ Strains are fractions; lengths in R.
 """
 from __future__ import annotations
 
-import json
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from scipy.optimize import curve_fit
 
 from sim.lattice import SQRT3, box_width, stress_free_height
+
+from ..record import Record, read_json, write_json
 
 #: the scan tables read (scans/results/<name>.json); their points are shared through the store
 TABLES = ("aspect", "heights", "widths")
@@ -42,7 +43,7 @@ TALL = 0.6
 
 
 @dataclass(frozen=True)
-class BoxPoint:
+class BoxPoint(Record):
     """One box: the scene (``base``), its m and n, H0 and W (R) and the event's strain (the mean
     over the seeds of that box)."""
 
@@ -68,7 +69,7 @@ def box_points(rows, key, base) -> tuple:
     JSON) of scene ``base`` for event ``key``, seeds averaged; rows without the event left out."""
     by = {}
     for r in rows:
-        d = r if isinstance(r, dict) else r.entry()
+        d = r if isinstance(r, dict) else r.to_json()
         p = d["params"]
         if p.get("base", d["name"]) != base or d.get(key) is None:
             continue
@@ -83,18 +84,20 @@ def table_rows(folder, names=TABLES) -> list:
     """The rows (JSON) of the scan tables ``names`` in ``folder`` that are there."""
     out = []
     for name in names:
-        path = Path(folder) / f"{name}.json"
-        if path.exists():
-            out.extend(json.loads(path.read_text())["rows"])
+        data = read_json(Path(folder) / f"{name}.json")
+        if data is not None:
+            out.extend(data["rows"])
     return out
 
 
 # -- fits ----------------------------------------------------------------------------------------
 @dataclass(frozen=True)
-class PowerFit:
+class PowerFit(Record):
     """ln eps = ln c - sum_i p_i ln x_i: ``variables`` (names of the x_i), exponents ``p`` and their
     standard errors, c, the number of boxes and the rms of the residuals in ln eps (a relative
     misfit)."""
+
+    TUPLES = ("variables", "p", "p_err")
 
     variables: tuple
     p: tuple
@@ -102,9 +105,6 @@ class PowerFit:
     c: float
     n_points: int
     rms: float
-
-    def to_json(self) -> dict:
-        return asdict(self)
 
 
 def power_fit(x_columns, eps, variables) -> PowerFit:
@@ -126,7 +126,7 @@ def power_fit(x_columns, eps, variables) -> PowerFit:
 
 
 @dataclass(frozen=True)
-class TwoLengthFit:
+class TwoLengthFit(Record):
     """eps = ((a sqrt(3) R / H0)^s + (c R / W)^s)^(1/s) (module docstring): a, c, s with their
     standard errors, the rms misfit in ln eps, and the rms misfits of the one-length laws
     a' eps_rows and c' R / W (each with its own best prefactor, given)."""
@@ -146,9 +146,6 @@ class TwoLengthFit:
 
     def __call__(self, H0, W):
         return two_length_value(H0, W, self.a, self.c, self.s)
-
-    def to_json(self) -> dict:
-        return asdict(self)
 
 
 def two_length_value(H0, W, a, c, s):
@@ -185,10 +182,15 @@ def two_length_fit(H0, W, eps) -> TwoLengthFit:
 
 # -- the study -----------------------------------------------------------------------------------
 @dataclass(frozen=True)
-class EventScale:
+class EventScale(Record):
     """One event of one scene: its boxes, the power laws over all / the wide / the tall boxes,
     the cuts at fixed m (against H0) and at fixed n (against W) with at least 4 boxes, the
     two-length law, and eps / eps_rows over the wide boxes (mean, std)."""
+
+    NESTED = {"points": ("tuple", BoxPoint), "power_all": PowerFit, "power_wide": PowerFit,
+              "power_tall": PowerFit, "cuts_height": ("dict", PowerFit),
+              "cuts_width": ("dict", PowerFit), "two_length": TwoLengthFit}
+    KEYED = {"cuts_height": int, "cuts_width": int}
 
     base: str
     key: str
@@ -201,16 +203,6 @@ class EventScale:
     two_length: TwoLengthFit | None
     wide_ratio_mean: float | None
     wide_ratio_std: float | None
-
-    def to_json(self) -> dict:
-        j = lambda f: None if f is None else f.to_json()  # noqa: E731
-        return dict(base=self.base, key=self.key, points=[asdict(p) for p in self.points],
-                    power_all=j(self.power_all), power_wide=j(self.power_wide),
-                    power_tall=j(self.power_tall),
-                    cuts_height={str(k): v.to_json() for k, v in self.cuts_height.items()},
-                    cuts_width={str(k): v.to_json() for k, v in self.cuts_width.items()},
-                    two_length=j(self.two_length), wide_ratio_mean=self.wide_ratio_mean,
-                    wide_ratio_std=self.wide_ratio_std)
 
 
 def _power(points):
@@ -269,8 +261,6 @@ RESULT_FILE = "box-scale.json"
 
 def write_box_scale(folder) -> tuple:
     """``folder/box-scale.json`` from the scan tables in ``folder`` (atomic write)."""
-    from sim.store import atomic_write_text, json_safe
     scales = box_scale(table_rows(folder))
-    atomic_write_text(Path(folder) / RESULT_FILE,
-                      json.dumps(json_safe([s.to_json() for s in scales]), indent=1) + "\n")
+    write_json(Path(folder) / RESULT_FILE, list(scales))
     return scales

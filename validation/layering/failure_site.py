@@ -25,15 +25,19 @@ particle alike; 1/N: one particle). Lengths in R.
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from sim.contact import Law
 from sim.protocol import blas_threads
+from sim.scene import named_scene
+from sim.version import code_version
 
 from .hysteresis import (JUMP_DISTANCE, bisect_jump, continued_fold, loading_path, relax_at)
 from ..resolution import DEFAULT_RESOLUTION
+from ..record import Record, write_json
 from ..analysis.topology import vacancy_positions
 
 #: the end of the branch is looked for up to this strain past the push that jumped; the jump is
@@ -65,10 +69,13 @@ def region_of(pos_n2, W, H, vacancies_v2=(), R=1.0) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class FieldSite:
+class FieldSite(Record):
     """Where a per-particle field (a mode or a displacement) lives: the share of its weight in
     each region (dict region -> share), each region's share of the particles, the participation
     ratio, the weighted centroid (x, y) and the particle of largest weight (index, x, y)."""
+
+    TUPLES = ("centroid", "peak")
+    DERIVED = ("dominant",)
 
     shares: dict
     areas: dict
@@ -80,9 +87,6 @@ class FieldSite:
     def dominant(self) -> str:
         """The region whose share most exceeds its share of the particles (largest ratio)."""
         return max(self.shares, key=lambda r: self.shares[r] / self.areas[r] if self.areas[r] else 0)
-
-    def to_json(self) -> dict:
-        return asdict(self) | {"dominant": self.dominant}
 
 
 def field_site(field_n2, pos_n2, region_n) -> FieldSite:
@@ -104,12 +108,15 @@ def field_site(field_n2, pos_n2, region_n) -> FieldSite:
 
 
 @dataclass(frozen=True)
-class FailureSite:
+class FailureSite(Record):
     """The first rearrangement of one scene: the strain bracket of the first jump ((end, end +
     PROBE) where the branch end was located, else the bisected one), the branch end (kind,
     strain, or None), the sites of its mode and of the jump's
     displacement, the largest particle move of the jump (R), the rows before and after, and the
     snapshot (positions before, mode and displacement per particle) for the figures."""
+
+    TUPLES = ("bracket", "rows", "vacancies", "pos", "mode_n2", "jump_n2")
+    NESTED = {"mode": FieldSite, "jump": FieldSite}
 
     name: str
     m: int
@@ -128,12 +135,6 @@ class FailureSite:
     mode_n2: tuple | None
     jump_n2: tuple
     wall_s: float
-
-    def to_json(self) -> dict:
-        d = asdict(self)
-        d["mode"] = None if self.mode is None else self.mode.to_json()
-        d["jump"] = self.jump.to_json()
-        return d
 
 
 #: decimals of the snapshot arrays (positions, mode, displacement) kept in the record
@@ -206,22 +207,26 @@ STUDY = (("perfect", 20, 19), ("one-point", 20, 19), ("perfect", 40, 39), ("one-
 RESULT_FILE = "failure-sites.json"
 
 
+@dataclass(frozen=True)
+class FailureSites(Record):
+    """``failure-sites.json``: the sites of the study, the code version and the jump distance."""
+
+    NESTED = {"sites": ("tuple", FailureSite)}
+
+    code_version: str
+    sites: tuple
+    jump_distance: float
+
+
 def write_failure_sites(folder, study=STUDY, progress=None) -> tuple:
     """``folder/failure-sites.json``: the :class:`FailureSite` of each (base, m, n) of ``study``
     (seed 0) with the code version (atomic write)."""
-    import json
-    from pathlib import Path
-
-    from sim.scene import named_scene
-    from sim.store import atomic_write_text, json_safe
-    from sim.version import code_version
     out = []
     for base, m, n in study:
         site = failure_site(named_scene(base, m=m, n=n, strain_max=0.4))
         out.append(site)
         if progress is not None:
             progress(site)
-    record = dict(code_version=code_version(), sites=[s.to_json() for s in out],
-                  jump_distance=JUMP_DISTANCE)
-    atomic_write_text(Path(folder) / RESULT_FILE, json.dumps(json_safe(record)) + "\n")
+    write_json(Path(folder) / RESULT_FILE, FailureSites(code_version(), tuple(out), JUMP_DISTANCE),
+               indent=None)
     return tuple(out)

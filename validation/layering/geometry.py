@@ -8,11 +8,13 @@ eps_vanish constant over sizes; a geometric (layering) one keeps eps_vanish / ep
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
+
+from ..record import Record
 
 
 @dataclass(frozen=True)
-class Layering:
+class Layering(Record):
     """``H0`` (R), ``eps_rows`` (exact), and at the vanishing (None if it is not seen) the piston
     displacement ``displacement`` = eps_vanish H0 (R) and ``ratio`` = eps_vanish / eps_rows, each
     with half its bisection bracket as error."""
@@ -23,9 +25,6 @@ class Layering:
     displacement_err: float | None
     ratio: float | None
     ratio_err: float | None
-
-    def to_json(self) -> dict:
-        return asdict(self)
 
 
 def row_geometry(R: float, n: int) -> tuple[float, float]:

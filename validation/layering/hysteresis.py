@@ -30,7 +30,8 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from scipy.optimize import brentq
@@ -40,10 +41,13 @@ from sim.contact import Law
 from sim.equilibria import Packing
 from sim.forcefield import energy_forces_piston
 from sim.protocol import blas_threads, relax_verified
+from sim.scene import named_scene
+from sim.version import code_version
 
 from ..branches import RESIDUAL_TOL, sweep_for_branches
 from ..analysis.order import count_rows
 from ..resolution import DEFAULT_RESOLUTION
+from ..record import Record, read_json, write_json
 
 #: the unloading stops at this strain at the latest (a state that never jumps back)
 UNLOAD_FLOOR = 1e-3
@@ -55,7 +59,7 @@ REJOIN_RTOL = 1e-6
 
 
 @dataclass(frozen=True)
-class PathPoint:
+class PathPoint(Record):
     """One verified state of a loading or unloading path (units: module docstring)."""
 
     strain: float
@@ -73,9 +77,11 @@ class PathPoint:
 
 
 @dataclass(frozen=True)
-class Path:
+class StrainPath(Record):
     """A quasi-static path: ``direction`` "load" (strain rising) or "unload", its start strain and
     its points in the order they were visited."""
+
+    NESTED = {"points": ("tuple", PathPoint)}
 
     direction: str
     start_strain: float
@@ -87,20 +93,14 @@ class Path:
         return (np.array([q.strain for q in p]), np.array([q.energy for q in p]),
                 np.array([q.piston_force for q in p]), np.array([q.n_rows for q in p]))
 
-    def to_json(self) -> dict:
-        return dict(direction=self.direction, start_strain=self.start_strain,
-                    points=[asdict(q) for q in self.points])
-
-    @classmethod
-    def from_json(cls, d) -> "Path":
-        return cls(d["direction"], d["start_strain"], tuple(PathPoint(**q) for q in d["points"]))
-
 
 @dataclass(frozen=True)
-class Spinodal:
+class Spinodal(Record):
     """One end of a branch: the bisected bracket [lo, hi] (the state exists at one end, not at the
     other), its midpoint, and the continuation's fold (strain, its error, residual force) or None
     where the continuation did not reach one."""
+
+    TUPLES = ("bracket",)
 
     bracket: tuple
     value: float
@@ -119,7 +119,7 @@ class Spinodal:
 
 
 @dataclass(frozen=True)
-class Hysteresis:
+class Hysteresis(Record):
     """The loop of one scene (module docstring): ``rows`` (n, n - 1), the loading end ``up``, the
     unloading end ``down`` of the (n - 1)-row branch unloaded from ``start_strain``, the Maxwell
     strain and its error (None when the two branches never cross on the overlap), the loop's width
@@ -127,6 +127,9 @@ class Hysteresis:
     U_(n-1) at the bracket's kept end), the first unloading strain with n rows again
     (``rows_back``) and the first back on the loading path (``rejoin``; None: not before the
     floor), and the paths."""
+
+    TUPLES = ("rows",)
+    NESTED = {"up": Spinodal, "down": Spinodal, "loading": StrainPath, "unloading": StrainPath}
 
     name: str
     m: int
@@ -141,26 +144,9 @@ class Hysteresis:
     rows_back: float | None
     rejoin: float | None
     start_strain: float
-    loading: Path
-    unloading: Path
+    loading: StrainPath
+    unloading: StrainPath
     wall_s: float
-
-    def to_json(self) -> dict:
-        d = {k: getattr(self, k) for k in ("name", "m", "n", "rows", "maxwell", "maxwell_error",
-                                            "width", "gap_up", "rows_back", "rejoin",
-                                            "start_strain", "wall_s")}
-        d["up"] = asdict(self.up)
-        d["down"] = None if self.down is None else asdict(self.down)
-        d["loading"], d["unloading"] = self.loading.to_json(), self.unloading.to_json()
-        return d
-
-    @classmethod
-    def from_json(cls, d) -> "Hysteresis":
-        sp = lambda s: None if s is None else Spinodal(**{**s, "bracket": tuple(s["bracket"])})  # noqa: E731
-        return cls(d["name"], d["m"], d["n"], tuple(d["rows"]), sp(d["up"]), sp(d["down"]),
-                   d["maxwell"], d["maxwell_error"], d["width"], d["gap_up"], d["rows_back"],
-                   d["rejoin"], d["start_strain"],
-                   Path.from_json(d["loading"]), Path.from_json(d["unloading"]), d["wall_s"])
 
 
 # -- pure functions of the paths -----------------------------------------------------------------
@@ -308,7 +294,7 @@ def _spinodal(scene, pos_keep, eps_keep, eps_lost, resolution, law):
 # -- the loop ------------------------------------------------------------------------------------
 def loading_path(scene, after=3):
     """The scene's protocol with positions, stopped ``after`` pushes past the row drop: (the
-    scene it ran, the Path, the positions of each point)."""
+    scene it ran, the StrainPath, the positions of each point)."""
     sc, state = sweep_for_branches(scene, after=after)
     frames = {f.step: f.pos_n2 for f in state.frames if f.pos_n2 is not None}
     steps = [s for s in state.steps if s.step in frames]
@@ -325,14 +311,14 @@ def loading_path(scene, after=3):
                              count_rows(p, sc.R), s.is_minimum, move))
         pos.append(p)
         prev = (s, p)
-    return sc, Path("load", float(steps[0].strain), tuple(pts)), pos
+    return sc, StrainPath("load", float(steps[0].strain), tuple(pts)), pos
 
 
 def unloading_path(scene, pos_n2, k_start, load, law=None, floor=UNLOAD_FLOOR):
     """Unload the state ``pos_n2`` at strain k_start x strain_step in the protocol's own steps
-    (the strains k x strain_step, so its energies compare with the loading Path ``load`` point by
+    (the strains k x strain_step, so its energies compare with the loading StrainPath ``load`` point by
     point) until it is back on the loading path (its rows and its energy to REJOIN_RTOL) or the
-    strain reaches ``floor``: (Path, positions)."""
+    strain reaches ``floor``: (StrainPath, positions)."""
     law = law or Law.from_scene(scene)
     d = scene.strain_step
     s_l, u_l, _, r_l = load.arrays()
@@ -351,7 +337,7 @@ def unloading_path(scene, pos_n2, k_start, load, law=None, floor=UNLOAD_FLOOR):
         ref = on_load.get(round(float(eps_to), 12))
         if ref is not None and rows == r_l[0] and abs(energy - ref[0]) <= REJOIN_RTOL * abs(ref[0]):
             break
-    return Path("unload", float(k_start * d), tuple(pts)), out
+    return StrainPath("unload", float(k_start * d), tuple(pts)), out
 
 
 def rejoin_strain(load, unload):
@@ -428,7 +414,7 @@ def hysteresis_loop(scene, *, resolution=DEFAULT_RESOLUTION, start_after=0, afte
             keep_pos = upos[first - 1] if first > 0 else pos[i0]
             keep_eps = unload.points[first - 1].strain if first > 0 else load.points[i0].strain
             down = _spinodal(sc, keep_pos, keep_eps, unload.points[first].strain, resolution, law)
-        load_pre = Path("load", load.start_strain, load.points[:drop])
+        load_pre = StrainPath("load", load.start_strain, load.points[:drop])
         eps_m, eps_m_err = maxwell_strain(sc, pos[:drop], load_pre, upos, unload, law)
         # the energy the jump at the loading end releases at fixed strain: U_n at the last
         # strain of the branch (the bracket's kept end) minus the (n-1)-row state there
@@ -451,7 +437,6 @@ RESULT_FILE = "hysteresis.json"
 def hysteresis_study(sizes=STUDY_SIZES, bases=STUDY_BASES, progress=None) -> tuple:
     """The loop of every base scene at every size (n = m - 1, seed 0), smallest first;
     ``progress(loop)`` after each."""
-    from sim.scene import named_scene
     out = []
     for m in sorted(sizes):
         for b in bases:
@@ -462,25 +447,28 @@ def hysteresis_study(sizes=STUDY_SIZES, bases=STUDY_BASES, progress=None) -> tup
     return tuple(out)
 
 
+@dataclass(frozen=True)
+class HysteresisStudy(Record):
+    """``hysteresis.json``: the loops of the study with the sizes, bases and the code version."""
+
+    NESTED = {"loops": ("tuple", Hysteresis)}
+    TUPLES = ("sizes", "bases")
+
+    code_version: str
+    sizes: tuple
+    bases: tuple
+    loops: tuple
+
+
 def write_hysteresis(folder, sizes=STUDY_SIZES, bases=STUDY_BASES, progress=None) -> tuple:
     """``folder/hysteresis.json``: the study's loops with the code version (atomic write)."""
-    import json
-    from pathlib import Path
-
-    from sim.store import atomic_write_text, json_safe
-    from sim.version import code_version
     loops = hysteresis_study(sizes, bases, progress)
-    record = dict(code_version=code_version(), sizes=list(sizes), bases=list(bases),
-                  loops=[lp.to_json() for lp in loops])
-    atomic_write_text(Path(folder) / RESULT_FILE, json.dumps(json_safe(record), indent=1) + "\n")
+    write_json(Path(folder) / RESULT_FILE,
+               HysteresisStudy(code_version(), tuple(sizes), tuple(bases), loops))
     return loops
 
 
 def read_hysteresis(folder) -> tuple:
     """The loops of ``folder/hysteresis.json`` (empty when it is not there)."""
-    import json
-    from pathlib import Path
-    path = Path(folder) / RESULT_FILE
-    if not path.exists():
-        return ()
-    return tuple(Hysteresis.from_json(d) for d in json.loads(path.read_text())["loops"])
+    data = read_json(Path(folder) / RESULT_FILE)
+    return () if data is None else HysteresisStudy.from_json(data).loops

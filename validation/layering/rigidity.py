@@ -28,27 +28,30 @@ Units: P in E R^(alpha - 1/2), k in the same per unit strain.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
+from sim.scene import named_scene
+from sim.version import code_version
+
 from .hysteresis import continued_fold, hysteresis_loop, loading_path
+from ..record import Record, write_json
 
 WINDOWS = (5, 6, 7, 8, 9, 10)
 
 
 @dataclass(frozen=True)
-class Slope:
+class Slope(Record):
     """A stiffness: the median over the fit windows, its error (half their range) and the value of
     each window (w -> k)."""
+
+    KEYED = {"by_window": int}
 
     value: float
     error: float
     by_window: dict
-
-    def to_json(self) -> dict:
-        return dict(value=self.value, error=self.error,
-                    by_window={str(w): v for w, v in self.by_window.items()})
 
 
 def _slope(values) -> Slope:
@@ -118,11 +121,13 @@ def smooth_run(points, eps0):
 
 
 @dataclass(frozen=True)
-class Rigidity:
+class Rigidity(Record):
     """The stiffness readings of one scene (module docstring): the jump's strain, the fold of the
     n-row branch fitted (its strain), the readings, the ratios after / before_regular and
     (n-1) / n at the Maxwell strain with their errors, and the (n-1)-row branch's points after
     the jump."""
+
+    NESTED = {k: Slope for k in ("after", "before_naive", "before_regular", "equal_n", "equal_n1")}
 
     name: str
     m: int
@@ -140,15 +145,6 @@ class Rigidity:
     ratio_equal: float | None
     ratio_equal_error: float | None
     n_after: int
-
-    def to_json(self) -> dict:
-        d = {k: getattr(self, k) for k in ("name", "m", "n", "eps_jump", "eps_fold", "maxwell",
-                                            "ratio_regular", "ratio_regular_error", "ratio_equal",
-                                            "ratio_equal_error", "n_after")}
-        for k in ("after", "before_naive", "before_regular", "equal_n", "equal_n1"):
-            v = getattr(self, k)
-            d[k] = None if v is None else v.to_json()
-        return d
 
 
 def _ratio(a: Slope | None, b: Slope | None):
@@ -206,16 +202,20 @@ STUDY = (("one-point", 20), ("perfect", 20), ("one-point", 40), ("perfect", 40))
 RESULT_FILE = "rigidity.json"
 
 
+@dataclass(frozen=True)
+class RigidityStudy(Record):
+    """``rigidity.json``: the readings of the study, the fit windows and the code version."""
+
+    NESTED = {"results": ("tuple", Rigidity)}
+    TUPLES = ("windows",)
+
+    code_version: str
+    windows: tuple
+    results: tuple
+
+
 def write_rigidity(folder, study=STUDY) -> tuple:
     """``folder/rigidity.json``: the :class:`Rigidity` of each (base, m) (n = m - 1, seed 0)."""
-    import json
-    from pathlib import Path
-
-    from sim.scene import named_scene
-    from sim.store import atomic_write_text, json_safe
-    from sim.version import code_version
     out = tuple(rigidity(named_scene(b, m=m)) for b, m in study)
-    record = dict(code_version=code_version(), windows=list(WINDOWS),
-                  results=[x.to_json() for x in out])
-    atomic_write_text(Path(folder) / RESULT_FILE, json.dumps(json_safe(record), indent=1) + "\n")
+    write_json(Path(folder) / RESULT_FILE, RigidityStudy(code_version(), tuple(WINDOWS), out))
     return out

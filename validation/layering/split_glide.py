@@ -14,24 +14,28 @@ Distances in R (a spacing is 2 R), strains as fractions.
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from sim.contact import Law
 from sim.protocol import blas_threads
+from sim.scene import named_scene
+from sim.version import code_version
 
 from ..branches import sweep_for_branches
 from ..analysis.critical import critical_strains
 from .hysteresis import JUMP_DISTANCE, relax_at
 from ..resolution import DEFAULT_RESOLUTION
+from ..record import Record, write_json
 from ..analysis.topology import describe_state, describe_sweep
 
 THRESHOLDS = (1.0, 2.0, 3.0, 4.0)
 
 
 @dataclass(frozen=True)
-class GlideStep:
+class GlideStep(Record):
     """One push of the path: strain, the farthest dislocation's distance from the vacancy (R; 0
     when none is read), the number of dislocations (b != 0), the largest particle move beyond the
     affine map from the previous push (R) and the rows."""
@@ -44,7 +48,7 @@ class GlideStep:
 
 
 @dataclass(frozen=True)
-class StateMatch:
+class StateMatch(Record):
     """The state relaxed at ``strain`` from the coarse grid's last state (at ``start``) against
     the small-push path's state relaxed there: their largest particle distance (R), energy
     difference (coarse - fine), both verified minima, and the dislocation distances."""
@@ -59,11 +63,16 @@ class StateMatch:
 
 
 @dataclass(frozen=True)
-class SplitGlide:
+class SplitGlide(Record):
     """The path's glide steps, eps_split per threshold (spacings -> (lo, hi) bracket, or None),
     the thresholds not crossed before the vanishing (``at_vanish``: their split is read at the
     vanishing, as validation.analysis.critical does), eps_vanish's bracket, and the state matches between
     the split and the vanishing."""
+
+    NESTED = {"steps": ("tuple", GlideStep), "matches": ("tuple", StateMatch)}
+    KEYED = {"thresholds": float}
+    TUPLES = ("at_vanish", "vanish")
+    DERIVED = ("onset",)
 
     name: str
     m: int
@@ -79,12 +88,6 @@ class SplitGlide:
         """The first strain at which a dislocation is read farther than one spacing from the
         vacancy (the pair has left the hole's ring), or None."""
         return next((s.strain for s in self.steps if s.distance > 2.0), None)
-
-    def to_json(self) -> dict:
-        return dict(name=self.name, m=self.m, n=self.n, steps=[asdict(s) for s in self.steps],
-                    thresholds={str(k): v for k, v in self.thresholds.items()},
-                    at_vanish=self.at_vanish, vanish=self.vanish, matches=[asdict(x) for x in self.matches],
-                    onset=self.onset)
 
 
 def threshold_crossing(strains, distances, threshold):
@@ -166,16 +169,20 @@ STUDY_SIZES = (20, 40)
 RESULT_FILE = "split-glide.json"
 
 
+@dataclass(frozen=True)
+class SplitGlideStudy(Record):
+    """``split-glide.json``: the one-point vacancy's :class:`SplitGlide` per size, the code
+    version."""
+
+    NESTED = {"results": ("tuple", SplitGlide)}
+
+    code_version: str
+    results: tuple
+
+
 def write_split_glide(folder, sizes=STUDY_SIZES) -> tuple:
     """``folder/split-glide.json``: the one-point vacancy's :class:`SplitGlide` at each size
     (n = m - 1, seed 0), with the code version (atomic write)."""
-    import json
-    from pathlib import Path
-
-    from sim.scene import named_scene
-    from sim.store import atomic_write_text, json_safe
-    from sim.version import code_version
     out = tuple(split_glide(named_scene("one-point", m=m)) for m in sizes)
-    record = dict(code_version=code_version(), results=[s.to_json() for s in out])
-    atomic_write_text(Path(folder) / RESULT_FILE, json.dumps(json_safe(record), indent=1) + "\n")
+    write_json(Path(folder) / RESULT_FILE, SplitGlideStudy(code_version(), out))
     return out

@@ -59,15 +59,6 @@ class Findings:
         r = self.results.get("one-point")
         return r if ok(r) else None
 
-    def to_json(self) -> dict:
-        return dict(code_version=self.code_version, claims=list(self.claims),
-                    glide=None if self.glide is None else self.glide.to_json(),
-                    belt=None if self.belt is None else self.belt.to_json(),
-                    layering={k: v.to_json() for k, v in self.layering.items()},
-                    table1=self.table1.to_json(), passing_strain=self.passing_strain,
-                    branches=None if self.branches is None else self.branches.to_json(),
-                    size_law=None if self.size_law is None else self.size_law.to_json())
-
 
 def _reference_label(label, result):
     """'1 % pushes' / '0.1 % pushes' for a newton reference run."""

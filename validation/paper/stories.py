@@ -6,21 +6,24 @@ draw it.
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..analysis.defects import find_defects
 from ..analysis.scene import STORY_LABELS
 from ..analysis.glide import GlideTrack, tracks_before_vanishing
+from ..record import Record
 
 
 @dataclass(frozen=True, eq=False)
-class Panel:
+class Panel(Record):
     """One story step: ``pos`` (N, 2) and per-particle energy ``e_n`` (E R^2), the box height H,
     the triangulation's edges ``edges`` (E, 2) (particle indices), the interior disclinations
     ``disclination_i`` with charges ``disclination_q`` (+1 five-fold, -1 seven-fold), and the
     four-fold wall vertices ``fourfold_i``."""
+
+    ARRAYS = ("pos", "e_n", "edges", "disclination_i", "disclination_q", "fourfold_i")
 
     label: str
     step: int
@@ -33,14 +36,14 @@ class Panel:
     disclination_q: np.ndarray
     fourfold_i: np.ndarray
 
-    def to_json(self) -> dict:
-        return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in vars(self).items()}
-
 
 @dataclass(frozen=True, eq=False)
-class Story:
+class Story(Record):
     """A scene's facts (name, m, n, alpha, R, box width W) and its story panels in order of step
     (one per distinct step), with the glide tracks up to the vanishing."""
+
+    NESTED = {"panels": ("tuple", Panel), "tracks": ("tuple", GlideTrack)}
+    TUPLES = ("entries",)
 
     name: str
     m: int
@@ -58,17 +61,14 @@ class Story:
         return tuple(lab for k, (lab, step, _) in enumerate(self.entries)
                      if any(step == s for _, s, _ in self.entries[:k]))
 
-    def to_json(self) -> dict:
-        return dict(name=self.name, m=self.m, n=self.n, alpha=self.alpha, R=self.R, W=self.W,
-                    panels=[p.to_json() for p in self.panels], tracks=[t.to_json() for t in self.tracks],
-                    entries=[list(e) for e in self.entries])
-
 
 @dataclass(frozen=True)
-class Belt:
+class Belt(Record):
     """The square-lattice belt of a sweep: most particles with a square cell at any step, at the
     last step (exact counts), the largest count after the vanishing (None if it is not seen), and
     the last step's strain."""
+
+    DERIVED = ("heals",)
 
     max_square: int
     last_square: int
@@ -79,9 +79,6 @@ class Belt:
     def heals(self) -> bool:
         """The belt appears after the vanishing and is smaller at the last step."""
         return bool(self.max_after_vanishing) and self.last_square < self.max_after_vanishing
-
-    def to_json(self) -> dict:
-        return asdict(self) | {"heals": self.heals}
 
 
 def belt(result) -> Belt:
@@ -95,10 +92,13 @@ def belt(result) -> Belt:
 
 
 @dataclass(frozen=True, eq=False)
-class Layout:
+class Layout(Record):
     """The built scene before any push (the paper's Fig. 1): its name, size, particle radius R, box
     width W and stress-free height H0, the particle centres ``pos`` (N, 2), the vacancy sites
     ``vacancies`` ((k, j), ...) and their centres ``vacancy_pos`` (V, 2)."""
+
+    ARRAYS = ("pos", "vacancy_pos")
+    TUPLES = ("vacancies",)
 
     name: str
     m: int

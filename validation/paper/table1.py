@@ -8,13 +8,14 @@ also bisected (bracket below one push) to separate the push discretisation from 
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
 from sim.scene import named_scene
 
 from ..analysis.records import EventValue, ok
+from ..record import Record
 
 #: The paper's Table 1 (m = 20, n = 19): tau (at s = 0.001) and s (at tau = 0.001) against eps_c.
 #: (Its s column lists 0.001 and 0.005 twice, with different eps_c; the first of each is kept.)
@@ -112,12 +113,14 @@ ALL_EVENTS = ("symmetry_break", "split", "vanish", "instability")
 
 
 @dataclass(frozen=True)
-class Table1Run:
+class Table1Run(Record):
     """One run of the Table-1 rerun: ``label``, ``tau``, ``s`` (None for a newton reference), the
     paper's eps_c there (``paper``), ``error`` (text) when the run failed or is not in the report;
     else its push, first push without the vacancy, the bisected events (``events``: name ->
     validation.analysis.records.EventValue or None, for every event of ALL_EVENTS), and how many of
     its ``n_steps`` relaxations hit the iteration cap."""
+
+    NESTED = {"events": ("dict", EventValue)}
 
     label: str
     tau: float | None
@@ -137,9 +140,6 @@ class Table1Run:
     def event(self, name):
         return (self.events or {}).get(name)
 
-    def to_json(self) -> dict:
-        return asdict(self)
-
 
 def table1_run(label, result, tau=None, s=None) -> Table1Run:
     """The :class:`Table1Run` of an analysis result (None: not computed)."""
@@ -154,7 +154,7 @@ def table1_run(label, result, tau=None, s=None) -> Table1Run:
 
 
 @dataclass(frozen=True)
-class EventSpan:
+class EventSpan(Record):
     """How far one event moves over the grid: lowest and highest value, their spread, the widest
     bracket, and ``moves`` = spread above two bracket widths."""
 
@@ -167,10 +167,13 @@ class EventSpan:
 
 
 @dataclass(frozen=True)
-class ReferenceComparison:
+class ReferenceComparison(Record):
     """A converged newton reference against the grid: its split and vanish events, which of the two
     lies closer to the text's "about 6 %" (None without either), and per event the range of
     (steepest descent - newton) over the grid (``differences``: event -> (min, max))."""
+
+    NESTED = {"split": EventValue, "vanish": EventValue}
+    TUPLES = ("differences",)
 
     label: str
     split: EventValue | None
@@ -180,12 +183,15 @@ class ReferenceComparison:
 
 
 @dataclass(frozen=True)
-class Table1Comparison:
+class Table1Comparison(Record):
     """Which observable and event the paper's Table-1 numbers correspond to: ``n_points`` grid
     points with a paper value and a result, ``n_same_push`` of them whose first push without the
     vacancy equals the paper's value (within half a push of ``push``), ``deviations`` (event -> mean
     |eps_sd - eps_paper| over the points, for events seen at every point) and the ``closest`` event,
     ``spans`` of split and vanish, the ``failed`` points (tau, s, error) and the references."""
+
+    NESTED = {"spans": ("tuple", EventSpan), "references": ("tuple", ReferenceComparison)}
+    TUPLES = ("failed",)
 
     n_points: int
     n_same_push: int
@@ -195,9 +201,6 @@ class Table1Comparison:
     spans: tuple[EventSpan, ...]
     failed: tuple
     references: tuple[ReferenceComparison, ...]
-
-    def to_json(self) -> dict:
-        return asdict(self)
 
 
 def compare_table1(grid, references) -> Table1Comparison:

@@ -63,6 +63,7 @@ from sim.version import code_version
 
 from ..resolution import DEFAULT_RESOLUTION, check_resolution
 from ..analysis.records import EventValue
+from ..record import Record
 
 #: The events of a table row, as ``vacfrac validate --json`` names them.
 EVENT_KEYS = ("eps_symmetry_break", "eps_split", "eps_vanish")
@@ -245,11 +246,13 @@ def load_sweep(path) -> Sweep:
 
 # -- the table -----------------------------------------------------------------------------------
 @dataclass(frozen=True)
-class PointResult:
+class PointResult(Record):
     """One row of a scan's table. Events as validation.analysis.records.EventValue (value and
     bracket (lo, hi) in strain; written as ``vacfrac validate --json`` gives them), or None when
     not seen; ``wall_s`` is the analysis's own run time when it was computed (a reused point keeps
-    it)."""
+    it). ``to_json``: every field (the store's entry and a row of the table's file)."""
+
+    NESTED = {k: EventValue for k in EVENT_KEYS}
 
     params: dict
     name: str
@@ -265,45 +268,35 @@ class PointResult:
         """The event ``key`` (one of EVENT_KEYS)."""
         return getattr(self, key)
 
-    def to_json(self) -> dict:
-        """The row as ``vacfrac sweep --json`` prints it."""
-        return {"params": self.params, "scene_key": self.scene_key,
-                **{k: _event_json(self.event(k)) for k in EVENT_KEYS}, "wall_s": self.wall_s}
-
-    def entry(self) -> dict:
-        """Every field, JSON-ready: the store's entry and a row of the table's record."""
-        return {f.name: _event_json(getattr(self, f.name)) if f.name in EVENT_KEYS
-                else getattr(self, f.name) for f in fields(self)}
-
-    @classmethod
-    def from_json(cls, d: dict) -> PointResult:
-        """The inverse of :meth:`entry`."""
-        return cls(**{**d, **{k: EventValue.from_json(d[k]) for k in EVENT_KEYS}})
+    def summary(self) -> dict:
+        """The row as ``vacfrac sweep --json`` prints it: params, scene key, events, wall_s."""
+        d = self.to_json()
+        return {"params": d["params"], "scene_key": d["scene_key"],
+                **{k: d[k] for k in EVENT_KEYS}, "wall_s": d["wall_s"]}
 
     def physics(self) -> dict:
         """Everything but the measured time: what a cluster and a serial run agree on, bit for bit."""
-        d = self.entry()
+        d = self.to_json()
         d.pop("wall_s")
         return d
 
 
 @dataclass(frozen=True)
-class ScanTable:
-    """A scan's rows in the sweep's point order, and how many points ran or came from the store."""
+class ScanTable(Record):
+    """A scan's rows in the sweep's point order, and how many points ran or came from the store.
+    ``to_json``: the table's file NAME.json (read back by ``from_json``)."""
+
+    NESTED = {"rows": ("tuple", PointResult)}
 
     name: str
     rows: tuple
     n_computed: int
     n_reused: int
 
-    def to_json(self) -> dict:
-        return {"rows": [r.to_json() for r in self.rows], "n_computed": self.n_computed,
+    def summary(self) -> dict:
+        """The table as ``vacfrac sweep --json`` prints it: the rows' summaries and the counts."""
+        return {"rows": [r.summary() for r in self.rows], "n_computed": self.n_computed,
                 "n_reused": self.n_reused}
-
-    def to_record(self) -> dict:
-        """Everything of the table, JSON-ready (read back by :func:`table_from_record`)."""
-        return {"name": self.name, "rows": [r.entry() for r in self.rows],
-                "n_computed": self.n_computed, "n_reused": self.n_reused}
 
     def to_csv(self) -> str:
         """One line per point: the name, the params (JSON text for lists), the scene key, each
@@ -323,16 +316,6 @@ class ScanTable:
                 line += ["", "", ""] if ev is None else [repr(ev.value), *map(repr, ev.bracket)]
             w.writerow(line + [repr(r.wall_s), r.code_version])
         return buf.getvalue()
-
-
-def table_from_record(record: dict) -> ScanTable:
-    """The inverse of :meth:`ScanTable.to_record`."""
-    return ScanTable(name=record["name"], rows=tuple(PointResult.from_json(r) for r in record["rows"]),
-                     n_computed=record["n_computed"], n_reused=record["n_reused"])
-
-
-def _event_json(ev):
-    return None if ev is None else ev.to_json()
 
 
 def _cell(v):
@@ -373,7 +356,7 @@ class PointStore:
 
     def save(self, row: PointResult, scene: Scene) -> None:
         """Store ``row``'s results for ``scene`` (everything but its params)."""
-        entry = row.entry()
+        entry = row.to_json()
         del entry["params"]
         write_json_entry(self.path(scene, row.resolution), json_safe(entry),
                          key=self.key(scene, row.resolution), version=row.code_version)
@@ -383,7 +366,7 @@ class PointStore:
         scan folder or ``folder``; returns the CSV's path."""
         from ..paper.claims import claims_csv
         out = Path(folder) if folder is not None else self.folder / "scan"
-        atomic_write_text(out / f"{table.name}.json", json_text(table.to_record(), indent=1))
+        atomic_write_text(out / f"{table.name}.json", json_text(table.to_json(), indent=1))
         if claims is not None:
             atomic_write_text(out / f"{table.name}-claims.csv", claims_csv(claims))
             atomic_write_text(out / f"{table.name}-claims.json", json_text(claims, indent=1))

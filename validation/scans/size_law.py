@@ -30,12 +30,13 @@ and the smallest size from which the two measured means agree within their combi
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import brentq, curve_fit
 
 from ..layering.geometry import row_geometry
+from ..record import Record
 
 FORMS = ("inverse_m", "rows", "power", "power0", "layering")
 
@@ -46,9 +47,11 @@ def eps_rows(m, R=1.0):
 
 
 @dataclass(frozen=True)
-class SizePoint:
+class SizePoint(Record):
     """One size: the seeds' values (strain, fractions), their mean, its error (see module) and the
     spread max - min."""
+
+    TUPLES = ("seeds", "values")
 
     m: int
     seeds: tuple
@@ -56,9 +59,6 @@ class SizePoint:
     mean: float
     error: float
     spread: float
-
-    def to_json(self) -> dict:
-        return asdict(self)
 
 
 def size_points(rows, key, base) -> tuple:
@@ -83,10 +83,12 @@ def size_points(rows, key, base) -> tuple:
 
 
 @dataclass(frozen=True)
-class LawFit:
+class LawFit(Record):
     """A fitted law: its form, parameters and their errors (names as in the module docstring),
     eps_inf and its error, the residuals (data - law, per size) and the weighted residual per
     degree of freedom ``score`` (None when there are no degrees of freedom)."""
+
+    TUPLES = ("m", "residuals")
 
     form: str
     m: tuple
@@ -100,9 +102,6 @@ class LawFit:
 
     def __call__(self, m):
         return law_value(self.form, self.params, m)
-
-    def to_json(self) -> dict:
-        return asdict(self)
 
 
 def law_value(form, params, m):
@@ -173,8 +172,11 @@ def fit_law(m, y, err, form) -> LawFit:
 
 
 @dataclass(frozen=True)
-class EventLaw:
+class EventLaw(Record):
     """The size law of one event of one scene: its points, every form's fit and the chosen one."""
+
+    NESTED = {"points": ("tuple", SizePoint), "fits": ("tuple", LawFit)}
+    TUPLES = ("local_p", "window")
 
     base: str
     key: str
@@ -188,12 +190,6 @@ class EventLaw:
     def fit(self, form=None) -> LawFit | None:
         form = form or self.chosen
         return next((f for f in self.fits if f.form == form), None)
-
-    def to_json(self) -> dict:
-        return dict(base=self.base, key=self.key, points=[p.to_json() for p in self.points],
-                    fits=[f.to_json() for f in self.fits], chosen=self.chosen, m_min=self.m_min,
-                    local_p=[list(x) for x in self.local_p],
-                    window=[list(x) for x in self.window])
 
 
 def event_law(rows, key, base, forms=FORMS, m_min=0) -> EventLaw:
@@ -250,7 +246,7 @@ def local_exponents(points) -> tuple:
 
 
 @dataclass(frozen=True)
-class Crossover:
+class Crossover(Record):
     """Where the vacancy's and the perfect lattice's events meet. ``m_star``: the fitted laws are
     equal there (None if they do not cross within ``search``); ``sign_change``: consecutive
     measured sizes between which (vacancy - perfect) changes sign; ``agree_from``: the smallest
@@ -258,15 +254,14 @@ class Crossover:
     (None: none such); ``gaps``: per common size, (m, vacancy - perfect, combined error);
     ``ratios``: per common size, (m, vacancy / perfect)."""
 
+    TUPLES = ("sign_change", "gaps", "search", "ratios")
+
     m_star: float | None
     sign_change: tuple
     agree_from: int | None
     gaps: tuple
     search: tuple
     ratios: tuple = ()
-
-    def to_json(self) -> dict:
-        return asdict(self)
 
 
 def crossover(vac: EventLaw, perf: EventLaw, search=(4.0, 1e6)) -> Crossover:
@@ -296,18 +291,16 @@ def crossover(vac: EventLaw, perf: EventLaw, search=(4.0, 1e6)) -> Crossover:
 
 
 @dataclass(frozen=True)
-class SizeLaw:
+class SizeLaw(Record):
     """The size study: the vacancy's vanishing and split, the perfect lattice's first instability
     (its rows drop), each an :class:`EventLaw`, and their :class:`Crossover`."""
+
+    NESTED = {"vanish": EventLaw, "split": EventLaw, "perfect": EventLaw, "crossover": Crossover}
 
     vanish: EventLaw
     split: EventLaw
     perfect: EventLaw
     crossover: Crossover
-
-    def to_json(self) -> dict:
-        return dict(vanish=self.vanish.to_json(), split=self.split.to_json(),
-                    perfect=self.perfect.to_json(), crossover=self.crossover.to_json())
 
 
 def size_law(rows, vacancy="one-point", perfect="perfect", m_min=0) -> SizeLaw:
@@ -334,12 +327,12 @@ def size_rows(folder, names=SIZE_TABLES) -> list:
     import json
     from pathlib import Path
 
-    from .runner import table_from_record
+    from .runner import ScanTable
     rows = []
     for name in names:
         path = Path(folder) / f"{name}.json"
         if path.is_file():
-            rows += table_from_record(json.loads(path.read_text(encoding="utf-8"))).rows
+            rows += ScanTable.from_json(json.loads(path.read_text(encoding="utf-8"))).rows
     return rows
 
 

@@ -24,7 +24,7 @@ Records are frozen dataclasses with ``to_json``; stresses in E, lengths in R.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -33,6 +33,7 @@ from theory.anisotropic_glide import energy_factor, passing_strain_exact
 from theory.compressed_lattice import box_lattice_state
 from theory.lattice_moduli import lattice_tangent, tangent_asymmetry
 
+from ..record import Record
 from .hole_fit import (fit_hole_radius, hole_field_n22, hole_profiles, long_range_rms, ring_residuals,
                        theory_concentration)
 from .particles import SECTOR_NAMES_DEG, contact_families, polar_frame
@@ -59,9 +60,12 @@ def symmetric_stiffness(C_2222, choice: str = "symmetric") -> tuple[np.ndarray, 
 
 
 @dataclass(frozen=True)
-class Tangent:
+class Tangent(Record):
     """One tangent: where it comes from, at which strain, its entries (C_ijkl, units c_pp / R) and
     its symmetry defects (``theory.lattice_moduli.tangent_asymmetry``)."""
+
+    TUPLES = ("C_2222",)
+    DERIVED = ("anisotropy",)
     source: str
     strain: float
     C_2222: tuple
@@ -82,17 +86,9 @@ class Tangent:
     def anisotropy(self) -> float:
         return float(self.C[0, 0, 0, 0] / self.C[1, 1, 1, 1])
 
-    def to_json(self) -> dict:
-        return dict(asdict(self), C_2222=[list(r) for r in self.C_2222], anisotropy=self.anisotropy)
-
-    @classmethod
-    def from_json(cls, d) -> Tangent:
-        return cls(d["source"], d["strain"], tuple(map(tuple, d["C_2222"])), d["minor_asymmetry"],
-                   d["major_asymmetry"])
-
 
 @dataclass(frozen=True)
-class HoleTheory:
+class HoleTheory(Record):
     """One hole theory against the simulation at the map strain: ``label``; the tangent and the
     symmetric choice (None for Kirsch); moduli (C11, C22, C12, C66) / C22 and the characteristic
     roots (mu_1, mu_2 as re, im pairs) when the stiffness is positive definite, else ``reason``;
@@ -101,6 +97,9 @@ class HoleTheory:
     signed (simulation - theory) / P2 of sigma_rr and sigma_thth per sector (0, 45, 90 deg) over
     those bins; the concentration factor at the hole edge (theta = 0, the measured far load) and
     over the first-shell particles; the bin profiles (B, 3)."""
+
+    TUPLES = ("moduli", "roots", "ring_rms_over_P2", "sector_rr_dev_over_P2", "sector_tt_dev_over_P2",
+              "profiles")
     label: str
     source: str | None
     choice: str | None
@@ -119,25 +118,18 @@ class HoleTheory:
     dropped_shear_coupling: float | None = None
     profiles: tuple = ()
 
-    def to_json(self) -> dict:
-        out = asdict(self)
-        out["profiles"] = [list(p) for p in self.profiles]
-        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in out.items()}
-
-    @classmethod
-    def from_json(cls, d) -> HoleTheory:
-        d = {k: tuple(v) if isinstance(v, list) else v for k, v in d.items()}
-        return cls(**dict(d, profiles=tuple(map(tuple, d["profiles"]))))
-
 
 @dataclass(frozen=True)
-class AnisotropicComparison:
+class AnisotropicComparison(Record):
     """Kirsch and the anisotropic hole against the simulation around the vacancy: the map strain,
     the measured far loads P1, P2 (compression-positive), the rings (number, mean r, core, wall),
     the measured first-shell concentration factor (lattice and Voronoi areas), the tangents and
     the theories (``theories[0]`` is Kirsch), the label of the preferred anisotropic theory
     (vacancy far-field tangent, symmetric part) and its polar field at every particle
     (``preferred_map``: srr, stt, srt; None inside the hole)."""
+
+    TUPLES = ("rings", "ring_r_mean", "ring_core", "ring_wall")
+    NESTED = {"tangents": ("tuple", Tangent), "theories": ("tuple", HoleTheory)}
     strain: float
     P1: float
     P2: float
@@ -154,25 +146,6 @@ class AnisotropicComparison:
 
     def theory(self, label: str) -> HoleTheory:
         return next(t for t in self.theories if t.label == label)
-
-    def to_json(self) -> dict:
-        return dict(strain=self.strain, P1=self.P1, P2=self.P2, rings=list(self.rings),
-                    ring_r_mean=list(self.ring_r_mean), ring_core=list(self.ring_core),
-                    ring_wall=list(self.ring_wall),
-                    measured_concentration_lattice=self.measured_concentration_lattice,
-                    measured_concentration_voronoi=self.measured_concentration_voronoi,
-                    tangents=[t.to_json() for t in self.tangents],
-                    theories=[t.to_json() for t in self.theories], preferred=self.preferred,
-                    preferred_map=self.preferred_map)
-
-    @classmethod
-    def from_json(cls, d) -> AnisotropicComparison:
-        return cls(d["strain"], d["P1"], d["P2"], *(tuple(d[k]) for k in (
-            "rings", "ring_r_mean", "ring_core", "ring_wall")),
-            d["measured_concentration_lattice"], d["measured_concentration_voronoi"],
-            tuple(Tangent.from_json(t) for t in d["tangents"]),
-            tuple(HoleTheory.from_json(t) for t in d["theories"]), d["preferred"],
-            d["preferred_map"])
 
 
 def anisotropic_field(P1, P2, C_33):
@@ -267,11 +240,13 @@ def anisotropic_comparison(bins, pos_n2, area_n, centre_2, P1, P2, tangents, con
 # ---------------------------------------------------------------- passing
 
 @dataclass(frozen=True)
-class PassingPoint:
+class PassingPoint(Record):
     """The passing estimate with one tangent: its source and strain, moduli (C11, C22, C12, C66) / C22
     (symmetric part), the energy factor of b at 60 deg over C22, the passing strain by the energy
     factor, by the exact field along the vacancy pair's path and by its largest lobe
     (``theory.anisotropic_glide.passing_stress``; None when not positive definite)."""
+
+    TUPLES = ("moduli",)
     source: str
     strain: float
     anisotropy: float
@@ -283,21 +258,16 @@ class PassingPoint:
     strain_largest: float | None
     concentration_factor_box: float | None
 
-    def to_json(self) -> dict:
-        return dict(asdict(self), moduli=list(self.moduli))
-
-    @classmethod
-    def from_json(cls, d) -> PassingPoint:
-        return cls(**dict(d, moduli=tuple(d["moduli"])))
-
 
 @dataclass(frozen=True)
-class AnisotropicPassing:
+class AnisotropicPassing(Record):
     """The passing strain of the vacancy's dislocation pair with the packing's own tangent along the
     sweep (h = b): the points (every source at every strain), the self-consistent strains
     eps = e_P(C(eps)) per source and estimate (linear interpolation of e_P(eps) - eps between the
     sweep's strains; None without a crossing), the paper's sqrt(3)/(8 pi) and the isotropic 2D
     value 1/(3 sqrt(3) pi) (energy factor mu (1 + nu), nu = 1/3)."""
+
+    NESTED = {"points": ("tuple", PassingPoint)}
     m: int
     n: int
     h_over_b: float
@@ -308,15 +278,6 @@ class AnisotropicPassing:
 
     def value(self, source: str = "vacancy", estimate: str = "estimate") -> float | None:
         return self.self_consistent.get(source, {}).get(estimate)
-
-    def to_json(self) -> dict:
-        return dict(m=self.m, n=self.n, h_over_b=self.h_over_b, points=[p.to_json() for p in self.points],
-                    self_consistent=self.self_consistent, paper=self.paper, isotropic_2d=self.isotropic_2d)
-
-    @classmethod
-    def from_json(cls, d) -> AnisotropicPassing:
-        return cls(d["m"], d["n"], d["h_over_b"], tuple(PassingPoint.from_json(p) for p in d["points"]),
-                   d["self_consistent"], d["paper"], d["isotropic_2d"])
 
 
 def passing_point(tan: Tangent, h_over_b: float = 1.0) -> PassingPoint:

@@ -21,13 +21,16 @@ vacancies (which the estimate reads as n_v = 1 each) from scan tables.
 """
 from __future__ import annotations
 
-import json
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
+from sim.contact import Law
+from sim.scene import named_scene
+from sim.version import code_version
 from theory.passing import passing_strain
 
+from ..record import Record, read_json, write_json
 from .anisotropic import anisotropic_passing, measured_tangents
 from .particles import FAR_RADIUS
 from .linear_regime import PASSING_STRAINS, relaxed_states, vacancy_centre
@@ -52,8 +55,6 @@ def packing_tangents(m=20, n=19, strains=PASSING_STRAINS, far_radius=FAR_RADIUS)
     """{strain: tangents} of the perfect and the one-point-vacancy lattices along the protocol
     (what validation.stress.linear_regime.anisotropic_passing_strain computes before its estimate), so that the
     estimate can be taken at several heights from one set of relaxations."""
-    from sim.contact import Law
-    from sim.scene import named_scene
     perfect = named_scene("perfect", m=m, n=n)
     vac = named_scene("one-point", m=m, n=n)
     law = Law.from_scene(vac)
@@ -74,7 +75,7 @@ def anisotropic_estimates(tangents, h_over_b, m=20, n=19) -> dict:
 
 
 @dataclass(frozen=True)
-class Estimate:
+class Estimate(Record):
     """The estimates (name -> strain or None) for n_v sites at one height reading."""
 
     n_v: int
@@ -84,9 +85,11 @@ class Estimate:
 
 
 @dataclass(frozen=True)
-class Measured:
+class Measured(Record):
     """A scan's measured events for one case: its base, the n_v the estimate reads, m, and the
     split and vanish strains over the seeds (min, max)."""
+
+    TUPLES = ("split", "vanish")
 
     base: str
     n_v: int
@@ -96,21 +99,32 @@ class Measured:
 
 
 @dataclass(frozen=True)
-class PassingRange:
+class PassingRange(Record):
     """The estimates per n_v and height, the range of the in-range estimates per n_v (lo, hi),
     and the measured cases."""
+
+    NESTED = {"estimates": ("tuple", Estimate), "measured": ("tuple", Measured)}
+    KEYED = {"ranges": int}
+    TUPLES = ("ranges",)
+    SPARSE = ("code_version",)
+    DERIVED = ("in_range", "beside")
 
     m: int
     n: int
     estimates: tuple
     ranges: dict
     measured: tuple
+    code_version: str | None = None
 
-    def to_json(self) -> dict:
-        return dict(m=self.m, n=self.n, estimates=[asdict(e) for e in self.estimates],
-                    ranges={str(k): v for k, v in self.ranges.items()},
-                    measured=[asdict(x) for x in self.measured], in_range=list(IN_RANGE),
-                    beside=list(BESIDE))
+    @property
+    def in_range(self) -> tuple:
+        """The estimates the range is taken over (IN_RANGE)."""
+        return IN_RANGE
+
+    @property
+    def beside(self) -> tuple:
+        """The estimates given beside the range (BESIDE)."""
+        return BESIDE
 
 
 def measured_cases(rows, cases=CASES) -> tuple:
@@ -155,14 +169,11 @@ TABLES = ("vacancy-count",)
 
 def write_passing_range(folder, tables=TABLES) -> PassingRange:
     """``folder/passing-range.json`` from the scan tables ``tables`` in ``folder``."""
-    from sim.store import atomic_write_text, json_safe
-    from sim.version import code_version
     rows = []
-    for t in tables:
-        path = Path(folder) / f"{t}.json"
-        if path.exists():
-            rows += json.loads(path.read_text())["rows"]
-    pr = passing_range(rows)
-    atomic_write_text(Path(folder) / RESULT_FILE, json.dumps(json_safe(
-        pr.to_json() | {"code_version": code_version()}), indent=1) + "\n")
+    for name in tables:
+        data = read_json(Path(folder) / f"{name}.json")
+        if data is not None:
+            rows += data["rows"]
+    pr = replace(passing_range(rows), code_version=code_version())
+    write_json(Path(folder) / RESULT_FILE, pr)
     return pr

@@ -1,6 +1,6 @@
 """The records of the linear-regime stress analysis (validation.stress.linear_regime.stress_analysis): frozen,
 read by attribute, written with ``to_json`` (the cache entry's JSON) and read back with
-``from_json``.
+``from_json`` (validation.record: lossless and key-checked).
 
 Each record holds its numbers as the analysis stores them (floats, lists of floats with None where
 a value does not exist), so ``to_json`` gives them back unchanged. Stresses in E, lengths in R,
@@ -9,24 +9,14 @@ validation.stress.hole_fit, which compute them.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
+from ..record import Record
 from .anisotropic import AnisotropicComparison, AnisotropicPassing
 
 
-class _Plain:
-    """A record of plain JSON values: one key per field, in field order."""
-
-    def to_json(self) -> dict:
-        return {f.name: getattr(self, f.name) for f in fields(self)}
-
-    @classmethod
-    def from_json(cls, d):
-        return None if d is None else cls(**d)
-
-
 @dataclass(frozen=True)
-class FarField(_Plain):
+class FarField(Record):
     """The far-field stress of one state (validation.stress.particles.far_field): mean stresses,
     their spreads, the ratio sxx / syy with its error, the lattice-area syy, the number of
     particles, the box means, the piston load P and -syy / P."""
@@ -49,7 +39,7 @@ class FarField(_Plain):
 
 
 @dataclass(frozen=True)
-class ContactFamilies(_Plain):
+class ContactFamilies(Record):
     """The far field's three contact families (validation.stress.particles.contact_families)."""
 
     force: list
@@ -65,7 +55,7 @@ class ContactFamilies(_Plain):
 
 
 @dataclass(frozen=True)
-class MeanStress(_Plain):
+class MeanStress(Record):
     """The box mean of sigma_yy against -P (validation.stress.particles.mean_stress_check)."""
 
     strain: float
@@ -80,10 +70,14 @@ class MeanStress(_Plain):
 
 
 @dataclass(frozen=True)
-class FarFieldRow:
+class FarFieldRow(Record):
     """One strain of the far-field table: both lattices' far fields, the affine ratio
     1/(3 (1 - eps)^2), the lattice theory's lateral ratio, nu and affine anisotropy, the contact
     families (None in a box too small for them) and the mean-stress checks."""
+
+    NESTED = {"perfect": FarField, "vacancy": FarField, "contacts_perfect": ContactFamilies,
+              "contacts_vacancy": ContactFamilies, "mean_perfect": MeanStress,
+              "mean_vacancy": MeanStress}
 
     strain: float
     perfect: FarField
@@ -97,28 +91,9 @@ class FarFieldRow:
     mean_perfect: MeanStress
     mean_vacancy: MeanStress
 
-    def to_json(self) -> dict:
-        j = lambda r: None if r is None else r.to_json()  # noqa: E731
-        return dict(strain=self.strain, perfect=self.perfect.to_json(),
-                    vacancy=self.vacancy.to_json(), affine_ratio=self.affine_ratio,
-                    lattice_lateral_ratio=self.lattice_lateral_ratio, lattice_nu=self.lattice_nu,
-                    affine_anisotropy=self.affine_anisotropy,
-                    contacts_perfect=j(self.contacts_perfect),
-                    contacts_vacancy=j(self.contacts_vacancy),
-                    mean_perfect=self.mean_perfect.to_json(),
-                    mean_vacancy=self.mean_vacancy.to_json())
-
-    @classmethod
-    def from_json(cls, d) -> FarFieldRow:
-        return cls(d["strain"], FarField.from_json(d["perfect"]), FarField.from_json(d["vacancy"]),
-                   d["affine_ratio"], d["lattice_lateral_ratio"], d["lattice_nu"],
-                   d["affine_anisotropy"], ContactFamilies.from_json(d["contacts_perfect"]),
-                   ContactFamilies.from_json(d["contacts_vacancy"]),
-                   MeanStress.from_json(d["mean_perfect"]), MeanStress.from_json(d["mean_vacancy"]))
-
 
 @dataclass(frozen=True)
-class IncrementalRatio(_Plain):
+class IncrementalRatio(Record):
     """d sigma_xx / d sigma_yy of the far fields between two consecutive strains."""
 
     strain_lo: float
@@ -128,7 +103,7 @@ class IncrementalRatio(_Plain):
 
 
 @dataclass(frozen=True)
-class StressParams(_Plain):
+class StressParams(Record):
     """The analysis's parameters: box, strains, the theory's nu, the binning and the areas."""
 
     m: int
@@ -151,7 +126,7 @@ class StressParams(_Plain):
 
 
 @dataclass(frozen=True)
-class RingProfiles(_Plain):
+class RingProfiles(Record):
     """Per ring x sector bin: ring, folded sector (deg), mean r, particles, wall row held, the
     simulation's (rr, thth, rth folded) stresses and their spread, and Kirsch for the fitted a,
     a = R and a = 2R (None inside the hole)."""
@@ -170,7 +145,7 @@ class RingProfiles(_Plain):
 
 
 @dataclass(frozen=True)
-class HoleFit(_Plain):
+class HoleFit(Record):
     """The fitted hole radius (validation.stress.hole_fit.fit_hole_radius)."""
 
     a: float
@@ -182,7 +157,7 @@ class HoleFit(_Plain):
 
 
 @dataclass(frozen=True)
-class RingResidual(_Plain):
+class RingResidual(Record):
     """One ring's rms of simulation - Kirsch (fitted a, a = R, a = 2R), also over P2."""
 
     ring: int
@@ -198,7 +173,7 @@ class RingResidual(_Plain):
 
 
 @dataclass(frozen=True)
-class Concentration(_Plain):
+class Concentration(Record):
     """The first shell's concentration factor (validation.stress.hole_fit.concentration_factor), the
     theory's 3 - nu at the hole edge and Kirsch over the same particles (fitted a, R, 2R)."""
 
@@ -215,7 +190,7 @@ class Concentration(_Plain):
 
 
 @dataclass(frozen=True)
-class GlideStress(_Plain):
+class GlideStress(Record):
     """The resolved shear at one dislocation in its glide frame (validation.stress.linear_regime.glide_stresses)."""
 
     position: list
@@ -234,7 +209,7 @@ class GlideStress(_Plain):
 
 
 @dataclass(frozen=True)
-class StressMaps(_Plain):
+class StressMaps(Record):
     """Per particle at the map strain: position relative to the hole centre, Cartesian and polar
     stresses, Kirsch's polar field at the fitted a; the box relative to the centre."""
 
@@ -254,10 +229,15 @@ class StressMaps(_Plain):
 
 
 @dataclass(frozen=True)
-class VacancyStress:
+class VacancyStress(Record):
     """Around the vacancy at the map strain: its centre, the piston load P and the far loads P1, P2
     (compression-positive), the far field, the bin profiles, the hole fit, the ring residuals,
     the concentration factor, the glide stresses, the maps and the anisotropic comparison."""
+
+    NESTED = {"far_field": FarField, "profiles": RingProfiles, "fit": HoleFit,
+              "ring_residuals": ("tuple", RingResidual), "concentration": Concentration,
+              "glide": ("tuple", GlideStress), "maps": StressMaps,
+              "anisotropic": AnisotropicComparison}
 
     strain: float
     centre: list
@@ -273,27 +253,9 @@ class VacancyStress:
     maps: StressMaps
     anisotropic: AnisotropicComparison
 
-    def to_json(self) -> dict:
-        return dict(strain=self.strain, centre=self.centre, P=self.P, P1=self.P1, P2=self.P2,
-                    far_field=self.far_field.to_json(), profiles=self.profiles.to_json(),
-                    fit=self.fit.to_json(), ring_residuals=[r.to_json() for r in self.ring_residuals],
-                    concentration=self.concentration.to_json(),
-                    glide=[g.to_json() for g in self.glide], maps=self.maps.to_json(),
-                    anisotropic=self.anisotropic.to_json())
-
-    @classmethod
-    def from_json(cls, d) -> VacancyStress:
-        return cls(d["strain"], d["centre"], d["P"], d["P1"], d["P2"],
-                   FarField.from_json(d["far_field"]), RingProfiles.from_json(d["profiles"]),
-                   HoleFit.from_json(d["fit"]),
-                   tuple(RingResidual.from_json(r) for r in d["ring_residuals"]),
-                   Concentration.from_json(d["concentration"]),
-                   tuple(GlideStress.from_json(g) for g in d["glide"]),
-                   StressMaps.from_json(d["maps"]), AnisotropicComparison.from_json(d["anisotropic"]))
-
 
 @dataclass(frozen=True)
-class EventLoad(_Plain):
+class EventLoad(Record):
     """The load at one bisected event against the passing estimate (validation.stress.linear_regime.critical_load)."""
 
     strain: float
@@ -307,8 +269,10 @@ class EventLoad(_Plain):
 
 
 @dataclass(frozen=True)
-class CriticalLoad:
+class CriticalLoad(Record):
     """The theory's passing strain and the load at eps_split and eps_vanish (None when not seen)."""
+
+    NESTED = {"eps_split": EventLoad, "eps_vanish": EventLoad}
 
     passing_strain: float
     eps_split: EventLoad | None
@@ -318,24 +282,16 @@ class CriticalLoad:
         """The load at event ``key`` ("eps_split" or "eps_vanish")."""
         return getattr(self, key)
 
-    def to_json(self) -> dict:
-        j = lambda r: None if r is None else r.to_json()  # noqa: E731
-        return dict(passing_strain=self.passing_strain, eps_split=j(self.eps_split),
-                    eps_vanish=j(self.eps_vanish))
-
-    @classmethod
-    def from_json(cls, d):
-        if d is None:
-            return None
-        return cls(d["passing_strain"], EventLoad.from_json(d["eps_split"]),
-                   EventLoad.from_json(d["eps_vanish"]))
-
 
 @dataclass(frozen=True)
-class StressAnalysis:
+class StressAnalysis(Record):
     """The stress analysis: parameters, the far-field rows per strain, the incremental ratios,
     the field around the vacancy, the critical load (None without an analyse_scene result) and
     the anisotropic passing estimate (None when not asked for)."""
+
+    NESTED = {"params": StressParams, "far_field": ("tuple", FarFieldRow),
+              "incremental_ratio": ("tuple", IncrementalRatio), "vacancy": VacancyStress,
+              "critical": CriticalLoad, "passing": AnisotropicPassing}
 
     params: StressParams
     far_field: tuple
@@ -343,18 +299,3 @@ class StressAnalysis:
     vacancy: VacancyStress
     critical: CriticalLoad | None
     passing: AnisotropicPassing | None
-
-    def to_json(self) -> dict:
-        return dict(params=self.params.to_json(), far_field=[r.to_json() for r in self.far_field],
-                    incremental_ratio=[r.to_json() for r in self.incremental_ratio],
-                    vacancy=self.vacancy.to_json(),
-                    critical=None if self.critical is None else self.critical.to_json(),
-                    passing=None if self.passing is None else self.passing.to_json())
-
-    @classmethod
-    def from_json(cls, d) -> StressAnalysis:
-        return cls(StressParams.from_json(d["params"]),
-                   tuple(FarFieldRow.from_json(r) for r in d["far_field"]),
-                   tuple(IncrementalRatio.from_json(r) for r in d["incremental_ratio"]),
-                   VacancyStress.from_json(d["vacancy"]), CriticalLoad.from_json(d["critical"]),
-                   None if d["passing"] is None else AnisotropicPassing.from_json(d["passing"]))

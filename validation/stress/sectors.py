@@ -14,12 +14,16 @@ for comparison. Stresses tension-positive, in units of the far-field load P2.
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from sim.contact import Law
+from sim.scene import named_scene
+from sim.version import code_version
 
+from ..record import Record, write_json
 from .anisotropic import anisotropic_field, measured_tangents, symmetric_stiffness
 from .hole_fit import fit_hole_radius, hole_profiles, kirsch_field
 from .particles import (CORE_RADIUS, FAR_RADIUS, MIN_BIN, RING_WIDTH, WALL_CLEARANCE,
@@ -86,9 +90,11 @@ def sector_deviations(bins, prof, P2, n_sectors) -> dict:
 
 
 @dataclass(frozen=True)
-class SectorComparison:
+class SectorComparison(Record):
     """One theory on one set of sectors: the sector centres (deg), the fitted hole radius (R), the
     long-range rms / P2 and the per-sector deviations (:func:`sector_deviations`)."""
+
+    TUPLES = ("centres",)
 
     theory: str
     centres: tuple
@@ -101,7 +107,6 @@ def sector_comparison(m=20, n=19, strain=0.005, far_radius=FAR_RADIUS) -> tuple:
     """:class:`SectorComparison` for Kirsch and the anisotropic hole (vacancy far-field tangent,
     symmetric part) on the 30-degree-centred and the 45-degree sectors (module docstring), at the
     strain of report section 7.2."""
-    from sim.scene import named_scene
     vac = named_scene("one-point", m=m, n=n)
     perfect = named_scene("perfect", m=m, n=n)
     (sv,), (sp,) = relaxed_states(vac, [strain]), relaxed_states(perfect, [strain])
@@ -135,14 +140,18 @@ def sector_comparison(m=20, n=19, strain=0.005, far_radius=FAR_RADIUS) -> tuple:
 RESULT_FILE = "sector-residuals.json"
 
 
+@dataclass(frozen=True)
+class SectorResiduals(Record):
+    """``sector-residuals.json``: the comparisons with the code version."""
+
+    NESTED = {"comparisons": ("tuple", SectorComparison)}
+
+    code_version: str
+    comparisons: tuple
+
+
 def write_sector_residuals(folder) -> tuple:
     """``folder/sector-residuals.json`` (m = 20, n = 19, eps = 0.5 %)."""
-    import json
-    from pathlib import Path
-
-    from sim.store import atomic_write_text, json_safe
-    from sim.version import code_version
     out = sector_comparison()
-    atomic_write_text(Path(folder) / RESULT_FILE, json.dumps(json_safe(
-        dict(code_version=code_version(), comparisons=[asdict(c) for c in out])), indent=1) + "\n")
+    write_json(Path(folder) / RESULT_FILE, SectorResiduals(code_version(), out))
     return out

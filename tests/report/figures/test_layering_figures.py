@@ -10,7 +10,7 @@ from report.figures.failure_site import failure_sites_table, fig_failure_sites
 from report.figures.hysteresis import fig_hysteresis, hertz_reference, hysteresis_table
 from validation.layering.box_scale import BoxPoint, event_scale, two_length_value
 from validation.layering.failure_site import FieldSite
-from validation.layering.hysteresis import Hysteresis, Path, PathPoint, Spinodal
+from validation.layering.hysteresis import Hysteresis, PathPoint, Spinodal, StrainPath
 
 
 def _loop():
@@ -20,8 +20,8 @@ def _loop():
               for e in np.round(np.arange(68, 35, -1) * 1e-3, 12)]
     return Hysteresis("one-point", 20, 19, (19, 18), Spinodal((0.0655, 0.0656), 0.06555, 0.06559),
                       Spinodal((0.0365, 0.0366), 0.03655, 0.03659), 0.0506, 1e-9, 0.029, 0.113,
-                      0.033, None, 0.066, Path("load", 0.001, tuple(load)),
-                      Path("unload", 0.069, tuple(unload)), 1.0)
+                      0.033, None, 0.066, StrainPath("load", 0.001, tuple(load)),
+                      StrainPath("unload", 0.069, tuple(unload)), 1.0)
 
 
 def test_hertz_reference_of_a_pure_hertz_branch():

@@ -145,9 +145,8 @@ def test_cli_joins_a_scheduler_and_prints_json(sweep, serial, client, tmp_path, 
                                    "eps_vanish", "wall_s"}
     assert set(out["rows"][0]["eps_vanish"]) == {"value", "bracket"}
     assert (store_s / "scan" / "grid.csv").read_text().startswith("name,base,m,seed,scene_key,")
-    from validation.scans.runner import table_from_record
     record = json.loads((store_s / "scan" / "grid.json").read_text())
-    assert [r.physics() for r in table_from_record(record).rows] == _physics(serial[1])
+    assert [r.physics() for r in ScanTable.from_json(record).rows] == _physics(serial[1])
 
 
 def _free_port():
@@ -314,21 +313,21 @@ def test_point_rows_read_back_unchanged():
     (scans/results) reads back to the same record and CSV."""
     from pathlib import Path
 
-    from validation.scans.runner import PointResult, table_from_record
+    from validation.scans.runner import PointResult
     from validation.analysis.records import EventValue
     row = PointResult(params={"m": 8, "seed": 1}, name="one-point", scene_key="k", code_version="v",
                       resolution=1e-4, eps_symmetry_break=None,
                       eps_split=EventValue(0.05, (0.0499, 0.0501)),
                       eps_vanish=EventValue(0.06, (0.0599, 0.0601)), wall_s=1.5)
-    assert PointResult.from_json(row.entry()).entry() == row.entry()
+    assert PointResult.from_json(row.to_json()).to_json() == row.to_json()
     assert row.to_json()["eps_split"] == {"value": 0.05, "bracket": [0.0499, 0.0501]}
     folder = REPO / "scans" / "results"
     for path in sorted(folder.glob("*.json")):
         record = json.loads(path.read_text())
         if "rows" not in record:
             continue
-        table = table_from_record(record)
-        assert table.to_record() == record
+        table = ScanTable.from_json(record)
+        assert table.to_json() == record
         assert table.to_csv() == path.with_suffix(".csv").read_text()
 
 

@@ -216,7 +216,7 @@ def test_write_size_law_round_trip(tmp_path):
     from validation.scans.size_law import write_size_law
     assert write_size_law(tmp_path) is None  # no tables: nothing written
     rows = _rows("one-point", lambda m: 0.01 + 0.6 / m) + _rows("perfect", lambda m: 0.02 + 0.36 / m)
-    (tmp_path / "sizes.json").write_text(json.dumps(ScanTable("sizes", tuple(rows), 0, 0).to_record()))
+    (tmp_path / "sizes.json").write_text(json.dumps(ScanTable("sizes", tuple(rows), 0, 0).to_json()))
     law = write_size_law(tmp_path)
     assert json.loads((tmp_path / "size-law.json").read_text()) == json.loads(json.dumps(law.to_json()))
     assert (tmp_path / "size-law-claims.csv").read_text().startswith("claim,")

@@ -25,16 +25,20 @@ A row without a peer timed in the same run has no budget (None).
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
+
+from ...record import Record
 
 #: the speed ratio over the fastest converging peer that the suite is to reach at every size
 TARGET = 10.0
 
 
 @dataclass(frozen=True)
-class Budget:
+class Budget(Record):
     """A size's sweep against the budget ``budget_s`` = peer_s / target (module docstring); times in
     seconds, ``over_budget_strains`` as fractions (0.006 = 0.6 %)."""
+
+    TUPLES = ("over_budget_strains", "per_push_ratio", "under_target")
 
     m: int
     N: int
@@ -56,12 +60,6 @@ class Budget:
     @property
     def met(self) -> bool:
         return self.best_s <= self.budget_s
-
-    def to_json(self) -> dict:
-        return asdict(self) | dict(
-            over_budget_strains=list(self.over_budget_strains),
-            per_push_ratio=None if self.per_push_ratio is None else list(self.per_push_ratio),
-            under_target=[list(u) for u in self.under_target])
 
 
 def budget(row: dict, target: float = TARGET) -> Budget | None:

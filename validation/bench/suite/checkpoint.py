@@ -25,10 +25,9 @@ from __future__ import annotations
 import statistics
 import tempfile
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
-from ..records import BenchHeader
+from ..records import CheckpointResult
 
 PUSHES = (2500, 10000)
 M = 4
@@ -124,16 +123,6 @@ def time_saves(pushes: int, m: int = M, strain_max: float = STRAIN_MAX, folder=N
         f"{row['save_s_first'] * 1e3:.2f} ms at the first tenth, {row['save_s_last'] * 1e3:.2f} ms "
         f"at the last")
     return row
-
-
-@dataclass(frozen=True)
-class CheckpointResult(BenchHeader):
-    """What ``vacfrac bench checkpoint`` writes (checkpoint.json): one row of :func:`time_saves`
-    per number of pushes (keys as in the module docstring, plus m, n_particles, pushes, saves and
-    save_s_total)."""
-
-    benchmark: str
-    rows: list
 
 
 def checkpoint_benchmark(pushes=PUSHES, m: int = M, strain_max: float = STRAIN_MAX, folder=None,

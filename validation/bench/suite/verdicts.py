@@ -4,7 +4,9 @@ records with ``to_json``; the report renders them."""
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
+
+from ...record import Record
 
 #: the main sweep's run-time target, seconds on one core (ten times faster than LAMMPS FIRE's ~0.9 s)
 SWEEP_TARGET_S = 0.09
@@ -13,12 +15,14 @@ DEFAULT_BRACKET = ("newton tol_abs=1e-08 verified", "newton tol_abs=1e-10 verifi
 
 
 @dataclass(frozen=True)
-class DefaultSetting:
+class DefaultSetting(Record):
     """The default (Newton, tol_abs = 1e-9, verified) between the accuracy rows ``lo`` (1e-8) and
     ``hi`` (1e-10): ``extra_time`` = hi / lo run time - 1, ``vanish_unchanged`` (the same eps_vanish
     in both); ``fastest_other`` the quickest non-Newton row within ten times hi's energy error
     (None if none) and its time ratio to hi; ``saddles`` = (fewest, most, the row with most) of the
     states the unverified rows leave on saddles (None if none do)."""
+
+    TUPLES = ("saddles",)
 
     lo: dict
     hi: dict
@@ -27,9 +31,6 @@ class DefaultSetting:
     fastest_other: dict | None
     fastest_ratio: float | None
     saddles: tuple | None
-
-    def to_json(self) -> dict:
-        return asdict(self)
 
 
 def default_setting(entries) -> DefaultSetting | None:
@@ -56,16 +57,13 @@ def default_setting(entries) -> DefaultSetting | None:
 
 
 @dataclass(frozen=True)
-class SweepTarget:
+class SweepTarget(Record):
     """The verified main sweep on one BLAS thread (``wall_s``) against SWEEP_TARGET_S; ``met`` also
     needs every state a verified minimum."""
 
     wall_s: float
     target_s: float
     met: bool
-
-    def to_json(self) -> dict:
-        return asdict(self)
 
 
 def sweep_target(sweep) -> SweepTarget | None:
