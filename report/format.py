@@ -11,7 +11,6 @@ import math
 import re
 
 #: Order and names of the bracketed events (validation.analysis.critical).
-EVENTS = ("symmetry_break", "split", "vanish", "instability")
 EVENT_TITLES = {"symmetry_break": "mirror symmetry lost", "split": "split (fission)",
                 "vanish": "vanish (rows drop)", "instability": "instability (jump)"}
 _NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")

@@ -20,8 +20,9 @@ from .factor import Factor, PatternCache, factorize
 from .forcefield import energy_forces, fmax
 from .neighbours import cell_list_pairs
 from .newton import newton
+from .scene import MINIMIZERS
 
-METHODS = ("newton", "fire", "sd")
+METHODS = MINIMIZERS  # the minimizers a scene may name (sim.scene)
 
 #: FIRE 2.0 parameters of Guenole et al. (2020), Table 1 (also LAMMPS min_style fire defaults);
 #: dt0 = None picks 0.1 sqrt(m / k0) with k0 = c_pp R^(alpha - 2) (the law's stiffness scale at an

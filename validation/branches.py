@@ -351,7 +351,7 @@ def mechanism(paper_value, record: Branches, push=None, rel_tol=None) -> Mechani
     paper's ``push`` (its strain resolution, e.g. 0.01), the first push after each of them (a
     protocol of pushes records an event at the first push beyond it). Returns the nearest as a
     :class:`Mechanism` (``explains``: within rel_tol, default the claims' 10 %)."""
-    from .paper.claims import ABOUT_RTOL
+    from .vocabulary import ABOUT_RTOL
     rel_tol = ABOUT_RTOL if rel_tol is None else rel_tol
     cands = {}
     for key in ("fold_stable", "pitchfork", "fold_symmetric"):

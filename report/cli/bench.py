@@ -50,6 +50,7 @@ from pathlib import Path
 from report.cli.inputs import FAILED, InputError, check_m, integer, one_of, path, real, writable_folder
 from report.cli.interrupts import starts_again
 from report.cli.output import dumps
+from validation.vocabulary import MINIMIZERS
 from report.cli.report import cpus
 
 #: --repeat: each timed run is one whole sweep; the medians of a few settle (the shared machine's
@@ -427,7 +428,7 @@ def register(sub) -> None:
 
     s = bs.add_parser("sweep", help="time one scene's quasi-static sweep (0 to 10 %%)")
     _scene_arg(s)
-    s.add_argument("--minimizer", choices=("newton", "fire", "sd"), default=None,
+    s.add_argument("--minimizer", choices=MINIMIZERS, default=None,
                    help="default: the Scene default (newton)")
     s.add_argument("--tol-abs", type=real("max-force tolerance, units E R^(alpha - 1/2)", *TOL_ABS_RANGE),
                    default=None, dest="tol_abs",
@@ -466,7 +467,7 @@ def register(sub) -> None:
     c.add_argument("--big-m", type=M_ARG, default=317, dest="big_m",
                    help="lattice width of the one large relaxation (default 317: N = 1e5), in [3, "
                         "10000] and this machine's memory")
-    c.add_argument("--big-minimizer", choices=("newton", "fire", "sd"), default="fire",
+    c.add_argument("--big-minimizer", choices=MINIMIZERS, default="fire",
                    dest="big_minimizer", help="its minimizer (default fire)")
     c.add_argument("--big-max-iter", type=ITER_ARG, default=20000, dest="big_max_iter",
                    help="iteration cap of that relaxation, in [1, 1e9] (default 20000)")

@@ -4,7 +4,7 @@ from __future__ import annotations
 from report.cli.inputs import add_scene_args, real, scene_from_args
 from report.cli.interrupts import starts_again
 from report.cli.output import dumps
-from validation.resolution import RESOLUTION_RANGE
+from validation.vocabulary import RESOLUTION_RANGE
 
 KEYS = ("eps_symmetry_break", "eps_split", "eps_vanish", "eps_instability", "energy_drop",
         "rows_before", "rows_after")

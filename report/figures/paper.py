@@ -25,7 +25,9 @@ from matplotlib.ticker import NullFormatter  # noqa: E402
 
 from validation.analysis.records import ok  # noqa: E402
 
-from ..format import EVENT_TITLES, EVENTS  # noqa: E402
+from validation.vocabulary import EVENTS  # noqa: E402
+
+from ..format import EVENT_TITLES  # noqa: E402
 
 STYLE = {
     "font.size": 8.5, "axes.titlesize": 9, "axes.labelsize": 8.5, "legend.fontsize": 7.5,

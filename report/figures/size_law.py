@@ -21,7 +21,7 @@ from validation.scans.size_law import eps_rows, law_value  # noqa: E402
 
 from .paper import styled  # noqa: E402
 
-EVENTS = (("vanish", "eps_vanish (one-point)", "#1f4fd6", "o"),
+SERIES = (("vanish", "eps_vanish (one-point)", "#1f4fd6", "o"),
           ("split", "eps_split (one-point)", "#2ca02c", "^"),
           ("perfect", "first instability (perfect)", "#d62728", "s"))
 
@@ -36,12 +36,12 @@ def fig_size_law(law, title=None) -> Figure:
     d = _data(law)
     fig = Figure(figsize=(10.0, 4.2))
     ax, bx = fig.subplots(1, 2)
-    ms = sorted({p["m"] for key, *_ in EVENTS for p in d[key]["points"]})
+    ms = sorted({p["m"] for key, *_ in SERIES for p in d[key]["points"]})
     if not ms:
         return None
     grid = 1.0 / np.linspace(1e-4, 1.0 / ms[0], 400)
     rows = np.array([eps_rows(float(m)) for m in grid])
-    for key, label, colour, marker in EVENTS:
+    for key, label, colour, marker in SERIES:
         ev = d[key]
         pts = ev["points"]
         if not pts:
@@ -105,7 +105,7 @@ def size_law_table(law) -> list[str]:
     """Markdown lines: per size the seeds' means (error) of the three events, eps_rows, and the
     vacancy's lead over the perfect lattice; then each event's fitted laws."""
     d = _data(law)
-    by = {key: {p["m"]: p for p in d[key]["points"]} for key, *_ in EVENTS}
+    by = {key: {p["m"]: p for p in d[key]["points"]} for key, *_ in SERIES}
     ms = sorted(set().union(*(set(v) for v in by.values())))
 
     def cell(p):
@@ -120,7 +120,7 @@ def size_law_table(law) -> list[str]:
                    f"| {gap} |")
     out += ["", "| event | law | parameters | eps_inf (%) | rms residual (%) | score |",
             "|---|---|---|---|---|---|"]
-    for key, label, *_ in EVENTS:
+    for key, label, *_ in SERIES:
         for f in d[key]["fits"]:
             par = ", ".join(f"{k} = {v:.4g} +- {f['errors'][k]:.2g}" for k, v in f["params"].items())
             mark = " (chosen)" if f["form"] == d[key]["chosen"] else ""
@@ -128,7 +128,7 @@ def size_law_table(law) -> list[str]:
             out.append(f"| {label} | {f['form']}{mark} | {par} | {100 * f['eps_inf']:.3f} +- "
                        f"{100 * f['eps_inf_error']:.3f} | {100 * f['rms_residual']:.4f} | {score} |")
     out += ["", "Local exponents p = -d ln eps / d ln m between consecutive sizes:", ""]
-    for key, label, *_ in EVENTS:
+    for key, label, *_ in SERIES:
         lp = d[key].get("local_p") or []
         out.append(f"- {label}: " + ", ".join(f"{p:.3f} (m ~ {m:.0f})" for m, p in lp))
     return out

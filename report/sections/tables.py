@@ -9,17 +9,17 @@ from __future__ import annotations
 
 from validation.analysis.records import ok
 
-from ..format import EVENTS, event_cell, pct, table, value_err
+from validation.vocabulary import CLAIM_COLUMNS, EVENTS
 
-#: Headline-table columns (validation.paper.claims.COLUMNS).
-COLUMNS = ("claim", "paper", "theory", "suite", "bracket_or_error", "verdict", "reason", "mechanism")
+from ..format import event_cell, pct, table, value_err
+
 
 
 def headline_markdown(rows, note: str | None = None) -> list[str]:
-    """The headline table from claim rows (dicts with the keys of ``COLUMNS``); generic over rows."""
+    """The headline table from claim rows (dicts with the keys of ``CLAIM_COLUMNS``); generic over rows."""
     header = ("claim", "paper", "theory", "this suite", "bracket or error", "verdict", "reason",
               "mechanism (branches)")
-    body = [[r.get(k) for k in COLUMNS] for r in rows]
+    body = [[r.get(k) for k in CLAIM_COLUMNS] for r in rows]
     out = table(header, body)
     counts = {}
     for r in rows:

@@ -11,6 +11,8 @@ from pathlib import Path
 
 import pytest
 
+from validation.vocabulary import EVENTS
+
 from report.sections import bench as bench_text, tables
 from report import format as M
 from report.cli import main
@@ -130,7 +132,7 @@ def test_report_prints_the_data(built):
     res = _cached_results(cache)
     main_r = res[("one-point", 8, "newton", None, 0.001, 0.001)]
     row = next(ln for ln in md.splitlines() if ln.startswith("| one-point | 8 × 7 |"))
-    for e in M.EVENTS:
+    for e in EVENTS:
         assert M.event_cell(main_r.event_value(e)) in row, e
     ref = md.split("Converged default beside it", 1)[1].split("\n\n", 2)[1]
     assert M.event_cell(main_r.eps_split) in ref
@@ -247,7 +249,7 @@ def test_claims_table_written_as_csv_and_json(built):
     """The comparison table is also written as claims.csv and claims.json, the same rows as the
     headline table, with the columns of validation.paper.claims.COLUMNS."""
     import csv
-    from validation.paper.claims import COLUMNS
+    from validation.vocabulary import CLAIM_COLUMNS as COLUMNS
     out = built[0]
     rows = json.loads((out / "claims.json").read_text())
     assert rows and all(tuple(r) == COLUMNS for r in rows)

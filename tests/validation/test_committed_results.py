@@ -14,12 +14,12 @@ from validation.layering.failure_site import FailureSites
 from validation.layering.hysteresis import HysteresisStudy
 from validation.layering.rigidity import RigidityStudy
 from validation.layering.split_glide import SplitGlideStudy
-from validation.paper.claims import COLUMNS
 from validation.record import plain
 from validation.scans.runner import ScanTable, load_sweep
 from validation.scans.size_law import SizeLaw
 from validation.stress.passing_range import PassingRange
 from validation.stress.sectors import SectorResiduals
+from validation.vocabulary import CLAIM_COLUMNS as COLUMNS
 
 RESULTS = REPO / "scans" / "results"
 BENCH = REPO / "report" / "out" / "bench"

@@ -37,10 +37,9 @@ import numpy as np
 from sim.contact import Law
 from sim.protocol import blas_threads, relax_verified
 
-from ..resolution import DEFAULT_RESOLUTION
+from ..vocabulary import DEFAULT_RESOLUTION, EVENTS
 from .topology import ASYMMETRY_THRESHOLD, describe_state, mirror_permutation
 
-EVENTS = ("symmetry_break", "split", "vanish", "instability")
 SPLIT_SPACINGS = 3.0
 JUMP_DISTANCE = 0.2
 

@@ -69,10 +69,6 @@ class Timing(Record):
     n_steps: int
 
 
-#: the summary events, each the bisected event of the same name without its bookkeeping
-SUMMARY_EVENTS = ("symmetry_break", "split", "vanish", "instability")
-
-
 @dataclass(frozen=True, eq=False)
 class SceneAnalysis(Record):
     """One scene from sweep to verdict-ready numbers.
@@ -114,7 +110,7 @@ class SceneAnalysis(Record):
     timing: Timing | None = None
 
     def event_value(self, name: str) -> EventValue | None:
-        """The summary value of event ``name`` (one of SUMMARY_EVENTS)."""
+        """The summary value of event ``name`` (one of validation.vocabulary.EVENTS)."""
         return getattr(self, f"eps_{name}")
 
     def to_json(self) -> dict:

@@ -21,10 +21,11 @@ from sim.protocol import energy_drops, run
 from sim.entry import read_cache_entry, write_cache_entry
 from sim.version import code_version
 
-from .critical import DEFAULT_RESOLUTION, EVENTS, critical_strains
+from ..vocabulary import DEFAULT_RESOLUTION, EVENTS
+from .critical import critical_strains
 from .energetics import branch_fits
 from ..paths import DEFAULT_CACHE
-from .records import (SUMMARY_EVENTS, EnergyDrop, Event, EventValue, SceneAnalysis, StoryFrame,
+from .records import (EnergyDrop, Event, EventValue, SceneAnalysis, StoryFrame,
                              Timing)
 from .topology import describe_sweep
 
@@ -128,7 +129,7 @@ def analyse_scene(scene, *, resolution=DEFAULT_RESOLUTION, events=EVENTS, cache_
         scene=sc.to_dict(), scene_key=sc.key(), code_version=code_version(), resolution=resolution,
         steps=tuple(rows), events=found, reconfigurations=None if reconf is None else tuple(reconf),
         **{f"eps_{k}": None if found.get(k) is None else EventValue(found[k].value, found[k].bracket)
-           for k in SUMMARY_EVENTS},
+           for k in EVENTS},
         energy_drop=drop,
         energy_drops=tuple(EnergyDrop(after, d) for _, after, d in energy_drops(strain, energy)),
         rows_before=rows[0].get("n_rows") if rows else None,

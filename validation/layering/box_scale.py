@@ -36,7 +36,7 @@ from ..record import Record, read_json, write_json
 #: the scan tables read (scans/results/<name>.json); their points are shared through the store
 TABLES = ("aspect", "heights", "widths")
 #: the events of a row
-EVENTS = ("eps_vanish", "eps_split", "eps_symmetry_break")
+BOX_EVENT_KEYS = ("eps_vanish", "eps_split", "eps_symmetry_break")
 #: aspect ratios W / H0 of the wide and the tall boxes
 WIDE = 1.5
 TALL = 0.6
@@ -237,7 +237,7 @@ def event_scale(points, min_cut=4) -> EventScale:
 
 
 #: the events of each scene (the perfect lattice has no split: its "split" is its row drop)
-SCENE_EVENTS = (("one-point", EVENTS), ("perfect", ("eps_vanish", "eps_symmetry_break")))
+SCENE_EVENTS = (("one-point", BOX_EVENT_KEYS), ("perfect", ("eps_vanish", "eps_symmetry_break")))
 
 
 def box_scale(rows, scene_events=SCENE_EVENTS) -> tuple:

@@ -36,7 +36,7 @@ from sim.scene import named_scene
 from sim.version import code_version
 
 from .hysteresis import (JUMP_DISTANCE, bisect_jump, continued_fold, loading_path, relax_at)
-from ..resolution import DEFAULT_RESOLUTION
+from ..vocabulary import DEFAULT_RESOLUTION
 from ..record import Record, write_json
 from ..analysis.topology import vacancy_positions
 

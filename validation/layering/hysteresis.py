@@ -46,7 +46,7 @@ from sim.version import code_version
 
 from ..branches import RESIDUAL_TOL, sweep_for_branches
 from ..analysis.order import count_rows
-from ..resolution import DEFAULT_RESOLUTION
+from ..vocabulary import DEFAULT_RESOLUTION
 from ..record import Record, read_json, write_json
 
 #: the unloading stops at this strain at the latest (a state that never jumps back)

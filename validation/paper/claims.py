@@ -3,7 +3,7 @@ its bracket or error, and a verdict with its reason.
 
 Input: a mapping of analysis results (validation.analysis.records.SceneAnalysis records, any keys);
 each result is recognised by its scene (name, size, contact exponent, minimizer), so callers may
-name them as they like. Rows are plain dicts (CSV/JSON-ready) with the keys of ``COLUMNS``.
+name them as they like. Rows are plain dicts (CSV/JSON-ready) with the keys of ``validation.vocabulary.CLAIM_COLUMNS``.
 Nothing is tuned to agree: a verdict is computed from the numbers by the rule stated in
 ``reason``.
 
@@ -20,15 +20,13 @@ import math
 
 from theory.summary import theory_numbers
 
+from ..vocabulary import ABOUT_RTOL, CLAIM_COLUMNS, about
 from ..analysis.glide import glide_summary, tracks_before_vanishing
 from ..analysis.records import ok
 from .stories import belt
 from .table1 import PAPER_TABLE1_S, PAPER_TABLE1_TAU, table1_rows
 
-COLUMNS = ("claim", "paper", "theory", "suite", "bracket_or_error", "verdict", "reason", "mechanism")
 
-#: "about x %" read as x within 10 % of itself (the paper quotes one or two digits).
-ABOUT_RTOL = 0.10
 
 
 
@@ -76,10 +74,6 @@ def _bracket_text(ev):
     return f"[{100 * lo:.3f}, {100 * hi:.3f}] %"
 
 
-def _about(paper, value):
-    return value is not None and abs(value - paper) <= ABOUT_RTOL * paper
-
-
 def _size_spread(values):
     """(spread, verdict) of a size series: "weakly dependent" = spread below 20 % of the mean."""
     spread = max(values) - min(values)
@@ -120,7 +114,7 @@ def _seed_spread(paper, values):
     parts = [f"{c} at {g:.2f} %" for g, c in sorted(groups.items())]
     if n_none:
         parts.append(f"{n_none} without the event")
-    ok = [_about(paper, v) for v in vals]
+    ok = [about(paper, v) for v in vals]
     verdict = "agrees" if all(ok) else ("differs" if not any(ok) else "partly")
     reason = (f"; over {len(vals)} jitter seeds (the symmetry-breaking noise): " + ", ".join(parts)
               + ("" if len(groups) + (n_none > 0) == 1 else
@@ -136,7 +130,7 @@ def _strain_claim(claim, paper, r, key="eps_split", theory=None, also="eps_vanis
         return _row(claim, f"~{100 * paper:g} %", theory, None, None, "not computed",
                     "scene not in this report")
     val = None if ev is None else ev.value
-    verdict = "agrees" if _about(paper, val) else "differs"
+    verdict = "agrees" if about(paper, val) else "differs"
     other = _ev(r, also)
     extra = (f"; {also} = {100 * other.value:.3f} % {_bracket_text(other)}" if other else "")
     reason = (f"{key} within {int(ABOUT_RTOL * 100)} % of the paper's value" if verdict == "agrees"
@@ -324,7 +318,7 @@ def passing_claim(passing, main) -> dict | None:
     return _row(PASSING_CLAIM, f"sqrt(3)/(8 pi) = {100 * paper:.2f} %",
                 f"isotropic 2D, K = mu (1 + nu): 1/(3 sqrt(3) pi) = {100 * iso:.2f} %; {aniso} "
                 f"(m = {passing.m}, symmetric part of the tangent)", suite, "estimates, no error bar",
-                "agrees" if _about(iso, paper) else "differs",
+                "agrees" if about(iso, paper) else "differs",
                 f"the paper's value against the isotropic one with the 2D energy factor (within "
                 f"{int(ABOUT_RTOL * 100)} %): paper / isotropic = {paper / iso:.4f}" + dist,
                 "the edge energy factor of a 2D isotropic solid is K = mu (1 + nu) with the 2D Poisson "
@@ -363,7 +357,7 @@ def headline_rows(results: dict, main_m: int, exclude=(), mechanisms=None, extra
     main = results.get("one-point")
     if ok(main) and GLIDE_CLAIM not in {r["claim"] for r in rows}:
         rows.append(glide_claim(main))
-    rows += [dict({k: None for k in COLUMNS}, **r) for r in extra if r is not None]
+    rows += [dict({k: None for k in CLAIM_COLUMNS}, **r) for r in extra if r is not None]
     if mechanisms is not None:
         for r in rows:
             if r["verdict"] == "differs" and not r.get("mechanism"):
@@ -372,18 +366,18 @@ def headline_rows(results: dict, main_m: int, exclude=(), mechanisms=None, extra
 
 
 def claims_csv(rows: list[dict]) -> str:
-    """The comparison table as CSV text (columns COLUMNS; empty cells for None)."""
+    """The comparison table as CSV text (columns CLAIM_COLUMNS; empty cells for None)."""
     import csv
     import io
     buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(COLUMNS), lineterminator="\n")
+    w = csv.DictWriter(buf, fieldnames=list(CLAIM_COLUMNS), lineterminator="\n")
     w.writeheader()
     for r in rows:
-        w.writerow({k: "" if r.get(k) is None else r[k] for k in COLUMNS})
+        w.writerow({k: "" if r.get(k) is None else r[k] for k in CLAIM_COLUMNS})
     return buf.getvalue()
 
 
 def claims_json(rows: list[dict]) -> str:
-    """The comparison table as a JSON list of row objects (keys COLUMNS)."""
+    """The comparison table as a JSON list of row objects (keys CLAIM_COLUMNS)."""
     import json
-    return json.dumps([{k: r.get(k) for k in COLUMNS} for r in rows], indent=1)
+    return json.dumps([{k: r.get(k) for k in CLAIM_COLUMNS} for r in rows], indent=1)

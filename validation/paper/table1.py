@@ -16,13 +16,13 @@ from sim.scene import named_scene
 
 from ..analysis.records import EventValue, ok
 from ..record import Record
+from ..vocabulary import EVENTS, PAPER_PUSH
 
 #: The paper's Table 1 (m = 20, n = 19): tau (at s = 0.001) and s (at tau = 0.001) against eps_c.
 #: (Its s column lists 0.001 and 0.005 twice, with different eps_c; the first of each is kept.)
 PAPER_TABLE1_TAU = {0.001: 0.07, 0.005: 0.08, 0.01: 0.09, 0.05: 0.09, 0.1: 0.10}
 PAPER_TABLE1_S = {0.0005: 0.08, 0.001: 0.09, 0.005: 0.08}
 
-PAPER_PUSH = 0.01
 #: cap on iterations of one steepest-descent relaxation; a relaxation stopped by it is recorded
 #: (allow_unconverged) and counted in the table, never hidden.
 SD_MAX_ITER = 20000
@@ -109,7 +109,6 @@ def capped(result) -> int:
 
 #: Table-1 events, in the order the rerun shows them.
 TABLE1_EVENTS = ("split", "vanish", "instability")
-ALL_EVENTS = ("symmetry_break", "split", "vanish", "instability")
 
 
 @dataclass(frozen=True)
@@ -117,7 +116,7 @@ class Table1Run(Record):
     """One run of the Table-1 rerun: ``label``, ``tau``, ``s`` (None for a newton reference), the
     paper's eps_c there (``paper``), ``error`` (text) when the run failed or is not in the report;
     else its push, first push without the vacancy, the bisected events (``events``: name ->
-    validation.analysis.records.EventValue or None, for every event of ALL_EVENTS), and how many of
+    validation.analysis.records.EventValue or None, for every event of validation.vocabulary.EVENTS), and how many of
     its ``n_steps`` relaxations hit the iteration cap."""
 
     NESTED = {"events": ("dict", EventValue)}
@@ -149,7 +148,7 @@ def table1_run(label, result, tau=None, s=None) -> Table1Run:
                          "not computed" if result is None else f"failed: {result.error}")
     return Table1Run(label, tau, s, paper, None, push=result.scene["strain_step"],
                      first_push_gone=first_push_gone(result),
-                     events={e: result.event_value(e) for e in ALL_EVENTS},
+                     events={e: result.event_value(e) for e in EVENTS},
                      capped=capped(result), n_steps=len(result.steps))
 
 
@@ -211,7 +210,7 @@ def compare_table1(grid, references) -> Table1Comparison:
     same = sum(1 for r in pairs if r.first_push_gone is not None
                and abs(r.first_push_gone - r.paper) <= 0.5 * r.push + 1e-12)
     dev = {}
-    for e in ALL_EVENTS:
+    for e in EVENTS:
         d = [abs(r.event(e).value - r.paper) for r in pairs if r.event(e)]
         if pairs and len(d) == len(pairs):
             dev[e] = float(np.mean(d))

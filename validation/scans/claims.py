@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import json
 
-from ..paper.claims import ABOUT_RTOL, COLUMNS, _about
+from ..vocabulary import ABOUT_RTOL, CLAIM_COLUMNS, about
 from .runner import PointResult, ScanTable
 
 
@@ -23,7 +23,7 @@ def _pct_range(vals):
 
 def scan_claims(table: ScanTable, claim: str, *, paper: float | None = None, key: str = "eps_split",
                 also: str = "eps_vanish", by: str = "name") -> list[dict]:
-    """Claims rows (``validation.paper.claims.COLUMNS``) from a scan's table: one per group of rows
+    """Claims rows (``validation.vocabulary.CLAIM_COLUMNS``) from a scan's table: one per group of rows
     (``by``: the scene name or a params field, e.g. one orientation over its seeds) with the range
     and spread of ``key``, then one over all groups. With ``paper`` (a strain), a group agrees when
     every value lies within the claims' tolerance of it (``partly``: some do); the last row says
@@ -38,7 +38,7 @@ def scan_claims(table: ScanTable, claim: str, *, paper: float | None = None, key
 
     def verdict(rows):
         vals = [None if r.event(key) is None else r.event(key).value for r in rows]
-        ok = [v is not None and (paper is None or _about(paper, v)) for v in vals]
+        ok = [v is not None and (paper is None or about(paper, v)) for v in vals]
         return "agrees" if all(ok) else ("partly" if any(ok) else "differs")
 
     def spread(vals):
@@ -75,4 +75,4 @@ def scan_claims(table: ScanTable, claim: str, *, paper: float | None = None, key
                     suite=_pct_range(all_vals),
                     bracket_or_error=f"{spread(all_vals)} over {len(table.rows)} points",
                     verdict=overall, reason=reason))
-    return [{k: r.get(k) for k in COLUMNS} for r in out]
+    return [{k: r.get(k) for k in CLAIM_COLUMNS} for r in out]

@@ -61,12 +61,10 @@ from sim.scene import NAME_RE, Scene, read_toml, scene_from_dict
 from sim.store import RUN_FILES, atomic_write_text, json_safe, safe_filename
 from sim.version import code_version
 
-from ..resolution import DEFAULT_RESOLUTION, check_resolution
+from ..vocabulary import DEFAULT_RESOLUTION, EVENT_KEYS, check_resolution
 from ..analysis.records import EventValue
 from ..record import Record
 
-#: The events of a table row, as ``vacfrac validate --json`` names them.
-EVENT_KEYS = ("eps_symmetry_break", "eps_split", "eps_vanish")
 SWEEP_KEYS = ("name", "description", "base", "resolution", "grid", "scenes", "claim")
 #: The ``[claim]`` table of a SWEEP.toml: the arguments of :func:`validation.scans.claims.scan_claims`.
 CLAIM_KEYS = ("claim", "paper", "key", "also", "by")

@@ -37,6 +37,7 @@ from scipy.optimize import brentq, curve_fit
 
 from ..layering.geometry import row_geometry
 from ..record import Record
+from ..vocabulary import ABOUT_RTOL, CLAIM_COLUMNS
 
 FORMS = ("inverse_m", "rows", "power", "power0", "layering")
 
@@ -363,9 +364,8 @@ def _limit_text(ev: EventLaw) -> str:
 
 
 def size_law_claims(law: SizeLaw) -> list[dict]:
-    """Claims rows (``validation.paper.claims.COLUMNS``) of the size law: the limits of eps_vanish,
+    """Claims rows (``validation.vocabulary.CLAIM_COLUMNS``) of the size law: the limits of eps_vanish,
     eps_split and the perfect lattice's first instability for m -> infinity, and the crossover."""
-    from ..paper.claims import ABOUT_RTOL, COLUMNS
     out = []
     for ev, what in ((law.vanish, "eps_vanish of the one-point vacancy"),
                      (law.split, "eps_split of the one-point vacancy"),
@@ -416,7 +416,7 @@ def size_law_claims(law: SizeLaw) -> list[dict]:
                            + ", ".join(f"{r:.3f}" for _, r in c.ratios)
                            + f"; m* from the chosen laws ({law.vanish.chosen}, "
                              f"{law.perfect.chosen})"))
-    return [{k: r.get(k) for k in COLUMNS} for r in out]
+    return [{k: r.get(k) for k in CLAIM_COLUMNS} for r in out]
 
 
 def committed_size_law(folder=None, m_min=SIZE_LAW_M_MIN) -> SizeLaw | None:

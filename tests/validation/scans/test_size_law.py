@@ -7,7 +7,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from validation.scans.runner import EVENT_KEYS, PointResult, ScanTable
+from validation.scans.runner import PointResult, ScanTable
+from validation.vocabulary import EVENT_KEYS
 from validation.analysis.records import EventValue
 from validation.scans.size_law import (eps_rows, event_law, fit_law, size_law, size_law_claims,
                                  size_points)
@@ -141,7 +142,7 @@ def _manufactured_law():
 
 
 def test_claims_rows_state_the_limit_and_the_crossover():
-    from validation.paper.claims import COLUMNS
+    from validation.vocabulary import CLAIM_COLUMNS as COLUMNS
     rows = size_law_claims(_manufactured_law())
     assert all(tuple(r) == COLUMNS for r in rows)
     assert len(rows) == 4

@@ -50,15 +50,15 @@ from ..suite.scaling import loglog_fit
 from .sizes import SIZE_SWEEPS, peers_file_name
 from ..suite.sweep import sweep_numbers, sweep_scene, warm_up, warm_up_kernels
 
-EVENTS = ("factor_ok", "factor_failed", "solve", "hessian", "pattern", "force_eval")
+OPERATIONS = ("factor_ok", "factor_failed", "solve", "hessian", "pattern", "force_eval")
 
 
 class Ledger:
-    """Counts and seconds of each event of EVENTS (plain ints and floats)."""
+    """Counts and seconds of each event of OPERATIONS (plain ints and floats)."""
 
     def __init__(self):
-        self.count = dict.fromkeys(EVENTS, 0)
-        self.seconds = dict.fromkeys(EVENTS, 0.0)
+        self.count = dict.fromkeys(OPERATIONS, 0)
+        self.seconds = dict.fromkeys(OPERATIONS, 0.0)
 
     def add(self, event, seconds):
         self.count[event] += 1
@@ -122,8 +122,8 @@ def sweep_costs(m, strain_max, progress=None):
         st = state.steps[-1]
         pushes.append(dict(strain=st.strain, wall_s=now - t0, n_iter=st.n_iter,
                            force_evaluations=st.n_force_evals,
-                           **{e: c1[e] - c0[e] for e in EVENTS},
-                           seconds={e: s1[e] - s0[e] for e in EVENTS}))
+                           **{e: c1[e] - c0[e] for e in OPERATIONS},
+                           seconds={e: s1[e] - s0[e] for e in OPERATIONS}))
         last[:] = [(c1, s1), now]
         say(f"m={m} {100 * st.strain:.2f} %: {now - t0:.2f} s, {c1['solve'] - c0['solve']} solves, "
             f"{c1['factor_ok'] - c0['factor_ok']}+{c1['factor_failed'] - c0['factor_failed']} "
@@ -136,7 +136,7 @@ def sweep_costs(m, strain_max, progress=None):
     count, seconds = ledger.snapshot()
     timed = sum(seconds.values())
     events = {e: dict(count=count[e], seconds=seconds[e],
-                      seconds_per_call=seconds[e] / count[e] if count[e] else None) for e in EVENTS}
+                      seconds_per_call=seconds[e] / count[e] if count[e] else None) for e in OPERATIONS}
     events["other"] = dict(count=None, seconds=wall - timed, seconds_per_call=None)
     nums = sweep_numbers(state)
     row = dict(m=scene.m, N=scene.n_particles, strain_max=strain_max, pushes=len(state.steps),
@@ -204,7 +204,7 @@ def costs_benchmark(sweeps=SIZE_SWEEPS, peers_dir=None, progress=None) -> CostsR
         row["peer"] = None if peers_dir is None else peers_file_row(peers_dir, m, eps)
         rows.append(row)
     return CostsResult.from_json(head | dict(
-        benchmark="costs", events=list(EVENTS) + ["other"], rows=rows,
+        benchmark="costs", events=list(OPERATIONS) + ["other"], rows=rows,
         definitions=__doc__[__doc__.index("Definitions"):].strip()))
 
 

@@ -7,7 +7,7 @@ import pytest
 import sim.factor as fac
 import sim.newton as newton
 from sim.protocol import run
-from validation.bench.peers.costs import EVENTS, Ledger, costs_table, instrumented, sweep_costs
+from validation.bench.peers.costs import OPERATIONS, Ledger, costs_table, instrumented, sweep_costs
 from validation.bench.records import CostsResult
 from validation.bench.suite.sweep import sweep_scene
 
@@ -20,7 +20,7 @@ def test_instrumented_sweep_is_bit_identical_and_adds_up(m, eps):
     assert np.array_equal(state.pos_n2, plain.pos_n2)
     ev = row["events"]
     assert row["pushes"] == len(plain.steps) == len(row["per_push"])
-    for e in EVENTS:  # the pushes' counts and seconds add up to the sweep's
+    for e in OPERATIONS:  # the pushes' counts and seconds add up to the sweep's
         assert sum(p[e] for p in row["per_push"]) == ev[e]["count"]
         assert sum(p["seconds"][e] for p in row["per_push"]) == pytest.approx(ev[e]["seconds"])
     # every verified minimum is certified by one successful Cholesky; Newton solves with them
@@ -30,7 +30,7 @@ def test_instrumented_sweep_is_bit_identical_and_adds_up(m, eps):
     assert ev["hessian"]["count"] >= row["pushes"]
     assert 0 < ev["force_eval"]["count"] <= row["force_evaluations"]
     # the timers are nested inside the wall clock: what is left over is not negative
-    timed = sum(ev[e]["seconds"] for e in EVENTS)
+    timed = sum(ev[e]["seconds"] for e in OPERATIONS)
     assert timed <= row["wall_s"] and ev["other"]["seconds"] == pytest.approx(row["wall_s"] - timed)
     if m > 37:
         assert ev["pattern"]["count"] >= 1  # the sparse path made at least its first pattern
@@ -53,7 +53,7 @@ def _record():
     row["peer"] = dict(label="peer", wall_s=1.0, force_evaluations=1000,
                        seconds_per_force_eval=1e-3, suite_wall_s=0.1, file="peers.json")
     return CostsResult.from_json(dict(date="d", machine={}, versions={}, blas="none",
-                                      benchmark="costs", events=list(EVENTS) + ["other"],
+                                      benchmark="costs", events=list(OPERATIONS) + ["other"],
                                       rows=[row], definitions="Definitions"))
 
 
@@ -75,7 +75,7 @@ def test_cost_growth_recovers_manufactured_power_laws():
     from validation.bench.peers.costs import cost_growth
     rows = []
     for m, n in ((20, 370), (100, 9850), (317, 100013)):
-        ev = {e: dict(count=10, seconds=1.0, seconds_per_call=None) for e in EVENTS}
+        ev = {e: dict(count=10, seconds=1.0, seconds_per_call=None) for e in OPERATIONS}
         ev["factor_ok"]["seconds_per_call"] = 2e-7 * n ** 1.5
         ev["solve"]["seconds_per_call"] = 3e-8 * n ** 1.25
         ev["force_eval"]["seconds_per_call"] = 4e-8 * n
@@ -83,7 +83,7 @@ def test_cost_growth_recovers_manufactured_power_laws():
         rows.append(dict(m=m, N=n, events=ev, peer=dict(seconds_per_force_eval=1e-7 * n ** 1.1,
                                                          force_evaluations=1000 * m)))
     d = CostsResult.from_json(dict(date="d", machine={}, versions={}, blas="none", benchmark="costs",
-                                   events=list(EVENTS), rows=rows, definitions=""))
+                                   events=list(OPERATIONS), rows=rows, definitions=""))
     g = cost_growth(d)
     assert g["factor_ok"] == pytest.approx(1.5) and g["solve"] == pytest.approx(1.25)
     assert g["force_eval"] == pytest.approx(1.0) and g["peer_force_eval"] == pytest.approx(1.1)
