@@ -15,11 +15,12 @@ from pathlib import Path
 from validation.bench.records import OtherBench, read_bench
 from validation.branch_claims import branch_findings
 from validation.branch_study import compute_branch_study
-from validation.paper.claims import claims_csv, claims_json
+from validation.claim import claims_csv, claims_json
 from validation.paper.findings import findings
 from validation.paths import BENCH_DIR, DEFAULT_CACHE, OUT_DIR
-from validation.paper.plan import compute_scenes, report_plan, stress_result
-from validation.analysis.records import AnalysisError, ok
+from validation.paper.plan import report_plan
+from validation.paper.scenes import compute_scenes, stress_result
+from validation.failure import AnalysisError, ok
 
 from .figures import paper as F
 from .document import compose

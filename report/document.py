@@ -9,7 +9,7 @@ from pathlib import Path
 
 import jinja2
 
-from validation.paper.findings import ok
+from validation.failure import ok
 from validation.paper.plan import CASES
 
 from .sections import tables as T

@@ -1,6 +1,6 @@
 """The report's progress line (tqdm): scenes done of the total, how many have started and which are
 running, with the elapsed time ticking from the first second (the clock is redrawn on every event
-of :func:`validation.paper.plan.compute_scenes`, which ticks twice a second; at most every 0.5 s on a
+of :func:`validation.paper.scenes.compute_scenes`, which ticks twice a second; at most every 0.5 s on a
 terminal, every 30 s into a file)."""
 from __future__ import annotations
 

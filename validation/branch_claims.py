@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from .branch_records import Branches, FoldScaling, UncheckedRun
 from .branches import mechanism
 from .branch_study import DIAGRAM_SCENES, UNCHECKED_MINIMIZERS
-from .analysis.records import ok as _ok
+from .failure import ok as _ok
 
 POINTS = ("fold_stable", "pitchfork", "fold_symmetric")
 #: the bisected event each special point is checked against (None: no bisected counterpart)

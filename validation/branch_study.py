@@ -61,7 +61,7 @@ def run_task(task, cache_dir, force: bool):
     from .branch_records import Branches, UncheckedRun
     kind, sc, mz = task
     if kind == "analysis":
-        from .paper.plan import analyse_one
+        from .analysis.scene import analyse_one
         return analyse_one(sc, cache_dir, force)[0]
     record = Branches if kind == "branches" else UncheckedRun
     tag = f"{kind}-{mz or ''}-{sc.key()}-{code_version()}"
@@ -80,7 +80,7 @@ def run_task(task, cache_dir, force: bool):
             from .branches import unchecked_symmetric_run
             res = unchecked_symmetric_run(sc, minimizer=mz, strain_max=UNCHECKED_STRAIN_MAX)
     except Exception as exc:  # noqa: BLE001 -- shown in the report, not swallowed
-        from .analysis.records import AnalysisError
+        from .failure import AnalysisError
         return AnalysisError(f"{type(exc).__name__}: {exc}")
     data = json_safe(res.to_json())
     write_cache_entry(path, data, key=tag, version=code_version())

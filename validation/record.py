@@ -124,10 +124,17 @@ def record_classes(modules) -> list:
     return out
 
 
+def json_text(obj, indent=None) -> str:
+    """``obj`` (records, or plain values) as JSON text that is always valid JSON: records by their
+    JSON, numpy scalars as numbers, a non-finite float as null (``plain``), and
+    ``allow_nan=False`` to prove it."""
+    return json.dumps(plain(obj), indent=indent, allow_nan=False)
+
+
 def write_json(path, data, indent=1) -> None:
-    """``data`` (a record, a list of them, or plain values) as strict JSON text (``plain``: no
-    NaN token) in ``path``, written atomically, with a final newline."""
-    atomic_write_text(Path(path), json.dumps(plain(data), indent=indent, allow_nan=False) + "\n")
+    """``data`` (a record, a list of them, or plain values) as :func:`json_text` in ``path``,
+    written atomically, with a final newline."""
+    atomic_write_text(Path(path), json_text(data, indent) + "\n")
 
 
 def read_json(path, cap: int = JSON_ENTRY_MAX_BYTES):

@@ -1,11 +1,11 @@
-"""``vacfrac sweep``: a scan of scenes (a SWEEP.toml, see validation.scans.runner) on a dask.distributed
+"""``vacfrac sweep``: a scan of scenes (a SWEEP.toml, see validation.scans.files) on a dask.distributed
 cluster, every finished point kept in a store; the table printed (or as JSON) and written as CSV.
 
 Without ``--scheduler`` a LocalCluster on loopback (one single-threaded worker process per core,
 or ``--workers N``, N in [1, 4 x the cores]); with it, the workers of an existing cluster (``dask
 scheduler`` and ``dask worker`` processes started from the same source). Bad input is refused with
 one line naming the flag, field or path and exit code 2 before any work: the file (see
-validation.scans.runner: fields, at most 10^4 points, a regular file of at most 1 MB), an empty
+validation.scans.files: fields, at most 10^4 points, a regular file of at most 1 MB), an empty
 ``--scheduler``, ``--store`` or ``--out``, ``--workers`` out of range or given with
 ``--scheduler``, a store or output folder that cannot be written, an address that does not answer
 as a dask scheduler within ``--timeout`` (nothing there, an HTTP server, a silent or garbling peer,
@@ -272,9 +272,9 @@ class _Shutdown:
 
 def _check_out(out, sweep, force):
     """Refuse (InputError naming --out) an output folder that holds a run or another sweep's
-    table under this sweep's names (validation.scans.runner.table_folder_conflict), unless ``force``."""
+    table under this sweep's names (validation.scans.table.table_folder_conflict), unless ``force``."""
     from report.cli.inputs import InputError
-    from validation.scans.runner import table_folder_conflict
+    from validation.scans.table import table_folder_conflict
     why = None if force else table_folder_conflict(out, sweep)
     if why:
         raise InputError(f"--out: {why}; give another --out, or add --force to replace them "
@@ -284,7 +284,7 @@ def _check_out(out, sweep, force):
 def run(args) -> int:
     from report.cli.inputs import INTERRUPTED
     from validation.paths import DEFAULT_CACHE
-    from validation.scans.runner import PointStore
+    from validation.scans.store import PointStore
     store = PointStore(args.store or DEFAULT_CACHE)
     bar = _Bar(None)
     with _Shutdown() as sigint:
@@ -305,8 +305,10 @@ def _sweep(args, store, bar, sigint) -> int:
 
     from report.cli.inputs import InputError, writable_folder
     from sim.store import FolderLock, RunFolderError
-    from validation.scans.runner import ScanError, json_text, load_sweep, run_scan
-    sweep = load_sweep(args.sweep_file)  # refusals are ValueErrors: one line, exit 2 (inputs.guarded)
+    from validation.record import json_text
+    from validation.scans.files import load_scan
+    from validation.scans.runner import ScanError, run_scan
+    sweep = load_scan(args.sweep_file)  # refusals are ValueErrors: one line, exit 2 (inputs.guarded)
     if args.scheduler is not None and args.workers is not None:
         raise InputError("--workers sets the LocalCluster's size; with --scheduler the cluster's "
                          "own workers run the points: give one or the other")

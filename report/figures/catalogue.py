@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from validation.bench.records import AccuracyResult, CostsResult, SlideResult
-from validation.paper.findings import ok
+from validation.failure import ok
 from validation.paper.plan import CASES
 from validation.paper.table1 import PAPER_TABLE1_S, PAPER_TABLE1_TAU
 

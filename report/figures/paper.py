@@ -23,7 +23,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.patches import Circle, Rectangle  # noqa: E402
 from matplotlib.ticker import NullFormatter  # noqa: E402
 
-from validation.analysis.records import ok  # noqa: E402
+from validation.failure import ok  # noqa: E402
 
 from validation.vocabulary import EVENTS  # noqa: E402
 

@@ -7,7 +7,7 @@ failed is an AnalysisError and shows as such where its numbers would be.
 """
 from __future__ import annotations
 
-from validation.analysis.records import ok
+from validation.failure import ok
 
 from validation.vocabulary import CLAIM_COLUMNS, EVENTS
 

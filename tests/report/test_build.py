@@ -301,7 +301,7 @@ def test_progress_hears_every_scene_from_its_start(tmp_path):
 
     from report.progress import SceneProgress
     from sim.scene import named_scene
-    from validation.paper.plan import compute_scenes
+    from validation.paper.scenes import compute_scenes
     scenes = {"small": named_scene("one-point", m=4), "same": named_scene("one-point", m=4)}
     events = []
     stream = io.StringIO()

@@ -682,8 +682,8 @@ def test_a_damaged_failure_record_is_recomputed(tmp_path, capsys):
     """The report's record of a failed scene is a checksummed entry too: garbage there is
     reported and the scene analysed again, not shown as its error."""
     from sim.scene import named_scene
-    from validation.paper.plan import _failure_path, analyse_one
-    from validation.analysis.records import ok
+    from validation.analysis.scene import analyse_one, failure_path as _failure_path
+    from validation.failure import ok
     scene = named_scene("one-point", **CACHE_SCENE)
     fail = _failure_path(tmp_path, scene)
     fail.write_text('{"error": "ValueError: made up"}')
@@ -695,7 +695,8 @@ def test_a_damaged_failure_record_is_recomputed(tmp_path, capsys):
 def test_the_analysis_record_round_trips_through_its_json(cache_entry):
     """SceneAnalysis.to_json is the cache entry's data; from_json of it gives the same JSON back,
     and so does a failure record (AnalysisError)."""
-    from validation.analysis.records import AnalysisError, SceneAnalysis
+    from validation.analysis.records import SceneAnalysis
+    from validation.failure import AnalysisError
     res, _, path = cache_entry
     d = res.to_json()
     assert read_json_entry(path) == d

@@ -10,7 +10,7 @@ from validation.branch_records import Branches, UncheckedRun
 from validation.branch_claims import (Mechanisms, bracket_check, diagram_marks, mechanism_text,
                                       unchecked_row)
 from validation.paper.claims import claims_table, headline_rows, passing_claim
-from validation.analysis.records import AnalysisError
+from validation.failure import AnalysisError
 
 from tests.reference import bracketed, synthetic_analysis
 

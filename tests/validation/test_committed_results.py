@@ -15,7 +15,8 @@ from validation.layering.hysteresis import HysteresisStudy
 from validation.layering.rigidity import RigidityStudy
 from validation.layering.split_glide import SplitGlideStudy
 from validation.record import plain
-from validation.scans.runner import ScanTable, load_sweep
+from validation.scans.files import load_scan
+from validation.scans.table import ScanTable
 from validation.scans.size_law import SizeLaw
 from validation.stress.passing_range import PassingRange
 from validation.stress.sectors import SectorResiduals
@@ -66,7 +67,7 @@ def test_result_file_reads_back(path):
 def test_scene_keys_unchanged(path):
     """The table's rows are its sweep file's points, in order, by scene key."""
     table = ScanTable.from_json(_read(path))
-    sweep = load_sweep(REPO / "scans" / f"{table.name}.toml")
+    sweep = load_scan(REPO / "scans" / f"{table.name}.toml")
     assert [r.scene_key for r in table.rows] == [p.scene.key() for p in sweep.points]
 
 

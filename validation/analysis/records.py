@@ -1,5 +1,4 @@
-"""The records of one scene's analysis (:func:`validation.analysis.scene.analyse_scene`) and of a scene
-that failed: frozen, read by attribute, written with ``to_json`` (the cache entry's JSON, the
+"""The records of one scene's analysis (:func:`validation.analysis.scene.analyse_scene`): frozen, read by attribute, written with ``to_json`` (the cache entry's JSON, the
 numbers as computed) and read back with ``from_json``.
 
 Strains are fractions, energies E R^2, times seconds. A record built from a fresh run keeps its
@@ -132,20 +131,3 @@ class SceneAnalysis(Record):
         ev = dict(d["events"])
         reconf = ev.pop("reconfigurations", None)
         return super().from_json({**d, "events": ev, "reconfigurations": reconf})
-
-
-@dataclass(frozen=True)
-class AnalysisError(Record):
-    """A computation that failed: ``error`` (one line: the exception's type and text) and, when
-    known, the scene it was for (``Scene.to_dict()``) and its key."""
-
-    SPARSE = ("scene", "scene_key")
-
-    error: str
-    scene: dict | None = None
-    scene_key: str | None = None
-
-
-def ok(result) -> bool:
-    """A result that was computed and did not fail (not None, not an :class:`AnalysisError`)."""
-    return result is not None and not isinstance(result, AnalysisError)

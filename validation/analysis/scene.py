@@ -21,14 +21,14 @@ from sim.protocol import energy_drops, run
 from sim.entry import read_cache_entry, write_cache_entry
 from sim.version import code_version
 
+from ..cache import cached
+from ..failure import AnalysisError
 from ..vocabulary import DEFAULT_RESOLUTION, EVENTS
 from .critical import critical_strains
 from .energetics import branch_fits
-from ..paths import DEFAULT_CACHE
-from .records import (EnergyDrop, Event, EventValue, SceneAnalysis, StoryFrame,
-                             Timing)
+from .order import count_rows
+from .records import EnergyDrop, Event, EventValue, SceneAnalysis, StoryFrame, Timing
 from .topology import describe_sweep
-
 
 
 def prepare(scene):
@@ -42,7 +42,6 @@ def rows_stop_rule(scene, after: int):
     """Stop ``after`` steps after the rows first dropped below their starting count (the vacancy
     has vanished), rather than after any energy drop: a two- or three-point hole reconstructs
     with small energy drops long before it fissions."""
-    from .order import count_rows
     memo = {}
 
     def should_stop(state):
@@ -85,19 +84,30 @@ def _story_steps(rows, events):
     return picks
 
 
-def analyse_scene(scene, *, resolution=DEFAULT_RESOLUTION, events=EVENTS, cache_dir=DEFAULT_CACHE,
+def scene_tag(scene, resolution, events) -> str:
+    """The cache key of an analysis: the prepared scene's key, the code version, the resolution
+    and the events (also the entry's file name, after the scene's name)."""
+    return f"{scene.key()}-{code_version()}-r{resolution:g}-{'.'.join(events)}"
+
+
+def analyse_scene(scene, *, resolution=DEFAULT_RESOLUTION, events=EVENTS, cache_dir=None,
                   force=False, progress=None) -> SceneAnalysis:
-    """Analyse ``scene`` (see the module docstring); ``force`` recomputes even if cached."""
+    """Analyse ``scene`` (see the module docstring), its record cached in the folder ``cache_dir``
+    (None: not cached); ``force`` recomputes even if cached. ``progress(state)`` after each push
+    of a sweep that runs."""
     sc = prepare(scene)
-    tag = f"{sc.key()}-{code_version()}-r{resolution:g}-{'.'.join(events)}"
+    tag = scene_tag(sc, resolution, events)
     path = Path(cache_dir) / f"{sc.name}-{tag}.json" if cache_dir else None
-    if path is not None and not force:  # checksummed and keyed: a damaged entry is recomputed
-        cached = read_cache_entry(path, key=tag, version=code_version(),
-                                  decode=SceneAnalysis.from_json)
-        if cached is not None:
-            return cached
+    result, _ = cached(path, tag, lambda: _analysis(sc, scene.stop_after, resolution, events, progress),
+                       SceneAnalysis.from_json, force=force)
+    return result
+
+
+def _analysis(sc, stop_after, resolution, events, progress) -> SceneAnalysis:
+    """The analysis of the prepared scene ``sc`` (uncached): sweep, topology, bisections, fits,
+    story frames, timing."""
     t0 = time.perf_counter()
-    state = run(sc, progress=progress, should_stop=rows_stop_rule(sc, scene.stop_after))
+    state = run(sc, progress=progress, should_stop=rows_stop_rule(sc, stop_after))
     t_run = time.perf_counter() - t0
     rows = describe_sweep(sc, state)
     t_desc = time.perf_counter() - t0 - t_run
@@ -106,13 +116,35 @@ def analyse_scene(scene, *, resolution=DEFAULT_RESOLUTION, events=EVENTS, cache_
     strain = [r["strain"] for r in rows]
     energy = [r["energy"] for r in rows]
     va = crit.get("vanish") or crit.get("instability")
-    fits = branch_fits(strain, energy, va["value"]) if va else None
-    drop = None
-    if va:
-        k = va["seen_at_step"]
-        by = {r["step"]: r for r in rows}
-        if k in by and k - 1 in by:
-            drop = by[k - 1]["energy"] - by[k]["energy"]
+    reconf = crit.pop("reconfigurations", None)
+    found = {k: None if e is None else Event.from_json(e) for k, e in crit.items()}
+    return SceneAnalysis(
+        scene=sc.to_dict(), scene_key=sc.key(), code_version=code_version(), resolution=resolution,
+        steps=tuple(rows), events=found, reconfigurations=None if reconf is None else tuple(reconf),
+        **{f"eps_{k}": None if found.get(k) is None else EventValue(found[k].value, found[k].bracket)
+           for k in EVENTS},
+        energy_drop=_drop_at(rows, va),
+        energy_drops=tuple(EnergyDrop(after, d) for _, after, d in energy_drops(strain, energy)),
+        rows_before=rows[0].get("n_rows") if rows else None,
+        rows_after=rows[-1].get("n_rows") if rows else None,
+        fits=branch_fits(strain, energy, va["value"]) if va else None,
+        story=_story_frames(sc, state, rows, crit), all_minima=all(r["is_minimum"] for r in rows),
+        timing=Timing(run_s=t_run, describe_s=t_desc, critical_s=t_crit,
+                      total_s=time.perf_counter() - t0, n_steps=len(rows)),
+    )
+
+
+def _drop_at(rows, va):
+    """The energy drop between the two recorded steps around the event ``va`` (None without)."""
+    if not va:
+        return None
+    k = va["seen_at_step"]
+    by = {r["step"]: r for r in rows}
+    return by[k - 1]["energy"] - by[k]["energy"] if k in by and k - 1 in by else None
+
+
+def _story_frames(sc, state, rows, crit) -> dict:
+    """label -> StoryFrame of the story steps: positions and per-particle energies."""
     law = Law.from_scene(sc)
     frames = {f.step: f.pos_n2 for f in state.frames if f.pos_n2 is not None}
     story = {}
@@ -123,21 +155,36 @@ def analyse_scene(scene, *, resolution=DEFAULT_RESOLUTION, events=EVENTS, cache_
         ev = evaluate(pos, i_p, j_p, sc.W, r["H"], *law.args(), per_particle=True)
         story[label] = StoryFrame(step=r["step"], strain=r["strain"], H=r["H"], pos=pos.tolist(),
                                   e_n=np.asarray(ev.e_n).tolist())
-    reconf = crit.pop("reconfigurations", None)
-    found = {k: None if e is None else Event.from_json(e) for k, e in crit.items()}
-    result = SceneAnalysis(
-        scene=sc.to_dict(), scene_key=sc.key(), code_version=code_version(), resolution=resolution,
-        steps=tuple(rows), events=found, reconfigurations=None if reconf is None else tuple(reconf),
-        **{f"eps_{k}": None if found.get(k) is None else EventValue(found[k].value, found[k].bracket)
-           for k in EVENTS},
-        energy_drop=drop,
-        energy_drops=tuple(EnergyDrop(after, d) for _, after, d in energy_drops(strain, energy)),
-        rows_before=rows[0].get("n_rows") if rows else None,
-        rows_after=rows[-1].get("n_rows") if rows else None, fits=fits,
-        story=story, all_minima=all(r["is_minimum"] for r in rows),
-        timing=Timing(run_s=t_run, describe_s=t_desc, critical_s=t_crit,
-                      total_s=time.perf_counter() - t0, n_steps=len(rows)),
-    )
-    if path is not None:
-        write_cache_entry(path, result.to_json(), key=tag, version=code_version())
-    return result
+    return story
+
+
+def failure_path(cache_dir, scene) -> Path:
+    """Where the failure of ``scene``'s analysis is remembered for this code version."""
+    return Path(cache_dir) / f"{scene.name}-{scene.key()}-{code_version()}-failed.json"
+
+
+def analyse_one(scene, cache_dir, force: bool, on_step=None):
+    """``analyse_scene`` of one scene, its failure remembered: (SceneAnalysis or AnalysisError,
+    computed), computed = the sweep ran in this call (not a cache hit). A failure is stored beside
+    the cache for this code version, so a warm build does not retry it (``force`` does).
+    ``on_step()`` is called after every push of a sweep that runs."""
+    fail = failure_path(cache_dir, scene)
+    failed = None if force else read_cache_entry(fail, key=scene.key(), version=code_version(),
+                                                 decode=AnalysisError.from_json)
+    if failed is not None:  # checksummed and keyed like the results
+        return failed, False
+    ran = [0]
+
+    def tick(_state):
+        ran[0] += 1
+        if on_step is not None:
+            on_step()
+    try:
+        res = analyse_scene(scene, cache_dir=cache_dir, force=force, progress=tick)
+    except Exception as exc:  # noqa: BLE001 -- shown in the report, not swallowed
+        err = AnalysisError.of(exc, scene)
+        write_cache_entry(fail, err.to_json(), key=scene.key(), version=code_version())
+        return err, True
+    if fail.is_file():
+        fail.unlink()
+    return res, ran[0] > 0

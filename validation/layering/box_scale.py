@@ -65,7 +65,7 @@ class BoxPoint(Record):
 
 
 def box_points(rows, key, base) -> tuple:
-    """The :class:`BoxPoint` per (m, n) of scan rows (``validation.scans.runner.PointResult`` or their
+    """The :class:`BoxPoint` per (m, n) of scan rows (``validation.scans.table.PointResult`` or their
     JSON) of scene ``base`` for event ``key``, seeds averaged; rows without the event left out."""
     by = {}
     for r in rows:

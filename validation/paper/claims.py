@@ -20,9 +20,10 @@ import math
 
 from theory.summary import theory_numbers
 
-from ..vocabulary import ABOUT_RTOL, CLAIM_COLUMNS, about
+from ..claim import claim_row, complete
+from ..vocabulary import ABOUT_RTOL, about
 from ..analysis.glide import glide_summary, tracks_before_vanishing
-from ..analysis.records import ok
+from ..failure import ok
 from .stories import belt
 from .table1 import PAPER_TABLE1_S, PAPER_TABLE1_TAU, table1_rows
 
@@ -80,11 +81,6 @@ def _size_spread(values):
     return spread, "agrees" if spread <= 0.2 * (sum(values) / len(values)) else "differs"
 
 
-def _row(claim, paper, theory, suite, err, verdict, reason, mechanism=None):
-    return dict(claim=claim, paper=paper, theory=theory, suite=suite, bracket_or_error=err,
-                verdict=verdict, reason=reason, mechanism=mechanism)
-
-
 def seed_values(results, key="eps_split", **kw):
     """[(seed, value or None)] of ``key`` over every jitter seed of the scene selected by ``kw``
     (as :func:`_is`), sorted by seed, one per seed."""
@@ -127,7 +123,7 @@ def _seed_spread(paper, values):
 def _strain_claim(claim, paper, r, key="eps_split", theory=None, also="eps_vanish", seeds=()):
     ev = _ev(r, key)
     if r is None:
-        return _row(claim, f"~{100 * paper:g} %", theory, None, None, "not computed",
+        return claim_row(claim, f"~{100 * paper:g} %", theory, None, None, "not computed",
                     "scene not in this report")
     val = None if ev is None else ev.value
     verdict = "agrees" if about(paper, val) else "differs"
@@ -139,7 +135,7 @@ def _strain_claim(claim, paper, r, key="eps_split", theory=None, also="eps_vanis
     if seed_verdict is not None:  # the verdict over all seeds; the reason says seed 0's first
         verdict = seed_verdict
         reason = f"seed 0: {reason}{seed_reason}"
-    return _row(claim, f"~{100 * paper:g} %", theory,
+    return claim_row(claim, f"~{100 * paper:g} %", theory,
                 None if val is None else f"{100 * val:.3f} %", _bracket_text(ev) + span, verdict,
                 reason)
 
@@ -177,7 +173,7 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0,
         last = tv.steps[-1] if tv.steps else {}
         left = last.get("n_dislocations", 0)
         both = left == 0 and len(d) >= 2
-        rows.append(_row("two one-point vacancies fission one after the other", "consecutive", None,
+        rows.append(claim_row("two one-point vacancies fission one after the other", "consecutive", None,
                          f"{len(d)} energy drops at " + ", ".join(f"{100 * x.strain:.1f} %" for x in d)
                          + f"; {left} dislocations left at {100 * last.get('strain', 0):.1f} %",
                          f"step {100 * tv.scene['strain_step']:g} %",
@@ -201,7 +197,7 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0,
     if len(vals) >= 2:
         spread, verdict = _size_spread([x for _, x in vals])
         v = [x for _, x in vals]
-        rows.append(_row("eps_c depends weakly on size (n = m - 1)", "weakly dependent", None,
+        rows.append(claim_row("eps_c depends weakly on size (n = m - 1)", "weakly dependent", None,
                          f"{100 * min(v):.2f} .. {100 * max(v):.2f} % over m = {vals[0][0]}..{vals[-1][0]}",
                          f"spread {100 * spread:.2f} %", verdict,
                          "weak = spread below 20 % of the mean", size_mech))
@@ -216,7 +212,7 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0,
     sd_vals = sorted((m, r.eps_vanish.value) for m, r in sd_by_m.items())
     if len(sd_vals) >= 2:
         spread, verdict = _size_spread([x for _, x in sd_vals])
-        rows.append(_row("eps_c depends weakly on size, with the paper's own relaxation "
+        rows.append(claim_row("eps_c depends weakly on size, with the paper's own relaxation "
                          "(steepest descent s = 1e-3, tau = 1e-3, no minimum check)", "weakly dependent",
                          None, ", ".join(f"m={m}: {100 * x:.2f} %" for m, x in sd_vals),
                          f"spread {100 * spread:.2f} %; bisected to "
@@ -231,7 +227,7 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0,
         falls = [(gaps[i][0], gaps[i + 1][0]) for i in range(len(g) - 1)
                  if g[i + 1] < g[i] - 2.0 * math.hypot(e[i], e[i + 1])]
         grows = g[-1] > g[0] + 2.0 * math.hypot(e[0], e[-1]) and not falls
-        rows.append(_row("energy gap grows with size", "grows", None,
+        rows.append(claim_row("energy gap grows with size", "grows", None,
                          ", ".join(f"m={m}: {x:.4g}" for m, x, _ in gaps),
                          "max fit error " + f"{max(e):.2g}",
                          "agrees" if grows else "differs",
@@ -241,27 +237,27 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0,
     if main is not None and main.fits:
         f = main.fits
         ratio = f["rigidity_ratio"]
-        rows.append(_row("rigidity rises ~70 % once the vacancy is gone", "+70 %", None,
+        rows.append(claim_row("rigidity rises ~70 % once the vacancy is gone", "+70 %", None,
                          f"{100 * (ratio - 1):+.1f} %", f"+- {100 * f['rigidity_ratio_err']:.1f} %",
                          "agrees" if abs(ratio - 1.7) <= 0.1 * 1.7 else "differs",
                          "quadratic coefficients of E(eps) after / before the vanishing "
                          "(fit windows: every step before; after, up to 10 steps ending at the next rearrangement)"))
-        rows.append(_row("energy drop at the vanishing", "abrupt drop", None,
+        rows.append(claim_row("energy drop at the vanishing", "abrupt drop", None,
                          f"{f['gap']:.5g} E R^2", f"+- {f['gap_err']:.2g}",
                          "agrees" if f["gap"] > 0 else "differs", "gap of the two fits at eps_vanish"))
     if main is not None:
         rb, ra = main.rows_before, main.rows_after
         n = main.scene["n"]
-        rows.append(_row("layering transition n -> n - 1 rows", f"{n} -> {n - 1}", None,
+        rows.append(claim_row("layering transition n -> n - 1 rows", f"{n} -> {n - 1}", None,
                          f"{rb} -> {ra}", "exact count", "agrees" if (rb, ra) == (n, n - 1) else "differs",
                          "rows counted by clustering y in vertical strips"))
         bt = belt(main)
-        rows.append(_row("square-lattice belt appears, then heals", "appears, heals", None,
+        rows.append(claim_row("square-lattice belt appears, then heals", "appears, heals", None,
                          f"max {bt.max_square} particles; last step {bt.last_square}",
                          "particle count", "agrees" if bt.heals else "differs",
                          "particles in locally square order after the vanishing"))
         sb = main.eps_symmetry_break
-        rows.append(_row("mirror symmetry of the compressed vacancy", "not discussed", None,
+        rows.append(claim_row("mirror symmetry of the compressed vacancy", "not discussed", None,
                          None if sb is None else f"lost at {100 * sb.value:.3f} %",
                          _bracket_text(sb), "new", "the symmetric state turns into a saddle "
                          "(pitchfork): a precise minimizer must leave it"))
@@ -273,13 +269,13 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0,
             r = t1.get(key)
             label = f"Table 1: eps_c at {par} = {v:g} (the paper's steepest descent, 1 % pushes)"
             if r is None:
-                rows.append(_row(label, f"{100 * paper:g} %", None, None, None, "not computed",
+                rows.append(claim_row(label, f"{100 * paper:g} %", None, None, None, "not computed",
                                  "scene not in this report"))
                 continue
             fp = r["first_push_gone"]
             ok = fp is not None and abs(fp - paper) <= 0.5 * r["push"] + 1e-12
             br = r["vanish_bracket"]
-            rows.append(_row(label, f"{100 * paper:g} %", None,
+            rows.append(claim_row(label, f"{100 * paper:g} %", None,
                              None if fp is None else f"{100 * fp:g} % (first push without vacancy)",
                              None if br is None else f"bisected [{100 * br[0]:.2f}, {100 * br[1]:.2f}] %",
                              "agrees" if ok else "differs",
@@ -315,7 +311,7 @@ def passing_claim(passing, main) -> dict | None:
             if v is not None]
     dist = "" if not (sp and near) else "; eps_split lies " + ", ".join(
         f"{100 * (sp.value - v) / v:+.1f} % from the {lab} value" for lab, v in near)
-    return _row(PASSING_CLAIM, f"sqrt(3)/(8 pi) = {100 * paper:.2f} %",
+    return claim_row(PASSING_CLAIM, f"sqrt(3)/(8 pi) = {100 * paper:.2f} %",
                 f"isotropic 2D, K = mu (1 + nu): 1/(3 sqrt(3) pi) = {100 * iso:.2f} %; {aniso} "
                 f"(m = {passing.m}, symmetric part of the tangent)", suite, "estimates, no error bar",
                 "agrees" if about(iso, paper) else "differs",
@@ -337,9 +333,9 @@ def glide_claim(main) -> dict:
     (:func:`validation.analysis.glide.glide_summary`), agreeing within max(2 std, 10°)."""
     g = glide_summary(tracks_before_vanishing(main))
     if g is None:
-        return _row(GLIDE_CLAIM, "±60°", "60° (b at π/3)", None, "no traced glide", "differs",
+        return claim_row(GLIDE_CLAIM, "±60°", "60° (b at π/3)", None, "no traced glide", "differs",
                     "no dislocation with b ≠ 0 moved ≥ 1 R")
-    return _row(GLIDE_CLAIM, "±60°", "60° (b at π/3)",
+    return claim_row(GLIDE_CLAIM, "±60°", "60° (b at π/3)",
                 f"{g.move_mean:.1f}° (path), {g.burgers_mean:.1f}° (b)",
                 f"± {g.move_std:.1f}° / ± {g.burgers_std:.1f}° (std over {g.n_tracks} tracks)",
                 "agrees" if g.along_60 else "differs",
@@ -357,27 +353,9 @@ def headline_rows(results: dict, main_m: int, exclude=(), mechanisms=None, extra
     main = results.get("one-point")
     if ok(main) and GLIDE_CLAIM not in {r["claim"] for r in rows}:
         rows.append(glide_claim(main))
-    rows += [dict({k: None for k in CLAIM_COLUMNS}, **r) for r in extra if r is not None]
+    rows += [complete(r) for r in extra if r is not None]
     if mechanisms is not None:
         for r in rows:
             if r["verdict"] == "differs" and not r.get("mechanism"):
                 r["mechanism"] = "not a critical strain: no branch to trace"
     return rows
-
-
-def claims_csv(rows: list[dict]) -> str:
-    """The comparison table as CSV text (columns CLAIM_COLUMNS; empty cells for None)."""
-    import csv
-    import io
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(CLAIM_COLUMNS), lineterminator="\n")
-    w.writeheader()
-    for r in rows:
-        w.writerow({k: "" if r.get(k) is None else r[k] for k in CLAIM_COLUMNS})
-    return buf.getvalue()
-
-
-def claims_json(rows: list[dict]) -> str:
-    """The comparison table as a JSON list of row objects (keys CLAIM_COLUMNS)."""
-    import json
-    return json.dumps([{k: r.get(k) for k in CLAIM_COLUMNS} for r in rows], indent=1)

@@ -14,7 +14,7 @@ from .claims import headline_rows, passing_claim
 from ..analysis.glide import GlideSummary, glide_summary, tracks_before_vanishing
 from ..layering.geometry import Layering, layering
 from .plan import CASES, Plan
-from ..analysis.records import AnalysisError, ok
+from ..failure import AnalysisError, ok
 from ..scans.size_law import SizeLaw, committed_size_law, size_law_claims
 from ..stress.records import StressAnalysis
 from .stories import Belt, Layout, belt, scene_layout, scene_story

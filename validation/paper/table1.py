@@ -14,7 +14,8 @@ import numpy as np
 
 from sim.scene import named_scene
 
-from ..analysis.records import EventValue, ok
+from ..analysis.records import EventValue
+from ..failure import ok
 from ..record import Record
 from ..vocabulary import EVENTS, PAPER_PUSH
 

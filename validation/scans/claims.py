@@ -1,12 +1,13 @@
-"""Claims rows from a scan's table (validation.scans.runner): the spread of an event's strain over the
+"""Claims rows from a scan's table (validation.scans.table): the spread of an event's strain over the
 points of each group (an orientation, a morphology, a layer, over its jitter seeds) and whether
 the groups give the paper's value, in the columns of the comparison table (validation.paper.claims)."""
 from __future__ import annotations
 
 import json
 
-from ..vocabulary import ABOUT_RTOL, CLAIM_COLUMNS, about
-from .runner import PointResult, ScanTable
+from ..claim import complete
+from ..vocabulary import ABOUT_RTOL, about
+from .table import PointResult, ScanTable
 
 
 def _group_label(row: PointResult, by: str):
@@ -75,4 +76,4 @@ def scan_claims(table: ScanTable, claim: str, *, paper: float | None = None, key
                     suite=_pct_range(all_vals),
                     bracket_or_error=f"{spread(all_vals)} over {len(table.rows)} points",
                     verdict=overall, reason=reason))
-    return [{k: r.get(k) for k in CLAIM_COLUMNS} for r in out]
+    return [complete(r) for r in out]

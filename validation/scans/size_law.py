@@ -1,5 +1,5 @@
 """The size law of the critical strains: eps (the vanishing of the vacancy, its split, the perfect
-lattice's first instability) against the box size m, from a scan's table (validation.scans.runner).
+lattice's first instability) against the box size m, from a scan's table (validation.scans.table).
 
 Per size the seeds give a mean and its standard error (floored at half the events' bisection
 bracket: the seeds cannot make a value more precise than it was located). Three laws are fitted
@@ -37,7 +37,9 @@ from scipy.optimize import brentq, curve_fit
 
 from ..layering.geometry import row_geometry
 from ..record import Record
-from ..vocabulary import ABOUT_RTOL, CLAIM_COLUMNS
+from ..claim import claims_csv, claims_json, complete
+from .table import read_tables
+from ..vocabulary import ABOUT_RTOL
 
 FORMS = ("inverse_m", "rows", "power", "power0", "layering")
 
@@ -63,7 +65,7 @@ class SizePoint(Record):
 
 
 def size_points(rows, key, base) -> tuple:
-    """The :class:`SizePoint` per m of the scan rows (validation.scans.runner.PointResult) of scene
+    """The :class:`SizePoint` per m of the scan rows (validation.scans.table.PointResult) of scene
     ``base`` for event ``key``; rows where the event is not seen are left out."""
     by_m = {}
     for r in rows:
@@ -305,7 +307,7 @@ class SizeLaw(Record):
 
 
 def size_law(rows, vacancy="one-point", perfect="perfect", m_min=0) -> SizeLaw:
-    """The :class:`SizeLaw` of a scan's rows (validation.scans.runner.PointResult), the laws
+    """The :class:`SizeLaw` of a scan's rows (validation.scans.table.PointResult), the laws
     fitted at m >= ``m_min``."""
     van = event_law(rows, "eps_vanish", vacancy, m_min=m_min)
     spl = event_law(rows, "eps_split", vacancy, m_min=m_min)
@@ -314,7 +316,7 @@ def size_law(rows, vacancy="one-point", perfect="perfect", m_min=0) -> SizeLaw:
 
 
 # -- the scan tables and the claims rows ---------------------------------------------------------
-#: The committed size scans (validation.scans.runner tables, NAME.json in scans/results).
+#: The committed size scans (validation.scans.table tables, NAME.json in scans/results).
 SIZE_TABLES = ("sizes", "sizes-large", "sizes-317")
 #: The laws are fitted at m >= SIZE_LAW_M_MIN (every size is kept in the points and the table).
 SIZE_LAW_M_MIN = 28
@@ -323,18 +325,9 @@ PAPER_SPLIT = 0.06
 
 
 def size_rows(folder, names=SIZE_TABLES) -> list:
-    """The rows (validation.scans.runner.PointResult) of the size scans' tables ``folder/NAME.json`` that
+    """The rows (validation.scans.table.PointResult) of the size scans' tables ``folder/NAME.json`` that
     exist (none: [])."""
-    import json
-    from pathlib import Path
-
-    from .runner import ScanTable
-    rows = []
-    for name in names:
-        path = Path(folder) / f"{name}.json"
-        if path.is_file():
-            rows += ScanTable.from_json(json.loads(path.read_text(encoding="utf-8"))).rows
-    return rows
+    return read_tables(folder, names)
 
 
 def _pm(v, e):
@@ -416,7 +409,7 @@ def size_law_claims(law: SizeLaw) -> list[dict]:
                            + ", ".join(f"{r:.3f}" for _, r in c.ratios)
                            + f"; m* from the chosen laws ({law.vanish.chosen}, "
                              f"{law.perfect.chosen})"))
-    return [{k: r.get(k) for k in CLAIM_COLUMNS} for r in out]
+    return [complete(r) for r in out]
 
 
 def committed_size_law(folder=None, m_min=SIZE_LAW_M_MIN) -> SizeLaw | None:
@@ -435,7 +428,6 @@ def write_size_law(folder) -> SizeLaw | None:
 
     from sim.store import atomic_write_text
 
-    from ..paper.claims import claims_csv, claims_json
     law = committed_size_law(folder)
     if law is not None:
         folder = Path(folder)

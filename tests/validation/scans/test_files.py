@@ -20,7 +20,8 @@ from pathlib import Path
 import pytest
 
 from report.cli import main
-from validation.scans.runner import MAX_DEPTH, MAX_POINTS, sweep_from_dict, table_folder_conflict
+from validation.scans.files import MAX_DEPTH, MAX_POINTS, scan_from_dict
+from validation.scans.table import table_folder_conflict
 from tests import REPO
 
 ROOT = REPO
@@ -110,14 +111,14 @@ def test_sweep_file_must_be_a_small_regular_file(no_work, capsys, tmp_path, kind
 def test_a_symlink_to_a_sweep_file_is_followed(tmp_path):
     real = _sweep_file(tmp_path, BASE + "[grid]\nseed = [0, 1]\n", "real.toml")
     (tmp_path / "link.toml").symlink_to(real)
-    from validation.scans.runner import load_sweep
-    assert [p.params for p in load_sweep(tmp_path / "link.toml").points] == [{"seed": 0}, {"seed": 1}]
+    from validation.scans.files import load_scan
+    assert [p.params for p in load_scan(tmp_path / "link.toml").points] == [{"seed": 0}, {"seed": 1}]
 
 
 def test_points_of_one_scene_keep_their_own_params():
     """m = 8 and m = 8.0 spell one scene: two points, one scene key, each its own params (the
     table then has two rows computed once)."""
-    sw = sweep_from_dict({"base": "one-point", "grid": {"m": [8, 8.0], "seed": [0, 1]}})
+    sw = scan_from_dict({"base": "one-point", "grid": {"m": [8, 8.0], "seed": [0, 1]}})
     assert [p.params for p in sw.points] == [{"m": 8, "seed": 0}, {"m": 8, "seed": 1},
                                              {"m": 8.0, "seed": 0}, {"m": 8.0, "seed": 1}]
     assert [p.scene.key() for p in sw.points[:2]] == [p.scene.key() for p in sw.points[2:]]
@@ -126,15 +127,15 @@ def test_points_of_one_scene_keep_their_own_params():
 
 def test_the_cap_is_checked_before_any_point_is_built(monkeypatch):
     """10^6 points are refused without building one Scene (before: 35 s and 840 MB to load)."""
-    import validation.scans.runner
+    import validation.scans.files
     built = []
-    monkeypatch.setattr(validation.scans.runner, "scene_from_dict", lambda d: built.append(d))
+    monkeypatch.setattr(validation.scans.files, "scene_from_dict", lambda d: built.append(d))
     with pytest.raises(ValueError, match="1000000 points"):
-        sweep_from_dict({"base": "one-point", "grid": {"seed": list(range(1000)),
+        scan_from_dict({"base": "one-point", "grid": {"seed": list(range(1000)),
                                                        "m": list(range(8, 1008))}})
     assert built == []
     monkeypatch.undo()
-    assert len(sweep_from_dict({"base": "one-point", "grid": {"seed": list(range(100)), "alpha": [
+    assert len(scan_from_dict({"base": "one-point", "grid": {"seed": list(range(100)), "alpha": [
         2.5 + i * 1e-3 for i in range(100)]}}).points) == MAX_POINTS   # the cap itself is allowed
 
 
@@ -253,10 +254,12 @@ def test_out_never_overwrites_a_run_folder(no_work, capsys, tmp_path):
 def test_out_never_overwrites_another_sweeps_table(no_work, capsys, tmp_path):
     """--out holding NAME.json of another sweep named NAME (other points), or a NAME.csv that is
     no sweep's: refused before any work, the files unchanged."""
-    from validation.scans.runner import PointResult, PointStore, ScanTable, load_sweep
+    from validation.scans.files import load_scan
+    from validation.scans.store import PointStore
+    from validation.scans.table import PointResult, ScanTable
     out = tmp_path / "out"
     out.mkdir()
-    other = load_sweep(_sweep_file(tmp_path, BASE + "[grid]\nseed = [5, 6]\n", "other.toml"))
+    other = load_scan(_sweep_file(tmp_path, BASE + "[grid]\nseed = [5, 6]\n", "other.toml"))
     rows = tuple(PointResult(params=p.params, name=p.scene.name, scene_key=p.scene.key(),
                              code_version="v", resolution=other.resolution, eps_symmetry_break=None,
                              eps_split=None, eps_vanish=None, wall_s=1.0) for p in other.points)
@@ -279,9 +282,11 @@ def test_out_never_overwrites_another_sweeps_table(no_work, capsys, tmp_path):
 def test_a_sweep_named_like_a_run_file_owns_its_table(tmp_path):
     """A sweep named "summary" writes summary.json, a run's file name: its own rerun is still its
     own (not refused as a run folder), another sweep named "summary" is refused."""
-    from validation.scans.runner import PointResult, PointStore, ScanTable, load_sweep
-    mine = load_sweep(_sweep_file(tmp_path, BASE.replace('"t"', '"summary"')))
-    other = load_sweep(_sweep_file(tmp_path, BASE.replace('"t"', '"summary"') + "[grid]\nseed = [1]\n"))
+    from validation.scans.files import load_scan
+    from validation.scans.store import PointStore
+    from validation.scans.table import PointResult, ScanTable
+    mine = load_scan(_sweep_file(tmp_path, BASE.replace('"t"', '"summary"')))
+    other = load_scan(_sweep_file(tmp_path, BASE.replace('"t"', '"summary"') + "[grid]\nseed = [1]\n"))
     p = mine.points[0]
     row = PointResult(params=p.params, name=p.scene.name, scene_key=p.scene.key(), code_version="v",
                       resolution=mine.resolution, eps_symmetry_break=None, eps_split=None,
@@ -306,9 +311,9 @@ def test_committed_tables_are_their_sweeps_own():
     sweep's (same name, scenes, resolution), so the rerun replaces it without --force (also
     stiff.json and vacancy-count.json, whose rows 9, and 1 and 3, hold pushes.toml's params: they
     were written before a row's params were its own point's)."""
-    from validation.scans.runner import load_sweep
+    from validation.scans.files import load_scan
     for toml in sorted((ROOT / "scans").glob("*.toml")):
-        sweep = load_sweep(toml)
+        sweep = load_scan(toml)
         if (ROOT / "scans" / "results" / f"{sweep.name}.json").exists():
             assert table_folder_conflict(ROOT / "scans" / "results", sweep) is None, toml
 
@@ -323,7 +328,9 @@ def _strict(text):
 def test_tables_with_non_finite_numbers_are_valid_json(tmp_path):
     """A non-finite number (none is ever stored: entries are checked) would be written as null,
     never as NaN or Infinity."""
-    from validation.scans.runner import PointResult, PointStore, ScanTable, json_text
+    from validation.record import json_text
+    from validation.scans.store import PointStore
+    from validation.scans.table import PointResult, ScanTable
     from validation.analysis.records import EventValue
     row = PointResult(params={"seed": 0}, name="one-point", scene_key="k", code_version="v",
                       resolution=1e-3, eps_symmetry_break=None,
@@ -344,8 +351,8 @@ def test_a_resealed_entry_with_a_nan_is_recomputed(tmp_path):
     table); an entry's params (an older version wrote the asking scan's) are never read."""
     from sim.entry import EntryError, write_json_entry
     from sim.version import code_version
-    from validation.scans.runner import PointStore
-    sw = sweep_from_dict({"base": {"base": "one-point", "m": 8}})
+    from validation.scans.store import PointStore
+    sw = scan_from_dict({"base": {"base": "one-point", "m": 8}})
     scene, ps = sw.points[0].scene, PointStore(tmp_path)
     good = {"params": {"m": 99}, "name": scene.name, "scene_key": scene.key(),
             "code_version": code_version(), "resolution": 1e-4, "eps_symmetry_break": None,

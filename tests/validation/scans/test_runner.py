@@ -14,7 +14,10 @@ import pytest
 
 from report.cli import main
 from sim import lattice
-from validation.scans.runner import PointStore, ScanTable, load_sweep, run_scan, sweep_from_dict
+from validation.scans.files import load_scan, scan_from_dict
+from validation.scans.runner import run_scan
+from validation.scans.store import PointStore
+from validation.scans.table import ScanTable
 from validation.scans.claims import scan_claims
 from tests import REPO
 
@@ -36,7 +39,7 @@ seed = [0, 1]
 def sweep(tmp_path_factory):
     path = tmp_path_factory.mktemp("sweep") / "grid.toml"
     path.write_text(GRID)
-    return load_sweep(path)
+    return load_scan(path)
 
 
 @pytest.fixture(scope="module")
@@ -196,7 +199,7 @@ def test_scan_files_in_the_repository():
     """The scans/ sweeps load (every point a valid Scene); the two-point vacancies are the
     three bond directions of the centre site, the three-point ones the 11 connected trimers
     (triangles, bent and straight chains) containing it, the layers every short row."""
-    sweeps = {p.stem: load_sweep(p) for p in sorted((ROOT / "scans").glob("*.toml"))}
+    sweeps = {p.stem: load_scan(p) for p in sorted((ROOT / "scans").glob("*.toml"))}
     assert {"orientations", "morphologies", "layers", "sizes"} <= set(sweeps)
 
     def xy(k, j):
@@ -230,7 +233,7 @@ def test_scan_files_in_the_repository():
 def test_scan_claims_spread_and_paper_value():
     """Claims rows from a table: the spread over the seeds per group, and whether any group
     gives the paper's value (within the claims' 10 %)."""
-    from validation.scans.runner import PointResult
+    from validation.scans.table import PointResult
     from validation.analysis.records import EventValue
 
     def row(name, seed, split):
@@ -252,7 +255,7 @@ def test_scan_claims_spread_and_paper_value():
 
 
 def test_sweep_from_dict_scenes_and_grid():
-    sw = sweep_from_dict({"base": "one-point", "scenes": [{"name": "x", "vacancies": [[9, 8]]}, {}],
+    sw = scan_from_dict({"base": "one-point", "scenes": [{"name": "x", "vacancies": [[9, 8]]}, {}],
                           "grid": {"seed": [2, 3]}})
     assert [(p.scene.name, p.scene.vacancies, p.scene.seed) for p in sw.points] == [
         ("x", ((9, 8),), 2), ("x", ((9, 8),), 3), ("one-point", ((9, 9),), 2),
@@ -276,10 +279,10 @@ def test_two_scans_on_one_store_at_once(sweep, serial, tmp_path):
 
 
 def test_report_scenes_on_the_cluster(client, tmp_path):
-    """vacfrac report --scheduler: validation.paper.plan.compute_scenes on the cluster's workers gives
+    """vacfrac report --scheduler: validation.paper.scenes.compute_scenes on the cluster's workers gives
     the analyses of the process pool's path, number for number."""
     from sim.scene import named_scene
-    from validation.paper.plan import compute_scenes
+    from validation.paper.scenes import compute_scenes
     scenes = {"a": named_scene("one-point", m=6, strain_step=0.005),
               "b": named_scene("one-point", m=6, strain_step=0.005)}       # one scene, two labels
     on_cluster, comp = compute_scenes(scenes, tmp_path / "c", client=client)
@@ -313,7 +316,7 @@ def test_point_rows_read_back_unchanged():
     (scans/results) reads back to the same record and CSV."""
     from pathlib import Path
 
-    from validation.scans.runner import PointResult
+    from validation.scans.table import PointResult
     from validation.analysis.records import EventValue
     row = PointResult(params={"m": 8, "seed": 1}, name="one-point", scene_key="k", code_version="v",
                       resolution=1e-4, eps_symmetry_break=None,
@@ -342,7 +345,7 @@ def _scan_and_write(path, store):
     """Run the sweep at ``path`` on ``store`` as `vacfrac sweep` does (serially: the cluster's
     table is the serial one, test above) and return its written files' texts."""
     import re
-    sw = load_sweep(path)
+    sw = load_scan(path)
     table = run_scan(sw, store)
     PointStore(store).write_table(table, scan_claims(table, **sw.claim), folder=store / "out")
     texts = {n: (store / "out" / n).read_text() for n in TABLE_FILES}
@@ -361,7 +364,7 @@ def test_a_scans_table_does_not_depend_on_the_store(tmp_path):
     fresh store (before: B's first row kept A's params, and its claim read "None, seeds ['?']")."""
     (tmp_path / "A.toml").write_text(SCAN_A)
     (tmp_path / "B.toml").write_text(SCAN_B)
-    run_scan(load_sweep(tmp_path / "A.toml"), tmp_path / "shared")
+    run_scan(load_scan(tmp_path / "A.toml"), tmp_path / "shared")
     after_a, texts = _scan_and_write(tmp_path / "B.toml", tmp_path / "shared")
     fresh, fresh_texts = _scan_and_write(tmp_path / "B.toml", tmp_path / "fresh")
     assert (after_a.n_reused, fresh.n_reused) == (1, 0)       # A's point was there, and reused
@@ -375,7 +378,7 @@ def test_a_scans_table_does_not_depend_on_the_store(tmp_path):
 def test_points_of_one_scene_are_a_row_each_with_their_own_params(tmp_path):
     """m = [8, 8.0]: one scene, computed once, two rows, each with its own params (before: the
     first point's params on every row)."""
-    sw = sweep_from_dict({"base": {"strain_step": 0.005, "n": 7}, "resolution": 1e-3,
+    sw = scan_from_dict({"base": {"strain_step": 0.005, "n": 7}, "resolution": 1e-3,
                           "grid": {"m": [8, 8.0]}})
     table = run_scan(sw, tmp_path)
     assert (table.n_computed, table.n_reused) == (1, 0)

@@ -7,7 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from validation.scans.runner import PointResult, ScanTable
+from validation.scans.table import PointResult, ScanTable
 from validation.vocabulary import EVENT_KEYS
 from validation.analysis.records import EventValue
 from validation.scans.size_law import (eps_rows, event_law, fit_law, size_law, size_law_claims,
@@ -19,7 +19,7 @@ M = (10, 14, 20, 28, 40, 57, 80, 113, 160)
 
 
 def _row(base, m, seed, **events):
-    """A scan row (validation.scans.runner.PointResult) with the events ``events`` (name -> (value,
+    """A scan row (validation.scans.table.PointResult) with the events ``events`` (name -> (value,
     half-width of its bracket)), the others not seen."""
     return PointResult(params={"base": base, "m": m, "seed": seed}, name=base,
                        scene_key=f"{base}-{m}-{seed}", code_version="v", resolution=1e-4,
