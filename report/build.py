@@ -1,7 +1,7 @@
 """Build the report: compute (or read from the cache) the scenes of :func:`validation.paper.plan.report_plan`
 and the branch study (:func:`validation.branch_study.compute_branch_study`), read the findings off them (:func:`validation.paper.findings.findings`), draw the figures and write
 REPORT.md, index.html, figures/*.png, claims.csv/json and the run-time note TIMING.md /
-timing.json into the output folder (default :data:`validation.paths.OUT_DIR`, report/out).
+timing.json into the output folder (default :data:`report.paths.OUT_DIR`, report/out).
 
 REPORT.md holds no time stamp and no run time, so rebuilding with an unchanged code version gives
 the same file; run times and the machine go to TIMING.md / timing.json.
@@ -17,11 +17,12 @@ from validation.branch_claims import branch_findings
 from validation.branch_study import compute_branch_study
 from validation.claim import claims_csv, claims_json
 from validation.paper.findings import findings
-from validation.paths import BENCH_DIR, DEFAULT_CACHE, OUT_DIR
+from validation.scans.size_law import size_law_of
 from validation.paper.plan import report_plan
 from validation.paper.scenes import compute_scenes, stress_result
 from validation.failure import AnalysisError, ok
 
+from . import paths
 from .figures import paper as F
 from .document import compose
 from .figures.catalogue import make_figures
@@ -32,11 +33,11 @@ from .sections.tables import timing_markdown
 from .sections.theory import theory_markdown
 
 
-def bench_data(bench_dir=BENCH_DIR) -> dict:
+def bench_data(bench_dir=None) -> dict:
     """{file stem: record} of ``bench_dir/*.json`` (validation.bench.records.read_bench; an
     unreadable file maps to OtherBench({"error": ...}), shown as such)."""
     out = {}
-    d = Path(bench_dir)
+    d = Path(paths.BENCH_DIR if bench_dir is None else bench_dir)
     for p in sorted(d.glob("*.json")) if d.is_dir() else []:
         try:
             out[p.stem] = read_bench(json.loads(p.read_text()))
@@ -53,14 +54,14 @@ def machine() -> dict:
     return machine_info() | versions() | {"matplotlib": matplotlib.__version__}
 
 
-def build_report(out_dir=OUT_DIR, *, quick=False, force=False, jobs=None, cache_dir=None,
+def build_report(out_dir=None, *, quick=False, force=False, jobs=None, cache_dir=None,
                  stream=None, client=None) -> dict:
     """Compute (or read) every scene, draw the figures, write the report's files into ``out_dir``.
     Returns a summary dict: out, n_scenes, computed (labels computed in this build), failed
     (label -> error), figures, wall_s."""
     t0 = time.perf_counter()
-    out = Path(out_dir)
-    cache = Path(cache_dir) if cache_dir else DEFAULT_CACHE
+    out = Path(paths.OUT_DIR if out_dir is None else out_dir)
+    cache = Path(cache_dir) if cache_dir else paths.DEFAULT_CACHE
     plan = report_plan(quick)
     bar = SceneProgress(len({sc.key() for sc in plan.scenes.values()}), stream)
     try:
@@ -72,7 +73,8 @@ def build_report(out_dir=OUT_DIR, *, quick=False, force=False, jobs=None, cache_
     t_study = time.perf_counter()
     study = compute_branch_study(plan, cache, force=force, jobs=jobs)
     t_study = time.perf_counter() - t_study
-    found = findings(plan, results, stress, branch_findings(plan, results, study))
+    found = findings(plan, results, stress, branch_findings(plan, results, study),
+                     size_law_of(paths.SCAN_RESULTS))
     bench = bench_data()
     mach = machine()
     figs = make_figures(found, bench)

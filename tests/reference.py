@@ -191,5 +191,5 @@ def committed_bench(stem: str):
     import json
 
     from validation.bench.records import read_bench
-    from validation.paths import BENCH_DIR
+    from report.paths import BENCH_DIR
     return read_bench(json.loads((BENCH_DIR / f"{stem}.json").read_text()))

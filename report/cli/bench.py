@@ -34,7 +34,7 @@ BLAS threads: sweep leaves them as loaded unless --blas-threads is given; accura
 use 1 (Newton's small banded Cholesky calls are 5-200x slower with 2 OpenBLAS threads on a busy
 2-core machine); all measures the sweep both ways. Every JSON records what was used.
 
-DIR defaults to report/out/bench/ (``validation.paths.BENCH_DIR``, where the report reads them),
+DIR defaults to report/out/bench/ (``report.paths.BENCH_DIR``, where the report reads them),
 whose committed files are replaced only with --force: without it a command that would replace
 one refuses before any work, in one line naming the file (an explicit --out DIR is written as
 asked). A command that runs a peer (peers, all, and slide when it times the peers file's fastest
@@ -49,6 +49,7 @@ from pathlib import Path
 
 from report.cli.inputs import FAILED, InputError, check_m, integer, one_of, path, real, writable_folder
 from report.cli.interrupts import starts_again
+from report import paths
 from report.cli.output import dumps
 from validation.vocabulary import MINIMIZERS
 from report.cli.report import cpus
@@ -74,11 +75,10 @@ def _say(msg: str) -> None:
 
 def _targets(args, *names) -> Path:
     """The folder the command writes ``names`` into, checked before any work: ``--out``, written
-    as asked, or the folder the report reads (``validation.paths.BENCH_DIR``, committed), where a
+    as asked, or the folder the report reads (``report.paths.BENCH_DIR``, committed), where a
     file that exists is replaced only with ``--force``. Refused (exit 2): a folder that is a
     file, lies under a file or cannot be written, and a committed result without --force."""
-    from validation.paths import BENCH_DIR
-    out = Path(args.out) if args.out is not None else BENCH_DIR
+    out = Path(args.out) if args.out is not None else paths.BENCH_DIR
     writable_folder(out, "--out")
     if args.out is None and not getattr(args, "force", False):
         there = [n for n in names if (out / n).exists()]
@@ -92,11 +92,11 @@ def _targets(args, *names) -> Path:
 def _require_peers(peers, what) -> None:
     """Refuse (exit 2, before any work) when one of ``peers`` cannot run in the peers'
     interpreter: the one line names each, why, and how to get it."""
-    from validation.bench.peers.benchmark import peers_python, unavailable
-    gone = unavailable(peers)
+    from validation.bench.peers.benchmark import unavailable
+    gone = unavailable(peers, paths.peers_python())
     if gone:
         why = "; ".join(f"{p}: {w}" for p, w in gone.items())
-        raise InputError(f"{what} needs {', '.join(gone)}, not available in {peers_python()} ({why}); "
+        raise InputError(f"{what} needs {', '.join(gone)}, not available in {paths.peers_python()} ({why}); "
                          f"{INSTALL} (or set VACFRAC_PEERS_PYTHON to an interpreter that has them)")
 
 
@@ -176,8 +176,7 @@ def cmd_accuracy(args) -> int:
 
 
 def _default_cache():
-    from validation.paths import DEFAULT_CACHE
-    return DEFAULT_CACHE
+    return paths.DEFAULT_CACHE
 
 
 def cmd_scaling(args) -> int:
@@ -215,7 +214,7 @@ def _peers(args, progress=_say):
                            budget_s=args.budget,
                            pair_styles=("table", "lepton") if args.lepton else ("table",),
                            jax_pairs=("neighbor_list", "dense") if args.jax_dense else ("neighbor_list",),
-                           progress=progress)
+                           python=paths.peers_python(), progress=progress)
 
 
 def cmd_peers(args) -> int:
@@ -335,7 +334,7 @@ def cmd_all(args) -> int:
     sca = scaling_benchmark(cache_dir=_default_cache(), progress=_say)
     _write(out, "scaling.json", sca)
     _say("== peers (LAMMPS, JAX-MD)")
-    prs = peers_benchmark(repeat=args.repeat, progress=_say)
+    prs = peers_benchmark(repeat=args.repeat, python=paths.peers_python(), progress=_say)
     _write(out, "peers.json", prs)
     sizes, _ = size_summary_from(out)  # the larger sizes from their committed runs (make bench-sizes)
     if sizes is not None:
@@ -370,7 +369,7 @@ def cmd_slide(args) -> int:
         _require_peers(("lammps",), f"vacfrac bench slide (the fastest setting of {timed[0]['file']}, "
                                     "timed in this run; --no-peer leaves it out)")
     data = slide_benchmark(sweeps, tau=args.tau, peers_dir=out, progress=_say,
-                           time_peer=not args.no_peer)
+                           time_peer=not args.no_peer, python=paths.peers_python())
     return _emit(args, out, "slide.json", data, slide_table)
 
 

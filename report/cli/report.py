@@ -5,6 +5,7 @@ import os
 import sys
 from pathlib import Path
 
+from report import paths
 from report.cli.inputs import InputError, integer, path
 from report.cli.interrupts import resumes
 
@@ -59,11 +60,10 @@ def check_report_folder(out) -> None:
 def run(args) -> int:
     from report.build import build_report
     from report.cli.inputs import writable_folder
-    from validation.paths import DEFAULT_CACHE, OUT_DIR
-    out = args.out or OUT_DIR
+    out = args.out or paths.OUT_DIR
     writable_folder(out, "--out")  # before any work; refused: exit 2
     check_report_folder(out)
-    writable_folder(args.cache_dir or DEFAULT_CACHE, "--cache-dir")
+    writable_folder(args.cache_dir or paths.DEFAULT_CACHE, "--cache-dir")
     client = None
     if args.scheduler:
         from report.cli.sweep import connect

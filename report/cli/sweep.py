@@ -35,6 +35,8 @@ import signal
 import sys
 import threading
 
+from report import paths
+
 #: --workers: a LocalCluster worker is one single-threaded process (numba: one core each; 61 MB
 #: idle, 216 MB once it has run an m = 8 point, measured), so more than the cores only share them;
 #: up to 4 x the cores is allowed (e.g. to watch a scan interleave) and more is a mistake (100000
@@ -283,9 +285,8 @@ def _check_out(out, sweep, force):
 
 def run(args) -> int:
     from report.cli.inputs import INTERRUPTED
-    from validation.paths import DEFAULT_CACHE
     from validation.scans.store import PointStore
-    store = PointStore(args.store or DEFAULT_CACHE)
+    store = PointStore(args.store or paths.DEFAULT_CACHE)
     bar = _Bar(None)
     with _Shutdown() as sigint:
         try:

@@ -1,6 +1,7 @@
 """``vacfrac validate``: one scene's critical strains and its rows of the comparison table."""
 from __future__ import annotations
 
+from report import paths
 from report.cli.inputs import add_scene_args, real, scene_from_args
 from report.cli.interrupts import starts_again
 from report.cli.output import dumps
@@ -33,7 +34,8 @@ def run(args) -> int:
     from validation.analysis.scene import analyse_scene
     from validation.paper.claims import claims_table
     scene = scene_from_args(args, default="one-point")  # bad input: exit 2 (inputs.guarded)
-    res = analyse_scene(scene, resolution=args.resolution, force=args.force)
+    res = analyse_scene(scene, resolution=args.resolution, cache_dir=paths.DEFAULT_CACHE,
+                        force=args.force)
     if args.json:
         d = res.to_json()
         out = {k: d[k] for k in KEYS}

@@ -12,7 +12,7 @@ peer_worker  the peers' side, run in the peers' interpreter (with peer_law, peer
              peer_jax); imports nothing of the suite
 
 Everything here measures and returns JSON-friendly dicts (numbers, strings, lists, None); the
-command line writes them to ``validation.paths.BENCH_DIR`` (report/out/bench/), where the report
+command line writes them to ``report.paths.BENCH_DIR`` (report/out/bench/), where the report
 reads them. Only public functions of ``sim`` are used. This file imports nothing, so that the
 peers' interpreter can run ``python -m validation.bench.peers.worker`` without the suite's
 dependencies.

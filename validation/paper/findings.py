@@ -15,7 +15,7 @@ from ..analysis.glide import GlideSummary, glide_summary, tracks_before_vanishin
 from ..layering.geometry import Layering, layering
 from .plan import CASES, Plan
 from ..failure import AnalysisError, ok
-from ..scans.size_law import SizeLaw, committed_size_law, size_law_claims
+from ..scans.size_law import SizeLaw, size_law_claims
 from ..stress.records import StressAnalysis
 from .stories import Belt, Layout, belt, scene_layout, scene_story
 from .table1 import Table1Comparison, Table1Run, compare_table1, table1_run
@@ -67,9 +67,11 @@ def _reference_label(label, result):
     return f"{100 * result.scene['strain_step']:g} % pushes"
 
 
-def findings(plan: Plan, results: dict, stress, branches: BranchFindings | None = None) -> Findings:
+def findings(plan: Plan, results: dict, stress, branches: BranchFindings | None = None,
+             law: SizeLaw | None = None) -> Findings:
     """The :class:`Findings` of a plan's results, its stress analysis (an AnalysisError when
-    that failed) and its branch study (validation.branch_claims.branch_findings, or None)."""
+    that failed), its branch study (validation.branch_claims.branch_findings, or None) and the
+    size law of the size scans (validation.scans.size_law.size_law_of, or None)."""
     main = results.get("one-point")
     grid = tuple(table1_run(lab, results.get(lab), tau=t, s=s) for t, s, lab in plan.grid)
     refs = tuple(table1_run(_reference_label(lab, results.get(lab)), results.get(lab))
@@ -77,7 +79,6 @@ def findings(plan: Plan, results: dict, stress, branches: BranchFindings | None 
     sizes = {plan.size_label(m): results.get(plan.size_label(m)) for m in plan.sizes}
     code = next((r.code_version for r in results.values() if ok(r)), "unknown")
     stress_error = stress.error if isinstance(stress, AnalysisError) else None
-    law = committed_size_law()  # the committed size scans (scans/results, make sizes)
     return Findings(
         plan=plan, layout=scene_layout(plan.scenes["one-point"]), results=results,
         claims=tuple(headline_rows(

@@ -31,15 +31,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from scipy.optimize import brentq, curve_fit
 
-from ..layering.geometry import row_geometry
-from ..record import Record
+from sim.store import atomic_write_text
+
 from ..claim import claims_csv, claims_json, complete
-from .table import read_tables
+from ..layering.geometry import row_geometry
+from ..record import Record, write_json
 from ..vocabulary import ABOUT_RTOL
+from .table import read_tables
 
 FORMS = ("inverse_m", "rows", "power", "power0", "layering")
 
@@ -412,26 +415,20 @@ def size_law_claims(law: SizeLaw) -> list[dict]:
     return [complete(r) for r in out]
 
 
-def committed_size_law(folder=None, m_min=SIZE_LAW_M_MIN) -> SizeLaw | None:
-    """The :class:`SizeLaw` of the committed size scans (``scans/results``; ``make sizes``), or
-    None when their tables are not there."""
-    from ..paths import REPO_ROOT
-    rows = size_rows(REPO_ROOT / "scans" / "results" if folder is None else folder)
+def size_law_of(folder, m_min=SIZE_LAW_M_MIN) -> SizeLaw | None:
+    """The :class:`SizeLaw` of the size scans' tables in ``folder`` (the committed ones are in
+    scans/results; ``make sizes``), or None when their tables are not there."""
+    rows = size_rows(folder)
     return size_law(rows, m_min=m_min) if rows else None
 
 
 def write_size_law(folder) -> SizeLaw | None:
     """``folder/size-law.json`` (the record) and ``size-law-claims.csv/.json`` from the size
     tables in ``folder``; the law, or None when no table is there."""
-    import json
-    from pathlib import Path
-
-    from sim.store import atomic_write_text
-
-    law = committed_size_law(folder)
+    law = size_law_of(folder)
     if law is not None:
         folder = Path(folder)
-        atomic_write_text(folder / "size-law.json", json.dumps(law.to_json(), indent=1) + "\n")
+        write_json(folder / "size-law.json", law)
         rows = size_law_claims(law)
         atomic_write_text(folder / "size-law-claims.csv", claims_csv(rows))
         atomic_write_text(folder / "size-law-claims.json", claims_json(rows))

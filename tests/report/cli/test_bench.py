@@ -41,12 +41,12 @@ def _boom(*a, **k):
 def bench_dir(tmp_path, monkeypatch):
     """A copy of the committed report/out/bench standing in for it, and peers that can run."""
     import validation.bench.peers.benchmark
-    import validation.paths
+    import report.paths
     d = tmp_path / "bench"
     d.mkdir()
     for p in BENCH.glob("*.json"):
         (d / p.name).write_bytes(p.read_bytes())
-    monkeypatch.setattr(validation.paths, "BENCH_DIR", d)
+    monkeypatch.setattr(report.paths, "BENCH_DIR", d)
     monkeypatch.setattr(validation.bench.peers.benchmark, "unavailable", lambda peers, *a, **k: {})
     return d
 
@@ -90,7 +90,7 @@ def test_a_benchmark_without_its_peers_refuses_before_any_work(capsys, monkeypat
     peers.json down from 8388 lines to 43. Now: one line, exit 2, naming what is missing and
     ``make peers``, nothing run and nothing written."""
     import validation.bench.peers.benchmark
-    import validation.paths
+    import report.paths
     stub = tmp_path / "stub"
     for pkg in ("lammps", "jax"):
         (stub / pkg).mkdir(parents=True)
@@ -103,7 +103,7 @@ def test_a_benchmark_without_its_peers_refuses_before_any_work(capsys, monkeypat
     bench = tmp_path / "bench"
     bench.mkdir()
     (bench / "peers.json").write_bytes((BENCH / "peers.json").read_bytes())
-    monkeypatch.setattr(validation.paths, "BENCH_DIR", bench)
+    monkeypatch.setattr(report.paths, "BENCH_DIR", bench)
     _patch(monkeypatch, "validation.bench.peers.benchmark.peers_benchmark")
     _patch(monkeypatch, "validation.bench.suite.sweep.sweep_benchmark")
     out = tmp_path / "out"

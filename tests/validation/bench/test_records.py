@@ -8,7 +8,7 @@ import pytest
 from sim.store import json_safe
 from validation.bench.records import (AccuracyResult, CostsResult, OtherBench, PeersResult,
                                       PeersSizes, ScalingResult, SlideResult, SweepSet, read_bench)
-from validation.paths import BENCH_DIR
+from report.paths import BENCH_DIR
 
 KINDS = {"accuracy": AccuracyResult, "costs": CostsResult, "peers": PeersResult, "peers-m100-3pct": PeersResult,
          "peers-sizes": PeersSizes, "scaling": ScalingResult, "slide": SlideResult, "sweep": SweepSet}

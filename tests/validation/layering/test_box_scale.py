@@ -10,7 +10,7 @@ import pytest
 from sim.lattice import SQRT3, box_width, stress_free_height
 from validation.layering.box_scale import (BoxPoint, box_points, box_scale, event_scale, power_fit,
                                   table_rows, two_length_fit, two_length_value)
-from validation.paths import REPO_ROOT
+from tests import REPO as REPO_ROOT
 
 MS = (10, 14, 20, 28, 40, 56, 80)
 NS = (11, 15, 19, 23, 27, 31, 39, 47, 55, 79)

@@ -10,8 +10,9 @@ force of ``ftol`` = the scene's tol_abs (1e-9 E R). The peers run in their own i
 JAX-MD and LAMMPS bring ~80 packages the suite does not need; the subprocess is pinned to one
 thread (XLA_FLAGS, OMP_NUM_THREADS), as the suite's sweep runs on one core.
 
-Which interpreter: ``$VACFRAC_PEERS_PYTHON``, else ``<repo>/.venv-peers/bin/python`` (``make
-peers``), else this interpreter (peers installed with ``pip install -e '.[peers]'``). A peer that
+Which interpreter: the caller's (the command line's is report.paths.peers_python:
+``$VACFRAC_PEERS_PYTHON``, else ``<repo>/.venv-peers/bin/python`` (``make peers``), else this
+interpreter). A peer that
 is not importable there is reported with ``status = "missing"`` and the install hint
 (``vacfrac bench`` asks :func:`unavailable` first and refuses before any work instead); nothing
 here is needed by the test suite.
@@ -46,7 +47,6 @@ import os
 import shutil
 import statistics
 import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -58,7 +58,6 @@ from sim.factor import hessian, lowest_mode
 from sim.forcefield import evaluate
 from sim.neighbours import cell_list_pairs
 from sim.protocol import energy_drops, initial_state, run
-from validation.paths import REPO_ROOT
 
 from . import worker
 from ..machine import header
@@ -74,16 +73,8 @@ CHECK_STEPS = (1, 2, 5, 10, 15, 20, 22, 23, 25, 30, 40, 50, 60, 66, 70, 80, 90, 
 #: LAMMPS pair and wall table lengths (pair_style table spline N, fix wall/table spline N): the
 #: pair force error measured by pair_write is 2.4e-10 at N = 1e5 and 8e-12 at 3e5 (ftol 1e-9).
 TABLE_N = 300_000
-PEERS_VENV = REPO_ROOT / ".venv-peers"
-
-
-def peers_python() -> str:
-    """The interpreter that runs the peers (see the module docstring)."""
-    env = os.environ.get("VACFRAC_PEERS_PYTHON")
-    if env:
-        return env
-    p = PEERS_VENV / "bin" / "python"
-    return str(p) if p.exists() else sys.executable
+#: the folder that holds the validation package, on the worker's path (it runs as its module)
+SOURCE_ROOT = Path(__file__).resolve().parents[3]
 
 
 def _missing(peer, why):
@@ -158,17 +149,16 @@ def _worker_env(python) -> tuple[dict, str]:
                         "intra_op_parallelism_threads=1").strip()
     env["OMP_NUM_THREADS"] = "1"
     env.setdefault("JAX_PLATFORMS", "cpu")
-    # the worker runs as a module of this repository's validation.bench package
-    env["PYTHONPATH"] = str(REPO_ROOT) + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+    # the worker runs as a module of this source's validation.bench.peers package
+    env["PYTHONPATH"] = str(SOURCE_ROOT) + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
     return env, lib
 
 
-def unavailable(peers=PEERS, python=None, timeout=300) -> dict:
-    """peer -> why it cannot run in ``python`` (default :func:`peers_python`), for those of
+def unavailable(peers, python: str, timeout=300) -> dict:
+    """peer -> why it cannot run in the interpreter ``python``, for those of
     ``peers`` that cannot ({} when all can): the peers' worker imports each peer and answers
     (``peer_worker --probe``, a few seconds). Asked before any work, so that a benchmark with
     a peer missing refuses instead of writing a result without it."""
-    python = python or peers_python()
     if not _is_interpreter(python):
         return {p: f"no interpreter at {python}" for p in peers}
     env, _ = _worker_env(python)
@@ -183,11 +173,10 @@ def unavailable(peers=PEERS, python=None, timeout=300) -> dict:
     return {p: str(found.get(p, "not known to the worker")) for p in peers if found.get(p, "") is not None}
 
 
-def run_worker(req, python=None, progress=None, timeout=3600) -> dict:
-    """Run one peer in ``python`` (default :func:`peers_python`); returns its result dict, or
+def run_worker(req, python: str, progress=None, timeout=3600) -> dict:
+    """Run one peer in the interpreter ``python``; returns its result dict, or
     status "missing" (no such interpreter, or the peer is not importable there) / "error"."""
     say = progress or (lambda msg: None)
-    python = python or peers_python()
     peer = req["peer"]
     if not _is_interpreter(python):
         return _missing(peer, f"no interpreter at {python}")
@@ -341,7 +330,7 @@ def _eps_vanish(energies, strains):
 def peers_benchmark(repeat=3, peers=PEERS, *, m=None, strain_max=0.10, min_styles=("fire", "cg"),
                     pair_styles=("table",), table_n=TABLE_N, jax_pairs=("neighbor_list",),
                     timesteps=LAMMPS_TIMESTEPS, cg_lines=CG_LINES, jax_dt_starts=JAX_DT_STARTS,
-                    budget_s=None, python=None, progress=None) -> PeersResult:
+                    budget_s=None, python: str, progress=None) -> PeersResult:
     """``vacfrac bench peers``: the suite's sweep (time_sweep, ``repeat`` runs) and each peer's at
     every setting (:func:`default_settings`), in one run, on the one-point scene of size ``m``
     (None: 20) from 0 to ``strain_max``; one :class:`~validation.bench.records.PeersResult`
@@ -374,7 +363,6 @@ def peers_benchmark(repeat=3, peers=PEERS, *, m=None, strain_max=0.10, min_style
     settings = default_settings(scene, repeat, min_styles=min_styles, pair_styles=pair_styles,
                                 table_n=table_n, jax_pairs=jax_pairs, timesteps=timesteps,
                                 cg_lines=cg_lines, jax_dt_starts=jax_dt_starts, budget_s=budget_s)
-    python = python or peers_python()
     out_peers = {}
     rows = []
     for peer in PEERS:

@@ -66,7 +66,7 @@ def lammps_settings(scene, setting, repeat) -> dict | None:
                             **kw)
 
 
-def peer_in_run(scene, label, setting, repeat, python=None, progress=None) -> dict | None:
+def peer_in_run(scene, label, setting, repeat, python: str, progress=None) -> dict | None:
     """The peers file's setting ``label`` (run record ``setting``) on ``scene``'s sweep,
     ``repeat`` timed runs (0: one, as ``vacfrac bench peers --repeat 0``), through the peers'
     worker (validation.bench.peers.benchmark): label, status, wall_s_median, repeats, force_evaluations,
@@ -89,11 +89,11 @@ def peer_in_run(scene, label, setting, repeat, python=None, progress=None) -> di
 
 
 def slide_row(m, strain_max, tau=SLIDE_TAU, repeat=1, progress=None, peer=None,
-              peer_repeat=0) -> dict:
+              peer_repeat=0, python=None) -> dict:
     """Both sweeps of size ``m`` to ``strain_max``, ``repeat`` times each, alternating (default
     first); with ``peer`` (a peers file's fastest setting, :func:`validation.bench.peers.costs.peer_row`)
     that setting, if a LAMMPS one, is timed between them and the same number of alternating pairs
-    after it. Returns the row of slide.json (module docstring)."""
+    after it, in the interpreter ``python``. Returns the row of slide.json (module docstring)."""
     say = progress or (lambda msg: None)
     base = sweep_scene("one-point", m, strain_max=strain_max)
     slid = base.replace(fire_through=tau)
@@ -111,7 +111,8 @@ def slide_row(m, strain_max, tau=SLIDE_TAU, repeat=1, progress=None, peer=None,
     pairs(0)
     if peer is not None:
         say(f"m={m}: {peer['label']} in this run")
-        in_run = peer_in_run(base, peer["label"], peer.get("setting"), peer_repeat, progress=say)
+        in_run = peer_in_run(base, peer["label"], peer.get("setting"), peer_repeat, python=python,
+                             progress=say)
         if in_run is not None:
             pairs(repeat)
     a, b = states["default"].steps, states["slide"].steps
@@ -148,13 +149,13 @@ def with_peer(row: dict, peer: dict | None) -> dict:
 
 
 def slide_benchmark(sweeps=SIZE_SWEEPS, tau=SLIDE_TAU, peers_dir=None, progress=None,
-                    repeat_small=3, time_peer=True) -> SlideResult:
+                    repeat_small=3, time_peer=True, python=None) -> SlideResult:
     """``vacfrac bench slide``: :func:`slide_row` of each (m, strain_max) of ``sweeps``
     (``repeat_small`` runs of each kind up to m = 100, one at larger m), with the fastest
     converging peer of the committed peers file of that sweep in ``peers_dir`` (None: none) and,
     with ``time_peer``, that setting timed again in this run (3 runs after a warm-up at
     m <= 20, 1 up to m = 100, its first and only run beyond, as ``vacfrac bench peers --repeat 0``;
-    the suite's pairs then run before and after it)."""
+    the suite's pairs then run before and after it), in the interpreter ``python``."""
     say = progress or (lambda msg: None)
     head = header()
     warm_up_kernels(say)
@@ -165,7 +166,7 @@ def slide_benchmark(sweeps=SIZE_SWEEPS, tau=SLIDE_TAU, peers_dir=None, progress=
         peer = None if peers_dir is None else peers_file_row(peers_dir, m, eps)
         row = slide_row(m, eps, tau, repeat_small if m <= 100 else 1, say,
                         peer=peer if time_peer else None,
-                        peer_repeat=3 if m <= 20 else (1 if m <= 100 else 0))
+                        peer_repeat=3 if m <= 20 else (1 if m <= 100 else 0), python=python)
         rows.append(with_peer(row, peer))
     return SlideResult.from_json(head | dict(
         benchmark="slide", tau=tau, agree_rel=AGREE_REL, rows=rows,

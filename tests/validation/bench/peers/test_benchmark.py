@@ -12,6 +12,7 @@ from sim.forcefield import evaluate
 from sim.contact import Law
 from sim.neighbours import cell_list_pairs
 from sim.protocol import advance, initial_state
+from report.paths import peers_python
 from validation.bench.peers import law as pw
 from validation.bench.peers import worker as peer_worker, benchmark as peers, sizes as peer_sizes
 
@@ -146,7 +147,7 @@ def _one_push(peer):
     st = peers.default_settings(sc, 1, min_styles=("fire",), timesteps=(dt0,), jax_dt_starts=(0.1,))
     suite = advance(sc, initial_state(sc))
     check = [dict(step=1, H=suite.steps[0].H, pos=suite.pos_n2.tolist())]
-    res = peers.run_worker(peers.build_request(peer, sc, st, check, n_push=1))
+    res = peers.run_worker(peers.build_request(peer, sc, st, check, n_push=1), peers_python())
     if res.get("status") == "missing":
         pytest.skip(f"{peer} not installed ({res.get('error')}): {res.get('install')}")
     assert res["status"] == "ok", res

@@ -96,7 +96,7 @@ def test_the_report_shows_the_peers_file_as_it_is_now():
 
     from validation.bench.peers.costs import with_peers
     from validation.bench.records import read_bench
-    from validation.paths import BENCH_DIR
+    from report.paths import BENCH_DIR
     peers20 = read_bench(json.loads((BENCH_DIR / "peers.json").read_text()))
     d = _record()
     row = dict(d.rows[0], m=20, strain_max=0.10)

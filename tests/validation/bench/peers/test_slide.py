@@ -71,7 +71,7 @@ def test_the_committed_fastest_setting_narrows_the_peers_settings_to_itself(name
     from validation.bench.peers.costs import peer_row
     from validation.bench.peers.slide import lammps_settings
     from validation.bench.suite.sweep import sweep_scene
-    from validation.paths import BENCH_DIR
+    from report.paths import BENCH_DIR
     rec = read_bench(json.loads((BENCH_DIR / name).read_text()))
     peer = peer_row(rec)
     st = peer["setting"]
