@@ -32,6 +32,7 @@ import dataclasses
 import errno
 import hashlib
 import json
+import math
 import os
 import re
 import stat
@@ -52,6 +53,25 @@ JSON_ENTRY_MAX_BYTES = 256 * 2 ** 20
 #: what marks the suite's temporary files: ``.NAME`` + TEMP_MARK + ``<pid>-<random>``
 TEMP_MARK = ".vacfrac-tmp-"
 _TEMP_RE = re.compile(r"\..+" + re.escape(TEMP_MARK) + r"\d+-[A-Za-z0-9_]+")
+
+
+def json_safe(obj):
+    """``obj`` made JSON-ready, recursively: an object with a ``to_json`` method (a record) by
+    it, numpy scalars to Python numbers, non-finite floats (JSON has no NaN or inf) to None,
+    tuples and arrays to lists."""
+    if hasattr(obj, "to_json") and not isinstance(obj, type):
+        return obj.to_json()
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple, np.ndarray)):
+        return [json_safe(v) for v in obj]
+    return obj
 
 
 # -- files -----------------------------------------------------------------------------------------

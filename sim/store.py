@@ -33,8 +33,9 @@ from pathlib import Path
 import numpy as np
 
 from .entry import (TEMP_MARK, EntryError, FileRefused, atomic_write_bytes,  # noqa: F401
-                    atomic_write_text, check_types, encode_record, is_temp_file, read_json_entry,
-                    read_records, read_regular, remove_temp_files, write_at, write_json_entry)
+                    atomic_write_text, check_types, encode_record, is_temp_file, json_safe,
+                    read_json_entry, read_records, read_regular, remove_temp_files, write_at,
+                    write_json_entry)
 from .protocol import STEP_FIELDS, Frame, Step, SweepState
 from .version import code_version
 
@@ -618,25 +619,6 @@ class RunFolder:
 
 
 # -- outputs ---------------------------------------------------------------------------------------
-def json_safe(obj):
-    """``obj`` made JSON-ready, recursively: an object with a ``to_json`` method (a record) by
-    it, numpy scalars to Python numbers, non-finite floats (JSON has no NaN or inf) to None,
-    tuples and arrays to lists."""
-    if hasattr(obj, "to_json") and not isinstance(obj, type):
-        return obj.to_json()
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple, np.ndarray)):
-        return [json_safe(v) for v in obj]
-    return obj
-
-
 def steps_table(state: SweepState) -> list[dict]:
     return [json_safe(asdict(s)) for s in state.steps]
 

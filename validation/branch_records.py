@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from sim.store import json_safe
+from sim.entry import json_safe
 
 
 def _tuple(v):

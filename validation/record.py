@@ -34,7 +34,7 @@ from typing import ClassVar
 import numpy as np
 
 from sim.entry import JSON_ENTRY_MAX_BYTES, atomic_write_text, read_regular
-from sim.store import json_safe
+from sim.entry import json_safe
 
 
 #: ``v`` as plain JSON values, recursively: records by their ``to_json``, tuples and arrays as

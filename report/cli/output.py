@@ -18,5 +18,5 @@ def dumps(obj, **kw) -> str:
     try:
         return json.dumps(obj, allow_nan=False, **kw)
     except (ValueError, TypeError):  # a NaN or an infinity, or a numpy scalar
-        from sim.store import json_safe
+        from sim.entry import json_safe
         return json.dumps(json_safe(obj), allow_nan=False, **kw)

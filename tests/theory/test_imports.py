@@ -1,7 +1,6 @@
 """theory imports nothing of ours: only the standard library, numpy, sympy and theory itself."""
 import ast
 import sys
-from pathlib import Path
 from tests import REPO
 
 THEORY = REPO / "theory"

@@ -19,7 +19,7 @@ from sim.version import code_version
 
 from .glide import line_angle, tracks_before_vanishing
 from .scene import analyse_scene
-from ..record import Record
+from ..record import Record, write_json
 
 
 @dataclass(frozen=True)

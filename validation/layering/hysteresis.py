@@ -28,7 +28,6 @@ tables say E R^2 for the paper's R = 1), piston forces E R^(alpha - 1/2).
 """
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 from pathlib import Path

@@ -12,8 +12,8 @@ from theory.summary import theory_numbers
 from ..branch_claims import BranchFindings, unchecked_row
 from .claims import headline_rows, passing_claim
 from ..analysis.glide import GlideSummary, glide_summary, tracks_before_vanishing
-from ..layering.geometry import Layering, layering
-from .plan import CASES, Plan
+from ..layering.geometry import layering
+from .plan import Plan
 from ..failure import AnalysisError, ok
 from ..scans.size_law import SizeLaw, size_law_claims
 from ..stress.records import StressAnalysis

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from sim.entry import EntryError, read_json_entry, write_json_entry
 from sim.scene import Scene
-from sim.store import json_safe
+from sim.entry import json_safe
 from sim.version import code_version
 
 from ..vocabulary import EVENT_KEYS

@@ -4,7 +4,6 @@ that is not finite becomes null (report.cli.output)."""
 import json
 import math
 import shutil
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -85,7 +84,7 @@ def test_run_validate_branches_json_are_strict(capsys, tmp_path):
 def test_bench_json_and_files_are_strict(capsys, tmp_path):
     """The bench subcommands that run in seconds on a small case: their stdout and the files they
     write into an explicit --out. (accuracy takes 3 minutes and peers needs the peers: both write
-    through the same report.cli.bench._write.)"""
+    through the same report.cli.bench_commands._write.)"""
     shutil.copy(BENCH / "peers.json", tmp_path / "peers.json")
     out = str(tmp_path)
     for argv in (["bench", "sweep", "--m", "4", "--repeat", "1", "--json"],

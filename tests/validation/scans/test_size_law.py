@@ -176,7 +176,6 @@ def test_a_negative_limit_is_not_chosen():
 def test_the_scans_brackets_hold_the_continuations_exact_folds():
     # two independent measurements of eps_vanish: the scan's bisected bracket (validation.scans.runner,
     # scans/results/sizes.json) and the continuation's located fold (MEASURED)
-    from pathlib import Path
 
     from validation.scans.size_law import size_rows
     folder = REPO / "scans" / "results"

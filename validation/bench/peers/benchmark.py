@@ -465,32 +465,3 @@ def _pool_suite_timing(suite, after) -> None:
                  bit_identical_repeats=bool(suite["bit_identical_repeats"]
                                             and after["bit_identical_repeats"]
                                             and after["final_energy"] == suite["final_energy"]))
-
-
-def peers_table(d) -> str:
-    """Plain-text table of :func:`peers_benchmark`'s rows (stdout of ``vacfrac bench peers``): every
-    setting, converged or not, its largest energy deviation from the suite's minima, and the
-    fastest setting that converged."""
-    s = d.suite
-    lines = [f"m = {d.m} (N = {d.n_particles}), 0-{100 * d.strain_max:g} %: "
-             f"suite ({s['minimizer']}, verify={s['verify']}): median {s['wall_s_median']:.3f} s, "
-             f"{s['force_evaluations']} force evaluations, eps_vanish {s['eps_vanish']}",
-             f"{'peer setting':<40s} {'time s':>8s} {'evals':>9s} {'x suite':>8s} {'conv':>5s} "
-             f"{'max dE/E':>9s} {'agree':>7s} {'split at':>9s}"]
-    for r in d.rows:
-        if r.get("status") != "ok":
-            lines.append(f"{r['label']:<40s} {r['status']}: {r.get('note')}")
-            continue
-        sp = r["split_strain"]
-        dev = r.get("rel_energy_deviation_max")
-        conv = ("yes" if r["all_converged"] else
-                f"{r.get('pushes_done', r['n_steps'])}p" if r.get("over_budget") else "no")
-        lines.append(f"{r['label']:<40s} {r['wall_s_median']:8.3f} {r['force_evaluations']:9d} "
-                     f"{r['ratio_to_suite']:8.1f} {conv:>5s} "
-                     f"{'-' if dev is None else format(dev, '.1e'):>9s} {r['n_agree']:>3d}/{r['n_steps']:<3d} "
-                     f"{'-' if sp is None else f'{100 * sp:.1f} %':>9s}")
-    f = d.fastest_peer
-    lines.append("fastest converging peer setting: " + (
-        "none" if f is None else f"{f['label']}, {f['wall_s_median']:.3f} s, "
-                                 f"{f['ratio_to_suite']:.1f}x the suite's time"))
-    return "\n".join(lines)

@@ -226,18 +226,3 @@ def cost_growth(d: CostsResult) -> dict:
     out["peer_evals_per_solve"] = {r["m"]: r["peer"]["force_evaluations"] / r["events"]["solve"]["count"]
                                    for r in d.rows if r.get("peer") and r["events"]["solve"]["count"]}
     return out
-
-
-def costs_table(d: CostsResult) -> str:
-    """Plain-text table: per size the wall time and each event's count and share of it."""
-    lines = []
-    for r in d.rows:
-        ev = r["events"]
-        parts = []
-        for e in d.events:
-            share = 100.0 * ev[e]["seconds"] / r["wall_s"] if r["wall_s"] > 0 else 0.0
-            n = ev[e]["count"]
-            parts.append(f"{e} {'' if n is None else f'{n} '}{share:.0f} %")
-        lines.append(f"m={r['m']} N={r['N']} 0-{100 * r['strain_max']:g} %: {r['wall_s']:.3f} s; "
-                     + ", ".join(parts))
-    return "\n".join(lines)

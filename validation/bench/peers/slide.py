@@ -34,7 +34,6 @@ import time
 
 from sim.protocol import run
 
-from .budget import budget
 from .costs import peers_file_row
 from ..machine import header
 from .benchmark import AGREE_REL, build_request, default_settings, run_worker
@@ -171,29 +170,3 @@ def slide_benchmark(sweeps=SIZE_SWEEPS, tau=SLIDE_TAU, peers_dir=None, progress=
     return SlideResult.from_json(head | dict(
         benchmark="slide", tau=tau, agree_rel=AGREE_REL, rows=rows,
         definitions=__doc__[__doc__.index("Definitions"):].strip()))
-
-
-def slide_table(d: SlideResult) -> str:
-    """Plain text: per size both medians, the speedup, the agreement, the peer ratios and, with
-    a peer timed in the run, the 10x budget (validation.bench.peers.budget)."""
-    lines = []
-    for r in d.rows:
-        line = (f"m={r['m']} (N={r['N']}), 0-{100 * r['strain_max']:g} %: Newton alone "
-                f"{r['median_default_s']:.3g} s, fire_through {r['tau']:g} {r['median_slide_s']:.3g} s "
-                f"(x{r['speedup']:.2f}); {r['pushes_apart']} of {r['pushes']} pushes in another "
-                f"minimum ({r['slide_lower']} lower), max |dU/U| {r['max_rel_diff']:.2g}")
-        if r.get("peer"):
-            line += (f"; {r['peer']['label']} {r['peer']['wall_s']:.3g} s: x{r['ratio_default']:.1f} "
-                     f"and x{r['ratio_slide']:.1f} (x{r['ratio_slide_in_peers_run']:.1f} scaled to "
-                     f"the peers' run)")
-        p = r.get("peer_in_run")
-        if p:
-            line += (f"; in this run {p['label']} {p['wall_s_median']:.3g} s: "
-                     f"x{r['ratio_default_in_run']:.1f} and x{r['ratio_slide_in_run']:.1f}"
-                     if "ratio_slide_in_run" in r else f"; in this run {p['label']}: {p['status']}")
-        b = budget(r)
-        if b is not None:
-            line += (f"; {b.target:g}x budget {b.budget_s:.3g} s: best of both per push "
-                     f"{b.best_s:.3g} s (x{b.best_ratio:.1f}), floor {100 * b.floor_share:.0f} % of it")
-        lines.append(line)
-    return "\n".join(lines)

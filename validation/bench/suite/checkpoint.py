@@ -131,17 +131,3 @@ def checkpoint_benchmark(pushes=PUSHES, m: int = M, strain_max: float = STRAIN_M
     from ..machine import header
     rows = [time_saves(int(p), m, strain_max, folder, progress) for p in pushes]
     return CheckpointResult(**header(), benchmark="checkpoint", rows=rows)
-
-
-def checkpoint_table(data: CheckpointResult) -> str:
-    """The benchmark as a plain table, one line per number of pushes."""
-    lines = [f"{'pushes':>7} {'compute s':>10} {'with saves s':>13} {'save ms first':>14} "
-             f"{'save ms last':>13} {'B/save first':>13} {'B/save last':>12} {'folder kB':>10}"]
-    for r in data.rows:
-        def b(v):
-            return "?" if v is None else f"{v:.0f}"
-        lines.append(f"{r['pushes']:>7} {r['compute_s']:>10.2f} {r['checkpointed_s']:>13.2f} "
-                     f"{r['save_s_first'] * 1e3:>14.3f} {r['save_s_last'] * 1e3:>13.3f} "
-                     f"{b(r['bytes_first']):>13} {b(r['bytes_last']):>12} "
-                     f"{r['folder_bytes'] / 1e3:>10.1f}")
-    return "\n".join(lines)

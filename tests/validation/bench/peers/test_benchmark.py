@@ -12,6 +12,7 @@ from sim.forcefield import evaluate
 from sim.contact import Law
 from sim.neighbours import cell_list_pairs
 from sim.protocol import advance, initial_state
+from report.cli.bench_tables import peers_table
 from report.paths import peers_python
 from validation.bench.peers import law as pw
 from validation.bench.peers import worker as peer_worker, benchmark as peers, sizes as peer_sizes
@@ -110,7 +111,7 @@ def test_benchmark_with_missing_peers_renders(monkeypatch):
     from report.sections.bench import bench_markdown
     md = "\n".join(bench_markdown({"peers": d}))
     assert "Peers on the identical scene" in md and md.count("| missing |") == 2
-    assert "missing" in peers.peers_table(d)
+    assert "missing" in peers_table(d)
 
 
 def test_peers_are_tried_at_every_setting():

@@ -7,7 +7,8 @@ import pytest
 import sim.factor as fac
 import sim.newton as newton
 from sim.protocol import run
-from validation.bench.peers.costs import OPERATIONS, Ledger, costs_table, instrumented, sweep_costs
+from report.cli.bench_tables import costs_table
+from validation.bench.peers.costs import OPERATIONS, Ledger, instrumented, sweep_costs
 from validation.bench.records import CostsResult
 from validation.bench.suite.sweep import sweep_scene
 

@@ -4,7 +4,8 @@ import pytest
 
 from report.sections.bench import slide_markdown
 from validation.bench.records import SlideResult, read_bench
-from validation.bench.peers.slide import AGREE_REL, slide_row, slide_table, with_peer
+from report.cli.bench_tables import slide_table
+from validation.bench.peers.slide import AGREE_REL, slide_row, with_peer
 
 
 @pytest.fixture(scope="module")
@@ -182,7 +183,6 @@ def test_figure_draws_the_peers_pushes_where_its_run_timed_them(row):
 
 
 def test_plain_table_names_the_budget_where_a_peer_ran():
-    from validation.bench.peers.slide import slide_table
     row = dict(_budget_row(40.0), N=100, tau=1e-7, median_default_s=7.5, median_slide_s=7.2,
                speedup=1.04, pushes=4, pushes_apart=0, slide_lower=0, max_rel_diff=0.0)
     row["peer_in_run"]["status"] = "ok"
