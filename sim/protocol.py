@@ -17,7 +17,7 @@ Stop rules: ``strain_max``; or ``after_drop``: ``stop_after`` steps after the la
 (:func:`energy_drops`: energy falling while the piston goes down only happens at a
 rearrangement, the vacancy's vanishing), or at strain_max. A caller may add its own rule (``should_stop``).
 
-Interruptions lose nothing: :func:`run` takes a ``checkpoint`` object (see sim.store) that saves
+Interruptions lose nothing: :func:`run` takes a ``checkpoint`` object (see sim.store.checkpoint) that saves
 the complete state after every step, and resumes from the last complete step with bit-identical
 results.
 """
@@ -33,7 +33,8 @@ import numpy as np
 
 from .contact import Law
 from .factor import Factor, PatternCache, factorize, hessian, lowest_mode
-from .forcefield import energy_forces, energy_forces_piston, evaluate
+from .evaluation import evaluate
+from .forcefield import energy_forces, energy_forces_piston
 from .lattice import lattice_positions
 from .minimize import force_tolerance, relax
 from .neighbours import cell_list_pairs
@@ -404,7 +405,7 @@ def advance(scene, state: SweepState, law: Law | None = None,
 def run(scene, *, checkpoint=None, progress=None, should_stop=None) -> SweepState:
     """Run the whole quasi-static sweep of ``scene``.
 
-    checkpoint: an object with ``load() -> SweepState | None`` and ``save(state)`` (sim.store), or
+    checkpoint: an object with ``load() -> SweepState | None`` and ``save(state)`` (sim.store.checkpoint), or
     None; progress: callable(state) after each step; should_stop: callable(state) -> bool, a
     caller's extra stop rule (e.g. "some steps after the last topological event").
     """

@@ -21,6 +21,7 @@ import tomllib
 from dataclasses import dataclass
 
 from . import lattice
+from .store.files import FileRefused, read_regular
 
 MINIMIZERS = ("newton", "fire", "sd")
 OBSERVABLES = ("energy_per_particle", "virial", "positions", "eigenvalues", "piston_force")
@@ -418,13 +419,12 @@ MAX_SCENE_BYTES = 1 << 20
 def read_toml(path, what="scene file", hint="give a TOML file or --scene NAME",
               max_bytes=MAX_SCENE_BYTES) -> dict:
     """The parsed TOML file at ``path`` (a scene file, a sweep file), read by
-    :func:`sim.entry.read_regular` (a regular file of at most ``max_bytes``, never a FIFO or a
+    :func:`sim.store.files.read_regular` (a regular file of at most ``max_bytes``, never a FIFO or a
     device). Refused with one line (ValueError) naming ``what`` and the path, ending with ``hint``
     where the path is wrong: missing, not a regular file, over the cap, unreadable, not UTF-8
     text, not TOML or nested too deeply for the parser."""
     if "\x00" in str(path):
         raise ValueError(f"{what} {str(path)!r}: a path cannot hold a NUL byte")
-    from .entry import FileRefused, read_regular
     try:
         raw = read_regular(path, max_bytes, what)
     except FileRefused as exc:

@@ -7,7 +7,7 @@ runs ``vacfrac ARGS`` (``report.cli.main``); during the SAVE-th call of ``Checkp
 checkpoint file or its temporary file, of which only the first half is written; ``replace``: the
 rename of a temporary file onto the checkpoint, not done) it writes its pid to MARKER and waits
 to be killed. Test code only: nothing in the suite knows of it. It hooks ``os.write`` and
-``os.replace`` and the save method of ``sim.store.Checkpoint``, so it runs this version's code and
+``os.replace`` and the save method of ``sim.store.checkpoint.Checkpoint``, so it runs this version's code and
 an older one's alike (an older version renamed a temporary file over checkpoint.npz at every
 save). Linux: the path of a written descriptor is read from /proc/self/fd.
 """
@@ -24,7 +24,7 @@ def _is_checkpoint(path) -> bool:
 def main(argv) -> int:
     save_no, where, marker = int(argv[0]), argv[1], Path(argv[2])
     assert where in ("write", "replace") and argv[3] == "--"
-    import sim.store as store
+    import sim.store.checkpoint as store
     armed, count = [False], [0]
     real_save, real_write, real_replace = store.Checkpoint.save, os.write, os.replace
 

@@ -11,10 +11,10 @@ line is the sha256 of the rest: a file that does not match it (truncated, damage
 not a regular file under THEORY_CACHE_MAX_BYTES (a folder, a FIFO, a symlink to /dev/zero:
 refused before it is opened for reading), or that matches but does not run and give every
 function, shape and closed form (a resealed edit) is reported in one line on stderr and built
-again. The cache is written atomically (a temporary file named as ``sim.entry`` names the suite's,
+again. The cache is written atomically (a temporary file named as ``sim.store.files`` names the suite's,
 then a rename). theory imports nothing of ours (tests/test_layering.py), so this file reads and
-writes its one file itself, by the rules of ``sim.entry.read_regular`` and
-``sim.entry.atomic_write_bytes``.
+writes its one file itself, by the rules of ``sim.store.files.read_regular`` and
+``sim.store.files.atomic_write_bytes``.
 ``reference()`` is the same namespace made of the theory modules' own functions: the tests check that
 both give the same numbers.
 """

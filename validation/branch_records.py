@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from sim.entry import json_safe
+from sim.store.files import json_safe
 
 
 def _tuple(v):

@@ -54,8 +54,8 @@ def run_task(task, cache_dir, force: bool):
     """One task of :func:`branch_tasks`, read from or written to the cache. Returns its record
     (validation.branch_records.Branches or UncheckedRun, read back from the JSON the cache holds
     whether just computed or not; the analysis task's SceneAnalysis), or an AnalysisError."""
-    from sim.entry import read_cache_entry, write_cache_entry
-    from sim.entry import json_safe
+    from sim.store.entry import read_cache_entry, write_cache_entry
+    from sim.store.files import json_safe
     from sim.version import code_version
 
     from .branch_records import Branches, UncheckedRun

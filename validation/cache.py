@@ -1,6 +1,6 @@
 """Read the cache, compute, write the cache: one helper for every result validation keeps.
 
-An entry is a checksummed JSON file (:mod:`sim.entry`: written atomically, sha256, its key and the
+An entry is a checksummed JSON file (:mod:`sim.store.entry`: written atomically, sha256, its key and the
 code version in its head). :func:`cached` returns the record an entry holds when it reads back
 (checksum, key, code version and the record's own key check) and otherwise computes it and
 writes the entry, so a damaged or stale entry is recomputed, never trusted.
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from sim.entry import read_cache_entry, write_cache_entry
+from sim.store.entry import read_cache_entry, write_cache_entry
 from sim.version import code_version
 
 
@@ -18,7 +18,7 @@ def cached(path, key: str, compute, decode, *, force: bool = False, say=None):
     record, e.g. ``SceneAnalysis.from_json``), or ``compute()``'s, then written there
     (``record.to_json()``); ``computed`` says which. ``path`` None: no cache, compute. ``force``:
     compute and write even when the entry reads back. ``say(text)``: told of a damaged entry
-    (default: a line on stderr, sim.entry)."""
+    (default: a line on stderr, sim.store.entry)."""
     if path is not None and not force:
         got = read_cache_entry(Path(path), key=key, version=code_version(), decode=decode, say=say)
         if got is not None:

@@ -33,12 +33,13 @@ from typing import ClassVar
 
 import numpy as np
 
-from sim.entry import JSON_ENTRY_MAX_BYTES, atomic_write_text, read_regular
-from sim.entry import json_safe
+from sim.store.entry import JSON_ENTRY_MAX_BYTES
+from sim.store.files import atomic_write_text, read_regular
+from sim.store.files import json_safe
 
 
 #: ``v`` as plain JSON values, recursively: records by their ``to_json``, tuples and arrays as
-#: lists, numpy numbers as Python numbers, non-finite floats as None (sim.store.json_safe)
+#: lists, numpy numbers as Python numbers, non-finite floats as None (sim.store.files.json_safe)
 plain = json_safe
 
 

@@ -49,7 +49,7 @@ def _require_peers(peers, what) -> None:
 def _write(out_dir, name, record) -> Path:
     """``record`` (validation.bench.records) as ``out_dir/name``, its JSON with sorted keys
     (valid JSON: a number that is not finite is null)."""
-    from sim.store import atomic_write_text
+    from sim.store.files import atomic_write_text
     path = Path(out_dir) / name
     atomic_write_text(path, dumps(record.to_json(), indent=1, sort_keys=True) + "\n")
     _say(f"wrote {path}")

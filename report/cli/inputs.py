@@ -160,7 +160,7 @@ def scene_from_args(args, default=None):
 def writable_folder(path, flag) -> None:
     """Refuse (InputError, before any work) a folder that is a file, lies under a file or cannot
     be written; the message names ``flag``."""
-    from sim.store import RunFolderError, check_out_folder
+    from sim.store.run_folder import check_out_folder, RunFolderError
     try:
         check_out_folder(path)
     except RunFolderError as exc:

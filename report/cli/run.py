@@ -42,7 +42,8 @@ def _progress_printer(stream=None):
 def run(args) -> int:
     from pathlib import Path
     from sim.protocol import run as run_scene
-    from sim.store import RunFolder, safe_filename, write_outputs
+    from sim.store.outputs import write_outputs
+    from sim.store.run_folder import RunFolder, safe_filename
     scene = scene_from_args(args)  # bad input: ValueError, one line and exit 2 (inputs.guarded)
     out = Path(args.out) if args.out else Path("runs") / f"{safe_filename(scene.name)}-{scene.key()}"
     with RunFolder(out, scene, force=args.force, restart=restart_command(args, out)) as folder:

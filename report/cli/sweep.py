@@ -305,7 +305,7 @@ def _sweep(args, store, bar, sigint) -> int:
     from pathlib import Path
 
     from report.cli.inputs import InputError, writable_folder
-    from sim.store import FolderLock, RunFolderError
+    from sim.store.run_folder import FolderLock, RunFolderError
     from validation.record import json_text
     from validation.scans.files import load_scan
     from validation.scans.runner import ScanError, run_scan

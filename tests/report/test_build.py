@@ -17,7 +17,7 @@ from report.sections import bench as bench_text, tables
 from report import format as M
 from report.cli import main
 from report.html import inline, markdown_to_html
-from sim.entry import read_json_entry
+from sim.store.entry import read_json_entry
 from sim.protocol import energy_drops
 from tests import tolerances as T
 from tests.reference import synthetic_analysis

@@ -14,8 +14,9 @@ from pathlib import Path
 
 import pytest
 
-from sim.entry import is_temp_file, read_records
-from sim.store import JOURNAL
+from sim.store.files import is_temp_file
+from sim.store.journal import read_records
+from sim.store.checkpoint import JOURNAL
 from tests import REPO
 
 HOOK = REPO / "tests" / "crash_hook.py"

@@ -13,13 +13,16 @@ import threading
 import numpy as np
 import pytest
 
-from sim.entry import (EntryError, FileRefused, encode_record, read_json_entry, read_records,
-                       read_regular, write_json_entry)
+from sim.store.entry import read_json_entry, write_json_entry
+from sim.store.files import EntryError, FileRefused, read_regular
+from sim.store.journal import encode_record, read_records
 from sim.protocol import run
 from sim.scene import Scene
 from tests.sim.test_protocol import _interrupted_then_resumed  # run, interrupt after step k, resume
-from sim.store import (JOURNAL, Checkpoint, CheckpointError, RunFolder, RunFolderError,
-                       journal_cap, record_cap, safe_filename, write_outputs)
+from sim.store.checkpoint import Checkpoint, CheckpointError, JOURNAL
+from sim.store.outputs import write_outputs
+from sim.store.run_folder import RunFolder, RunFolderError, safe_filename
+from sim.store.step_records import journal_cap, record_cap
 
 TINY = dict(m=5, n=4, vacancies=((1, 1),), strain_step=5e-3, strain_max=0.02,
             observables=("positions", "energy_per_particle", "virial"))
@@ -138,7 +141,7 @@ def test_a_damaged_or_moved_record_is_refused(tmp_path):
 def test_a_record_declaring_more_than_it_holds_is_refused_before_allocating(tmp_path):
     """A record whose listing claims an 8 TB array, or an object dtype, or whose header claims a
     body over the cap: refused from the header, nothing allocated, nothing unpickled."""
-    import sim.entry as entry
+    import sim.store.journal as entry
     js = json.dumps({"arrays": [["a", "<f8", [10 ** 12]]]}).encode()
     body = entry._U32.pack(len(js)) + js + b"\0" * 64
     rec = entry._RECORD.pack(entry.JOURNAL_MAGIC, len(body), entry._chain(bytes(32), body)) + body
@@ -207,7 +210,7 @@ def test_every_reader_refuses_a_file_that_is_not_regular(tiny_run, tmp_path, mon
     theory cache or a scene file: one line naming the path, at once; the cache entry and the
     theory cache are recomputed."""
     import theory.compiled as compiled
-    from sim.entry import read_cache_entry
+    from sim.store.entry import read_cache_entry
     from sim.scene import load_scene_toml
     s, _, _ = tiny_run
     specials = tmp_path / "specials"
@@ -513,7 +516,7 @@ def test_superseded_states_are_compacted_and_a_resume_stays_bit_identical(tmp_pa
     """With superseded states allowed no room (COMPACT_MIN_BYTES = 0) the journal is rewritten
     whenever they outgrow the history: it keeps one state, stays within twice the history, and a
     sweep cut after step 7 and resumed ends bit for bit like an uninterrupted one."""
-    import sim.store as store
+    import sim.store.checkpoint as store
     monkeypatch.setattr(store, "COMPACT_MIN_BYTES", 0)
     s = Scene(**(TINY | dict(strain_step=1e-3, observables=("eigenvalues",))))  # no frames
     fresh = run(s)
@@ -746,7 +749,7 @@ def test_a_cache_entry_resealed_with_a_member_of_the_wrong_type_is_recomputed(
 def test_a_cache_entry_that_cannot_be_written_is_reported_naming_it(tmp_path, capsys):
     """Writing a cache entry where a folder is (with nothing read before: a forced recompute):
     one line naming the entry, never its temporary file, and the caller goes on uncached."""
-    from sim.entry import write_cache_entry
+    from sim.store.entry import write_cache_entry
     (tmp_path / "e.json").mkdir()
     assert write_cache_entry(tmp_path / "e.json", {"x": 1}, key="k", version="v") is False
     err = capsys.readouterr().err.strip().splitlines()

@@ -13,8 +13,9 @@ from hypothesis import strategies as st
 from numba import njit
 
 from sim.contact import contact_prefactors
-from sim.forcefield import (Evaluation, accumulate, energy_forces, energy_forces_piston, evaluate,
-                            hessian_capacity, hessian_csr, hessian_triplets)
+from sim.evaluation import evaluate, Evaluation, hessian_csr
+from sim.forcefield import (accumulate, energy_forces, energy_forces_piston, hessian_capacity,
+                            hessian_triplets)
 from sim.lattice import box_width, lattice_positions, row_length, stress_free_height
 from sim.neighbours import all_pairs, cell_list_pairs
 from tests.reference import affine_lattice, central_gradient, central_jacobian, reference_hertz

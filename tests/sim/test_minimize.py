@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from sim.forcefield import evaluate
+from sim.evaluation import evaluate
 from sim.lattice import lattice_positions
 from sim.contact import Law
 from sim.minimize import relax, verify_minimum

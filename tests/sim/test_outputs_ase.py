@@ -12,11 +12,11 @@ import pytest
 ase_io = pytest.importorskip("ase.io")
 
 from sim.contact import Law  # noqa: E402
-from sim.forcefield import evaluate  # noqa: E402
+from sim.evaluation import evaluate  # noqa: E402
 from sim.neighbours import cell_list_pairs  # noqa: E402
 from sim.protocol import run  # noqa: E402
 from sim.scene import named_scene  # noqa: E402
-from sim.store import write_outputs  # noqa: E402
+from sim.store.outputs import write_outputs  # noqa: E402
 
 
 def test_ase_reads_every_per_particle_array(tmp_path):

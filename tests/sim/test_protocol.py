@@ -7,7 +7,8 @@ import pytest
 
 from sim.protocol import ConvergenceError, run
 from sim.scene import Scene, load_scene_toml, named_scene, scene_from_dict
-from sim.store import Checkpoint, write_outputs
+from sim.store.checkpoint import Checkpoint
+from sim.store.outputs import write_outputs
 
 SMALL = dict(m=8, strain_step=2e-3, strain_max=0.03, observables=("positions",))
 
@@ -200,7 +201,7 @@ def test_minimum_check_is_a_record_with_the_true_lowest_eigenvalue():
     import dataclasses
 
     from sim.contact import Law
-    from sim.forcefield import hessian_csr
+    from sim.evaluation import hessian_csr
     from sim.protocol import MinimumCheck, initial_state, relax_verified
     s = named_scene("one-point", m=6, observables=("eigenvalues",))
     law = Law.from_scene(s)

@@ -13,7 +13,7 @@ import pytest
 from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
-from sim.forcefield import evaluate
+from sim.evaluation import evaluate
 from sim.lattice import all_sites
 from sim.contact import Law
 from sim.minimize import relax, verify_minimum

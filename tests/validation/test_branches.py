@@ -76,7 +76,7 @@ def test_json_has_the_keys_of_the_command_line(one_point):
     assert set(j["branches"][0]["points"][0]) == {"strain", "energy", "piston_force",
                                                   "lowest_eigenvalue", "morse_index"}
 
-    from sim.entry import json_safe
+    from sim.store.files import json_safe
     from validation.branch_records import Branches
     data = json_safe(j)
     assert Branches.from_json(data).to_json() == data     # the cache entry reads back unchanged

@@ -14,11 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.forcefield import evaluate
+from sim.evaluation import evaluate
 from sim.contact import Law
 from sim.neighbours import cell_list_pairs
 from sim.protocol import energy_drops, run
-from sim.entry import read_cache_entry, write_cache_entry
+from sim.store.entry import read_cache_entry, write_cache_entry
 from sim.version import code_version
 
 from ..cache import cached

@@ -25,7 +25,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 
 from sim.scene import NAME_RE, Scene, read_toml, scene_from_dict
-from sim.store import safe_filename
+from sim.store.run_folder import safe_filename
 
 from ..vocabulary import DEFAULT_RESOLUTION, EVENT_KEYS, check_resolution
 

@@ -12,7 +12,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from sim.entry import EntryError
+from sim.store.files import EntryError
 from sim.version import code_version
 
 from ..analysis.records import EventValue

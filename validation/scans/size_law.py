@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import brentq, curve_fit
 
-from sim.store import atomic_write_text
+from sim.store.files import atomic_write_text
 
 from ..claim import claims_csv, claims_json, complete
 from ..layering.geometry import row_geometry

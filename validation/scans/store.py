@@ -1,7 +1,7 @@
 """The store of a scan's points.
 
 The store (:class:`PointStore`) holds one checksummed JSON entry per scene and resolution
-(:mod:`sim.entry`: written atomically, sha256, scene key and code version), next to the analysis
+(:mod:`sim.store.entry`: written atomically, sha256, scene key and code version), next to the analysis
 cache of ``analyse_scene``. An entry holds the scene's results only (no params: it is keyed by the
 scene, whichever scan asked), and is type-checked after its checksum. A point whose entry reads
 back is reused and never recomputed; a damaged entry is reported and recomputed. Workers write
@@ -15,9 +15,10 @@ import math
 from dataclasses import fields
 from pathlib import Path
 
-from sim.entry import EntryError, read_json_entry, write_json_entry
+from sim.store.entry import read_json_entry, write_json_entry
+from sim.store.files import EntryError
 from sim.scene import Scene
-from sim.entry import json_safe
+from sim.store.files import json_safe
 from sim.version import code_version
 
 from ..vocabulary import EVENT_KEYS
@@ -26,7 +27,7 @@ from .table import PointResult, ScanTable, write_table
 
 class PointStore:
     """The scan entries of a store folder: ``DIR/scan/points/<scene key>-r<resolution>.json``, one
-    checksummed entry (sim.entry) per point for the current code version; tables go to
+    checksummed entry (sim.store.entry) per point for the current code version; tables go to
     ``DIR/scan/<name>.csv``. The analysis cache of ``analyse_scene`` is ``DIR`` itself."""
 
     def __init__(self, folder):

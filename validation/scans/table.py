@@ -24,8 +24,9 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from sim.entry import read_regular
-from sim.store import RUN_FILES, atomic_write_text
+from sim.store.files import read_regular
+from sim.store.files import atomic_write_text
+from sim.store.run_folder import RUN_FILES
 
 from ..analysis.records import EventValue
 from ..claim import claims_csv

@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from sim.contact import Law
-from sim.forcefield import evaluate
+from sim.evaluation import evaluate
 from sim.lattice import centre_site, lattice_positions, site_position
 from sim.neighbours import cell_list_pairs
 from sim.protocol import run

@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from sim.entry import json_safe
+from sim.store.files import json_safe
 from validation.bench.records import (AccuracyResult, CostsResult, OtherBench, PeersResult,
                                       PeersSizes, ScalingResult, SlideResult, SweepSet, read_bench)
 from report.paths import BENCH_DIR

@@ -297,7 +297,7 @@ def test_a_sweep_named_like_a_run_file_owns_its_table(tmp_path):
 
 def test_out_takes_the_run_lock(no_work, capsys, tmp_path):
     """--out in use by a `vacfrac run` (its lock held) is refused before any work."""
-    from sim.store import FolderLock
+    from sim.store.run_folder import FolderLock
     out = tmp_path / "out"
     path = _sweep_file(tmp_path, BASE)
     with FolderLock(out):
@@ -348,7 +348,8 @@ def test_a_resealed_entry_with_a_nan_is_recomputed(tmp_path):
     """A point entry with the right checksum but a NaN strain, a value outside its bracket or a
     malformed event is not a point entry: refused (so the scan recomputes it and no NaN reaches a
     table); an entry's params (an older version wrote the asking scan's) are never read."""
-    from sim.entry import EntryError, write_json_entry
+    from sim.store.entry import write_json_entry
+    from sim.store.files import EntryError
     from sim.version import code_version
     from validation.scans.store import PointStore
     sw = scan_from_dict({"base": {"base": "one-point", "m": 8}})

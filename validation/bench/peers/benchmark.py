@@ -55,7 +55,7 @@ import numpy as np
 
 from sim.contact import Law
 from sim.factor import hessian, lowest_mode
-from sim.forcefield import evaluate
+from sim.evaluation import evaluate
 from sim.neighbours import cell_list_pairs
 from sim.protocol import energy_drops, initial_state, run
 

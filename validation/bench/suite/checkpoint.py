@@ -47,7 +47,7 @@ def written_bytes() -> int | None:
 
 
 class TimedCheckpoint:
-    """A checkpoint (``load``/``save``, sim.store) whose every save is timed and whose bytes
+    """A checkpoint (``load``/``save``, sim.store.checkpoint) whose every save is timed and whose bytes
     written are counted; ``seconds[k]``, ``nbytes[k]``: of the save after push k + 1."""
 
     def __init__(self, checkpoint):
@@ -83,7 +83,7 @@ def _checkpointed(scene, folder, timed: bool):
     is a TimedCheckpoint (reading /proc around each save costs ~0.1 ms: the wall time reported is
     that of a sweep without it)."""
     from sim.protocol import run
-    from sim.store import RunFolder
+    from sim.store.run_folder import RunFolder
     with tempfile.TemporaryDirectory(dir=folder, prefix="vacfrac-bench-checkpoint-") as tmp:
         out = Path(tmp) / "run"
         with RunFolder(out, scene) as rf:

@@ -24,7 +24,7 @@ from sim.minimize import relax
 from sim.neighbours import cell_list_pairs
 from sim.protocol import SweepCache, advance, blas_threads, chord_factor, initial_state, run
 from sim.scene import named_scene
-from sim.store import Checkpoint
+from sim.store.checkpoint import Checkpoint
 
 from validation.analysis.order import count_rows
 from ..machine import header

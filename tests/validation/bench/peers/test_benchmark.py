@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from sim.contact import contact_prefactors, pair_potential, wall_potential
-from sim.forcefield import evaluate
+from sim.evaluation import evaluate
 from sim.contact import Law
 from sim.neighbours import cell_list_pairs
 from sim.protocol import advance, initial_state

@@ -1,0 +1,99 @@
+"""The outputs of a run: ``steps.csv``, the extended-XYZ ``trajectory.xyz`` (ASE, OVITO) and
+``summary.json`` (written last: it lists the sha256 of the other two). Every file is written
+atomically, so an interrupted run leaves either the old or the new file, never half of one.
+"""
+from __future__ import annotations
+
+import csv
+import hashlib
+import io
+import json
+import math
+import platform
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from ..evaluation import particle_fields
+from ..protocol import STEP_FIELDS, SweepState
+from ..version import code_version
+from .files import atomic_write_text, json_safe
+
+
+def steps_table(state: SweepState) -> list[dict]:
+    return [json_safe(asdict(s)) for s in state.steps]
+
+
+def summary(scene, state: SweepState) -> dict:
+    """The run's summary (what summary.json holds, without the files' checksums)."""
+    return {
+        "scene": scene.to_dict(),
+        "scene_key": scene.key(),
+        "code_version": code_version(),
+        "machine": {"python": platform.python_version(), "platform": platform.platform(),
+                    "processor": platform.machine()},
+        "finished": state.finished,
+        "stop_reason": state.stop_reason,
+        "n_steps": len(state.steps),
+        "wall_s_total": float(sum(s.wall_s for s in state.steps)),
+        "steps": steps_table(state),
+    }
+
+
+def steps_csv(state: SweepState) -> str:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(STEP_FIELDS), lineterminator="\n")
+    w.writeheader()
+    for row in steps_table(state):
+        w.writerow({k: ("" if row[k] is None else row[k]) for k in STEP_FIELDS})
+    return buf.getvalue()
+
+
+def write_steps_csv(path, state: SweepState) -> None:
+    atomic_write_text(path, steps_csv(state))
+
+
+def xyz_frames(scene, state: SweepState) -> str:
+    """Extended XYZ (ASE/OVITO) of the recorded frames, or of the final state if none.
+
+    Per particle: species X, pos (x, y, 0), ``energies`` (e_n: ASE's per-atom name, so
+    ``atoms.get_potential_energies()`` returns it) and ``particle_stress`` (xx, yy, xy: the virial
+    divided by the area per particle of the stress-free lattice, 2 sqrt(3) R^2; a name neither ASE
+    nor OVITO reserves, so both keep it as a per-atom (N, 3) array). The frame's total energy is the
+    ``energy`` key of the comment line. ASE reserves ``energy`` and ``stress`` for the frame's total
+    and the cell's stress: per-particle columns under those names would be lost or reshaped.
+    """
+    frames = [f for f in state.frames if f.pos_n2 is not None] or []
+    out = io.StringIO()
+    cell_area = 2.0 * math.sqrt(3.0) * scene.R ** 2
+    todo = [(f.step, f.pos_n2) for f in frames] or [(state.step, state.pos_n2)]
+    by_step = {s.step: s for s in state.steps}
+    for step, pos in todo:
+        H = scene.height(step * scene.strain_step)
+        ev = particle_fields(scene, pos, H)
+        strain = by_step[step].strain if step in by_step else 0.0
+        out.write(f"{len(pos)}\n")
+        out.write(f'Lattice="{scene.W:.12g} 0 0 0 {H:.12g} 0 0 0 1" '
+                  f'Properties=species:S:1:pos:R:3:energies:R:1:particle_stress:R:3 '
+                  f'step={step} strain={strain:.10g} energy={ev.energy:.15g} pbc="F F F"\n')
+        sig = np.asarray(ev.virial_n22) / cell_area
+        for a in range(len(pos)):
+            out.write(f"X {pos[a, 0]:.12f} {pos[a, 1]:.12f} 0.0 {ev.e_n[a]:.10e} "
+                      f"{sig[a, 0, 0]:.10e} {sig[a, 1, 1]:.10e} {sig[a, 0, 1]:.10e}\n")
+    return out.getvalue()
+
+
+def write_outputs(folder, scene, state: SweepState) -> dict:
+    """Write steps.csv, trajectory.xyz and then summary.json into ``folder``; summary.json lists
+    the sha256 of the other two (``files``), so a reader can tell a complete, consistent set of
+    outputs from a mixed or damaged one. Returns the summary."""
+    folder = Path(folder)
+    texts = {"steps.csv": steps_csv(state), "trajectory.xyz": xyz_frames(scene, state)}
+    for name, text in texts.items():
+        atomic_write_text(folder / name, text)
+    summ = summary(scene, state)
+    summ["files"] = {n: {"sha256": hashlib.sha256(t.encode()).hexdigest()} for n, t in texts.items()}
+    atomic_write_text(folder / "summary.json", json.dumps(json_safe(summ), indent=1, sort_keys=True,
+                                                         allow_nan=False))
+    return summ
