@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
 from numba import njit
 
 
@@ -133,3 +134,17 @@ def wall_potential(h, R, alpha, c_pw):
     """
     v, dv, d2v = power_law(R - h, c_pw, alpha)
     return v, 0.0 - dv, d2v  # 0.0 - dv: no -0.0 out of contact
+
+
+@njit(cache=True)
+def piston_strain_derivative(pos_n2, H, H0, R, alpha, c_pw):
+    """dG/deps (2N,): H0 V_pw''(H - y_a) on the y-component of each particle within R of the
+    piston (the only place where the strain enters)."""
+    n = pos_n2.shape[0]
+    g = np.zeros(2 * n)
+    for a in range(n):
+        h = H - pos_n2[a, 1]
+        if h < R:
+            _, _, d2phi = wall_potential(h, R, alpha, c_pw)
+            g[2 * a + 1] = H0 * d2phi
+    return g

@@ -12,7 +12,7 @@ a within R of it, so
 The Hessian is factorized by :mod:`sim.factor` (banded Cholesky, CHOLMOD on the pair list's
 pattern, whose ordering is reused along a branch while the pair list lasts; QDLDL's LDL^T where it
 is indefinite). Rattlers (dofs without stiffness) get 1 on their diagonal there and are no mode.
-The Morse index counts eigenvalues below the zero-mode floor of :func:`sim.protocol.zero_mode_floor`
+The Morse index counts eigenvalues below the zero-mode floor of :func:`sim.factor.zero_mode_floor`
 (floppy regions relaxed to the force tolerance show curvatures of that order of either sign): a
 Cholesky of H that succeeds certifies index 0 with nothing else computed; otherwise the index is
 the inertia of the LDL^T of H - floor I.
@@ -33,28 +33,13 @@ import math
 
 import numpy as np
 import scipy.sparse
-from numba import njit
 
-from .contact import Law, wall_potential
+from .contact import Law, piston_strain_derivative
 from .continuation import SymmetricLDL, System
-from .factor import PatternCache, hessian, lowest_mode, triplet_matvec
+from .factor import hessian, lowest_mode, triplet_matvec, zero_mode_floor
 from .forcefield import energy_forces, energy_forces_piston, fmax
 from .neighbours import cell_list_pairs, needs_rebuild
-from .protocol import zero_mode_floor
-
-
-@njit(cache=True)
-def piston_strain_derivative(pos_n2, H, H0, R, alpha, c_pw):
-    """dG/deps (2N,): H0 V_pw''(H - y_a) on the y-component of each particle within R of the
-    piston (the only place where the strain enters)."""
-    n = pos_n2.shape[0]
-    g = np.zeros(2 * n)
-    for a in range(n):
-        h = H - pos_n2[a, 1]
-        if h < R:
-            _, _, d2phi = wall_potential(h, R, alpha, c_pw)
-            g[2 * a + 1] = H0 * d2phi
-    return g
+from .sparsity import PatternCache
 
 
 def _regularized(csr):

@@ -16,7 +16,8 @@ import numpy as np
 
 from . import descent
 from .contact import Law
-from .factor import Factor, PatternCache, factorize
+from .factor import Factor, factorize
+from .sparsity import PatternCache
 from .forcefield import energy_forces, fmax
 from .neighbours import cell_list_pairs
 from .newton import newton

@@ -13,7 +13,8 @@ import numpy as np
 from numba import njit
 
 from . import descent, quasi_newton
-from .factor import PatternCache, factorize_shifted
+from .factor import factorize_shifted
+from .sparsity import PatternCache
 from .forcefield import energy_forces, fmax
 from .neighbours import cell_list_pairs, needs_rebuild
 

@@ -8,7 +8,7 @@ direction fixed by the scene's seed, and relaxed again) and records only what th
 Predictor (``Scene.predictor``): every y is rescaled affinely by H_new / H_old ("affine", the
 default), or the previous minimum x is moved along the branch's tangent, x - deps H^-1 dG/deps
 ("tangent": one solve with the previous minimum's factor, exact to first order in the step;
-dG/deps from the piston wall, :func:`sim.equilibria.piston_strain_derivative`), falling back to
+dG/deps from the piston wall, :func:`sim.contact.piston_strain_derivative`), falling back to
 the affine start where no factor is kept or the tangent step is far longer than the affine one
 (near a fold, where H is nearly singular). Only the start of each relaxation depends on it; the
 minimum reached is the one of the basin it lands in.
@@ -31,8 +31,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .contact import Law
-from .factor import Factor, PatternCache, factorize, hessian, lowest_mode
+from .contact import Law, piston_strain_derivative
+from .factor import Factor, factorize, hessian, lowest_mode, zero_mode_floor
+from .sparsity import PatternCache
 from .evaluation import evaluate
 from .forcefield import energy_forces, energy_forces_piston
 from .lattice import lattice_positions
@@ -42,22 +43,6 @@ from .neighbours import cell_list_pairs
 STEP_FIELDS = ("step", "strain", "H", "energy", "piston_force", "fmax", "n_iter", "n_force_evals",
                "converged", "reason", "is_minimum", "lowest_eigenvalue", "saddle_escapes",
                "n_zero_modes", "wall_s")
-
-
-#: An eigenvalue above -ZERO_MODE_RTOL x (largest Hessian diagonal entry) is a zero mode (a floppy,
-#: unjammed region: round-off gives it either sign), not an unstable direction.
-ZERO_MODE_RTOL = 1e-10
-
-
-def zero_mode_floor(diag_max, force_tol, R):
-    """The most negative eigenvalue still counted as a zero mode: -max(ZERO_MODE_RTOL diag_max,
-    force_tol / R). The second term is the resolution of a state relaxed to a max force
-    force_tol: each contact force f adds a transverse stiffness -f / r (r ~ 2R) to the Hessian, and
-    in a floppy (unjammed) region the forces left are of the order of the tolerance, so curvatures
-    above -force_tol / R cannot be told from zero there (an unjammed packing at E ~ 0 shows
-    eigenvalues of -1e-10 at tolerance 1e-9). The saddles this packing really meets have
-    eigenvalues of -1e-5 and below."""
-    return -max(ZERO_MODE_RTOL * diag_max, force_tol / R)
 
 
 class ConvergenceError(RuntimeError):
@@ -320,7 +305,6 @@ def predict(scene, pos_n2, H_old, H, law, factor=None):
     gives the affine start). Returns new positions (N, 2)."""
     pos = pos_n2.copy()
     if scene.predictor == "tangent" and factor is not None and factor.positive_definite:
-        from .equilibria import piston_strain_derivative  # equilibria imports this module
         deps = (H_old - H) / scene.H0
         g = piston_strain_derivative(pos_n2, H_old, scene.H0, law.R, law.alpha, law.c_pw)
         d = (-deps * factor.solve(g)).reshape(-1, 2)

@@ -7,7 +7,8 @@ import pytest
 import sim.factor as nw
 from sim.band import band_order
 from sim.contact import Law
-from sim.factor import Factor, PatternCache, factorize, factorize_shifted, hessian
+from sim.factor import Factor, factorize, factorize_shifted, hessian
+from sim.sparsity import PatternCache
 from sim.forcefield import hessian_triplets
 from sim.lattice import lattice_positions
 from sim.minimize import relax

@@ -5,7 +5,7 @@ The sweeps are the peers' comparison sweeps (``validation.bench.peers.sizes.SIZE
 m = 20 / 100 / 317, 0-10 / 0-3 / 0-1 %), run once each with the kernels warmed up. While a sweep
 runs, :func:`instrumented` wraps the relaxer's costly calls with a wall clock (this measures;
 it changes no number: the instrumented sweep's energies and positions equal an uninstrumented
-one's bit for bit, tests/test_bench_costs.py):
+one's bit for bit, tests/validation/bench/peers/test_costs.py):
 
 Definitions
 
@@ -20,7 +20,7 @@ solve
 hessian
     assembling the Hessian's triplets (``sim.forcefield.hessian_triplets``).
 pattern
-    a new sparse pattern: its ordering and lower structure (``sim.factor.SparsePattern``).
+    a new sparse pattern: its ordering and lower structure (``sim.sparsity.SparsePattern``).
 force_eval
     a line-search trial: positions, pair list when needed, energy and forces
     (``sim.newton.trial_point``; Newton and the L-BFGS phase). FIRE fallbacks and slides off
@@ -42,6 +42,9 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+import sim.factor as fac
+import sim.newton as newton
+import sim.sparsity as sparsity
 from sim.protocol import run
 
 from ..machine import header
@@ -72,11 +75,9 @@ class Ledger:
 def instrumented(ledger: Ledger):
     """Time the relaxer's costly calls into ``ledger`` while inside; everything is restored on
     exit. Not re-entrant and not thread-safe: one instrumented sweep per process at a time."""
-    import sim.factor as fac
-    import sim.newton as newton
     clock = time.perf_counter
     saved = [(fac.Factor, "__init__", fac.Factor.__init__), (fac.Factor, "solve", fac.Factor.solve),
-             (fac.SparsePattern, "__init__", fac.SparsePattern.__init__),
+             (sparsity.SparsePattern, "__init__", sparsity.SparsePattern.__init__),
              (fac, "hessian_triplets", fac.hessian_triplets), (newton, "trial_point", newton.trial_point)]
     init = fac.Factor.__init__
 
@@ -96,7 +97,7 @@ def instrumented(ledger: Ledger):
 
     fac.Factor.__init__ = factor_init
     fac.Factor.solve = timed("solve", fac.Factor.solve)
-    fac.SparsePattern.__init__ = timed("pattern", fac.SparsePattern.__init__)
+    sparsity.SparsePattern.__init__ = timed("pattern", sparsity.SparsePattern.__init__)
     fac.hessian_triplets = timed("hessian", fac.hessian_triplets)
     newton.trial_point = timed("force_eval", newton.trial_point)
     try:

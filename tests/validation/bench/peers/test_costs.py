@@ -6,6 +6,7 @@ import pytest
 
 import sim.factor as fac
 import sim.newton as newton
+import sim.sparsity as sparsity
 from sim.protocol import run
 from report.cli.bench_tables import costs_table
 from validation.bench.peers.costs import OPERATIONS, Ledger, instrumented, sweep_costs
@@ -38,14 +39,14 @@ def test_instrumented_sweep_is_bit_identical_and_adds_up(m, eps):
 
 
 def test_the_relaxer_is_restored_after_instrumenting():
-    before = (fac.Factor.__init__, fac.Factor.solve, fac.SparsePattern.__init__,
+    before = (fac.Factor.__init__, fac.Factor.solve, sparsity.SparsePattern.__init__,
               fac.hessian_triplets, newton.trial_point)
     ledger = Ledger()
     with pytest.raises(RuntimeError):
         with instrumented(ledger):
             assert fac.Factor.solve is not before[1]
             raise RuntimeError("interrupted")
-    assert (fac.Factor.__init__, fac.Factor.solve, fac.SparsePattern.__init__,
+    assert (fac.Factor.__init__, fac.Factor.solve, sparsity.SparsePattern.__init__,
             fac.hessian_triplets, newton.trial_point) == before
 
 
