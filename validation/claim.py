@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 
+from .record import json_text
 from .vocabulary import CLAIM_COLUMNS
 
 
@@ -34,5 +34,6 @@ def claims_csv(rows: list[dict]) -> str:
 
 
 def claims_json(rows: list[dict]) -> str:
-    """The comparison table as a JSON list of row objects (keys CLAIM_COLUMNS)."""
-    return json.dumps([complete(r) for r in rows], indent=1)
+    """The comparison table as a JSON list of row objects (keys CLAIM_COLUMNS): always valid JSON,
+    a non-finite number written as null."""
+    return json_text([complete(r) for r in rows], indent=1)

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import validation
+from validation.claim import claim_row, claims_json
 from validation.analysis.glide_angles import TrackAngle
 from validation.record import Record, plain, record_classes
 
@@ -133,3 +134,12 @@ def test_nan_is_written_as_null_and_read_as_none():
     assert d["displacement"] is None and type(d["ratio"]) is float
     assert Layering.from_json(d).displacement is None
     assert EventValue.from_json({"value": 0.1, "bracket": [0.05, 0.15]}).bracket == (0.05, 0.15)
+
+
+def test_claims_json_is_strict_json_with_non_finite_as_null():
+    """A claim row holding NaN or inf (an event not found, a failed fit) is written as null, so
+    claims.json is valid JSON for every reader (json.loads with no NaN extension)."""
+    text = claims_json([claim_row("c", float("nan"), None, float("inf"), -float("inf"), "new", "r")])
+    row = json.loads(text, parse_constant=lambda c: (_ for _ in ()).throw(ValueError(c)))[0]
+    assert row["paper"] is None and row["suite"] is None and row["bracket_or_error"] is None
+    assert row["claim"] == "c" and row["verdict"] == "new"
