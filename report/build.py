@@ -12,6 +12,7 @@ import json
 import time
 from pathlib import Path
 
+from validation.bench.machine import machine_info, versions
 from validation.bench.records import OtherBench, read_bench
 from validation.branch_claims import branch_findings
 from validation.branch_study import compute_branch_study
@@ -50,7 +51,6 @@ def machine() -> dict:
     """The machine and the library versions (validation.bench.machine), with matplotlib's."""
     import matplotlib
 
-    from validation.bench.machine import machine_info, versions
     return machine_info() | versions() | {"matplotlib": matplotlib.__version__}
 
 

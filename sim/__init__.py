@@ -26,6 +26,8 @@ Stress sign: tension-positive throughout; a compressed packing has negative stre
 
 import os as _os
 
+from .version import source_hash as _source_hash
+
 
 def _numba_cache_dir() -> None:
     """Key numba's on-disk cache by the code version: numba's ``cache=True`` does not notice when a
@@ -33,9 +35,8 @@ def _numba_cache_dir() -> None:
     Set before numba is first imported (an explicit NUMBA_CACHE_DIR wins)."""
     if "NUMBA_CACHE_DIR" in _os.environ:
         return
-    from .version import source_hash
     base = _os.environ.get("XDG_CACHE_HOME") or _os.path.join(_os.path.expanduser("~"), ".cache")
-    _os.environ["NUMBA_CACHE_DIR"] = _os.path.join(base, "vacfrac", "numba", source_hash(("sim",)))
+    _os.environ["NUMBA_CACHE_DIR"] = _os.path.join(base, "vacfrac", "numba", _source_hash(("sim",)))
 
 
 _numba_cache_dir()

@@ -89,3 +89,164 @@ def test_peer_worker_imports_nothing_of_the_suite():
                 own = [f"validation.bench.peers.{s}" for s in side]
                 assert any(mod == o or mod.startswith(o + ".") for o in own), \
                     f"{f.relative_to(ROOT)} imports {mod}"
+
+
+# --- the order of validation's subpackages ------------------------------------------------------
+
+#: validation's layers, lowest first: a module imports validation modules of its own layer or of
+#: lower ones only. "shared" are the modules directly in validation/ that every layer uses (record,
+#: vocabulary, failure, claim, cache, executor): they import no subpackage. "branches" holds the
+#: continuation study (today still the loose validation/branch*.py modules, issue 25 moves them into
+#: validation/branches/); "accepted" the paper's unchecked relaxation's accepted states (issue 26).
+VALIDATION_LAYERS = ("shared", "analysis", "stress", "branches", "layering", "accepted", "scans",
+                     "paper", "bench")
+#: known upward imports, each with its owner: the branch study plans its scenes from the paper's
+#: plan (issue 25 moves the study into validation/branches/ and resolves it there)
+UPWARD_KNOWN = {("validation.branch_study", "validation.paper.plan")}
+
+
+def _module(path):
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _validation_layer(module, root=ROOT):
+    """The layer of a dotted module name of validation (ValueError for a folder with no layer)."""
+    parts = module.split(".")
+    if len(parts) == 1:
+        return "shared"
+    if (root / "validation" / parts[1]).is_dir():
+        if parts[1] not in VALIDATION_LAYERS:
+            raise ValueError(f"validation/{parts[1]}/ has no place in VALIDATION_LAYERS")
+        return parts[1]
+    if parts[1].startswith("branch"):
+        return "branches"
+    if parts[1] == "accepted":
+        return "accepted"
+    return "shared"
+
+
+def test_validation_subpackages_in_order():
+    rank = {name: i for i, name in enumerate(VALIDATION_LAYERS)}
+    wrong = []
+    for f in sorted((ROOT / "validation").rglob("*.py")):
+        me = _module(f)
+        mine = _validation_layer(me)
+        for mod in _imports(f):
+            if not mod.startswith("validation.") or any(
+                    me == a and (mod == b or mod.startswith(b + ".")) for a, b in UPWARD_KNOWN):
+                continue
+            theirs = _validation_layer(mod)
+            if rank[theirs] > rank[mine] or (mine == "shared" and theirs != "shared"):
+                wrong.append(f"{f.relative_to(ROOT)} ({mine}) imports {mod} ({theirs})")
+    assert not wrong, "imports against validation's layer order:\n" + "\n".join(wrong)
+
+
+def test_validation_layer_names_every_folder(tmp_path):
+    assert _validation_layer("validation.analysis.order") == "analysis"
+    assert _validation_layer("validation.branch_study") == "branches"
+    assert _validation_layer("validation.record") == "shared"
+    (tmp_path / "validation" / "nowhere").mkdir(parents=True)
+    with pytest.raises(ValueError, match="nowhere/ has no place"):
+        _validation_layer("validation.nowhere.module", tmp_path)
+
+
+# --- no import cycle, no import inside a function -----------------------------------------------
+
+#: modules of issue 25's continuation work, which restructures them (sim/continuation/,
+#: validation/branches/): their cycle (continuation <-> singular) and in-function imports go there
+ISSUE_25 = {"sim.continuation", "sim.singular", "validation.branches", "validation.branch_study",
+            "validation.branch_claims", "validation.branch_records", "validation.bench.fold"}
+
+
+def _modules():
+    return {_module(f): f for pkg in sorted(OURS) for f in sorted((ROOT / pkg).rglob("*.py"))}
+
+
+def _graph():
+    """Each module of ours -> the modules of ours it imports (anywhere in the file)."""
+    mods = _modules()
+    return {m: {i for i in _imports(f) if i in mods and i != m} for m, f in mods.items()}
+
+
+def _cycles(graph):
+    """The strongly connected components of more than one module (Tarjan, iterative)."""
+    index, low, stack, on, out, counter = {}, {}, [], set(), [], [0]
+    for root in graph:
+        if root in index:
+            continue
+        work = [(root, iter(sorted(graph[root])))]
+        index[root] = low[root] = counter[0]
+        counter[0] += 1
+        stack.append(root)
+        on.add(root)
+        while work:
+            v, it = work[-1]
+            for w in it:
+                if w not in index:
+                    index[w] = low[w] = counter[0]
+                    counter[0] += 1
+                    stack.append(w)
+                    on.add(w)
+                    work.append((w, iter(sorted(graph.get(w, ())))))
+                    break
+                if w in on:
+                    low[v] = min(low[v], index[w])
+            else:
+                work.pop()
+                if work:
+                    low[work[-1][0]] = min(low[work[-1][0]], low[v])
+                if low[v] == index[v]:
+                    comp = set()
+                    while True:
+                        w = stack.pop()
+                        on.discard(w)
+                        comp.add(w)
+                        if w == v:
+                            break
+                    if len(comp) > 1:
+                        out.append(sorted(comp))
+    return out
+
+
+def test_no_import_cycle():
+    """No module of ours reaches itself through the imports of others (module-level or inside
+    functions: both are a dependency); issue 25's continuation <-> singular aside."""
+    cycles = [c for c in _cycles(_graph()) if not set(c) <= ISSUE_25]
+    assert not cycles, f"import cycles: {cycles}"
+
+
+def test_cycle_check_finds_a_cycle():
+    graph = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}, "e": set()}
+    assert _cycles(graph) == [["a", "b", "c"]]
+    assert _cycles({"a": {"b"}, "b": set()}) == []
+
+
+#: where an import of our own modules may stand inside a function, and why: the command line
+#: imports each command's work in its run (``vacfrac theory`` loads no numba, only ``vacfrac
+#: report`` matplotlib: tests/report/cli/test_main.py); theory.compiled derives with sympy only on
+#: a cache miss (``vacfrac theory`` without sympy)
+LAZY_ALLOWED = ("report/cli/", "theory/compiled.py")
+
+
+def _function_imports(path):
+    tree = ast.parse(path.read_text(), filename=str(path))
+    for fn in ast.walk(tree):
+        if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            for node in ast.walk(fn):
+                if isinstance(node, ast.ImportFrom) and (node.level or
+                                                         (node.module or "").split(".")[0] in OURS):
+                    yield node.lineno, "." * node.level + (node.module or "")
+                elif isinstance(node, ast.Import):
+                    yield from ((node.lineno, a.name) for a in node.names
+                                if a.name.split(".")[0] in OURS)
+
+
+def test_no_import_of_our_modules_inside_functions():
+    found = []
+    for module, f in _modules().items():
+        rel = f.relative_to(ROOT).as_posix()
+        if module in ISSUE_25 or rel.startswith(LAZY_ALLOWED):
+            continue
+        found += [f"{rel}:{line} imports {mod}" for line, mod in _function_imports(f)]
+    assert not found, "imports of our modules inside functions:\n" + "\n".join(found)

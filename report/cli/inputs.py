@@ -14,6 +14,8 @@ import os
 import shlex
 import sys
 
+from report.cli.interrupts import Interrupts, interrupted_line
+
 BAD_INPUT, FAILED, INTERRUPTED = 2, 1, 130
 
 
@@ -192,7 +194,6 @@ def guarded(func, args) -> int:
     Ctrl-C and SIGTERM as report.cli.interrupts says (the line names ``args.resume``'s command)."""
     if os.environ.get("VACFRAC_DEBUG") == "1":
         return int(func(args) or 0)
-    from report.cli.interrupts import Interrupts, interrupted_line
     with Interrupts(args) as stop:
         try:
             code = _checked(func, args)

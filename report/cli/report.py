@@ -6,8 +6,9 @@ import sys
 from pathlib import Path
 
 from report import paths
-from report.cli.inputs import InputError, integer, path
+from report.cli.inputs import InputError, integer, path, writable_folder
 from report.cli.interrupts import resumes
+from report.cli.sweep import connect
 
 #: the file that marks a folder as a report's (written by every build)
 MARK = "REPORT.md"
@@ -59,14 +60,12 @@ def check_report_folder(out) -> None:
 
 def run(args) -> int:
     from report.build import build_report
-    from report.cli.inputs import writable_folder
     out = args.out or paths.OUT_DIR
     writable_folder(out, "--out")  # before any work; refused: exit 2
     check_report_folder(out)
     writable_folder(args.cache_dir or paths.DEFAULT_CACHE, "--cache-dir")
     client = None
     if args.scheduler:
-        from report.cli.sweep import connect
         client = connect(args.scheduler, timeout=5.0)  # unreachable: one line, exit 2
     try:
         info = build_report(out, quick=args.quick, force=args.force, jobs=args.jobs,

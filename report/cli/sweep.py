@@ -36,6 +36,7 @@ import sys
 import threading
 
 from report import paths
+from report.cli.inputs import INTERRUPTED, InputError, integer, real, writable_folder
 
 #: --workers: a LocalCluster worker is one single-threaded process (numba: one core each; 61 MB
 #: idle, 216 MB once it has run an m = 8 point, measured), so more than the cores only share them;
@@ -75,7 +76,6 @@ def _nonempty(flag):
 
 
 def register(sub) -> None:
-    from report.cli.inputs import integer, real
     import argparse
     p = sub.add_parser("sweep", help="a scan of scenes (SWEEP.toml) on a dask cluster, stored",
                        description=__doc__.split("\n\n")[0].split(": ", 1)[1], epilog=EPILOG,
@@ -275,7 +275,6 @@ class _Shutdown:
 def _check_out(out, sweep, force):
     """Refuse (InputError naming --out) an output folder that holds a run or another sweep's
     table under this sweep's names (validation.scans.table.table_folder_conflict), unless ``force``."""
-    from report.cli.inputs import InputError
     from validation.scans.table import table_folder_conflict
     why = None if force else table_folder_conflict(out, sweep)
     if why:
@@ -284,7 +283,6 @@ def _check_out(out, sweep, force):
 
 
 def run(args) -> int:
-    from report.cli.inputs import INTERRUPTED
     from validation.scans.store import PointStore
     store = PointStore(args.store or paths.DEFAULT_CACHE)
     bar = _Bar(None)
@@ -304,7 +302,6 @@ def run(args) -> int:
 def _sweep(args, store, bar, sigint) -> int:
     from pathlib import Path
 
-    from report.cli.inputs import InputError, writable_folder
     from sim.store.run_folder import FolderLock, RunFolderError
     from validation.record import json_text
     from validation.scans.files import load_scan

@@ -6,6 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
+from validation.bench.peers.costs import with_peers
 from validation.bench.records import AccuracyResult, CostsResult, SlideResult
 from validation.failure import ok
 from validation.paper.plan import CASES
@@ -78,7 +79,6 @@ def _costs(f, bench):
     costs = bench.get("costs")
     if not (isinstance(costs, CostsResult) and costs.rows):
         return None
-    from validation.bench.peers.costs import with_peers
     return fig_costs(with_peers(costs, bench))
 
 

@@ -5,6 +5,7 @@ as recorded by the benchmark."""
 from __future__ import annotations
 
 from validation.bench.peers.budget import TARGET, budget
+from validation.bench.peers.costs import cost_growth, with_peers
 from validation.bench.records import (AccuracyResult, CostsResult, PeersResult, PeersSizes, ScalingResult,
                                       SlideResult, SweepSet)
 from validation.bench.suite.verdicts import SWEEP_TARGET_S, default_setting, sweep_target  # noqa: F401 (SWEEP_TARGET_S re-exported for tests)
@@ -131,7 +132,6 @@ def bench_markdown(bench: dict) -> list[str]:
             out += ["(not a JSON object)", ""]
     costs = bench.get("costs")
     if isinstance(costs, CostsResult):
-        from validation.bench.peers.costs import with_peers
         out += costs_markdown(with_peers(costs, bench))
     slide = bench.get("slide")
     if isinstance(slide, SlideResult):
@@ -380,7 +380,6 @@ def costs_markdown(d: CostsResult) -> list[str]:
             f"costs {ev['solve']['seconds_per_call'] / p['seconds_per_force_eval']:.1f} peer evaluations.")
     if lines:
         out += ["Against the peer, per size (the peers file of the same sweep):", "", *lines, ""]
-        from validation.bench.peers.costs import cost_growth
         gr = cost_growth(d)
         names = (("factor_ok", "a factorization"), ("solve", "a solve"),
                  ("force_eval", "the suite's force evaluation"),

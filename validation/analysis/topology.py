@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from sim.lattice import lattice_positions, row_length
+from sim.lattice import lattice_positions, row_length, site_position
 
 from .defects import find_defects
 from .order import count_rows, square_belt
@@ -42,7 +42,6 @@ def mirror_asymmetry(pos_n2, W, sigma) -> float:
 
 def vacancy_positions(scene, H) -> np.ndarray:
     """Centres (V, 2) of the vacancy sites, mapped affinely to height H."""
-    from sim.lattice import site_position
     out = [site_position(k, j, scene.m, scene.R, scene.first_row_long) for k, j in scene.vacancies]
     a = np.array(out, float).reshape(-1, 2)
     a[:, 1] *= H / scene.H0

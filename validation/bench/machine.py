@@ -12,6 +12,8 @@ import platform
 
 import numpy as np
 
+from sim.version import code_version
+
 
 def _now():
     return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
@@ -19,10 +21,9 @@ def _now():
 
 def versions() -> dict:
     """Versions of Python, numpy, scipy, numba and of this code (sim.version.code_version)."""
-    import numba
+    import numba  # heavy: only when a benchmark asks
     import scipy
 
-    from sim.version import code_version
     return dict(python=platform.python_version(), numpy=np.__version__, scipy=scipy.__version__,
                 numba=numba.__version__, vacfrac=code_version())
 

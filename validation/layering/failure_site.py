@@ -39,6 +39,7 @@ from .hysteresis import (JUMP_DISTANCE, bisect_jump, continued_fold, loading_pat
 from ..vocabulary import DEFAULT_RESOLUTION
 from ..record import Record, write_json
 from ..analysis.topology import vacancy_positions
+from ..analysis.order import count_rows
 
 #: the end of the branch is looked for up to this strain past the push that jumped; the jump is
 #: probed by relaxing the end state PROBE past it
@@ -166,7 +167,6 @@ def _first_large_fold(scene, pos_n2, eps0, eps_limit, law, max_segments=8):
 
 def failure_site(scene, *, resolution=DEFAULT_RESOLUTION) -> FailureSite:
     """The :class:`FailureSite` of ``scene`` (module docstring): its first jump under loading."""
-    from ..analysis.order import count_rows
     t0 = time.perf_counter()
     with blas_threads(1):
         sc, load, pos = loading_path(scene, after=1)

@@ -10,6 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim.lattice import lattice_positions, site_position
+
 from ..analysis.defects import find_defects
 from ..analysis.scene import STORY_LABELS
 from ..analysis.glide import GlideTrack, tracks_before_vanishing
@@ -117,7 +119,6 @@ class Layout(Record):
 
 def scene_layout(scene) -> Layout:
     """The :class:`Layout` of a :class:`sim.scene.Scene`."""
-    from sim.lattice import lattice_positions, site_position
     pos, _ = lattice_positions(scene.m, scene.n, scene.vacancies, scene.R, scene.first_row_long)
     vac = [site_position(k, j, scene.m, scene.R, scene.first_row_long) for k, j in scene.vacancies]
     return Layout(scene.name, scene.m, scene.n, scene.R, scene.W, scene.H0, np.asarray(pos),

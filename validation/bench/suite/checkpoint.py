@@ -27,6 +27,11 @@ import tempfile
 import time
 from pathlib import Path
 
+from sim.protocol import run
+from sim.scene import named_scene
+from sim.store.run_folder import RunFolder
+
+from ..machine import header
 from ..records import CheckpointResult
 
 PUSHES = (2500, 10000)
@@ -72,7 +77,6 @@ def _median(values):
 
 def bench_scene(pushes: int, m: int = M, strain_max: float = STRAIN_MAX):
     """The scene of the benchmark: one vacancy at m = ``m``, 0 to ``strain_max`` in ``pushes``."""
-    from sim.scene import named_scene
     return named_scene("one-point", m=m, strain_step=strain_max / pushes, strain_max=strain_max,
                        stop="strain_max")
 
@@ -82,8 +86,6 @@ def _checkpointed(scene, folder, timed: bool):
     ``vacfrac run`` makes it, in a fresh run folder under ``folder``; with ``timed`` the checkpoint
     is a TimedCheckpoint (reading /proc around each save costs ~0.1 ms: the wall time reported is
     that of a sweep without it)."""
-    from sim.protocol import run
-    from sim.store.run_folder import RunFolder
     with tempfile.TemporaryDirectory(dir=folder, prefix="vacfrac-bench-checkpoint-") as tmp:
         out = Path(tmp) / "run"
         with RunFolder(out, scene) as rf:
@@ -99,7 +101,6 @@ def time_saves(pushes: int, m: int = M, strain_max: float = STRAIN_MAX, folder=N
                progress=None) -> dict:
     """One row of the benchmark (see the module docstring) for ``pushes`` pushes; the run folder is
     a fresh temporary folder under ``folder`` (default: the system's), removed afterwards."""
-    from sim.protocol import run
     say = progress or (lambda msg: None)
     scene = bench_scene(pushes, m, strain_max)
     run(bench_scene(10, m, strain_max))  # the kernels loaded or compiled, untimed
@@ -128,6 +129,5 @@ def time_saves(pushes: int, m: int = M, strain_max: float = STRAIN_MAX, folder=N
 def checkpoint_benchmark(pushes=PUSHES, m: int = M, strain_max: float = STRAIN_MAX, folder=None,
                          progress=None) -> CheckpointResult:
     """:func:`time_saves` at each number of ``pushes``, with the machine's header."""
-    from ..machine import header
     rows = [time_saves(int(p), m, strain_max, folder, progress) for p in pushes]
     return CheckpointResult(**header(), benchmark="checkpoint", rows=rows)

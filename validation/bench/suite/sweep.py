@@ -21,7 +21,8 @@ import time
 
 import numpy as np
 
-from sim.protocol import blas_threads, energy_drops
+from sim.protocol import blas_threads, energy_drops, run
+from sim.scene import named_scene
 
 from ..machine import header
 from ..records import SweepResult
@@ -51,7 +52,6 @@ def sweep_scene(name="one-point", m=None, *, minimizer=None, tol_abs="default", 
     minimizer None keeps the Scene default ("newton"); tol_abs "default" keeps the Scene default
     (1e-9 E R) unless only ``tol_rel`` is given, which then is the only criterion (the paper's tau).
     """
-    from sim.scene import named_scene
     kw = dict(strain_max=0.10, stop="strain_max", verify=bool(verify))
     if minimizer is not None:
         kw["minimizer"] = minimizer
@@ -96,7 +96,6 @@ WARMUP_S = 2.0
 
 def warm_up(scene, seconds=WARMUP_S) -> None:
     """Untimed sweeps of ``scene``, at least one and for at least ``seconds`` in all."""
-    from sim.protocol import run
     t_w = time.perf_counter()
     run(scene)
     while time.perf_counter() - t_w < seconds:
@@ -111,7 +110,6 @@ def time_sweep(scene, repeat=3, warmup=True, progress=None, keep_state=False):
     final_energy, eps_vanish, ...), whether the repeats were bit-identical (energies and final
     positions), the scene and the tolerances used; with ``keep_state`` also the last run's
     SweepState, as (dict, state)."""
-    from sim.protocol import run
     repeat = int(repeat)
     if repeat < 0:
         raise ValueError(f"repeat must be an integer >= 0, got {repeat!r}")
@@ -160,8 +158,6 @@ def sweep_benchmark(name="one-point", m=None, *, minimizer=None, tol_abs="defaul
 def warm_up_kernels(progress=None) -> float:
     """Compile (or load from the numba cache) every kernel the sweeps use: a tiny scene with each
     minimizer, and two pushes of m = 40 (the sparse path); returns the seconds it took."""
-    from sim.protocol import run
-    from sim.scene import named_scene
     t0 = time.perf_counter()
     for mz in ("newton", "fire", "sd"):
         run(named_scene("one-point", m=4, strain_step=1e-2, strain_max=0.02, minimizer=mz,
