@@ -20,7 +20,7 @@ from .factor import Factor, factorize
 from .sparsity import PatternCache
 from .forcefield import energy_forces, fmax
 from .neighbours import cell_list_pairs
-from .newton import newton
+from .newton import NewtonSettings, newton
 from .scene import MINIMIZERS
 
 METHODS = MINIMIZERS  # the minimizers a scene may name (sim.scene)
@@ -149,10 +149,11 @@ def relax(pos_n2, W, H, law: Law, *, method="newton", tol_abs=1e-9, tol_rel=None
     fmax0 = float(fmax(f0))
     tol = force_tolerance(fmax0, tol_abs, tol_rel)
     if method == "newton":
+        settings = NewtonSettings(tol, max_iter, skin, _fire_args(fp),
+                                  chord_rate=0.7 if reuse else 0.0, fire_through=fire_through)
         pos, e, fm, it, nev, code, residuals, n_fallback, pairs, last_factor = newton(
-            pos, W, H, law, tol, fmax0, max_iter, skin, _fire_args(fp), chord,
-            start=(i_p, j_p, f0, e0), chord_rate=0.7 if reuse else 0.0, sigma0=sigma0,
-            patterns=patterns, fire_through=fire_through)
+            pos, W, H, law, settings, start=(i_p, j_p, f0, e0), chord=chord, sigma0=sigma0,
+            patterns=patterns)
         return Relaxation(pos, e, fm, fmax0, it, nev, code == descent.CONVERGED,
                           _reason(fm, tol_abs, tol_rel, fmax0, code), method, residuals,
                           n_fallback, pairs, last_factor)

@@ -8,6 +8,7 @@ operator, Anderson-accelerated), and a backtracking line search takes the step
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
@@ -139,13 +140,38 @@ def _fire(pos, W, H, args, skin, tol, n_iter, fire_args, f, rcut):
     return e, float(fmax(f)), nev, code, i_p, j_p
 
 
-def newton(pos, W, H, law, tol, fmax0, max_iter, skin, fire_args, chord=None, max_step=0.2,
-           fallback_iter=2000, stall_window=8, start=None, stall_window_far=60, chord_rate=0.7,
-           sigma0=None, patterns: PatternCache | None = None, quasi_newton_phase=None,
-           fire_through=None):
+@dataclass(frozen=True)
+class NewtonSettings:
+    """How one :func:`newton` relaxation runs (:func:`sim.minimize.relax` fills it from the scene).
+
+    tol: the max force to reach (E / R); max_iter: iterations at most; skin: the pair list's Verlet
+    skin (R); fire_args: :func:`sim.descent.fire2`'s parameters after max_iter (dt0 ...
+    initial_delay), for the fallback and the slide; max_step: the largest particle move of one
+    step (R); fallback_iter: FIRE's iterations in one fallback; stall_window, stall_window_far:
+    iterations without progress that make a stall near round-off and far above it; chord_rate:
+    the contraction a reused factor must keep (0: factorize at every iteration);
+    quasi_newton_phase, fire_through: as :func:`newton` says."""
+
+    tol: float
+    max_iter: int
+    skin: float
+    fire_args: tuple
+    max_step: float = 0.2
+    fallback_iter: int = 2000
+    stall_window: int = 8
+    stall_window_far: int = 60
+    chord_rate: float = 0.7
+    quasi_newton_phase: bool | None = None
+    fire_through: float | None = None
+
+
+def newton(pos, W, H, law, settings: NewtonSettings, *, start=None, chord=None, sigma0=None,
+           patterns: PatternCache | None = None):
     """Newton with a backtracking line search, a Levenberg shift where the Hessian is not
     positive definite, and FIRE where even that makes no progress: relax ``pos`` (N, 2; the array
-    is used as work space) to a max force ``tol``, from a max force ``fmax0`` at the start.
+    is used as work space) in the box (W, H) with the contact ``law`` to a max force
+    ``settings.tol`` (the other knobs below are fields of ``settings``, :class:`NewtonSettings`).
+    ``start``: (i_p, j_p, forces, energy) already computed at ``pos`` (None: computed here).
 
     Each iteration solves (H + sigma I) d = f (f = -grad U) by a symmetric factorization, sigma = 0
     when H is positive definite, else the smallest of a geometric ladder that makes it so (so a
@@ -185,7 +211,17 @@ def newton(pos, W, H, law, tol, fmax0, max_iter, skin, fire_args, chord=None, ma
     residuals (max force after each iteration, the start first), FIRE fallbacks, the final pair
     list (i_p, j_p), last_factor: (Factor, positions, pair list) of the last unshifted factor kept
     as a chord operator, or ()).
+
+    One loop of about 190 lines, on purpose: each of its branches (the L-BFGS phase, the slide,
+    a chord or a fresh factor, the line search, the FIRE fallback, the stall test) updates the
+    same dozen locals (positions, forces, pair list and the positions it was built at, chord,
+    Anderson history, the best so far); split into functions, that state would travel through
+    each in a mutable record, which hides what each step changes.
     """
+    tol, max_iter, skin, fire_args = settings.tol, settings.max_iter, settings.skin, settings.fire_args
+    max_step, fallback_iter, chord_rate = settings.max_step, settings.fallback_iter, settings.chord_rate
+    stall_window, stall_window_far = settings.stall_window, settings.stall_window_far
+    quasi_newton_phase, fire_through = settings.quasi_newton_phase, settings.fire_through
     args = law.args()
     if patterns is None:
         patterns = PatternCache()
@@ -210,6 +246,7 @@ def newton(pos, W, H, law, tol, fmax0, max_iter, skin, fire_args, chord=None, ma
     full_step = False
     n_eval = 1
     fm = float(fmax(f))
+    fmax0 = fm  # the start's max force: the scale of the stall test's round-off
     residuals = [fm]
     n_fallback = 0
     last_sigma = 0.0 if sigma0 is None else sigma0
@@ -230,12 +267,13 @@ def newton(pos, W, H, law, tol, fmax0, max_iter, skin, fire_args, chord=None, ma
                 and (quasi_newton_phase or (quasi_newton_phase is None
                                             and precond.kind == "cholmod"))):
             qn_tried = True
-            (pos, f, e, fm, i_p, j_p, pos_ref, trial, f_t, n_qn, n_ev, qn_code,
-             qn_res) = quasi_newton.lbfgs_phase(
-                pos, f, e, fm, i_p, j_p, pos_ref, precond.solve,
+            at, n_qn, n_ev, qn_code, qn_res = quasi_newton.lbfgs_phase(
+                quasi_newton.Iterate(pos, f, e, fm, i_p, j_p, pos_ref, trial, f_t), precond.solve,
                 lambda p_, d_, t_, i_, j_, r_, tr_, ft_: trial_point(
                     p_, d_.ravel(), t_, i_, j_, r_, skin, W, H, *args, tr_, ft_),
-                tol, max_step, trial, f_t)
+                tol, max_step)
+            pos, f, e, fm, i_p, j_p = at.pos, at.f, at.e, at.fm, at.i_p, at.j_p
+            pos_ref, trial, f_t = at.pos_ref, at.trial, at.f_t
             it += n_qn
             n_eval += n_ev
             residuals.extend(qn_res)

@@ -21,6 +21,7 @@ Hessian there), as every Newton minimum is.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -52,17 +53,48 @@ def two_loop(q, s_hist, y_hist, rho_hist, precond_solve):
     return r
 
 
-def lbfgs_phase(pos, f, e, fm, i_p, j_p, pos_ref, precond_solve, trial_point, tol, max_step,
-                trial, f_t, memory=MEMORY, window=REFRESH_WINDOW, gain=REFRESH_GAIN,
-                max_iter=MAX_PHASE_ITER):
-    """Preconditioned L-BFGS from ``pos`` (N, 2) with forces ``f``, energy ``e``, max force ``fm``
-    and pair list (i_p, j_p) built at ``pos_ref``, until the max force is at most ``tol``.
+@dataclass(frozen=True, eq=False)
+class Iterate:
+    """A point of a relaxation with its work space: positions ``pos`` (N, 2), forces ``f`` (N, 2),
+    energy ``e``, max force ``fm``, the pair list (``i_p``, ``j_p``) built at ``pos_ref`` (N, 2),
+    and two work arrays of pos's shape, ``trial`` and ``f_t`` (the line search's trial point and
+    its forces)."""
+
+    pos: np.ndarray
+    f: np.ndarray
+    e: float
+    fm: float
+    i_p: np.ndarray
+    j_p: np.ndarray
+    pos_ref: np.ndarray
+    trial: np.ndarray
+    f_t: np.ndarray
+
+
+@dataclass(frozen=True)
+class PhaseLimits:
+    """When one L-BFGS phase stops (:func:`lbfgs_phase`): ``memory`` BFGS pairs kept; the phase
+    is SLOW when in ``window`` iterations the max force has not fallen below ``gain`` times its
+    value at the window's start (nor the energy by more than the model promised), or after
+    ``max_iter`` iterations (an integer >= 1)."""
+
+    memory: int = MEMORY
+    window: int = REFRESH_WINDOW
+    gain: float = REFRESH_GAIN
+    max_iter: int = MAX_PHASE_ITER
+
+
+def lbfgs_phase(start: Iterate, precond_solve, trial_point, tol, max_step,
+                limits: PhaseLimits = PhaseLimits()):
+    """Preconditioned L-BFGS from the :class:`Iterate` ``start`` (positions ``pos`` (N, 2) with
+    forces ``f``, energy ``e``, max force ``fm`` and pair list (i_p, j_p) built at ``pos_ref``),
+    until the max force is at most ``tol``.
 
     ``precond_solve(b)``: P^-1 b, P symmetric positive definite. ``trial_point(pos, d, t, i_p,
     j_p, pos_ref, trial, f_t)`` evaluates pos + t d into ``trial`` (energy, forces into ``f_t``,
     the pair list rebuilt when needed) and returns (energy, max force, rebuilt, i_p, j_p).
-    ``max_step``: the largest particle move of one step (a length). ``trial``, ``f_t``: work
-    arrays of pos's shape (swapped with pos, f on acceptance).
+    ``max_step``: the largest particle move of one step (a length). The iterate's ``trial``,
+    ``f_t``: work arrays (swapped with pos, f on acceptance). ``limits``: :class:`PhaseLimits`.
 
     Steps: t = 1 on the L-BFGS direction (capped to ``max_step``), halved until the energy falls
     (Armijo, c = 1e-4) or, once energy differences are below round-off, until the max force
@@ -74,8 +106,15 @@ def lbfgs_phase(pos, f, e, fm, i_p, j_p, pos_ref, precond_solve, trial_point, to
     rearrangement; or ``max_iter`` iterations: a new factor would serve better), LINE_SEARCH (no descent step even on P^-1 f) or
     NON_FINITE.
 
-    Returns (pos, f, e, fm, i_p, j_p, pos_ref, trial, f_t, n_iter, n_eval, code, residuals).
+    Returns (the last :class:`Iterate`, n_iter, n_eval, code, residuals).
+
+    One loop of about 90 lines: the direction, the line search and the update of the BFGS pairs
+    and of the window share the iterate's state and the pair history, which helpers would have
+    to pass back and forth whole.
     """
+    pos, f, e, fm, i_p, j_p = start.pos, start.f, start.e, start.fm, start.i_p, start.j_p
+    pos_ref, trial, f_t = start.pos_ref, start.trial, start.f_t
+    memory, window, gain, max_iter = limits.memory, limits.window, limits.gain, limits.max_iter
     s_hist, y_hist, rho_hist = [], [], []
     n_iter = n_eval = 0
     residuals = []
@@ -146,4 +185,4 @@ def lbfgs_phase(pos, f, e, fm, i_p, j_p, pos_ref, precond_solve, trial_point, to
             else:
                 code = SLOW
                 break
-    return pos, f, e, fm, i_p, j_p, pos_ref, trial, f_t, n_iter, n_eval, code, residuals
+    return Iterate(pos, f, e, fm, i_p, j_p, pos_ref, trial, f_t), n_iter, n_eval, code, residuals

@@ -6,6 +6,8 @@ preconditioner one step lands on the minimum; on a non-quadratic manufactured en
 converges to the known minimum; and a Newton relaxation of a packing on the sparse path reaches
 the same minimum with and without the phase, with far fewer factorizations and the sparse
 pattern kept over pair-list rebuilds."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -69,8 +71,9 @@ def _phase(a, c, p, x0, x_star, tol, **kw):
     f = np.empty_like(pos)
     e, fm, *_ = tp(pos, np.zeros(pos.size), 0.0, None, None, None, pos.copy(), f)
     p_inv = np.linalg.inv(p)
-    return qn.lbfgs_phase(pos, f, e, fm, None, None, pos.copy(), lambda b: p_inv @ b, tp, tol,
-                          10.0, np.empty_like(pos), np.empty_like(pos), **kw)
+    start = qn.Iterate(pos, f, e, fm, None, None, pos.copy(), np.empty_like(pos), np.empty_like(pos))
+    at, *out = qn.lbfgs_phase(start, lambda b: p_inv @ b, tp, tol, 10.0, qn.PhaseLimits(**kw))
+    return (at.pos, at.f, at.e, at.fm, at.i_p, at.j_p, at.pos_ref, at.trial, at.f_t, *out)
 
 
 def test_one_step_on_a_quadratic_preconditioned_by_its_hessian():
@@ -144,7 +147,8 @@ def test_newton_on_the_sparse_path_reaches_the_same_minimum(packing, monkeypatch
     for phase in (False, True):
         made.clear()
         monkeypatch.setattr("sim.minimize.newton",
-                            lambda *a, _p=phase, **k: real_newton(*a, quasi_newton_phase=_p, **k))
+                            lambda *a, _p=phase, **k: real_newton(
+                                *a[:4], replace(a[4], quasi_newton_phase=_p), **k))
         r = relax(start, s.W, H2, law, tol_abs=1e-11, chord=chord)
         assert r.converged and r.fmax <= 1e-11
         assert fa.factorize(r.pos_n2, *r.pairs, s.W, H2, *law.args()).positive_definite
