@@ -65,7 +65,7 @@ sizes: $(STAMP)
 	$(BIN)/vacfrac sweep scans/sizes.toml --workers 1 --out scans/results
 	$(BIN)/vacfrac sweep scans/sizes-large.toml --workers 1 --out scans/results
 	$(BIN)/vacfrac sweep scans/sizes-317.toml --workers 1 --out scans/results
-	$(BIN)/python -c "from validation.scans.size_law import write_size_law; write_size_law('scans/results')"
+	$(BIN)/python -c "from validation.scans.size_claims import write_size_law; write_size_law('scans/results')"
 
 clean:
 	rm -rf $(VENV) $(PEERS_VENV) .pytest_cache .hypothesis

@@ -112,3 +112,22 @@ def g(v, digits=3):
     if isinstance(v, float):
         return f"{v:.{digits}g}"
     return str(v)
+
+
+def _f(x, digits=4) -> str:
+    return "n/a" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.{digits}g}"
+
+
+def _pm(x, err, digits=3) -> str:
+    if x is None:
+        return "n/a"
+    return f"{x:.{digits}f} ± {err:.{digits}f}"
+
+
+def _attr(record, name):
+    """``record.name``, None when there is no record (e.g. no contact families in a small box)."""
+    return None if record is None else getattr(record, name)
+
+
+def _pct(x, digits=2) -> str:
+    return "n/a" if x is None else f"{100 * x:.{digits}f} %"

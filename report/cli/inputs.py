@@ -139,7 +139,8 @@ def add_scene_args(p, default_help="a built-in case") -> None:
 def scene_from_args(args, default=None):
     """The scene the arguments name, checked (fields, file, and that this machine can hold it);
     InputError or ValueError (one line) otherwise."""
-    from sim.scene import load_scene_toml, named_scene
+    from sim.scene import named_scene
+    from sim.scene_file import load_scene_toml
     if args.scene_file and args.scene:
         raise InputError("give either SCENE.toml or --scene NAME, not both")
     if args.scene_file:

@@ -1,5 +1,6 @@
-"""The benchmark figure of where the suite's sweep spends its time (costs.json,
-validation.bench.peers.costs)."""
+"""The benchmark figures: run time against error (accuracy.json), where the suite's sweep spends
+its time (costs.json, validation.bench.peers.costs) and the slide against Newton alone
+(slide.json)."""
 from __future__ import annotations
 
 from matplotlib.figure import Figure
@@ -79,4 +80,34 @@ def fig_slide(slide) -> Figure:
         # under the panel: the curves fill it from the first push to the last
         ax.legend(fontsize=5.5, loc="upper center", bbox_to_anchor=(0.5, -0.2), frameon=False)
     axes[0].set_ylabel("wall time of the push (s)")
+    return fig
+
+
+# -- run time against error -----------------------------------------------------------------------
+@styled
+def fig_bench(accuracy) -> Figure:
+    """Run time against error from the benchmark's ``accuracy.json`` (its
+    validation.bench.records.AccuracyResult): every setting on the file's
+    Pareto axes (run time, error; log-log), coloured by minimizer, the Pareto front joined.
+    Errors of exactly 0 (the reference) are drawn at the axis floor 1e-16."""
+    ax_t, ax_e = (accuracy.pareto_axes or ["wall_s_median", "energy_rel_error_max"])[:2]
+    fig = Figure(figsize=(5.6, 3.8), layout="constrained")
+    ax = fig.add_subplot()
+    groups = {}
+    for e in accuracy.entries:
+        t, err = e.get(ax_t), e.get(ax_e)
+        if t is None or err is None:
+            continue
+        key = e.get("minimizer", "?") + (" (verified)" if e.get("verify") else "")
+        groups.setdefault(key, []).append((max(float(err), 1e-16), float(t), e))
+    for k, (key, pts) in enumerate(sorted(groups.items())):
+        ax.loglog([p[0] for p in pts], [p[1] for p in pts], "o", color=SCENE_COLOURS[k % 7], label=key, ms=4.5)
+    front = sorted((max(float(e[ax_e]), 1e-16), float(e[ax_t])) for e in accuracy.entries
+                   if e.get("pareto") and e.get(ax_e) is not None and e.get(ax_t) is not None)
+    if front:
+        ax.loglog(*zip(*front), "k-", lw=0.8, label="Pareto front")
+    ax.set_xlabel(f"{ax_e} (relative)")
+    ax.set_ylabel(f"{ax_t} (s)")
+    ax.set_title("Run time against error (one sweep per setting)")
+    ax.legend(fontsize=7)
     return fig

@@ -16,9 +16,10 @@ from validation.branch_study import DIAGRAM_SCENES
 
 from . import paper as F
 from ..sections import stress as S
-from .bench import fig_costs, fig_slide
+from .bench import fig_bench, fig_costs, fig_slide
 from ..branch_figures import fig_bifurcation
 from .size_law import fig_size_law
+from .table1 import fig_table1
 
 
 @dataclass(frozen=True)
@@ -72,7 +73,7 @@ def _bifurcation(name):
 
 def _bench(f, bench):
     acc = bench.get("accuracy")
-    return F.fig_bench(acc) if isinstance(acc, AccuracyResult) and acc.entries else None
+    return fig_bench(acc) if isinstance(acc, AccuracyResult) and acc.entries else None
 
 
 def _costs(f, bench):
@@ -123,7 +124,7 @@ FIGURES = (
     FigureSpec("fig_table1", "Table 1 rerun: steepest-descent events against τ and s (brackets as error bars), "
                "the first push without the vacancy (diamonds), the paper's values (stars) and the "
                "converged newton events (bands: dashed at the paper's pushes, dotted at 0.1 % steps).",
-               lambda f, bench: F.fig_table1(f.table1_grid, f.table1_refs, PAPER_TABLE1_TAU, PAPER_TABLE1_S)),
+               lambda f, bench: fig_table1(f.table1_grid, f.table1_refs, PAPER_TABLE1_TAU, PAPER_TABLE1_S)),
     *(FigureSpec(f"fig_branches_{n.replace('-', '_')}",
                  f"Bifurcation diagram, {n}: (a) piston force of every continued branch (minima solid, "
                  "saddles dashed; blue the stable path, red the mirror-symmetric branch) with the "

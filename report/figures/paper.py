@@ -21,7 +21,6 @@ import numpy as np  # noqa: E402
 from matplotlib.collections import LineCollection, PatchCollection  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.patches import Circle, Rectangle  # noqa: E402
-from matplotlib.ticker import NullFormatter  # noqa: E402
 
 from validation.failure import ok  # noqa: E402
 
@@ -316,58 +315,6 @@ def fig_critical_vs_size(results, passing_strain: float | None = None, paper=Non
     return fig
 
 
-# -- Table 1 -------------------------------------------------------------------------------------
-@styled
-def fig_table1(grid, references=(), paper_tau=None, paper_s=None) -> Figure:
-    """The paper's Table 1 as two panels: the steepest descent's bisected split, vanish and
-    instability strains (brackets as error bars) and its first push without the vacancy, against
-    tau (at s = 0.001) and against s (at tau = 0.001), with the paper's values (stars) and the
-    converged newton runs as horizontal bands (brackets). ``grid``, ``references``:
-    :class:`validation.paper.table1.Table1Run`."""
-    fig = Figure(figsize=(7.2, 4.1), layout="constrained")
-    axes = fig.subplots(1, 2, sharey=True)
-    panels = (("τ (relative force tolerance)", [(r.tau, r) for r in grid if abs(r.s - 0.001) < 1e-12], paper_tau),
-              ("s (step size, R)", [(r.s, r) for r in grid if abs(r.tau - 0.001) < 1e-12], paper_s))
-    ls = ("--", ":")
-    for ax, (xlabel, pts, paper) in zip(axes, panels):
-        ok = [(x, r) for x, r in pts if r.ok]
-        _errorbar_events(ax, [(x, r.events) for x, r in ok], float, events=("split", "vanish", "instability"),
-                         label_suffix=" (sd)")
-        fp = [(x, r.first_push_gone) for x, r in ok if r.first_push_gone is not None]
-        if fp:
-            ax.plot([x for x, _ in fp], [100 * v for _, v in fp], "D", mfc="none", color="#17becf", ms=6,
-                    label="first push without the vacancy (sd)")
-        bad = [x for x, r in pts if not r.ok]
-        if bad:
-            ax.plot(bad, [0.04] * len(bad), "x", color="k", ms=7, mew=1.5, label="run failed (no value)",
-                    transform=ax.get_xaxis_transform(), clip_on=False)
-        if paper:
-            ax.plot(list(paper), [100 * v for v in paper.values()], "*", ms=10, color="#e377c2",
-                    mec="k", mew=0.5, label="paper, Table 1")
-        for k, ref in enumerate(references):
-            if not ref.ok:
-                continue
-            for e in ("split", "vanish"):
-                ev = ref.event(e)
-                if ev:
-                    ax.axhspan(100 * ev.bracket[0], 100 * ev.bracket[1], color=EVENT_COLOURS[e], alpha=0.3)
-                    ax.axhline(100 * ev.value, color=EVENT_COLOURS[e], ls=ls[k % 2], lw=0.8,
-                               label=f"newton {e} ({ref.label}): {100 * ev.value:.3f} %")
-        ax.set_xscale("log")
-        ax.xaxis.set_minor_formatter(NullFormatter())
-        ax.set_xlabel(xlabel)
-    handles = {}
-    for ax in axes:
-        for h, lab in zip(*ax.get_legend_handles_labels()):
-            handles.setdefault(lab, h)
-    fig.legend(list(handles.values()), list(handles), loc="outside lower center", ncol=2,
-               frameon=False, fontsize=6.8)
-    axes[0].set_ylabel("critical strain ε_y (%)")
-    axes[0].set_title("(a) against τ at s = 0.001")
-    axes[1].set_title("(b) against s at τ = 0.001")
-    return fig
-
-
 # -- the lowest eigenvalue -----------------------------------------------------------------------
 @styled
 def fig_eigenvalues(results: dict, scalings: dict | None = None) -> Figure:
@@ -413,36 +360,6 @@ def fig_eigenvalues(results: dict, scalings: dict | None = None) -> Figure:
     a2.set_title("(b) λ_min ∝ (ε_c − ε)^(1/2) near the fold: fitted slopes", fontsize=8)
     if a2.lines:
         a2.legend(fontsize=6.5)
-    return fig
-
-
-# -- run time against error -----------------------------------------------------------------------
-@styled
-def fig_bench(accuracy) -> Figure:
-    """Run time against error from the benchmark's ``accuracy.json`` (its
-    validation.bench.records.AccuracyResult): every setting on the file's
-    Pareto axes (run time, error; log-log), coloured by minimizer, the Pareto front joined.
-    Errors of exactly 0 (the reference) are drawn at the axis floor 1e-16."""
-    ax_t, ax_e = (accuracy.pareto_axes or ["wall_s_median", "energy_rel_error_max"])[:2]
-    fig = Figure(figsize=(5.6, 3.8), layout="constrained")
-    ax = fig.add_subplot()
-    groups = {}
-    for e in accuracy.entries:
-        t, err = e.get(ax_t), e.get(ax_e)
-        if t is None or err is None:
-            continue
-        key = e.get("minimizer", "?") + (" (verified)" if e.get("verify") else "")
-        groups.setdefault(key, []).append((max(float(err), 1e-16), float(t), e))
-    for k, (key, pts) in enumerate(sorted(groups.items())):
-        ax.loglog([p[0] for p in pts], [p[1] for p in pts], "o", color=SCENE_COLOURS[k % 7], label=key, ms=4.5)
-    front = sorted((max(float(e[ax_e]), 1e-16), float(e[ax_t])) for e in accuracy.entries
-                   if e.get("pareto") and e.get(ax_e) is not None and e.get(ax_t) is not None)
-    if front:
-        ax.loglog(*zip(*front), "k-", lw=0.8, label="Pareto front")
-    ax.set_xlabel(f"{ax_e} (relative)")
-    ax.set_ylabel(f"{ax_t} (s)")
-    ax.set_title("Run time against error (one sweep per setting)")
-    ax.legend(fontsize=7)
     return fig
 
 

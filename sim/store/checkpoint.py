@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..evaluation import state_energy
-from ..protocol import SweepState
+from ..sweep_state import SweepState
 from ..version import code_version
 from .files import EntryError, FileRefused, atomic_write_bytes, read_regular, write_at
 from .journal import encode_record, read_records

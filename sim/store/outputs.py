@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ..evaluation import particle_fields
-from ..protocol import STEP_FIELDS, SweepState
+from ..sweep_state import STEP_FIELDS, SweepState
 from ..version import code_version
 from .files import atomic_write_text, json_safe
 

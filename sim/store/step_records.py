@@ -10,7 +10,7 @@ from dataclasses import fields
 
 import numpy as np
 
-from ..protocol import Frame, Step, SweepState
+from ..sweep_state import Frame, Step, SweepState
 from .entry import check_types
 
 

@@ -211,7 +211,7 @@ def test_every_reader_refuses_a_file_that_is_not_regular(tiny_run, tmp_path, mon
     theory cache are recomputed."""
     import theory.compiled as compiled
     from sim.store.entry import read_cache_entry
-    from sim.scene import load_scene_toml
+    from sim.scene_file import load_scene_toml
     s, _, _ = tiny_run
     specials = tmp_path / "specials"
     specials.mkdir()

@@ -12,7 +12,8 @@ from sim.lattice import lattice_positions
 from sim.minimize import relax, verify_minimum
 from sim.neighbours import cell_list_pairs
 from sim.protocol import energy_drops, run
-from sim.scene import named_scene, scene_from_dict
+from sim.scene import named_scene
+from sim.scene_file import scene_from_dict
 
 
 @pytest.fixture(scope="module")

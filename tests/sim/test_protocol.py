@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from sim.protocol import ConvergenceError, run
-from sim.scene import Scene, load_scene_toml, named_scene, scene_from_dict
+from sim.scene import Scene, named_scene
+from sim.scene_file import load_scene_toml, scene_from_dict
 from sim.store.checkpoint import Checkpoint
 from sim.store.outputs import write_outputs
 

@@ -5,8 +5,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from sim.scene import (MAX_SITES, Scene, load_scene_toml, n_sites, named_scene,
-                       scene_from_dict)
+from sim.scene import MAX_SITES, Scene, n_sites, named_scene
+from sim.scene_file import load_scene_toml, scene_from_dict
 
 # field -> (bad value, words the message must hold: the field and its range)
 BAD_FIELDS = [
@@ -108,7 +108,8 @@ def test_garbage_scene_files_give_a_scene_or_one_line(tmp_path, raw):
 def test_a_toml_scene_may_name_itself_beside_its_base(tmp_path):
     """``base`` picks the built-in case, ``name`` renames it: both apply (named_scene takes the case
     positionally, so a ``name`` field is an ordinary override)."""
-    from sim.scene import load_scene_toml, named_scene
+    from sim.scene import named_scene
+    from sim.scene_file import load_scene_toml
     p = tmp_path / "mine.toml"
     p.write_text('base = "one-point"\nname = "mine"\nm = 8\nn = 7\n')
     s = load_scene_toml(p)

@@ -1,5 +1,5 @@
 """One scene's sweep, read topologically: defects, rows, square order and mirror asymmetry at
-every recorded step. Pure functions of a finished :class:`sim.protocol.SweepState`."""
+every recorded step. Pure functions of a finished :class:`sim.sweep_state.SweepState`."""
 from __future__ import annotations
 
 import math

@@ -4,7 +4,7 @@ The loading path (the scene's protocol, verified minima) is followed to its firs
 particle moves more than JUMP_DISTANCE R beyond the affine map between two pushes: a branch of
 minima ended, or the push left it before its end). The jump is bisected to 1e-4 (each trial
 relaxed from the last state that did not jump) and the branch of the kept state continued to its
-end (validation.layering.hysteresis.continued_fold), passing small folds whose probe moves no particle by
+end (validation.layering.jumps.continued_fold), passing small folds whose probe moves no particle by
 JUMP_DISTANCE, until the end state relaxed PROBE beyond it jumps (where the continuation stops
 short, the bisected bracket stands): the end's mode v (the fold's null vector, or the unstable
 eigenvector past a branch point) says where the packing first gives way; the jump's displacement
@@ -35,7 +35,8 @@ from sim.protocol import blas_threads
 from sim.scene import named_scene
 from sim.version import code_version
 
-from .hysteresis import (JUMP_DISTANCE, bisect_jump, continued_fold, loading_path, relax_at)
+from .hysteresis import loading_path
+from .jumps import JUMP_DISTANCE, bisect_jump, continued_fold, relax_at
 from ..vocabulary import DEFAULT_RESOLUTION
 from ..record import Record, write_json
 from ..analysis.topology import vacancy_positions
@@ -147,7 +148,7 @@ def _snapshot(a_n2):
 
 
 def _first_large_fold(scene, pos_n2, eps0, eps_limit, law, max_segments=8):
-    """From the minimum ``pos_n2`` at eps0, the first branch end (validation.layering.hysteresis.
+    """From the minimum ``pos_n2`` at eps0, the first branch end (validation.layering.jumps.
     continued_fold) from which a relaxation PROBE beyond it jumps by more than JUMP_DISTANCE:
     small folds on the way (a contact switching, a few particles settling) are passed, each
     probed state continued again. Returns (BranchEnd, the state the probe reached) or (None,

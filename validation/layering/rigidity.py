@@ -36,7 +36,8 @@ import numpy as np
 from sim.scene import named_scene
 from sim.version import code_version
 
-from .hysteresis import continued_fold, hysteresis_loop, loading_path
+from .hysteresis import hysteresis_loop, loading_path
+from .jumps import continued_fold
 from ..record import Record, write_json
 
 WINDOWS = (5, 6, 7, 8, 9, 10)

@@ -26,7 +26,7 @@ from sim.version import code_version
 
 from ..branches import sweep_for_branches
 from ..analysis.critical import critical_strains
-from .hysteresis import JUMP_DISTANCE, relax_at
+from .jumps import JUMP_DISTANCE, relax_at
 from ..vocabulary import DEFAULT_RESOLUTION
 from ..record import Record, write_json
 from ..analysis.topology import describe_state, describe_sweep

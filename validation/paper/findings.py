@@ -15,7 +15,8 @@ from ..analysis.glide import GlideSummary, glide_summary, tracks_before_vanishin
 from ..layering.geometry import layering
 from .plan import Plan
 from ..failure import AnalysisError, ok
-from ..scans.size_law import SizeLaw, size_law_claims
+from ..scans.size_claims import size_law_claims
+from ..scans.size_law import SizeLaw
 from ..stress.records import StressAnalysis
 from .stories import Belt, Layout, belt, scene_layout, scene_story
 from .table1 import Table1Comparison, Table1Run, compare_table1, table1_run

@@ -9,7 +9,7 @@ scene entry, then grid). ``resolution`` (the bisection resolution, default 1e-4)
 the table, default the file's stem), ``description`` (a string) and ``[claim]`` (claims rows from
 the table, :func:`validation.scans.claims.scan_claims`; ``by`` is ``name`` or a field of every
 point's params) are optional. The file is read only if it is a regular file of at most 1 MB (the
-scene file's reader, :func:`sim.scene.read_toml`). Every point is built as a Scene when the file
+scene file's reader, :func:`sim.scene_file.read_toml`). Every point is built as a Scene when the file
 is read, so a bad value is refused (one line naming the file, the point and the field) before any
 work, and so are: more than :data:`MAX_POINTS` points (counted before any is built), values nested
 deeper than :data:`MAX_DEPTH`, TOML dates and times (no Scene field takes one), a grid list or
@@ -24,7 +24,8 @@ import math
 from dataclasses import dataclass, fields
 from pathlib import Path
 
-from sim.scene import NAME_RE, Scene, read_toml, scene_from_dict
+from sim.scene import NAME_RE, Scene
+from sim.scene_file import read_toml, scene_from_dict
 from sim.store.run_folder import safe_filename
 
 from ..vocabulary import DEFAULT_RESOLUTION, EVENT_KEYS, check_resolution

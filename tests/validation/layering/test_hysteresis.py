@@ -9,8 +9,8 @@ import pytest
 
 from sim.contact import Law
 from sim.scene import named_scene
-from validation.layering.hysteresis import (JUMP_DISTANCE, Hysteresis, branch_crossings, grid_crossing,
-                                   hysteresis_loop, relax_at)
+from validation.layering.hysteresis import Hysteresis, branch_crossings, grid_crossing, hysteresis_loop
+from validation.layering.jumps import JUMP_DISTANCE, relax_at
 from validation.analysis.order import count_rows
 
 

@@ -421,9 +421,9 @@ def test_ctrl_c_during_a_sweep_is_one_line_and_resumable(tmp_path, twice):
 
 @pytest.mark.parametrize("kind", ["fifo", "dev-zero"])
 def test_the_scene_files_reader_is_the_same(tmp_path, kind):
-    """The sweep file's reader is the scene file's (sim.scene.read_toml): a scene file that is a
+    """The sweep file's reader is the scene file's (sim.scene_file.read_toml): a scene file that is a
     FIFO (before: `vacfrac run` blocked on it) or a symlink to /dev/zero is refused unread."""
-    from sim.scene import load_scene_toml
+    from sim.scene_file import load_scene_toml
     path = tmp_path / "scene.toml"
     if kind == "fifo":
         os.mkfifo(path)

@@ -10,8 +10,8 @@ import pytest
 from validation.scans.table import PointResult, ScanTable
 from validation.vocabulary import EVENT_KEYS
 from validation.analysis.records import EventValue
-from validation.scans.size_law import (eps_rows, event_law, fit_law, size_law, size_law_claims,
-                                 size_points)
+from validation.scans.size_claims import size_law_claims
+from validation.scans.size_law import eps_rows, event_law, fit_law, size_law, size_points
 
 from tests import REPO
 
@@ -213,7 +213,7 @@ def test_the_fit_window_of_an_exact_law_is_flat():
 def test_write_size_law_round_trip(tmp_path):
     import json
 
-    from validation.scans.size_law import write_size_law
+    from validation.scans.size_claims import write_size_law
     assert write_size_law(tmp_path) is None  # no tables: nothing written
     rows = _rows("one-point", lambda m: 0.01 + 0.6 / m) + _rows("perfect", lambda m: 0.02 + 0.36 / m)
     (tmp_path / "sizes.json").write_text(json.dumps(ScanTable("sizes", tuple(rows), 0, 0).to_json()))

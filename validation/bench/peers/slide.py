@@ -36,7 +36,8 @@ from sim.protocol import run
 
 from .costs import peers_file_row
 from ..machine import header
-from .benchmark import AGREE_REL, build_request, default_settings, run_worker
+from .benchmark import build_request, default_settings, run_worker
+from .compare import AGREE_REL
 from ..records import SlideResult
 from .sizes import SIZE_SWEEPS
 from ..suite.sweep import sweep_scene, warm_up, warm_up_kernels

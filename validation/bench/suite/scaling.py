@@ -22,7 +22,8 @@ from sim.factor import factorize
 from sim.forcefield import energy_forces
 from sim.minimize import relax
 from sim.neighbours import cell_list_pairs
-from sim.protocol import SweepCache, advance, blas_threads, chord_factor, initial_state, run
+from sim.protocol import advance, blas_threads, chord_factor, initial_state, run
+from sim.sweep_state import SweepCache
 from sim.scene import named_scene
 from sim.store.checkpoint import Checkpoint
 

@@ -31,7 +31,7 @@ from ..records import SweepResult
 def eps_vanish(steps) -> float | None:
     """Strain of the first step whose energy is below the previous step's (see module docstring).
 
-    steps: sequence of records with ``.strain`` and ``.energy`` (sim.protocol.Step), in order.
+    steps: sequence of records with ``.strain`` and ``.energy`` (sim.sweep_state.Step), in order.
 
     >>> from types import SimpleNamespace as S
     >>> eps_vanish([S(strain=0.01, energy=1.0), S(strain=0.02, energy=2.0), S(strain=0.03, energy=1.5)])

@@ -58,7 +58,7 @@ def test_newton_on_the_sparse_path_reaches_the_banded_minimum(monkeypatch):
 def test_push_record_is_reported(tmp_path):
     """Section 9 and `vacfrac bench scaling` state the push's time, its target and its sweep."""
     from report.cli.bench_tables import scaling_table
-    from report.sections.bench import push_markdown
+    from report.sections.peers import push_markdown
     r = quasi_static_push_record(8, strain=0.004, step=1e-3, cache_dir=tmp_path)
     text = "\n".join(push_markdown(r))
     assert f"N = {r['N']}" in text and "target 30 s: met" in text
