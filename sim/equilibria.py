@@ -9,10 +9,10 @@ a within R of it, so
     dG/deps: the y-component of particle a is H0 V_pw''(H - y_a), all else 0 (exact),
     dU/deps = H0 P at an equilibrium (P the piston force, sim.forcefield).
 
-The Hessian is factorized by :mod:`sim.factor` (banded Cholesky, CHOLMOD on the pair list's
+The Hessian is factorized by :mod:`sim.linalg.factor` (banded Cholesky, CHOLMOD on the pair list's
 pattern, whose ordering is reused along a branch while the pair list lasts; QDLDL's LDL^T where it
 is indefinite). Rattlers (dofs without stiffness) get 1 on their diagonal there and are no mode.
-The Morse index counts eigenvalues below the zero-mode floor of :func:`sim.factor.zero_mode_floor`
+The Morse index counts eigenvalues below the zero-mode floor of :func:`sim.linalg.factor.zero_mode_floor`
 (floppy regions relaxed to the force tolerance show curvatures of that order of either sign): a
 Cholesky of H that succeeds certifies index 0 with nothing else computed; otherwise the index is
 the inertia of the LDL^T of H - floor I.
@@ -36,14 +36,14 @@ import scipy.sparse
 
 from .contact import Law, piston_strain_derivative
 from .continuation import SymmetricLDL, System
-from .factor import hessian, lowest_mode, triplet_matvec, zero_mode_floor
+from .linalg.factor import hessian, lowest_mode, triplet_matvec, zero_mode_floor
 from .forcefield import energy_forces, energy_forces_piston, fmax
 from .neighbours import cell_list_pairs, needs_rebuild
-from .sparsity import PatternCache
+from .linalg.sparsity import PatternCache
 
 
 def _regularized(csr):
-    """1 on zero diagonals (rattlers' dofs), as sim.factor does before factorizing."""
+    """1 on zero diagonals (rattlers' dofs), as sim.linalg.factor does before factorizing."""
     d = csr.diagonal()
     if np.any(d == 0.0):
         csr = csr + scipy.sparse.diags((d == 0.0).astype(float), format="csr")
@@ -54,7 +54,7 @@ class HessianFactor:
     """The factor the continuation solves with at one state: the Cholesky of H when it succeeds
     (index 0, certified), else QDLDL's LDL^T of H; ``n_negative`` (the Morse index) is then
     counted from H - floor I on first use only (a corrector iterate never needs it).
-    ``solve(b)``, ``factor`` (the sim.factor.Factor)."""
+    ``solve(b)``, ``factor`` (the sim.linalg.factor.Factor)."""
 
     def __init__(self, hess, floor, patterns):
         self._hess, self._floor, self._patterns = hess, floor, patterns

@@ -32,12 +32,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from .contact import Law, piston_strain_derivative
-from .factor import Factor, factorize, hessian, lowest_mode, zero_mode_floor
-from .sparsity import PatternCache
+from .linalg.factor import Factor, factorize, hessian, lowest_mode, zero_mode_floor
+from .linalg.sparsity import PatternCache
 from .evaluation import evaluate
 from .forcefield import energy_forces, energy_forces_piston
 from .lattice import lattice_positions
-from .minimize import force_tolerance, relax
+from .minimizers.minimize import force_tolerance, relax
 from .neighbours import cell_list_pairs
 from .sweep_state import Frame, Step, SweepCache, SweepState
 
@@ -345,7 +345,7 @@ def blas_threads(n):
 def _thread_pools():
     """threadpoolctl's controller of the loaded libraries, made once: finding them costs 1-2 ms
     (100 ms the first time), a twentieth of the main sweep. The libraries a sweep uses are
-    loaded first (scipy's own OpenBLAS, CHOLMOD's through cvxopt in sim.factor): a controller
+    loaded first (scipy's own OpenBLAS, CHOLMOD's through cvxopt in sim.linalg.factor): a controller
     knows only those loaded when it is made."""
     import scipy.linalg.lapack  # noqa: F401
     import scipy.sparse.linalg  # noqa: F401

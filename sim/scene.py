@@ -126,7 +126,7 @@ class Scene:
     ``fire_through``: None (default: Newton alone), or, with minimizer newton, a max force (units
     of ``force_unit``, in FIRE_THROUGH_RANGE) down to which FIRE slides through the first
     indefinite Hessian of each relaxation (a rearrangement) before Newton finishes
-    (:func:`sim.newton.newton`): about twice as fast at 1e5 particles, where Newton's slides
+    (:func:`sim.minimizers.newton.newton`): about twice as fast at 1e5 particles, where Newton's slides
     cost a solve a step; it may end in another minimum of a glassy landscape.
     ``verify``: check every recorded state is a minimum (Hessian positive definite) and leave saddles.
     ``observables``: what to record besides energy and strain, a subset of OBSERVABLES.

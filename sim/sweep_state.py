@@ -8,8 +8,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .factor import Factor
-from .sparsity import PatternCache
+from .linalg.factor import Factor
+from .linalg.sparsity import PatternCache
 
 
 STEP_FIELDS = ("step", "strain", "H", "energy", "piston_force", "fmax", "n_iter", "n_force_evals",
@@ -23,7 +23,7 @@ class Step:
 
     strain eps_y; H piston height; energy U; piston_force (E R); fmax max residual force;
     n_iter, n_force_evals of the relaxation(s) of this step; converged, reason as in
-    :class:`sim.minimize.Relaxation`; is_minimum: Hessian positive definite (None if not checked);
+    :class:`sim.minimizers.minimize.Relaxation`; is_minimum: Hessian positive definite (None if not checked);
     lowest_eigenvalue of the Hessian (None unless the scene asks for "eigenvalues");
     saddle_escapes: how many times a saddle was left along its unstable mode; n_zero_modes: dofs of
     rattlers; wall_s: wall time of this step.

@@ -250,3 +250,33 @@ def test_no_import_of_our_modules_inside_functions():
             continue
         found += [f"{rel}:{line} imports {mod}" for line, mod in _function_imports(f)]
     assert not found, "imports of our modules inside functions:\n" + "\n".join(found)
+
+
+# --- sizes: modules and folders -------------------------------------------------------------------
+
+#: the most lines a module of ours holds (a longer one is split by job)
+MAX_MODULE_LINES = 400
+#: the most modules (``__init__`` aside) a folder of ours holds, with the folders still above it:
+#: theory/ (18: the sympy derivations, their code generation and the anisotropic solid; to be cut
+#: into subpackages), sim/ and report/cli/ (13 each: sim's continuation and singular modules leave
+#: for sim/continuation/ with issue 25; report/cli has one module per command)
+MAX_FOLDER_MODULES = 12
+OVER_FOLDERS = {"theory": 18, "sim": 13, "report/cli": 13}
+
+
+def test_no_module_over_400_lines():
+    long = [f"{f.relative_to(ROOT)}: {n}" for f in sorted(ROOT.glob("*/**/*.py"))
+            if f.relative_to(ROOT).parts[0] in OURS
+            and (n := len(f.read_text().splitlines())) > MAX_MODULE_LINES]
+    assert not long, f"modules over {MAX_MODULE_LINES} lines: {long}"
+
+
+def test_no_folder_over_12_modules():
+    over = {}
+    for pkg in sorted(OURS):
+        for folder in [ROOT / pkg, *sorted(p for p in (ROOT / pkg).rglob("*") if p.is_dir())]:
+            n = len([f for f in folder.glob("*.py") if f.name != "__init__.py"])
+            if n > MAX_FOLDER_MODULES:
+                over[folder.relative_to(ROOT).as_posix()] = n
+    grown = {k: n for k, n in over.items() if n > OVER_FOLDERS.get(k, MAX_FOLDER_MODULES)}
+    assert not grown, f"folders over {MAX_FOLDER_MODULES} modules: {grown}"

@@ -66,7 +66,7 @@ LATTICE_FD_RTOL = 1e-7
 #: Bisection tolerance of theory.compressed_lattice.self_consistent_passing_strain (its default).
 SELF_CONSISTENT_ATOL = 1e-10
 
-# --- sim.minimize / sim.protocol (tests/test_minimize.py, tests/test_protocol.py) ---
+# --- sim.minimizers.minimize / sim.protocol (tests/sim/minimizers/test_minimize.py, tests/sim/test_protocol.py) ---
 #: Absolute max-force tolerance the minimizer comparisons relax to (units E R; contact forces at 2 %
 #: strain are ~1e-3, so this is ~1e-9 relative: well inside the energy/position budgets below).
 MIN_TOL_ABS = 1e-12

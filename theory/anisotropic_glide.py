@@ -47,10 +47,11 @@ import sympy as sp
 
 from theory import checks
 from theory.anisotropic import (C11, C12, C22, C66, characteristic_roots, hole_stress_cartesian,
-                                rotate_stiffness, symmetric_in_roots, voigt_stiffness)
+                                symmetric_in_roots)
 from theory.codegen import numeric
 from theory.frames import rotate_tensor_expr
 from theory.glide import rotate_stress
+from theory.stiffness import rotate_stiffness, voigt_stiffness
 from theory.symbols import P, b, h, phi
 
 #: The glide angle of the paper's upper dislocation (Fig. 2a): 60 degrees.

@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from theory import anisotropic as an
+from theory import stiffness
 from theory import anisotropic_glide as ag
 from theory import checks
 from theory.summary import H_OVER_B_RANGE
@@ -56,13 +57,13 @@ def parse_moduli(text: str, name: str = "--moduli") -> np.ndarray:
     except ValueError:
         raise ValueError(f"{name} must be four numbers C_xxxx,C_yyyy,C_xxyy,C_xyxy separated by commas, "
                          f"got {text!r}") from None
-    return an.orthotropic_stiffness(values, name)
+    return stiffness.orthotropic_stiffness(values, name)
 
 
 #: The largest |modulus|, in any unit. The numbers are computed for the moduli over their scale
 #: (a power of two, so exactly; the physics is scale-free) and those in the unit of the moduli are
 #: scaled back: within a factor 1e14 of the scale for every stiffness the checks admit
-#: (``theory.anisotropic.MIN_EIGEN_RATIO``, ``theory.summary.H_OVER_B_RANGE``), so within this
+#: (``theory.stiffness.MIN_EIGEN_RATIO``, ``theory.summary.H_OVER_B_RANGE``), so within this
 #: range none overflows or underflows (float64 ends at 1.8e308 and, normal, 2.2e-308).
 MODULI_SCALE_RANGE = (1e-250, 1e250)
 #: the numbers in the unit of the moduli (the others are dimensionless)
@@ -72,7 +73,7 @@ DIMENSIONAL = ("E_x", "E_y", "G_xy", "energy_factor_x", "energy_factor_y", "ener
 
 
 def _checked_moduli(moduli, name):
-    C = parse_moduli(moduli, name) if isinstance(moduli, str) else an.orthotropic_stiffness(moduli, name)
+    C = parse_moduli(moduli, name) if isinstance(moduli, str) else stiffness.orthotropic_stiffness(moduli, name)
     top = float(np.abs(C).max())
     lo, hi = MODULI_SCALE_RANGE
     if not lo <= top <= hi:
@@ -100,7 +101,7 @@ def anisotropic_numbers(moduli, h_over_b: float = 1.0, name: str = "--moduli") -
     """
     given = _checked_moduli(moduli, name)
     h_over_b = float(checks.closed_interval("h_over_b", h_over_b, *H_OVER_B_RANGE))
-    e = an.binary_exponent(given)
+    e = stiffness.binary_exponent(given)
     C = np.ldexp(given, -e)  # the moduli in a unit of their own scale, exactly
     mu1, mu2 = an.characteristic_roots(C)
     comp = np.linalg.inv(C)

@@ -27,7 +27,7 @@ import numpy as np
 from sim.continuation import continue_branch, corrector, newton_fixed, point_at
 from sim.equilibria import Mirror, Packing, mirror_partner
 from sim.lattice import lattice_positions
-from sim.minimize import relax
+from sim.minimizers.minimize import relax
 from sim.singular import locate_singular, refine_zero
 from sim.protocol import blas_threads, energy_drops, run
 

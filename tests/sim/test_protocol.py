@@ -102,7 +102,7 @@ def test_resume_is_bit_identical_on_the_sparse_path(tmp_path, monkeypatch, verif
     """On the supernodal sparse path (large boxes) the ordering of a factorization follows the
     pattern of its pair list: the checkpoint keeps the pair list of the chord operator, so a
     resumed run rebuilds the very same factor."""
-    import sim.factor as nw
+    import sim.linalg.factor as nw
     monkeypatch.setattr(nw, "BANDED_MAX_KD", -1)
     s = named_scene("one-point", **(SMALL | dict(verify=verify)))
     st = run(s)

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from sim.contact import Law
-from sim.factor import factorize
-from sim.minimize import relax
+from sim.linalg.factor import factorize
+from sim.minimizers.minimize import relax
 from sim.neighbours import cell_list_pairs
 from sim.protocol import predict, run
 from sim.scene import named_scene

@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from sim.evaluation import evaluate
 from sim.lattice import all_sites
 from sim.contact import Law
-from sim.minimize import relax, verify_minimum
+from sim.minimizers.minimize import relax, verify_minimum
 from sim.neighbours import cell_list_pairs
 from sim.protocol import ConvergenceError, initial_state, run
 from sim.scene import Scene, named_scene

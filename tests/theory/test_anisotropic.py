@@ -13,6 +13,7 @@ from hypothesis import given, settings, strategies as st
 from tests.strategies import loads
 from tests.tolerances import ANISO_DEGENERATE_ATOL, ANISO_FD_ATOL, ANISO_FIELD_ATOL
 from theory import anisotropic as an
+from theory import stiffness
 from theory.kirsch import kirsch_cartesian, kirsch_polar
 
 ISO = np.array([[3.0, 1.0, 0.0], [1.0, 3.0, 0.0], [0.0, 0.0, 1.0]])     # lambda = mu = 1, nu = 1/3
@@ -34,7 +35,7 @@ def orthotropic(draw):
 @st.composite
 def general(draw):
     """A positive-definite general stiffness: an orthotropic one turned by a random angle."""
-    return an.rotate_stiffness(draw(orthotropic()), draw(st.floats(0.0, math.pi)))
+    return stiffness.rotate_stiffness(draw(orthotropic()), draw(st.floats(0.0, math.pi)))
 
 
 LOAD = loads(-2.0, 2.0)
@@ -128,7 +129,7 @@ def test_hole_edge_is_traction_free(C, sxx, syy, sxy, t):
 
 def test_far_field_tends_to_the_load_like_a2_over_r2():
     """|sigma - sigma_far| falls like (a / r)^2: slope -2 between r = 1e2 a and 1e4 a."""
-    C = an.rotate_stiffness(np.array([[1.0, 0.3, 0.0], [0.3, 4.0, 0.0], [0.0, 0.0, 0.7]]), 0.4)
+    C = stiffness.rotate_stiffness(np.array([[1.0, 0.3, 0.0], [0.3, 4.0, 0.0], [0.0, 0.0, 0.7]]), 0.4)
     far = np.array([[0.3, 0.2], [0.2, -1.0]])
     t = np.linspace(0.1, 2 * math.pi, 9)
     dev = [np.abs(an.hole_stress_polar(r, t, 1.0, far, C)
@@ -152,7 +153,7 @@ def test_field_is_in_equilibrium_and_compatible(seed):
     """div sigma = 0 and the strains e = a sigma (compliance of the material) satisfy
     e_xx,yy + e_yy,xx = 2 e_xy,xy: central differences at points near the hole."""
     rng = np.random.default_rng(seed)
-    C = an.rotate_stiffness(np.array([[0.4, 0.2, 0.0], [0.2, 3.0, 0.0], [0.0, 0.0, 0.6]]), rng.uniform(0, 3))
+    C = stiffness.rotate_stiffness(np.array([[0.4, 0.2, 0.0], [0.2, 3.0, 0.0], [0.0, 0.0, 0.6]]), rng.uniform(0, 3))
     comp = np.linalg.inv(C)
     far = [[rng.uniform(-1, 1), 0.3], [0.3, -1.0]]
     h = 1e-2
@@ -258,19 +259,19 @@ def test_turning_material_and_load_turns_the_field(C, t, sxx, syy, sxy):
     p = np.array([1.3, -0.8])
     s0 = an.hole_stress_cartesian(p[0], p[1], 1.0, far, C)
     q = R @ p
-    s1 = an.hole_stress_cartesian(q[0], q[1], 1.0, R @ far @ R.T, an.rotate_stiffness(C, t))
+    s1 = an.hole_stress_cartesian(q[0], q[1], 1.0, R @ far @ R.T, stiffness.rotate_stiffness(C, t))
     scale = max(np.abs(far).max(), 1e-300)
     np.testing.assert_allclose(s1, R @ s0 @ R.T, rtol=0, atol=1e-11 * scale)
 
 
 def test_quarter_turn_swaps_x_and_y_and_half_turn_changes_nothing():
     C = np.array([[0.5, 0.3, 0.0], [0.3, 4.0, 0.0], [0.0, 0.0, 0.7]])
-    C90 = an.rotate_stiffness(C, math.pi / 2)
+    C90 = stiffness.rotate_stiffness(C, math.pi / 2)
     np.testing.assert_allclose(C90, [[4.0, 0.3, 0.0], [0.3, 0.5, 0.0], [0.0, 0.0, 0.7]], atol=1e-15)
     ky, kx = an.orthotropic_concentration_closed_form(C)
     assert an.concentration_factor(C90, [[0.0, 0.0], [0.0, 1.0]]) == pytest.approx(kx, rel=1e-12)
     assert ky != pytest.approx(kx, rel=1e-3)
-    C180 = an.rotate_stiffness(C, math.pi)
+    C180 = stiffness.rotate_stiffness(C, math.pi)
     np.testing.assert_allclose(C180, C, atol=1e-15)
     r, t = _points(5)
     far = [[0.2, 0.4], [0.4, -1.0]]
@@ -292,15 +293,15 @@ def test_quarter_turn_swaps_x_and_y_and_half_turn_changes_nothing():
 ])
 def test_bad_moduli_are_refused_by_name(bad, words):
     with pytest.raises(ValueError, match=f"--moduli must be.*{words}|--moduli.*{words}"):
-        an.orthotropic_stiffness(bad, name="--moduli")
+        stiffness.orthotropic_stiffness(bad, name="--moduli")
 
 
 def test_tensor_voigt_round_trip_and_symmetrization():
-    C = an.rotate_stiffness(np.array([[0.5, 0.3, 0.0], [0.3, 4.0, 0.0], [0.0, 0.0, 0.7]]), 0.3)
-    np.testing.assert_allclose(an.tensor_to_voigt(an.voigt_to_tensor(C)), C, atol=1e-15)
-    T = an.voigt_to_tensor(C)
+    C = stiffness.rotate_stiffness(np.array([[0.5, 0.3, 0.0], [0.3, 4.0, 0.0], [0.0, 0.0, 0.7]]), 0.3)
+    np.testing.assert_allclose(stiffness.tensor_to_voigt(stiffness.voigt_to_tensor(C)), C, atol=1e-15)
+    T = stiffness.voigt_to_tensor(C)
     T[0, 1, 0, 1] += 0.2          # a minor/major asymmetric part is averaged out
     T[0, 0, 1, 1] += 0.1
-    Cs = an.tensor_to_voigt(T)
+    Cs = stiffness.tensor_to_voigt(T)
     assert Cs[2, 2] == pytest.approx(C[2, 2] + 0.05)
     assert Cs[0, 1] == pytest.approx(C[0, 1] + 0.05)

@@ -11,6 +11,7 @@ from hypothesis import given, settings, strategies as st
 from tests.reference import edge_dislocation_displacement
 from tests.tolerances import ANISO_FD_ATOL, ANISO_FIELD_ATOL
 from theory import anisotropic as an
+from theory import stiffness
 from theory import anisotropic_glide as ag
 from theory.glide import paper_glide_frame_expr
 from theory.symbols import b, h, nu, phi
@@ -79,12 +80,12 @@ def test_dislocation_field_turns_with_the_material():
     p, b_2 = np.array([0.8, -1.1]), np.array([0.6, 0.8])
     s0 = ag.dislocation_stress(p[0], p[1], b_2, C)
     q = R @ p
-    s1 = ag.dislocation_stress(q[0], q[1], R @ b_2, an.rotate_stiffness(C, t))
+    s1 = ag.dislocation_stress(q[0], q[1], R @ b_2, stiffness.rotate_stiffness(C, t))
     np.testing.assert_allclose(s1, R @ s0 @ R.T, atol=ANISO_FIELD_ATOL)
 
 
 def test_dislocation_field_is_in_equilibrium():
-    C = an.rotate_stiffness(np.array([[0.5, 0.3, 0.0], [0.3, 4.0, 0.0], [0.0, 0.0, 0.7]]), 0.4)
+    C = stiffness.rotate_stiffness(np.array([[0.5, 0.3, 0.0], [0.3, 4.0, 0.0], [0.0, 0.0, 0.7]]), 0.4)
     hh = 1e-3
     for x, y in ((1.0, 0.5), (-0.6, 1.4)):
         d_x = (ag.dislocation_stress(x + hh, y, [1.0, 0.0], C) - ag.dislocation_stress(x - hh, y, [1.0, 0.0], C)) / (2 * hh)
@@ -134,7 +135,7 @@ def test_hole_resolved_shear_far_away_is_the_box_value():
 
 def test_non_orthotropic_or_unloaded_stiffness_is_refused():
     with pytest.raises(ValueError, match="orthotropic"):
-        ag.energy_factor(an.rotate_stiffness(np.diag([1.0, 2.0, 0.5]), 0.3))
+        ag.energy_factor(stiffness.rotate_stiffness(np.diag([1.0, 2.0, 0.5]), 0.3))
     with pytest.raises(ValueError, match="C22 > C12"):
         ag.passing_strain_estimate(np.array([[4.0, 1.5, 0.0], [1.5, 1.0, 0.0], [0.0, 0.0, 1.0]]))
 
@@ -145,7 +146,7 @@ def test_pair_passing_stress_is_the_largest_lobe_on_the_path():
     stable zero s* (sigma1 = 0, rising) reached from s = 0 and passes at the largest sigma1 beyond
     it: checked on a fine grid; never above the largest |sigma| on the planes."""
     C = np.array([[0.33417, 0.33997, 0.0], [0.33997, 1.0, 0.0], [0.0, 0.0, 0.33553]])
-    Cg = an.rotate_stiffness(C, -ag.GLIDE_ANGLE)
+    Cg = stiffness.rotate_stiffness(C, -ag.GLIDE_ANGLE)
     s = np.linspace(0.1, 5.0, 7)
     np.testing.assert_allclose(ag.dislocation_stress(-s, 1.0, [1.0, 0.0], Cg),
                                -ag.dislocation_stress(s, -1.0, [1.0, 0.0], Cg), atol=ANISO_FIELD_ATOL)

@@ -83,6 +83,7 @@ from hypothesis import given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from theory import anisotropic as an  # noqa: E402
+from theory import stiffness  # noqa: E402
 from theory.anisotropic_summary import DIMENSIONAL, MODULI_SCALE_RANGE  # noqa: E402
 
 
@@ -144,14 +145,14 @@ def test_the_eigenvalue_threshold_keeps_nine_digits_and_does_not_depend_on_the_f
     concentration factor equals its closed form to 1e-9; the check uses the Mandel eigenvalues,
     so the stiffness turned by any angle passes or fails with it."""
     try:
-        C = an.orthotropic_stiffness(moduli)
+        C = stiffness.orthotropic_stiffness(moduli)
     except ValueError:
         with pytest.raises(ValueError, match="nearly singular"):
-            an.voigt_stiffness(an.rotate_stiffness(_voigt(moduli), turn))
+            stiffness.voigt_stiffness(stiffness.rotate_stiffness(_voigt(moduli), turn))
         return
     ky, _ = an.orthotropic_concentration_closed_form(C)
     assert an.concentration_factor(C, [[0.0, 0.0], [0.0, 1.0]]) == pytest.approx(ky, rel=1e-9)
-    an.voigt_stiffness(an.rotate_stiffness(C, turn))  # admitted in every frame
+    stiffness.voigt_stiffness(stiffness.rotate_stiffness(C, turn))  # admitted in every frame
 
 
 def _voigt(m):
@@ -161,8 +162,8 @@ def _voigt(m):
 
 def test_a_singular_or_indefinite_stiffness_is_named_as_such():
     with pytest.raises(ValueError, match="must be positive definite.*zero or negative energy"):
-        an.voigt_stiffness(_voigt([1.0, 1.0, 1.0, -0.5]))
+        stiffness.voigt_stiffness(_voigt([1.0, 1.0, 1.0, -0.5]))
     with pytest.raises(ValueError, match="nearly singular"):
-        an.voigt_stiffness(_voigt([1.0, 1.0, 0.0, 1e-7]))
-    assert an.MIN_EIGEN_RATIO == 1e-6
-    an.voigt_stiffness(_voigt([1.0, 1.0, 0.0, 1.01e-6]))  # just inside: the Mandel 2 C66 = 2e-6
+        stiffness.voigt_stiffness(_voigt([1.0, 1.0, 0.0, 1e-7]))
+    assert stiffness.MIN_EIGEN_RATIO == 1e-6
+    stiffness.voigt_stiffness(_voigt([1.0, 1.0, 0.0, 1.01e-6]))  # just inside: the Mandel 2 C66 = 2e-6

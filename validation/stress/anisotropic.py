@@ -28,7 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from theory.anisotropic import characteristic_roots, concentration_factor, hole_stress_polar, tensor_to_voigt
+from theory.anisotropic import characteristic_roots, concentration_factor, hole_stress_polar
+from theory.stiffness import tensor_to_voigt
 from theory.anisotropic_glide import energy_factor, passing_strain_exact
 from theory.compressed_lattice import box_lattice_state
 from theory.lattice_moduli import lattice_tangent, tangent_asymmetry

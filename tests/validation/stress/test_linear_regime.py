@@ -321,7 +321,7 @@ def test_figures_have_labelled_axes(paper_result, name):
 # ---------------------------------------------------------------- the anisotropic solid
 
 def _iso_tangent(lam=1.0, mu=1.0):
-    from theory.anisotropic import voigt_to_tensor
+    from theory.stiffness import voigt_to_tensor
     return voigt_to_tensor([[lam + 2 * mu, lam, 0.0], [lam, lam + 2 * mu, 0.0], [0.0, 0.0, mu]])
 
 

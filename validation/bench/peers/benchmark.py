@@ -29,7 +29,7 @@ agree
 first_disagreement
     the first push k with rel_diff_k > AGREE_REL; ``split`` the first push from which every later
     push disagrees (the peer left on another branch); ``disagreeing_runs`` every maximal run of
-    disagreeing pushes, with the lowest Hessian eigenvalue (sim.factor) of the peer's state at its
+    disagreeing pushes, with the lowest Hessian eigenvalue (sim.linalg.factor) of the peer's state at its
     first push (negative: the peer sits on a saddle, which the suite left) and whether the suite
     escaped a saddle there.
 ratio_to_suite

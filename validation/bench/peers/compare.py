@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from sim.evaluation import evaluate
-from sim.factor import hessian, lowest_mode
+from sim.linalg.factor import hessian, lowest_mode
 from sim.neighbours import cell_list_pairs
 from sim.protocol import energy_drops
 
@@ -26,7 +26,7 @@ def _evaluate(scene, law, pos, H):
 
 
 def _lowest_eigenvalue(scene, law, pos, H):
-    """Lowest eigenvalue of the suite's Hessian at pos (sim.factor), or None."""
+    """Lowest eigenvalue of the suite's Hessian at pos (sim.linalg.factor), or None."""
     pos = np.asarray(pos, dtype=np.float64)
     i_p, j_p = cell_list_pairs(pos, scene.W, H, 2.0 * scene.R + scene.skin)
     fac_s, shift = hessian(pos, i_p, j_p, scene.W, H, *law.args()).factor_shifted()

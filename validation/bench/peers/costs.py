@@ -11,7 +11,7 @@ Definitions
 
 factor_ok, factor_failed
     numeric factorizations of the Hessian (plus any shift) that succeeded or found a
-    non-positive pivot (``sim.factor.Factor``; a failed one is a rung of the shift ladder or a
+    non-positive pivot (``sim.linalg.factor.Factor``; a failed one is a rung of the shift ladder or a
     minimum check that found a saddle); banded or CHOLMOD, with the pattern's ordering and
     symbolic analysis when it is new.
 solve
@@ -20,10 +20,10 @@ solve
 hessian
     assembling the Hessian's triplets (``sim.forcefield.hessian_triplets``).
 pattern
-    a new sparse pattern: its ordering and lower structure (``sim.sparsity.SparsePattern``).
+    a new sparse pattern: its ordering and lower structure (``sim.linalg.sparsity.SparsePattern``).
 force_eval
     a line-search trial: positions, pair list when needed, energy and forces
-    (``sim.newton.trial_point``; Newton and the L-BFGS phase). FIRE fallbacks and slides off
+    (``sim.minimizers.newton.trial_point``; Newton and the L-BFGS phase). FIRE fallbacks and slides off
     saddles evaluate forces too: they are in the sweep's force evaluations, not timed here.
 other
     the wall time not inside any of the above: Python between the calls, the pair lists of
@@ -42,9 +42,9 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-import sim.factor as fac
-import sim.newton as newton
-import sim.sparsity as sparsity
+import sim.linalg.factor as fac
+import sim.minimizers.newton as newton
+import sim.linalg.sparsity as sparsity
 from sim.protocol import run
 
 from ..machine import header

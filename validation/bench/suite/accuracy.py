@@ -21,7 +21,7 @@ import time
 import numpy as np
 
 from sim.contact import Law
-from sim.minimize import verify_minimum
+from sim.minimizers.minimize import verify_minimum
 from sim.protocol import blas_threads, run
 from sim.scene import named_scene
 

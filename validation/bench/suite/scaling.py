@@ -18,9 +18,9 @@ from pathlib import Path
 import numpy as np
 
 from sim.contact import Law
-from sim.factor import factorize
+from sim.linalg.factor import factorize
 from sim.forcefield import energy_forces
-from sim.minimize import relax
+from sim.minimizers.minimize import relax
 from sim.neighbours import cell_list_pairs
 from sim.protocol import advance, blas_threads, chord_factor, initial_state, run
 from sim.sweep_state import SweepCache
@@ -96,7 +96,7 @@ def _rss_mb():
 
 def relaxation_record(scene, pos_n2, H, *, minimizer="fire", tol_abs=1e-9, tol_rel=None,
                       max_iter=2_000_000, trace_memory=False) -> dict:
-    """Time one ``sim.minimize.relax`` of pos_n2 at height H with the scene's law; with
+    """Time one ``sim.minimizers.minimize.relax`` of pos_n2 at height H with the scene's law; with
     ``trace_memory``, a second, untimed relaxation under tracemalloc gives the peak of the
     Python/numpy allocations (numba's, CHOLMOD's and QDLDL's own are not seen: see peak_rss_mb)."""
     law = Law.from_scene(scene)
@@ -120,12 +120,12 @@ def relaxation_record(scene, pos_n2, H, *, minimizer="fire", tol_abs=1e-9, tol_r
 
 
 def newton_factorization_record(scene, pos_n2, H) -> dict:
-    """Time one Hessian assembly + factorization (sim.factor.factorize) at pos_n2: the unit cost
+    """Time one Hessian assembly + factorization (sim.linalg.factor.factorize) at pos_n2: the unit cost
     of a Newton iteration (an indefinite Hessian costs a ladder of up to 12 more); then one
     LDL^T of the same Hessian (``inertia=True``), which counts its negative eigenvalues."""
     law = Law.from_scene(scene)
     i_p, j_p = cell_list_pairs(pos_n2, scene.W, H, 2.0 * scene.R + scene.skin)
-    names = {"banded": "banded Cholesky (sim.band.band_cholesky)",
+    names = {"banded": "banded Cholesky (sim.linalg.band.band_cholesky)",
              "cholmod": "supernodal sparse Cholesky, AMD order (CHOLMOD via cvxopt)",
              "ldl": "sparse LDL^T, AMD order (QDLDL)"}
     t0 = time.perf_counter()

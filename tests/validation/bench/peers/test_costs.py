@@ -4,9 +4,9 @@ factorization, and the relaxer's functions are restored afterwards; the report r
 import numpy as np
 import pytest
 
-import sim.factor as fac
-import sim.newton as newton
-import sim.sparsity as sparsity
+import sim.linalg.factor as fac
+import sim.minimizers.newton as newton
+import sim.linalg.sparsity as sparsity
 from sim.protocol import run
 from report.cli.bench_tables import costs_table
 from validation.bench.peers.costs import OPERATIONS, Ledger, instrumented, sweep_costs

@@ -4,9 +4,9 @@ deterministic; Newton on the supernodal sparse path reaches the banded path's mi
 import numpy as np
 import pytest
 
-import sim.factor as nw
+import sim.linalg.factor as nw
 from sim.contact import Law
-from sim.minimize import relax
+from sim.minimizers.minimize import relax
 from sim.protocol import run
 from sim.scene import named_scene
 from dataclasses import replace

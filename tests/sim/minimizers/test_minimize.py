@@ -8,7 +8,7 @@ import pytest
 from sim.evaluation import evaluate
 from sim.lattice import lattice_positions
 from sim.contact import Law
-from sim.minimize import relax, verify_minimum
+from sim.minimizers.minimize import relax, verify_minimum
 from sim.neighbours import cell_list_pairs
 from sim.scene import named_scene
 from tests import tolerances as tol

@@ -3,7 +3,7 @@
 The Hessian comes from :func:`sim.forcefield.hessian_triplets` (the one force-field sum), assembled
 once per configuration (:func:`hessian`) and factorized, with any shift, as a :class:`Factor`:
 
-* banded Cholesky (:mod:`sim.band`) when the degrees of freedom have a narrow band, as the
+* banded Cholesky (:mod:`sim.linalg.band`) when the degrees of freedom have a narrow band, as the
   row-by-row particle order gives for these packings (half bandwidth about 2 m + 1 dofs for an
   m-wide box), up to BANDED_MAX_KD;
 * otherwise a supernodal sparse Cholesky (CHOLMOD, as bundled by the `cvxopt` wheels) under an
@@ -38,7 +38,7 @@ import scipy.sparse
 from numba import njit
 
 from .band import band_factor, band_order, band_solve
-from .forcefield import hessian_triplets
+from ..forcefield import hessian_triplets
 from .sparsity import PatternCache, _cholmod_options, _scatter
 
 #: use the banded Cholesky when the half bandwidth is at most this many degrees of freedom (m <= 37).
@@ -52,7 +52,7 @@ BANDED_MAX_KD = 76
 class Factor:
     """A symmetric factorization of the Hessian (plus ``shift`` I) at one configuration.
 
-    ``kind``: "banded" (:func:`sim.band.band_cholesky`, half bandwidth ``kd`` <= BANDED_MAX_KD),
+    ``kind``: "banded" (:func:`sim.linalg.band.band_cholesky`, half bandwidth ``kd`` <= BANDED_MAX_KD),
     "cholmod" (supernodal sparse Cholesky) or, with ``inertia=True``, "ldl" (QDLDL's LDL^T, whose pivots
     count the negative eigenvalues).
     ``positive_definite``: the certificate (all pivots > 0). ``n_negative``: number of negative
@@ -62,7 +62,7 @@ class Factor:
     ``n_zero_modes``: dofs without any stiffness (rattlers), regularized out.
     ``matvec(v)``: (H + shift I) v, without assembling the matrix on the banded path.
     ``dof_map`` (2N,): the renumbering of the degrees of freedom used by the banded path (e.g.
-    :func:`sim.band.band_order`; None: as given). Inputs and outputs are always in the original
+    :func:`sim.linalg.band.band_order`; None: as given). Inputs and outputs are always in the original
     order.
     ``pairs``: the pair list (i_p, j_p) the triplets come from; the sparse paths factorize on the
     pattern ``patterns`` (a :class:`PatternCache`; None: a fresh one) holds when every contact lies

@@ -1,9 +1,9 @@
 """Newton's method on the exact Hessian: the loop and its jitted helpers.
 
-:func:`newton` is the ``"newton"`` method of :func:`sim.minimize.relax`: each iteration solves
-(H + sigma I) d = f with a factorization of :mod:`sim.factor` (or reuses an earlier one as a chord
+:func:`newton` is the ``"newton"`` method of :func:`sim.minimizers.minimize.relax`: each iteration solves
+(H + sigma I) d = f with a factorization of :mod:`sim.linalg.factor` (or reuses an earlier one as a chord
 operator, Anderson-accelerated), and a backtracking line search takes the step
-(:func:`trial_point`). It returns the raw outcome; :mod:`sim.minimize` makes the record.
+(:func:`trial_point`). It returns the raw outcome; :mod:`sim.minimizers.minimize` makes the record.
 """
 from __future__ import annotations
 
@@ -14,10 +14,10 @@ import numpy as np
 from numba import njit
 
 from . import descent, quasi_newton
-from .factor import factorize_shifted
-from .sparsity import PatternCache
-from .forcefield import energy_forces, fmax
-from .neighbours import cell_list_pairs, needs_rebuild
+from ..linalg.factor import factorize_shifted
+from ..linalg.sparsity import PatternCache
+from ..forcefield import energy_forces, fmax
+from ..neighbours import cell_list_pairs, needs_rebuild
 
 
 #: fire_through's slide: FIRE's iterations at most, and its time step as a fraction of fire_args'
@@ -131,7 +131,7 @@ def _max_disp(d):
 
 
 def _fire(pos, W, H, args, skin, tol, n_iter, fire_args, f, rcut):
-    """FIRE (:func:`sim.descent.fire2`) on ``pos`` in place to max force ``tol``, then a fresh pair
+    """FIRE (:func:`sim.minimizers.descent.fire2`) on ``pos`` in place to max force ``tol``, then a fresh pair
     list and the forces there (into ``f``). Returns (energy, max force, force evaluations, code,
     i_p, j_p)."""
     _, _, _, nev, code = descent.fire2(pos, W, H, *args, skin, tol, n_iter, *fire_args)
@@ -142,10 +142,10 @@ def _fire(pos, W, H, args, skin, tol, n_iter, fire_args, f, rcut):
 
 @dataclass(frozen=True)
 class NewtonSettings:
-    """How one :func:`newton` relaxation runs (:func:`sim.minimize.relax` fills it from the scene).
+    """How one :func:`newton` relaxation runs (:func:`sim.minimizers.minimize.relax` fills it from the scene).
 
     tol: the max force to reach (E / R); max_iter: iterations at most; skin: the pair list's Verlet
-    skin (R); fire_args: :func:`sim.descent.fire2`'s parameters after max_iter (dt0 ...
+    skin (R); fire_args: :func:`sim.minimizers.descent.fire2`'s parameters after max_iter (dt0 ...
     initial_delay), for the fallback and the slide; max_step: the largest particle move of one
     step (R); fallback_iter: FIRE's iterations in one fallback; stall_window, stall_window_far:
     iterations without progress that make a stall near round-off and far above it; chord_rate:
@@ -179,7 +179,7 @@ def newton(pos, W, H, law, settings: NewtonSettings, *, start=None, chord=None, 
     at ``max_step`` R for any particle and halved until the energy falls (Armijo, c = 1e-4) or, once
     energy differences are below round-off, until the max force falls. If the Hessian is not
     positive definite even shifted, or the line search fails, FIRE runs for up to
-    ``fallback_iter`` iterations (``fire_args``: :func:`sim.descent.fire2`'s parameters) and
+    ``fallback_iter`` iterations (``fire_args``: :func:`sim.minimizers.descent.fire2`'s parameters) and
     Newton resumes. Stalls (in ``stall_window`` iterations neither the max force halved nor the
     energy fell beyond round-off: the tolerance is below round-off) stop with reason "stalled".
     Factor reuse (``chord_rate`` > 0): an unshifted factor, and the ``chord`` passed in, are used
@@ -192,7 +192,7 @@ def newton(pos, W, H, law, settings: NewtonSettings, *, start=None, chord=None, 
     extrapolated. The shift ladder starts from a quarter of the last shift that worked
     (Levenberg-Marquardt memory), or of ``sigma0`` at the first iteration (the shift that made
     a saddle's Hessian positive definite, when leaving it). ``patterns``: the sparse
-    factorizations' :class:`sim.factor.PatternCache` (None: one for this relaxation).
+    factorizations' :class:`sim.linalg.factor.PatternCache` (None: one for this relaxation).
     ``fire_through``: None (default), or a max force: at the first iteration of this relaxation
     whose Hessian is not positive definite (a rearrangement: the shift ladder was needed), FIRE
     (``fire_args``, time step times SLIDE_DT_FACTOR) relaxes from there to that max force (or to
@@ -201,13 +201,13 @@ def newton(pos, W, H, law, settings: NewtonSettings, *, start=None, chord=None, 
     particles a tenth of a solve), and it is Newton that finishes and the caller that certifies
     the minimum. In a glassy landscape the two paths may end in different minima.
     ``quasi_newton_phase``: where a new factorization would be made, first run
-    :func:`sim.quasi_newton.lbfgs_phase` preconditioned by the last factor at hand (the chord
+    :func:`sim.minimizers.quasi_newton.lbfgs_phase` preconditioned by the last factor at hand (the chord
     passed in, or the last one made here, shifted or not), and factorize only when that phase
     stops paying; None (default) does so on the sparse path only (a factor of kind "cholmod",
     where one factorization costs 15 to 20 solves; on the banded path a factorization costs a few
     solves and Newton runs as without it).
 
-    Returns (pos, energy, max force, iterations, force evaluations, code (as sim.descent),
+    Returns (pos, energy, max force, iterations, force evaluations, code (as sim.minimizers.descent),
     residuals (max force after each iteration, the start first), FIRE fallbacks, the final pair
     list (i_p, j_p), last_factor: (Factor, positions, pair list) of the last unshifted factor kept
     as a chord operator, or ()).

@@ -1,4 +1,4 @@
-"""sim.quasi_newton: the preconditioned L-BFGS phase Newton runs on the sparse path.
+"""sim.minimizers.quasi_newton: the preconditioned L-BFGS phase Newton runs on the sparse path.
 
 Checked: the two-loop recursion is the BFGS inverse-Hessian (symmetric, positive definite, the
 secant condition on its newest pair, P^-1 without pairs); on a quadratic whose Hessian is the
@@ -11,11 +11,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-import sim.factor as fa
-from sim import quasi_newton as qn
+import sim.linalg.factor as fa
+from sim.minimizers import quasi_newton as qn
 from sim.contact import Law
 from sim.lattice import lattice_positions
-from sim.minimize import relax
+from sim.minimizers.minimize import relax
 from sim.scene import named_scene
 
 
@@ -131,7 +131,7 @@ def test_newton_on_the_sparse_path_reaches_the_same_minimum(packing, monkeypatch
     """A relaxation chained from a first minimum (its factor the chord and preconditioner) on the
     supernodal path: with and without the L-BFGS phase, the same certified minimum to the
     tolerance, and with the phase fewer factorizations."""
-    import sim.newton as nw
+    import sim.minimizers.newton as nw
     s, law, pos, H = packing
     monkeypatch.setattr(fa, "BANDED_MAX_KD", -1)
     made = []
@@ -146,7 +146,7 @@ def test_newton_on_the_sparse_path_reaches_the_same_minimum(packing, monkeypatch
     out = {}
     for phase in (False, True):
         made.clear()
-        monkeypatch.setattr("sim.minimize.newton",
+        monkeypatch.setattr("sim.minimizers.minimize.newton",
                             lambda *a, _p=phase, **k: real_newton(
                                 *a[:4], replace(a[4], quasi_newton_phase=_p), **k))
         r = relax(start, s.W, H2, law, tol_abs=1e-11, chord=chord)

@@ -1,7 +1,7 @@
 """The sparsity patterns of the Hessian and their reuse: the lower-triangle pattern of a pair list
 (contacts and near contacts, within 2R + skin), the slots of each Hessian triplet in it, its AMD
 ordering and CHOLMOD's symbolic analysis, kept in a :class:`PatternCache` while every contact lies
-in the pattern (many Newton iterations and pair-list rebuilds; :mod:`sim.factor` factorizes on
+in the pattern (many Newton iterations and pair-list rebuilds; :mod:`sim.linalg.factor` factorizes on
 them).
 """
 from __future__ import annotations

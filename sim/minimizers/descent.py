@@ -3,7 +3,7 @@
 Both work on positions ``pos_n2`` (N, 2) in a box (W, H) with the contact law (R, alpha, c_pp,
 c_pw) and keep their own Verlet list (cutoff 2R + skin, rebuilt when a particle has moved more
 than skin/2). Both stop when the max force magnitude on a particle reaches ``tol`` (the caller
-turns its absolute and relative tolerances into that one number, see :mod:`sim.minimize`).
+turns its absolute and relative tolerances into that one number, see :mod:`sim.minimizers.minimize`).
 
 Return codes (``code`` below): 0 converged, 1 max_iter reached, 2 stalled (no accepted move can
 lower the force further: the tolerance is below what the method can reach, e.g. round-off),
@@ -16,9 +16,9 @@ import math
 import numpy as np
 from numba import njit
 
-from .contact import power_law
-from .forcefield import energy_forces, fmax
-from .neighbours import cell_list_pairs, needs_rebuild
+from ..contact import power_law
+from ..forcefield import energy_forces, fmax
+from ..neighbours import cell_list_pairs, needs_rebuild
 
 CONVERGED, MAX_ITER, STALLED, NON_FINITE = 0, 1, 2, 3
 
@@ -54,7 +54,7 @@ def fire2(pos_n2, W, H, R, alpha, c_pp, c_pw, skin, tol, max_iter,
     Comput. Mater. Sci. 175, 109584 (2020), Algorithm 2 / Table 1; unit masses).
 
     ``pos_n2`` is updated in place. Returns ``(energy, fmax, n_iter, n_force_evals, code)``.
-    Parameters (the published defaults are set in :mod:`sim.minimize`): initial time step dt0,
+    Parameters (the published defaults are set in :mod:`sim.minimizers.minimize`): initial time step dt0,
     dt_max = dtmax_factor dt0, dt_min = dtmin_factor dt0, N_delay, f_inc, f_dec, alpha_start,
     f_alpha, N_(P<0)max (stop after that many consecutive uphill steps: code STALLED), and dmax,
     the largest displacement of one coordinate in one step (in R).

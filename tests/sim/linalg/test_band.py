@@ -1,4 +1,4 @@
-"""The jitted kernels of the factorizations and of the Newton loop (sim.band, sim.newton): the
+"""The jitted kernels of the factorizations and of the Newton loop (sim.linalg.band, sim.minimizers.newton): the
 blocked band Cholesky and its solve against dense linear algebra (any size, any half bandwidth,
 the failing column of an indefinite matrix), the matrix-free product of a factor, Anderson
 acceleration as GMRES on the chord iteration, and the line search's fused trial point against the
@@ -9,13 +9,13 @@ import scipy.linalg
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import sim.factor as nw
+import sim.linalg.factor as nw
 from sim.forcefield import energy_forces, hessian_triplets
-from sim.band import band_cholesky, band_order, band_solve
+from sim.linalg.band import band_cholesky, band_order, band_solve
 from sim.contact import Law
-from sim.factor import Factor
+from sim.linalg.factor import Factor
 from sim.neighbours import cell_list_pairs
-from sim.newton import anderson_step, step_stats, trial_point
+from sim.minimizers.newton import anderson_step, step_stats, trial_point
 from validation.bench.suite.scaling import compressed_start
 
 

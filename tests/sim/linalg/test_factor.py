@@ -1,17 +1,17 @@
-"""sim.factor: the three factorization paths (banded Cholesky, sparse supernodal Cholesky, sparse
+"""sim.linalg.factor: the three factorization paths (banded Cholesky, sparse supernodal Cholesky, sparse
 LDL^T) give the same solves, the same certificate and (LDL^T) the true inertia; the band order is
 a pure renumbering (the identity on the lattice as built)."""
 import numpy as np
 import pytest
 
-import sim.factor as nw
-from sim.band import band_order
+import sim.linalg.factor as nw
+from sim.linalg.band import band_order
 from sim.contact import Law
-from sim.factor import Factor, factorize, factorize_shifted, hessian
-from sim.sparsity import PatternCache
+from sim.linalg.factor import Factor, factorize, factorize_shifted, hessian
+from sim.linalg.sparsity import PatternCache
 from sim.forcefield import hessian_triplets
 from sim.lattice import lattice_positions
-from sim.minimize import relax
+from sim.minimizers.minimize import relax
 from sim.neighbours import cell_list_pairs
 from sim.scene import named_scene
 

@@ -15,13 +15,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import descent
-from .contact import Law
-from .factor import Factor, factorize
-from .sparsity import PatternCache
-from .forcefield import energy_forces, fmax
-from .neighbours import cell_list_pairs
+from ..contact import Law
+from ..linalg.factor import Factor, factorize
+from ..linalg.sparsity import PatternCache
+from ..forcefield import energy_forces, fmax
+from ..neighbours import cell_list_pairs
 from .newton import NewtonSettings, newton
-from .scene import MINIMIZERS
+from ..scene import MINIMIZERS
 
 METHODS = MINIMIZERS  # the minimizers a scene may name (sim.scene)
 
@@ -105,7 +105,7 @@ def relax(pos_n2, W, H, law: Law, *, method="newton", tol_abs=1e-9, tol_rel=None
     method: "newton" (default), "fire" or "sd" (the paper's steepest descent with step
     ``step_size`` in R). Tolerances as in the module docstring. ``fire``: overrides of
     FIRE_DEFAULTS (also used by Newton's fallback). ``skin``: Verlet skin in R.
-    ``chord``: for Newton, a positive-definite :class:`sim.factor.Factor` of a nearby Hessian (the
+    ``chord``: for Newton, a positive-definite :class:`sim.linalg.factor.Factor` of a nearby Hessian (the
     previous step's minimum): iterations first reuse it (chord Newton, no new factorization) while
     each one cuts the max force to below 0.7 of the previous one, then refactorize.
     ``reuse``: Newton keeps each new positive-definite factor as its chord operator while every
@@ -115,11 +115,11 @@ def relax(pos_n2, W, H, law: Law, *, method="newton", tol_abs=1e-9, tol_rel=None
     ``sigma0``: for Newton, a Levenberg shift (>= 0, units E / R^2) known to make the Hessian
     near the start positive definite (after a saddle escape): the shift ladder of the first
     indefinite iteration starts from a quarter of it instead of from the smallest shift.
-    ``patterns``: for Newton, the :class:`sim.factor.PatternCache` its sparse factorizations
+    ``patterns``: for Newton, the :class:`sim.linalg.factor.PatternCache` its sparse factorizations
     share (a caller relaxing again on a similar pair list passes the same one; None: a new one).
     ``fire_through``: for Newton, None (default) or a max force (units E R, > 0): FIRE slides
     through the first indefinite Hessian of the relaxation down to it, then Newton finishes
-    (:func:`sim.newton.newton`).
+    (:func:`sim.minimizers.newton.newton`).
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")

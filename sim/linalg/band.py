@@ -1,8 +1,8 @@
 """The banded path of the Hessian factorization: band storage, a blocked Cholesky and its solve.
 
 The row-by-row particle order (:func:`band_order`) gives these packings' Hessians a narrow band
-(half bandwidth about 2 m + 1 dofs for an m-wide box); :class:`sim.factor.Factor` takes this path
-up to ``sim.factor.BANDED_MAX_KD``. For these small bands the jitted Cholesky here beats LAPACK's
+(half bandwidth about 2 m + 1 dofs for an m-wide box); :class:`sim.linalg.factor.Factor` takes this path
+up to ``sim.linalg.factor.BANDED_MAX_KD``. For these small bands the jitted Cholesky here beats LAPACK's
 dpbtrf, which pays a BLAS call per small block. Every sum runs in a fixed order (no fastmath): the
 same numbers on every run.
 """
@@ -150,7 +150,7 @@ def band_cholesky(abt):
 
 @njit(cache=True)
 def band_factor(rows, cols, vals, dof_map, max_kd, shift):
-    """The banded path of :class:`sim.factor.Factor` in one call: half bandwidth kd; if
+    """The banded path of :class:`sim.linalg.factor.Factor` in one call: half bandwidth kd; if
     kd <= ``max_kd``, band storage (plus ``shift`` I) and Cholesky. Returns (L in band storage,
     kd, n_zero_dofs, info, diag_max): info as :func:`band_cholesky` (-1: kd > max_kd, nothing
     done), diag_max the largest |entry|."""

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from sim.contact import Law
-from sim.factor import factorize_shifted
+from sim.linalg.factor import factorize_shifted
 from sim.lattice import lattice_positions
-from sim.minimize import relax, verify_minimum
+from sim.minimizers.minimize import relax, verify_minimum
 from sim.neighbours import cell_list_pairs
 from sim.protocol import energy_drops, run
 from sim.scene import named_scene
