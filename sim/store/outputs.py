@@ -54,15 +54,31 @@ def write_steps_csv(path, state: SweepState) -> None:
     atomic_write_text(path, steps_csv(state))
 
 
+#: the per-particle columns of trajectory.xyz, as its Properties line declares them
+XYZ_PROPERTIES = ("type:S:1:Z:I:1:pos:R:3:id:I:1:Radius:R:1:energies:R:1:local_energy:R:1:"
+                  "Stress:R:6")
+
+
 def xyz_frames(scene, state: SweepState) -> str:
     """Extended XYZ (ASE/OVITO) of the recorded frames, or of the final state if none.
 
-    Per particle: species X, pos (x, y, 0), ``energies`` (e_n: ASE's per-atom name, so
-    ``atoms.get_potential_energies()`` returns it) and ``particle_stress`` (xx, yy, xy: the virial
-    divided by the area per particle of the stress-free lattice, 2 sqrt(3) R^2; a name neither ASE
-    nor OVITO reserves, so both keep it as a per-atom (N, 3) array). The frame's total energy is the
-    ``energy`` key of the comment line. ASE reserves ``energy`` and ``stress`` for the frame's total
-    and the cell's stress: per-particle columns under those names would be lost or reshaped.
+    Per particle (the names are those OVITO's XYZ reader maps to its standard properties, compared
+    lower-cased, and that ASE's reader keeps as per-atom arrays):
+
+    - ``type`` "disk" (OVITO: Particle Type) and ``Z`` 0 (ASE's dummy element X: ASE needs an
+      element, and a disk is none);
+    - ``pos`` (x, y, 0) in units of R;
+    - ``id``: the particle's row in ``pos_n2`` (0-based; OVITO: Particle Identifier);
+    - ``Radius`` R (OVITO draws the disks at their size, not at its default 0.5);
+    - ``energies`` and ``local_energy``: the per-particle energy e_n (E R^(alpha + 1/2)), the first
+      for ASE (``atoms.get_potential_energies()``), the second for OVITO (Potential Energy);
+    - ``Stress``: the per-particle stress, the virial divided by the area per particle of the
+      stress-free lattice, 2 sqrt(3) R^2, tension positive, as OVITO's Stress Tensor (XX, YY, ZZ,
+      XY, XZ, YZ; ZZ = XZ = YZ = 0 in 2D); ASE keeps it as ``atoms.arrays["Stress"]`` (N, 6)
+      (ASE's own ``stress`` is the cell's and would swallow a per-atom column of that name).
+
+    The comment line holds the cell (``Lattice``: W, H), ``step``, ``strain`` and the frame's total
+    ``energy`` (ASE: ``atoms.get_potential_energy()``).
     """
     frames = [f for f in state.frames if f.pos_n2 is not None] or []
     out = io.StringIO()
@@ -74,13 +90,13 @@ def xyz_frames(scene, state: SweepState) -> str:
         ev = particle_fields(scene, pos, H)
         strain = by_step[step].strain if step in by_step else 0.0
         out.write(f"{len(pos)}\n")
-        out.write(f'Lattice="{scene.W:.12g} 0 0 0 {H:.12g} 0 0 0 1" '
-                  f'Properties=species:S:1:pos:R:3:energies:R:1:particle_stress:R:3 '
+        out.write(f'Lattice="{scene.W:.12g} 0 0 0 {H:.12g} 0 0 0 1" Properties={XYZ_PROPERTIES} '
                   f'step={step} strain={strain:.10g} energy={ev.energy:.15g} pbc="F F F"\n')
         sig = np.asarray(ev.virial_n22) / cell_area
         for a in range(len(pos)):
-            out.write(f"X {pos[a, 0]:.12f} {pos[a, 1]:.12f} 0.0 {ev.e_n[a]:.10e} "
-                      f"{sig[a, 0, 0]:.10e} {sig[a, 1, 1]:.10e} {sig[a, 0, 1]:.10e}\n")
+            e = f"{ev.e_n[a]:.10e}"
+            out.write(f"disk 0 {pos[a, 0]:.12f} {pos[a, 1]:.12f} 0.0 {a} {scene.R:.12g} {e} {e} "
+                      f"{sig[a, 0, 0]:.10e} {sig[a, 1, 1]:.10e} 0 {sig[a, 0, 1]:.10e} 0 0\n")
     return out.getvalue()
 
 
