@@ -102,8 +102,9 @@ def test_bench_json_and_files_are_strict(capsys, tmp_path):
 
 
 def test_committed_result_files_are_strict():
-    """The committed outputs of vacfrac bench and vacfrac report (claims.json, timing.json)."""
+    """The committed outputs of vacfrac bench and vacfrac report (claims.json, peers.json; and
+    timing.json where a build left one, not committed)."""
     files = sorted(BENCH.glob("*.json")) + sorted(BENCH.parent.glob("*.json"))
-    assert {"claims.json", "timing.json", "peers.json"} <= {p.name for p in files}
+    assert {"claims.json", "peers.json"} <= {p.name for p in files}
     for p in files:
         strict(p.read_text())
