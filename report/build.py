@@ -4,7 +4,11 @@ REPORT.md, index.html, figures/*.png, claims.csv/json and the run-time note TIMI
 timing.json into the output folder (default :data:`report.paths.OUT_DIR`, report/out).
 
 REPORT.md holds no time stamp and no run time, so rebuilding with an unchanged code version gives
-the same file; run times and the machine go to TIMING.md / timing.json.
+the same file; run times and the machine go to TIMING.md / timing.json (:data:`TIMING_FILES`),
+which git ignores: a build leaves the committed tree as it was unless the results changed. The
+previous build's timing.json weights the next build's progress bar.
+
+Progress: one phase after the other on stderr (:data:`PHASES`, report.progress).
 """
 from __future__ import annotations
 
@@ -15,12 +19,12 @@ from pathlib import Path
 from validation.bench.machine import machine_info, versions
 from validation.bench.records import OtherBench, read_bench
 from validation.branch_claims import branch_findings
-from validation.branch_study import compute_branch_study
+from validation.branch_study import branch_tasks, compute_branch_study
 from validation.claim import claims_csv, claims_json
 from validation.paper.findings import findings
 from validation.scans.size_law import size_law_of
 from validation.paper.plan import report_plan
-from validation.paper.scenes import compute_scenes, stress_result
+from validation.paper.scenes import compute_scenes, expected_cost, stress_result, task_labels
 from validation.failure import AnalysisError, ok
 
 from . import paths
@@ -28,7 +32,7 @@ from .figures import paper as F
 from .document import compose
 from .figures.catalogue import make_figures
 from .html import markdown_to_html
-from .progress import SceneProgress
+from .progress import BuildProgress
 from .sections.stress import stress_markdown
 from .sections.tables import timing_markdown
 from .sections.theory import theory_markdown
@@ -54,6 +58,33 @@ def machine() -> dict:
     return machine_info() | versions() | {"matplotlib": matplotlib.__version__}
 
 
+#: the phases of a build, in order, as the progress display names them
+PHASES = ("scenes", "stress", "branch study", "figures", "writing")
+#: the run-time files a build writes beside the report, ignored by git (not committed)
+TIMING_FILES = ("TIMING.md", "timing.json")
+
+
+def scene_weights(scenes: dict, previous: dict | None) -> dict:
+    """label -> the expected cost of each task of :func:`compute_scenes` (named by the first label
+    of its scene key): the previous build's seconds (timing.json's ``scene_s``) when it timed
+    every one, else :func:`validation.paper.scenes.expected_cost` (one unit for all, or the ratios
+    would mean nothing)."""
+    labels = [labs[0] for labs in task_labels(scenes).values()]
+    seconds = (previous or {}).get("scene_s") or {}
+    if all(isinstance(seconds.get(lab), (int, float)) and seconds[lab] > 0 for lab in labels):
+        return {lab: float(seconds[lab]) for lab in labels}
+    return {lab: expected_cost(scenes[lab]) for lab in labels}
+
+
+def previous_timing(out: Path) -> dict | None:
+    """The timing.json of the build before in ``out`` (None when absent or unreadable)."""
+    try:
+        got = json.loads((Path(out) / "timing.json").read_text())
+    except (OSError, ValueError):
+        return None
+    return got if isinstance(got, dict) else None
+
+
 def build_report(out_dir=None, *, quick=False, force=False, jobs=None, cache_dir=None,
                  stream=None, client=None) -> dict:
     """Compute (or read) every scene, draw the figures, write the report's files into ``out_dir``.
@@ -63,16 +94,28 @@ def build_report(out_dir=None, *, quick=False, force=False, jobs=None, cache_dir
     out = Path(paths.OUT_DIR if out_dir is None else out_dir)
     cache = Path(cache_dir) if cache_dir else paths.DEFAULT_CACHE
     plan = report_plan(quick)
-    bar = SceneProgress(len({sc.key() for sc in plan.scenes.values()}), stream)
+    show = BuildProgress(PHASES, stream)
+    weights = scene_weights(plan.scenes, previous_timing(out))
     try:
+        bar = show.tasks("scenes", len(weights), "scenes", weights)
         results, computed = compute_scenes(plan.scenes, cache, force=force, jobs=jobs, progress=bar,
                                            client=client)
+        show.step("stress", f"the linear-regime stress analysis at m = {plan.stress_m}")
+        stress = stress_result(results.get("one-point"), plan.stress_m, cache, force)
+        t_study = time.perf_counter()
+        study = compute_branch_study(plan, cache, force=force, jobs=jobs,
+                                     progress=show.tasks("branch study", len(branch_tasks(plan)),
+                                                         "tasks", pushes=False))
+        t_study = time.perf_counter() - t_study
+        show.step("figures")
+        info = _render(out, plan, results, computed, stress, study, t0, t_study, quick, show)
     finally:
-        bar.close()
-    stress = stress_result(results.get("one-point"), plan.stress_m, cache, force)
-    t_study = time.perf_counter()
-    study = compute_branch_study(plan, cache, force=force, jobs=jobs)
-    t_study = time.perf_counter() - t_study
+        show.close()
+    return info
+
+
+def _render(out, plan, results, computed, stress, study, t0, t_study, quick, show) -> dict:
+    """Findings, figures and the report's files (the figures and writing phases of a build)."""
     found = findings(plan, results, stress, branch_findings(plan, results, study),
                      size_law_of(paths.SCAN_RESULTS))
     bench = bench_data()
@@ -85,6 +128,7 @@ def build_report(out_dir=None, *, quick=False, force=False, jobs=None, cache_dir
             p.unlink()
     for name, (fig, _) in figs.items():
         F.save(fig, fdir / f"{name}.png")
+    show.step("writing", f"REPORT.md, index.html, claims and timings in {out}")
     md = compose(found, {k: c for k, (_, c) in figs.items()}, theory_markdown(),
                  "" if found.stress is None else stress_markdown(found.stress), bench, mach)
     (out / "REPORT.md").write_text(md)

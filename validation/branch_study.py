@@ -10,11 +10,9 @@ validation.analysis.records.AnalysisError and shown as such.
 """
 from __future__ import annotations
 
-import concurrent.futures as cf
-import multiprocessing
-import os
 from pathlib import Path
 
+from .executor import run_tasks
 from .paper.plan import CASES, Plan
 
 #: scenes whose branches the report computes at the main size (mirror-symmetric or not)
@@ -87,16 +85,17 @@ def run_task(task, cache_dir, force: bool):
     return record.from_json(data)
 
 
-def compute_branch_study(plan: Plan, cache_dir, force=False, jobs=None) -> dict:
+def compute_branch_study(plan: Plan, cache_dir, force=False, jobs=None, progress=None) -> dict:
     """label -> record of every task of :func:`branch_tasks`, in ``jobs`` processes (default
-    os.cpu_count()), the costliest first."""
+    os.cpu_count()), the costliest first, on :func:`validation.executor.run_tasks` (a Ctrl-C
+    cancels the pending tasks and ends the workers at once); ``progress(event, label)`` as
+    run_tasks says."""
     tasks = branch_tasks(plan)
     order = sorted(tasks, key=lambda lab: -_cost(tasks[lab]))
-    jobs = jobs or os.cpu_count() or 1
-    if jobs == 1:
-        return {lab: run_task(tasks[lab], cache_dir, force) for lab in order}
-    methods = multiprocessing.get_all_start_methods()
-    ctx = multiprocessing.get_context("fork" if "fork" in methods else None)
-    with cf.ProcessPoolExecutor(max_workers=min(jobs, len(order)), mp_context=ctx) as pool:
-        futs = {lab: pool.submit(run_task, tasks[lab], cache_dir, force) for lab in order}
-        return {lab: futs[lab].result() for lab in order}
+    return run_tasks(_study_task, {lab: (tasks[lab], cache_dir, force) for lab in order},
+                     jobs=jobs, progress=progress)
+
+
+def _study_task(task, cache_dir, force, on_step=None):
+    """:func:`run_task` as :func:`validation.executor.run_tasks` calls it (no per-push events)."""
+    return run_task(task, cache_dir, force)

@@ -10,13 +10,16 @@ itself, up to its ``allowed-failures``).
 
 Progress: ``progress(event, label)`` hears ``"started"`` as a task is handed out, ``"step"`` after
 each push of a running sweep (in this process or a pool: the task function is given an
-``on_step`` callable, None on a client), ``"done"`` as it finishes and ``"tick"`` (label None)
+``on_step`` callable, None on a client), ``"phase"`` when the task calls ``on_step("...")``
+with the name of a new stage of its work (a scene's bisections after its sweep), ``"done"`` as it
+finishes and ``"tick"`` (label None)
 at least once a second while a pool is busy; ``on_result(label, result)`` gets each result as it
 arrives (before its "done").
 """
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import multiprocessing
 import os
 import queue
@@ -60,7 +63,7 @@ def run_tasks(fn, tasks: dict, *, jobs=None, client=None, progress=None, on_resu
     elif jobs == 1 or len(tasks) <= 1:
         for label, args in tasks.items():
             say("started", label)
-            finish(label, _guarded(fn, args, lambda label=label: say("step", label)))
+            finish(label, _guarded(fn, args, lambda stage=None, label=label: say(_event(stage), label)))
     else:
         _in_pool(fn, tasks, min(jobs, len(tasks)), say, finish)
     return {label: out[label] for label in tasks}
@@ -83,6 +86,11 @@ def _on_client(client, fn, tasks, say, finish, retries, task_key):
         finish(futs[fut], got)
 
 
+def _event(stage) -> str:
+    """The event of an ``on_step(stage)`` call: a push ("step"), or a new stage ("phase")."""
+    return "step" if stage is None else "phase"
+
+
 _EVENTS = None      # a pool worker's queue of progress events, set by _worker_init
 
 
@@ -94,15 +102,38 @@ def _worker_init(events):
 def _in_worker(fn, label, args):
     """A task in a pool process, telling the parent when it starts and after every push."""
     _EVENTS.put(("started", label))
-    return _guarded(fn, args, lambda: _EVENTS.put(("step", label)))
+    return _guarded(fn, args, lambda stage=None: _EVENTS.put((_event(stage), label)))
+
+
+def _context():
+    """Fork where the platform has it (the workers inherit the code version and the imports)."""
+    return multiprocessing.get_context("fork" if "fork" in multiprocessing.get_all_start_methods()
+                                       else None)
+
+
+@contextlib.contextmanager
+def forked_pool(workers: int, **kw):
+    """A ``ProcessPoolExecutor`` of ``workers`` forked processes (spawned where fork is missing)
+    that, left by an exception (a Ctrl-C's KeyboardInterrupt above all), cancels every pending
+    future and terminates its workers at once instead of waiting for the running tasks, as a
+    plain ``with ProcessPoolExecutor`` block does. What finished is kept by the tasks themselves
+    (each writes its cache entry atomically)."""
+    pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=_context(), **kw)
+    try:
+        yield pool
+    except BaseException:
+        procs = list((getattr(pool, "_processes", None) or {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
+        for proc in procs:
+            with contextlib.suppress(OSError, ValueError, AttributeError):  # gone already
+                proc.terminate()
+        raise
+    pool.shutdown(wait=True)
 
 
 def _in_pool(fn, tasks, workers, say, finish):
-    methods = multiprocessing.get_all_start_methods()
-    ctx = multiprocessing.get_context("fork" if "fork" in methods else None)
-    events = ctx.Queue()
-    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init,
-                                initargs=(events,)) as pool:
+    events = _context().Queue()
+    with forked_pool(workers, initializer=_worker_init, initargs=(events,)) as pool:
         futs = {pool.submit(_in_worker, fn, label, args): label for label, args in tasks.items()}
         pending = set(futs)
         while pending:

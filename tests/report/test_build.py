@@ -296,16 +296,17 @@ def test_size_series_with_the_papers_own_relaxation(built):
 
 def test_progress_hears_every_scene_from_its_start(tmp_path):
     """compute_scenes tells the progress display when each scene starts, after each of its
-    pushes and when it is done (in this order), and the bar shows the scenes started."""
+    pushes, when its sweep is done and its bisections begin, and when it is done (in this
+    order), and the display shows the scenes done and started."""
     import io
 
-    from report.progress import SceneProgress
+    from report.progress import PhaseProgress
     from sim.scene import named_scene
     from validation.paper.scenes import compute_scenes
     scenes = {"small": named_scene("one-point", m=4), "same": named_scene("one-point", m=4)}
     events = []
     stream = io.StringIO()
-    bar = SceneProgress(1, stream)
+    bar = PhaseProgress("scenes", 1, "scenes", stream, plain=True)
 
     def hear(event, label):
         events.append((event, label))
@@ -316,7 +317,8 @@ def test_progress_hears_every_scene_from_its_start(tmp_path):
     names = [e for e, _ in events]
     assert names[0] == "started" and names[-1] == "done" and names.count("done") == 1
     assert names.count("step") > 0 and "step" not in names[:1]
-    assert "1/1 scenes done" in stream.getvalue() and "1 started" in stream.getvalue()
+    assert names.count("phase") == 1 and "step" not in names[names.index("phase"):]
+    assert "1/1 scenes done, 1 started" in stream.getvalue()
 
 
 def test_figure_list_is_explicit_and_each_name_once():

@@ -2,10 +2,12 @@
 AnalysisError result naming the exception, the others finish), the progress events of each task
 in order; validation.cache.cached: computed once, read back after, recomputed when forced or
 when the entry is damaged."""
+import time
+
 import pytest
 
 from validation.cache import cached
-from validation.executor import run_tasks
+from validation.executor import forked_pool, run_tasks
 from validation.failure import AnalysisError, ok
 from validation.layering.geometry import Layering
 
@@ -16,7 +18,32 @@ def _square(x, on_step=None):
     for _ in range(2):
         if on_step is not None:
             on_step()
+    if on_step is not None:
+        on_step("second stage")
     return x * x
+
+
+def _sleep(s):
+    time.sleep(s)
+    return s
+
+
+def test_an_interrupt_cancels_the_pending_tasks_and_ends_the_workers():
+    """A KeyboardInterrupt inside forked_pool (as a Ctrl-C raises it) cancels the tasks not
+    started, terminates the workers running the others (each would sleep 600 s) and propagates;
+    the pool does not wait for its tasks as a plain ``with ProcessPoolExecutor`` does."""
+    with pytest.raises(KeyboardInterrupt):
+        with forked_pool(2) as pool:
+            futs = [pool.submit(_sleep, 600) for _ in range(6)]
+            while sum(f.running() for f in futs) < 2:
+                time.sleep(0.01)
+            procs = list(pool._processes.values())
+            raise KeyboardInterrupt
+    for proc in procs:
+        proc.join(timeout=30)
+        assert not proc.is_alive()
+    # all but those running and the one the pool queues ahead for its workers
+    assert sum(f.cancelled() for f in futs) >= len(futs) - len(procs) - 1
 
 
 @pytest.mark.parametrize("jobs", [1, 2])
@@ -27,10 +54,11 @@ def test_a_failing_task_is_a_result_and_the_others_finish(jobs):
     assert list(out) == ["a", "b", "c"] and out["a"] == 4 and out["c"] == 9
     assert isinstance(out["b"], AnalysisError) and not ok(out["b"])
     assert out["b"].error == "ValueError: no square of -1 here"
-    for label in "abc":
+    for label in "abc":  # started, step, step, phase, done
         mine = [e for e, lab in heard if lab == label]
         assert mine.count("started") == mine.count("done") == 1  # in a pool the worker's events
         assert mine.count("step") == (0 if label == "b" else 2)  # and its result travel apart
+        assert mine.count("phase") == (0 if label == "b" else 1)
         if jobs == 1:
             assert mine[0] == "started" and mine[-1] == "done"
 
@@ -39,7 +67,7 @@ def test_results_arrive_before_their_done():
     seen = []
     run_tasks(_square, {"x": (5,)}, jobs=1, on_result=lambda lab, r: seen.append(("result", r)),
               progress=lambda e, lab: seen.append((e, lab)))
-    assert seen == [("started", "x"), ("step", "x"), ("step", "x"), ("result", 25), ("done", "x")]
+    assert seen == [("started", "x"), ("step", "x"), ("step", "x"), ("phase", "x"), ("result", 25), ("done", "x")]
 
 
 def test_cached_computes_once_then_reads(tmp_path):

@@ -91,24 +91,28 @@ def scene_tag(scene, resolution, events) -> str:
 
 
 def analyse_scene(scene, *, resolution=DEFAULT_RESOLUTION, events=EVENTS, cache_dir=None,
-                  force=False, progress=None) -> SceneAnalysis:
+                  force=False, progress=None, on_stage=None) -> SceneAnalysis:
     """Analyse ``scene`` (see the module docstring), its record cached in the folder ``cache_dir``
     (None: not cached); ``force`` recomputes even if cached. ``progress(state)`` after each push
-    of a sweep that runs."""
+    of a sweep that runs; ``on_stage("bisecting")`` once the sweep is done and the bisections
+    begin."""
     sc = prepare(scene)
     tag = scene_tag(sc, resolution, events)
     path = Path(cache_dir) / f"{sc.name}-{tag}.json" if cache_dir else None
-    result, _ = cached(path, tag, lambda: _analysis(sc, scene.stop_after, resolution, events, progress),
+    result, _ = cached(path, tag, lambda: _analysis(sc, scene.stop_after, resolution, events, progress,
+                                                    on_stage),
                        SceneAnalysis.from_json, force=force)
     return result
 
 
-def _analysis(sc, stop_after, resolution, events, progress) -> SceneAnalysis:
+def _analysis(sc, stop_after, resolution, events, progress, on_stage=None) -> SceneAnalysis:
     """The analysis of the prepared scene ``sc`` (uncached): sweep, topology, bisections, fits,
     story frames, timing."""
     t0 = time.perf_counter()
     state = run(sc, progress=progress, should_stop=rows_stop_rule(sc, stop_after))
     t_run = time.perf_counter() - t0
+    if on_stage is not None:
+        on_stage("bisecting")  # the sweep is done: the bisections begin
     rows = describe_sweep(sc, state)
     t_desc = time.perf_counter() - t0 - t_run
     crit = critical_strains(sc, state, rows, resolution=resolution, events=events)
@@ -167,7 +171,8 @@ def analyse_one(scene, cache_dir, force: bool, on_step=None):
     """``analyse_scene`` of one scene, its failure remembered: (SceneAnalysis or AnalysisError,
     computed), computed = the sweep ran in this call (not a cache hit). A failure is stored beside
     the cache for this code version, so a warm build does not retry it (``force`` does).
-    ``on_step()`` is called after every push of a sweep that runs."""
+    ``on_step()`` is called after every push of a sweep that runs, ``on_step("bisecting")`` when
+    the sweep is done and its bisections begin."""
     fail = failure_path(cache_dir, scene)
     failed = None if force else read_cache_entry(fail, key=scene.key(), version=code_version(),
                                                  decode=AnalysisError.from_json)
@@ -180,7 +185,8 @@ def analyse_one(scene, cache_dir, force: bool, on_step=None):
         if on_step is not None:
             on_step()
     try:
-        res = analyse_scene(scene, cache_dir=cache_dir, force=force, progress=tick)
+        res = analyse_scene(scene, cache_dir=cache_dir, force=force, progress=tick,
+                            on_stage=on_step)
     except Exception as exc:  # noqa: BLE001 -- shown in the report, not swallowed
         err = AnalysisError.of(exc, scene)
         write_cache_entry(fail, err.to_json(), key=scene.key(), version=code_version())

@@ -18,10 +18,27 @@ from ..stress.linear_regime import stress_analysis
 from ..stress.records import StressAnalysis
 
 
-def _cost(scene) -> float:
-    """Rough relative cost for scheduling the longest scenes first."""
-    return scene.n_particles ** 1.4 * (3.0 if scene.minimizer == "sd" else 1.0) * (
+#: the strain by which a sweep that stops after its vacancy vanished has usually stopped
+TYPICAL_STOP_STRAIN = 0.12
+
+
+def expected_cost(scene) -> float:
+    """Rough relative cost of a scene's analysis (any unit: only ratios count), for running the
+    costliest first and weighting the report's progress bar: particles^1.4 per push, times the
+    pushes (to strain_max, or to the strain by which a stop-after-drop sweep has usually stopped),
+    the paper's steepest descent 3x, alpha > 3 1.5x."""
+    end = scene.strain_max if scene.stop == "strain_max" else min(scene.strain_max, TYPICAL_STOP_STRAIN)
+    pushes = max(end / scene.strain_step, 1.0)
+    return scene.n_particles ** 1.4 * pushes * (3.0 if scene.minimizer == "sd" else 1.0) * (
         1.5 if scene.alpha > 3 else 1.0)
+
+
+def task_labels(scenes: dict) -> dict:
+    """scene key -> the labels of ``scenes`` that share it (the task is named by the first)."""
+    by_key = {}
+    for label, sc in scenes.items():
+        by_key.setdefault(sc.key(), []).append(label)
+    return by_key
 
 
 def compute_scenes(scenes: dict, cache_dir, force=False, jobs=None, progress=None, client=None):
@@ -31,10 +48,8 @@ def compute_scenes(scenes: dict, cache_dir, force=False, jobs=None, progress=Non
     workers of ``client``, whose ``cache_dir`` they must be able to write). Returns (results:
     label -> SceneAnalysis or AnalysisError, computed: label -> bool). ``progress(event, label)``:
     as run_tasks says."""
-    by_key = {}
-    for label, sc in scenes.items():
-        by_key.setdefault(sc.key(), []).append(label)
-    order = sorted(by_key, key=lambda k: -_cost(scenes[by_key[k][0]]))
+    by_key = task_labels(scenes)
+    order = sorted(by_key, key=lambda k: -expected_cost(scenes[by_key[k][0]]))
     tasks = {by_key[k][0]: (scenes[by_key[k][0]], cache_dir, force) for k in order}
     done = run_tasks(analyse_one, tasks, jobs=jobs, client=client, progress=progress)
     out, computed = {}, {}
