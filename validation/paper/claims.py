@@ -22,6 +22,7 @@ from theory.summary import theory_numbers
 
 from ..claim import claim_row, complete
 from ..vocabulary import ABOUT_RTOL, about
+from ..analysis.consistency import critical_event, order_flags
 from ..analysis.glide import glide_summary, tracks_before_vanishing
 from ..failure import ok
 from .stories import belt
@@ -88,7 +89,7 @@ def seed_values(results, key="eps_split", **kw):
     for r in results.values():
         if _is(r, seed=None, **kw):
             seed = _sc(r).get("seed", 0)
-            ev = getattr(r, key)
+            ev = critical_event(r, key)[1]  # the defined event (validation.analysis.consistency)
             out.setdefault(seed, None if ev is None else ev.value)
     return sorted(out.items())
 
@@ -121,14 +122,16 @@ def _seed_spread(paper, values):
 
 
 def _strain_claim(claim, paper, r, key="eps_split", theory=None, also="eps_vanish", seeds=()):
-    ev = _ev(r, key)
     if r is None:
         return claim_row(claim, f"~{100 * paper:g} %", theory, None, None, "not computed",
                     "scene not in this report")
+    flags = order_flags(r)
+    key, ev = critical_event(r, key)
     val = None if ev is None else ev.value
     verdict = "agrees" if about(paper, val) else "differs"
-    other = _ev(r, also)
+    other = None if also == key else _ev(r, also)
     extra = (f"; {also} = {100 * other.value:.3f} % {_bracket_text(other)}" if other else "")
+    extra += "".join(f"; {f}" for f in flags)
     reason = (f"{key} within {int(ABOUT_RTOL * 100)} % of the paper's value" if verdict == "agrees"
               else f"{key} outside {int(ABOUT_RTOL * 100)} % of the paper's value") + extra
     span, seed_reason, seed_verdict = _seed_spread(paper, seeds)
@@ -193,7 +196,7 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0,
                 and abs(sc["strain_step"] - 1e-3) < 1e-12):
             by_m.setdefault(sc["m"], r)
     sizes = sorted(by_m.items(), key=lambda kv: kv[0])
-    vals = [(m, r.eps_split.value) for m, r in sizes if r.eps_split]
+    vals = [(m, ev.value) for m, r in sizes if (ev := critical_event(r)[1])]  # defined events
     if len(vals) >= 2:
         spread, verdict = _size_spread([x for _, x in vals])
         v = [x for _, x in vals]
