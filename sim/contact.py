@@ -1,6 +1,6 @@
 """Hertzian contact laws: the particle-particle and particle-wall power laws and their derivatives.
 
-The paper (Model and Method, the two displayed equations for V_pp and V_pw; ``../shared/SCENE.md``):
+The paper (Model and Method, the two displayed equations for V_pp and V_pw):
 
     V_pp(r) = c_pp (2R - r)^alpha   for r <= 2R, else 0,     c_pp = sqrt(2R) / (5 D)
     V_pw(h) = c_pw (R - h)^alpha    for h <= R,  else 0,     c_pw = 2 sqrt(R) / (5 D'),  D' = D / 2

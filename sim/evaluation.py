@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse
@@ -124,3 +125,24 @@ def particle_fields(scene, pos_n2, H) -> Evaluation:
     i_p, j_p = cell_list_pairs(pos_n2, scene.W, H, 2 * scene.R + scene.skin_length)
     return evaluate(pos_n2, i_p, j_p, scene.W, H, *Law.from_scene(scene).args(), per_particle=True,
                     virial=True)
+
+
+class StepDrop(NamedTuple):
+    """The energy falling between two consecutive recorded steps: the strains before and after
+    (fractions) and the drop U_before - U_after > 0 (E R^(alpha + 1/2); E R^2 at R = 1)."""
+
+    strain_before: float
+    strain_after: float
+    drop: float
+
+
+def energy_drops(strains, energies) -> list[StepDrop]:
+    """Where the energy falls between consecutive recorded steps while the piston goes down, which
+    only happens at a rearrangement (a reconstruction of the vacancy, its vanishing): a
+    :class:`StepDrop` for each such pair of steps, in order of strain.
+
+    >>> energy_drops([0.01, 0.02, 0.03], [1.0, 2.0, 1.5])
+    [StepDrop(strain_before=0.02, strain_after=0.03, drop=0.5)]
+    """
+    return [StepDrop(float(s0), float(s1), float(e0 - e1))
+            for s0, s1, e0, e1 in zip(strains, strains[1:], energies, energies[1:]) if e1 < e0]

@@ -5,7 +5,7 @@ built on it (:mod:`sim.evaluation` is its validated Python entry, with the obser
 function here (and every minimizer and observable of ``sim``) calls it, with flags choosing what
 is computed, so hot loops get energy and forces only.
 
-Physics (paper, Model and Method; ``../shared/SCENE.md``; laws in :mod:`sim.contact`)
+Physics (paper, Model and Method; laws in :mod:`sim.contact`)
 
     U = sum_{listed pairs} V_pp(r_ij) + sum_particles sum_{4 walls} V_pw(h_iw)
 

@@ -1,8 +1,8 @@
 """The triangular lattice in its box: sites, positions and the stress-free height.
 
-Geometry from ``../shared/SCENE.md``: n rows, row k at y_k = R + k sqrt(3) R; long rows hold m
-particles at x = R + 2 R j (j = 0..m-1) and touch both side walls, short rows hold m - 1 particles at
-x = 2 R + 2 R j (j = 0..m-2). Rows alternate long/short; ``first_row_long`` says which comes first.
+Geometry (the paper's box; sim/__init__.py): n rows, row k at y_k = R + k sqrt(3) R; long rows
+hold m particles at x = R + 2 R j (j = 0..m-1) and touch both side walls, short rows hold m - 1
+particles at x = 2 R + 2 R j (j = 0..m-2). Rows alternate long/short; ``first_row_long`` says which comes first.
 """
 from __future__ import annotations
 
@@ -60,6 +60,48 @@ def has_site(k: int, j: int, m: int, n: int, first_row_long: bool = True) -> boo
     return 0 <= k < n and 0 <= j < row_length(k, m, first_row_long)
 
 
+def mirror_site(k: int, j: int, m: int, first_row_long: bool = True) -> tuple[int, int]:
+    """The site (k, j') at the mirror image x -> W - x of site (k, j): same row, j' counted from
+    the other wall.
+
+    >>> mirror_site(13, 14, 30), mirror_site(14, 14, 30)
+    ((13, 14), (14, 15))
+    """
+    return k, row_length(k, m, first_row_long) - 1 - j
+
+
+def is_mirror_symmetric(vacancies, m: int, first_row_long: bool = True) -> bool:
+    """Whether the set of vacancy sites maps onto itself under x -> W - x (then the scene, its
+    jitter aside, has the box's mirror symmetry). The perfect lattice has it."""
+    sites = {tuple(v) for v in vacancies}
+    return {mirror_site(k, j, m, first_row_long) for k, j in sites} == sites
+
+
+def sites_summary(m: int, n: int, vacancies=(), R: float = 1.0,
+                  first_row_long: bool = True) -> dict:
+    """The scene's sites in the suite's convention, JSON-ready: ``convention`` in words, the
+    ``centre`` site (:func:`centre_site`) and every vacancy, each ``{"site": [k, j],
+    "position": [x, y]}`` (the perfect lattice's site centre, units of R), and
+    ``mirror_symmetric`` (:func:`is_mirror_symmetric`).
+
+    >>> d = sites_summary(30, 29, [(14, 14)])
+    >>> d["centre"], d["vacancies"][0]["position"], d["mirror_symmetric"]
+    ({'site': [13, 14], 'position': [30.0, 23.516660498395403]}, [29.0, 25.24871130596428], False)
+    """
+    def site(k, j):
+        x, y = site_position(k, j, m, R, first_row_long)
+        return {"site": [int(k), int(j)], "position": [float(x), float(y)]}
+    return {"convention": SITE_CONVENTION, "centre": site(*centre_site(m, n, first_row_long, R)),
+            "vacancies": [site(k, j) for k, j in vacancies],
+            "mirror_symmetric": is_mirror_symmetric(vacancies, m, first_row_long)}
+
+
+#: the site convention, in words (the README and sim.scene.Scene say the same)
+SITE_CONVENTION = ("site (k, j): row k from the floor (k = 0 at y = R), index j from the left "
+                   "wall; long rows (row 0 when first_row_long) hold m sites at x = R + 2 R j, "
+                   "short rows m - 1 at x = 2 R + 2 R j; row k at y = R + k sqrt(3) R")
+
+
 def site_at_x(k: int, x: float, m: int, R: float = 1.0, first_row_long: bool = True):
     """Index j of the site of row k centred at x (to 1e-9 R), or None."""
     x0 = R if row_is_long(k, first_row_long) else 2.0 * R
@@ -71,7 +113,7 @@ def site_at_x(k: int, x: float, m: int, R: float = 1.0, first_row_long: bool = T
 
 
 def centre_site(m: int, n: int, first_row_long: bool = True, R: float = 1.0) -> tuple[int, int]:
-    """The centre site at x = W/2 (SCENE.md): in the middle row k = (n-1)/2 if it has a site at W/2,
+    """The centre site at x = W/2: in the middle row k = (n-1)/2 if it has a site at W/2,
     else in the row just below (so the scene keeps its mirror symmetry). For even n the lower of the
     two middle rows plays the middle row (*convention*).
 

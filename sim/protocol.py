@@ -34,7 +34,7 @@ import numpy as np
 from .contact import Law, piston_strain_derivative
 from .linalg.factor import Factor, factorize, hessian, lowest_mode, zero_mode_floor
 from .linalg.sparsity import PatternCache
-from .evaluation import evaluate
+from .evaluation import StepDrop, energy_drops, evaluate  # noqa: F401 -- the drops, named here too
 from .forcefield import energy_forces, energy_forces_piston
 from .lattice import lattice_positions
 from .minimizers.minimize import force_tolerance, relax
@@ -351,19 +351,6 @@ def _thread_pools():
     import scipy.sparse.linalg  # noqa: F401
     from threadpoolctl import ThreadpoolController
     return ThreadpoolController()
-
-
-def energy_drops(strains, energies) -> list[tuple[float, float, float]]:
-    """Where the energy falls between consecutive recorded steps while the piston goes down, which
-    only happens at a rearrangement (a reconstruction of the vacancy, its vanishing): (strain
-    before, strain after, drop U_before - U_after > 0 in E R^2) for each such pair of steps, in
-    order of strain.
-
-    >>> energy_drops([0.01, 0.02, 0.03], [1.0, 2.0, 1.5])
-    [(0.02, 0.03, 0.5)]
-    """
-    return [(float(s0), float(s1), float(e0 - e1))
-            for s0, s1, e0, e1 in zip(strains, strains[1:], energies, energies[1:]) if e1 < e0]
 
 
 def _run(scene, checkpoint, progress, should_stop):

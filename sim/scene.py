@@ -108,7 +108,10 @@ class Scene:
     """One simulation, fully specified. Units: R = E = 1 unless set; strains are fractions.
 
     Geometry: ``m`` (>= 2) particles in a long row, ``n`` (>= 1) rows, ``first_row_long`` says row 0
-    holds m particles (SCENE.md convention). ``vacancies``: removed sites (row k, index j).
+    holds m particles. ``vacancies``: removed sites (k, j): row k from the floor (k = 0 at y = R),
+    index j from the left wall, long rows at x = R + 2 R j, short ones at x = 2 R + 2 R j, row k at
+    y = R + k sqrt(3) R (``sim.lattice.SITE_CONVENTION``); the centre site, at x = W/2 in the
+    middle row or the row below, is ``sim.lattice.centre_site`` ((13, 14) for m = 30, n = 29).
     Contact law: exponent ``alpha`` in (2, 8], ``E`` in [1e-12, 1e12], ``nu`` (-1 < nu < 1), radius
     ``R`` in [1e-6, 1e6]; any consistent units (energies scale as E R^(alpha + 1/2), forces as
     ``force_unit`` = E R^(alpha - 1/2), lengths as R: results in these units do not depend on E, R).
@@ -335,7 +338,7 @@ class Scene:
 
 
 def _vacancy_sites(case: str, m: int, n: int, first_row_long: bool) -> tuple:
-    """The vacancy sites of a named case (SCENE.md conventions)."""
+    """The vacancy sites of a named case (the paper's cases around the centre site)."""
     if case == "perfect":
         return ()
     k, j = lattice.centre_site(m, n, first_row_long)

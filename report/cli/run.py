@@ -7,6 +7,9 @@ from report.cli.inputs import add_scene_args, path, restart_command, scene_from_
 from report.cli.interrupts import resumes
 from report.cli.output import dumps
 
+#: the state column of the progress lines
+STATES = {True: "minimum (verified)", False: "SADDLE (left along its unstable mode)", None: "not checked"}
+
 
 def register(sub) -> None:
     r = sub.add_parser("run", help="run one scene's quasi-static compression")
@@ -18,8 +21,13 @@ def register(sub) -> None:
                    help="replace the run in --out (another scene's, or a checkpoint that cannot "
                         "be resumed) and start afresh")
     r.add_argument("--json", action="store_true",
-                   help="print the summary's main keys and the folder as one JSON object")
-    r.add_argument("--quiet", action="store_true", help="no progress line")
+                   help="print one JSON object: the summary's main keys, the events (energy drops "
+                        "with their strains and rows, the stop reason in words), the sites and the "
+                        "folder (strains as fractions)")
+    r.add_argument("--quiet", action="store_true",
+                   help="no progress line (one per push on a terminal, one per 10 pushes otherwise: "
+                        "step, strain, energy, iterations, and whether the state is a verified "
+                        "minimum)")
     r.set_defaults(func=run, resume=resumes("from the checkpoint of its last finished step"))
 
 
@@ -30,7 +38,7 @@ def _progress_printer(stream=None):
     def show(state):
         s = state.steps[-1]
         line = (f"step {s.step:4d}  strain {s.strain * 100:6.2f} %  energy {s.energy:.6e}  "
-                f"iterations {s.n_iter:4d}  {'min' if s.is_minimum else ('SADDLE' if s.is_minimum is False else '')}")
+                f"iterations {s.n_iter:4d}  {STATES[s.is_minimum]}")
         if tty:
             stream.write("\r" + line + ("\n" if state.finished else ""))
             stream.flush()
@@ -44,16 +52,23 @@ def run(args) -> int:
     from sim.protocol import run as run_scene
     from sim.store.outputs import write_outputs
     from sim.store.run_folder import RunFolder, safe_filename
+
+    from report.cli.run_events import SCENE_KEY_COVERS, event_lines, run_events
     scene = scene_from_args(args)  # bad input: ValueError, one line and exit 2 (inputs.guarded)
     out = Path(args.out) if args.out else Path("runs") / f"{safe_filename(scene.name)}-{scene.key()}"
     with RunFolder(out, scene, force=args.force, restart=restart_command(args, out)) as folder:
         state = run_scene(scene, checkpoint=folder.checkpoint(),
                           progress=None if args.quiet else _progress_printer())
-        summ = write_outputs(out, scene, state)
+        summ = write_outputs(out, scene, state, extra={"events": run_events(scene, state)})
     if args.json:
-        keys = ("scene_key", "code_version", "finished", "stop_reason", "n_steps", "wall_s_total")
-        print(dumps({k: summ[k] for k in keys} | {"out": str(out)}, indent=1))
+        keys = ("scene_key", "code_version", "finished", "stop_reason", "n_steps", "wall_s_total",
+                "events", "sites")
+        print(dumps({k: summ[k] for k in keys} | {"scene_key_covers": SCENE_KEY_COVERS,
+                                                  "out": str(out)}, indent=1))
     else:
+        for line in event_lines(summ["events"], summ["sites"]):
+            print(line)
+        print(f"scene key {summ['scene_key']} (the same from `vacfrac validate`)")
         print(f"wrote {out}/summary.json, steps.csv, trajectory.xyz ({summ['n_steps']} steps, "
-              f"{summ['wall_s_total']:.2f} s, stopped: {summ['stop_reason']})")
+              f"{summ['wall_s_total']:.2f} s)")
     return 0

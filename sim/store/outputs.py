@@ -15,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..evaluation import particle_fields
+from ..evaluation import energy_drops, particle_fields
+from ..lattice import sites_summary
 from ..sweep_state import STEP_FIELDS, SweepState
 from ..version import code_version
 from .files import atomic_write_text, json_safe
@@ -26,10 +27,18 @@ def steps_table(state: SweepState) -> list[dict]:
 
 
 def summary(scene, state: SweepState) -> dict:
-    """The run's summary (what summary.json holds, without the files' checksums)."""
+    """The run's summary (what summary.json holds, without the files' checksums): the scene and
+    its key (``Scene.key()`` of the scene as given, the key ``vacfrac validate`` prints as
+    ``scene_key`` too), its ``sites`` (lattice.sites_summary: the centre site and the vacancies
+    with their positions), the ``energy_drops`` of the recorded steps (strain before and after,
+    drop), the stop reason and every step."""
+    strain = [s.strain for s in state.steps]
+    energy = [s.energy for s in state.steps]
     return {
         "scene": scene.to_dict(),
         "scene_key": scene.key(),
+        "sites": sites_summary(scene.m, scene.n, scene.vacancies, scene.R, scene.first_row_long),
+        "energy_drops": [d._asdict() for d in energy_drops(strain, energy)],
         "code_version": code_version(),
         "machine": {"python": platform.python_version(), "platform": platform.platform(),
                     "processor": platform.machine()},
@@ -100,15 +109,16 @@ def xyz_frames(scene, state: SweepState) -> str:
     return out.getvalue()
 
 
-def write_outputs(folder, scene, state: SweepState) -> dict:
+def write_outputs(folder, scene, state: SweepState, extra: dict | None = None) -> dict:
     """Write steps.csv, trajectory.xyz and then summary.json into ``folder``; summary.json lists
     the sha256 of the other two (``files``), so a reader can tell a complete, consistent set of
-    outputs from a mixed or damaged one. Returns the summary."""
+    outputs from a mixed or damaged one; ``extra``: more keys for it (the command line's reading
+    of the events). Returns the summary."""
     folder = Path(folder)
     texts = {"steps.csv": steps_csv(state), "trajectory.xyz": xyz_frames(scene, state)}
     for name, text in texts.items():
         atomic_write_text(folder / name, text)
-    summ = summary(scene, state)
+    summ = summary(scene, state) | dict(extra or {})
     summ["files"] = {n: {"sha256": hashlib.sha256(t.encode()).hexdigest()} for n, t in texts.items()}
     atomic_write_text(folder / "summary.json", json.dumps(json_safe(summ), indent=1, sort_keys=True,
                                                          allow_nan=False))
