@@ -15,7 +15,7 @@ Array names carry their shape as a suffix
     ``site_n2``  lattice address (row k, index j) of each particle, (N, 2) int
     Degrees of freedom are ordered (x0, y0, x1, y1, ...): the Hessian is (2N, 2N).
 
-Geometry (``../shared/SCENE.md``)
+Geometry (the paper's box; sites: sim.lattice.SITE_CONVENTION)
     Walls at x = 0, x = W = 2 R m, y = 0 (floor) and y = H (the piston). Row k sits at
     y_k = R + k sqrt(3) R; a long row holds m particles at x = R + 2 R j, a short one m - 1 at
     x = 2 R + 2 R j. H0 = 2 R + (n - 1) sqrt(3) R, the stress-free height.
@@ -41,3 +41,35 @@ def _numba_cache_dir() -> None:
 
 _numba_cache_dir()
 
+
+import importlib as _importlib
+
+#: the public names of the package and the module each comes from (imported on first use, so
+#: that importing the package loads no heavy dependency; PEP 562)
+_WHERE = {
+    "Scene": ".scene",
+    "named_scene": ".scene",
+    "load_scene_toml": ".scene",
+    "scene_from_dict": ".scene",
+    "run": ".protocol",
+    "SweepState": ".protocol",
+    "StepDrop": ".evaluation",
+    "energy_drops": ".evaluation",
+    "evaluate": ".evaluation",
+    "particle_fields": ".evaluation",
+    "Law": ".contact",
+    "lattice_positions": ".lattice",
+    "centre_site": ".lattice",
+    "site_position": ".lattice",
+    "sites_summary": ".lattice",
+    "is_mirror_symmetric": ".lattice",
+    "SITE_CONVENTION": ".lattice",
+    "write_outputs": ".store.outputs",
+}
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name):
+    if name not in _WHERE:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(_importlib.import_module(_WHERE[name], __name__), name)

@@ -3,6 +3,7 @@ validation (with its bench subpackage) nothing of report; report renders what va
 so outside its command line it imports validation and theory but not sim; nothing outside the
 command line imports the command line; only report imports matplotlib. Checked on the source (ast)."""
 import ast
+import sys
 from pathlib import Path
 
 import pytest
@@ -78,11 +79,13 @@ def test_no_private_names_across_packages(pkg):
 
 def test_peer_worker_imports_nothing_of_the_suite():
     """The peers' side runs in the peers' interpreter: of ours, only the modules of that side
-    (worker, run_jax, run_lammps, law) and their packages, whose __init__ imports nothing."""
+    (worker, run_jax, run_lammps, law) and their packages, whose __init__ imports nothing but the
+    standard library (validation's lists its public names, imported on first use by importlib)."""
     peers = ROOT / "validation" / "bench" / "peers"
     side = ("worker", "run_jax", "run_lammps", "law")
     for init in (ROOT / "validation", peers.parent, peers):
-        assert not list(_imports(init / "__init__.py"))
+        assert not [m for m in _imports(init / "__init__.py")
+                    if m.split(".")[0] not in sys.stdlib_module_names]
     for f in [peers / f"{name}.py" for name in side]:
         for mod in _imports(f):
             if mod.split(".")[0] in OURS and mod not in ("validation.bench.peers",):

@@ -13,3 +13,26 @@ the pre-compressed lattice), ``roots`` (fixed points by grid scan and bisection)
 (the simplified closed forms the summary quotes), ``compiled`` (the summary's numeric code and closed
 forms cached on disk, so it runs without sympy), ``summary`` (the numbers the report quotes).
 """
+
+
+import importlib as _importlib
+
+#: the public names of the package and the module each comes from (imported on first use, so
+#: that importing the package loads no heavy dependency; PEP 562)
+_WHERE = {
+    "theory_numbers": ".summary",
+    "format_table": ".summary",
+    "passing_strain": ".passing",
+    "passing_stress_over_mu": ".passing",
+    "critical_pressure_over_E": ".passing",
+    "kirsch_polar": ".kirsch",
+    "kirsch_cartesian": ".kirsch",
+    "rotate_stress": ".glide",
+}
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name):
+    if name not in _WHERE:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(_importlib.import_module(_WHERE[name], __name__), name)
