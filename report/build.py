@@ -109,8 +109,10 @@ def build_report(out_dir=None, *, quick=False, force=False, jobs=None, cache_dir
         t_study = time.perf_counter() - t_study
         show.step("figures")
         info = _render(out, plan, results, computed, stress, study, t0, t_study, quick, show)
-    finally:
-        show.close()
+    except BaseException:  # a Ctrl-C above all: the phase says it stopped, not that it is done
+        show.close(finished=False)
+        raise
+    show.close()
     return info
 
 

@@ -117,20 +117,23 @@ class PhaseProgress:
                               f"work, {self.status()} [{_clock(now - self.t0)} elapsed]\n")
             self.stream.flush()
 
-    def close(self) -> None:
+    def close(self, finished: bool = True) -> None:
+        """End the display; ``finished`` False: the phase was stopped (an interrupt, an error)."""
         if self.bar is not None:
             self.bar.set_postfix_str(self.status(), refresh=False)
             self.bar.close()
         else:
-            self.stream.write(f"report: {self.name} done: {self.done}/{self.n_tasks} {self.unit} in "
-                              f"{_clock(self.clock() - self.t0)}\n")
+            how = "done" if finished else "stopped"
+            self.stream.write(f"report: {self.name} {how}: {self.done}/{self.n_tasks} {self.unit} "
+                              f"{'' if finished else 'done '}in {_clock(self.clock() - self.t0)}\n")
             self.stream.flush()
 
 
 class BuildProgress:
     """The phases of one build, in order: ``tasks(name, n, unit, weights)`` opens a phase with a
     bar (a :class:`PhaseProgress`, closed when the next phase opens), ``step(name)`` one without
-    tasks (named on its own line until the next begins); ``close()`` ends the last one."""
+    tasks (named on its own line until the next begins); ``close(finished)`` ends the last one,
+    saying "stopped" when the build did not finish it."""
 
     def __init__(self, phases=(), stream=None, clock=time.monotonic):
         self.stream = stream if stream is not None else sys.stderr
@@ -145,13 +148,14 @@ class BuildProgress:
             return f"[{self.phases.index(name) + 1}/{len(self.phases)}] {name}"
         return name
 
-    def _end(self) -> None:
+    def _end(self, finished: bool = True) -> None:
         if self.current is not None:
-            self.current.close()
+            self.current.close(finished)
             self.current = None
         if self._step is not None:
             name, t0 = self._step
-            self._write(f"report: {name} done in {_clock(self.clock() - t0)}")
+            self._write(f"report: {name} {'done' if finished else 'stopped'} after "
+                        f"{_clock(self.clock() - t0)}")
             self._step = None
 
     def _write(self, line: str) -> None:
@@ -169,5 +173,6 @@ class BuildProgress:
         self._step = (self._label(name), self.clock())
         self._write(f"report: {self._label(name)}{': ' + what if what else ''} ...")
 
-    def close(self) -> None:
-        self._end()
+    def close(self, finished: bool = True) -> None:
+        """End the last phase; ``finished`` False: the build was stopped in it."""
+        self._end(finished)

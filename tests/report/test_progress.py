@@ -56,7 +56,7 @@ def test_plain_text_names_each_phase_and_what_runs():
     assert text[0].startswith("report: [1/5] scenes: 0% of the expected work, 0/1 scenes done")
     assert "running one-point (50 pushes, bisecting)" in text[1]
     assert text[2] == "report: [1/5] scenes done: 1/1 scenes in 0:31"
-    assert text[3] == "report: [2/5] stress: m = 14 ..." and text[4] == "report: [2/5] stress done in 0:05"
+    assert text[3] == "report: [2/5] stress: m = 14 ..." and text[4] == "report: [2/5] stress done after 0:05"
     assert text[5].startswith("report: [3/5] branch study: 0% of the expected work, 0/2 tasks")
     assert text[6] == "report: [3/5] branch study done: 0/2 tasks in 0:00"
     assert text[7] == "report: [4/5] figures ..." and text[8].startswith("report: [4/5] figures done")
@@ -84,3 +84,15 @@ def test_scene_weights_from_the_previous_build_or_the_estimate():
     assert est["b"] > est["a"] and est["c"] > est["a"]
     assert scene_weights(scenes, {"scene_s": {"a": 2.0, "b": 5.0, "c": 1.0}}) == {"a": 2.0, "b": 5.0, "c": 1.0}
     assert scene_weights(scenes, {"scene_s": {"a": 2.0, "b": None, "c": 1.0}}) == est
+
+
+def test_a_stopped_build_says_stopped_not_done():
+    """An interrupt in a phase: its last line says it stopped, with what was done."""
+    out = io.StringIO()
+    show = BuildProgress(PHASES, out, clock=Clock())
+    show.tasks("scenes", 62, "scenes")("started", "one-point")
+    show.close(finished=False)
+    assert out.getvalue().splitlines()[-1] == "report: [1/5] scenes stopped: 0/62 scenes done in 0:00"
+    show.step("figures")
+    show.close(finished=False)
+    assert out.getvalue().splitlines()[-1] == "report: [4/5] figures stopped after 0:00"

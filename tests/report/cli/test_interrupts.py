@@ -86,22 +86,24 @@ def _one_interrupted_line(err) -> str:
     return lines[0]
 
 
-@pytest.mark.parametrize("first, gap", [(signal.SIGINT, 0.05), (signal.SIGTERM, 0.5)],
-                         ids=["SIGINT twice", "SIGTERM then SIGINT"])
+@pytest.mark.parametrize("first, gap", [(signal.SIGINT, None), (signal.SIGINT, 0.05),
+                                        (signal.SIGTERM, 0.5)],
+                         ids=["one Ctrl-C", "SIGINT twice", "SIGTERM then SIGINT"])
 def test_report_interrupted_while_its_pool_works(tmp_path, first, gap):
-    """A real ``vacfrac report --quick`` whose pool is computing scenes gets a first signal and,
-    while it handles it, Ctrl-C: exit 130, the one line names ``vacfrac report`` with its own
+    """A real ``vacfrac report --quick`` whose pool is computing scenes gets a first signal (alone:
+    it must be enough, workers included) and, while it handles it, Ctrl-C: exit 130, the one line names ``vacfrac report`` with its own
     flags as the command that resumes, no traceback from it or any worker, no worker left."""
     argv = ["report", "--quick", "--out", str(tmp_path / "out"), "--cache-dir", str(tmp_path / "c")]
     proc = _start(VACFRAC + argv)
     _wait_for(lambda: proc.poll() is not None or len(_children(proc.pid)) >= 2, "the pool's workers")
     assert proc.poll() is None, proc.communicate()
     os.killpg(proc.pid, first)
-    time.sleep(gap)
-    try:
-        os.killpg(proc.pid, signal.SIGINT)
-    except ProcessLookupError:  # already gone: the first one was enough
-        pass
+    if gap is not None:
+        time.sleep(gap)
+        try:
+            os.killpg(proc.pid, signal.SIGINT)
+        except ProcessLookupError:  # already gone: the first one was enough
+            pass
     rc, err = _finish(proc)
     line = _one_interrupted_line(err)
     assert rc == 130, err
