@@ -2,7 +2,10 @@
 (validation takes every folder from its caller, so that it runs as well from an installed
 package):
 
-``DEFAULT_CACHE``: the result cache, ``$VACFRAC_CACHE`` or ``.cache/vacfrac`` in the repository;
+``DEFAULT_CACHE``: the result cache of the command line, ``$VACFRAC_CACHE``, else ``.cache/vacfrac``
+in the repository when run from a checkout, else the user's cache folder
+(``$XDG_CACHE_HOME`` or ``~/.cache``, ``vacfrac/results``): never the current folder, never an
+installed package's folder;
 ``OUT_DIR``: every generated file the repository keeps (REPORT.md, index.html, figures/, claims,
 timing), ``report/out``; ``BENCH_DIR``: the benchmark JSON that ``vacfrac bench`` writes and the
 report reads, ``report/out/bench``; ``SCAN_RESULTS``: the committed scan tables and studies the
@@ -16,7 +19,18 @@ import sys
 from pathlib import Path
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
-DEFAULT_CACHE = Path(os.environ.get("VACFRAC_CACHE", REPO_ROOT / ".cache" / "vacfrac"))
+
+
+def _default_cache() -> Path:
+    if os.environ.get("VACFRAC_CACHE"):
+        return Path(os.environ["VACFRAC_CACHE"])
+    if (REPO_ROOT / "pyproject.toml").is_file():  # a checkout (an editable install, make)
+        return REPO_ROOT / ".cache" / "vacfrac"
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "vacfrac" / "results"
+
+
+DEFAULT_CACHE = _default_cache()
 OUT_DIR = REPO_ROOT / "report" / "out"
 BENCH_DIR = OUT_DIR / "bench"
 SCAN_RESULTS = REPO_ROOT / "scans" / "results"
