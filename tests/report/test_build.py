@@ -40,9 +40,16 @@ def built(tmp_path_factory):
     assert main(args) == 0
     info1 = json.loads((out / "timing.json").read_text())
     md1, html1 = (out / "REPORT.md").read_text(), (out / "index.html").read_text()
+    info1["files"] = _sha256s(out)  # every file of the first build, for the warm build to match
     assert main(args) == 0
     info2 = json.loads((out / "timing.json").read_text())
     return out, info1, info2, md1, html1, cache
+
+
+def _sha256s(folder: Path) -> dict:
+    import hashlib
+    return {p.relative_to(folder).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted(folder.rglob("*")) if p.is_file()}
 
 
 def _png_size(path: Path):
@@ -150,6 +157,13 @@ def test_warm_build_recomputes_nothing_and_changes_nothing(built):
     assert info2["computed"] == [], info2["computed"]
     assert (out / "REPORT.md").read_text() == md1
     assert (out / "index.html").read_text() == html1
+    # every file byte for byte but the run-time files (git ignores them: report.build.TIMING_FILES),
+    # so that `make report` with unchanged results leaves the committed tree clean
+    from report.build import TIMING_FILES
+    before, after = info1["files"], _sha256s(out)
+    assert set(before) == set(after) and set(TIMING_FILES) <= set(after)
+    changed = sorted(k for k in after if before[k] != after[k])
+    assert set(changed) <= set(TIMING_FILES), changed
 
 
 class _Checker(HTMLParser):
