@@ -49,10 +49,10 @@ import importlib as _importlib
 _WHERE = {
     "Scene": ".scene",
     "named_scene": ".scene",
-    "load_scene_toml": ".scene",
-    "scene_from_dict": ".scene",
+    "load_scene_toml": ".scene_file",
+    "scene_from_dict": ".scene_file",
     "run": ".protocol",
-    "SweepState": ".protocol",
+    "SweepState": ".sweep_state",
     "StepDrop": ".evaluation",
     "energy_drops": ".evaluation",
     "evaluate": ".evaluation",

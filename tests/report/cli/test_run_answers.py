@@ -13,7 +13,8 @@ import tomllib
 from report.cli import main, parser
 from report.cli.validate import event_state
 from sim.lattice import centre_site, site_position
-from sim.scene import named_scene, scene_from_dict
+from sim.scene import named_scene
+from sim.scene_file import scene_from_dict
 from tests import REPO
 from tests.reference import bracketed, synthetic_analysis
 from validation.analysis.topology import mirror_permutation
