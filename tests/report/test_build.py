@@ -332,7 +332,8 @@ def test_progress_hears_every_scene_from_its_start(tmp_path):
     assert names[0] == "started" and names[-1] == "done" and names.count("done") == 1
     assert names.count("step") > 0 and "step" not in names[:1]
     assert names.count("phase") == 1 and "step" not in names[names.index("phase"):]
-    assert "1/1 scenes done, 1 started" in stream.getvalue()
+    assert bar.status() == "1/1 scenes done, 1 started"
+    assert stream.getvalue().splitlines()[-1].startswith("report: scenes done: 1/1 scenes in ")
 
 
 def test_figure_list_is_explicit_and_each_name_once():
