@@ -7,6 +7,9 @@ from report.cli.inputs import add_scene_args, path, restart_command, scene_from_
 from report.cli.interrupts import resumes
 from report.cli.output import dumps
 
+#: what the scene key of `vacfrac run` and `vacfrac validate` covers (both print it)
+SCENE_KEY_COVERS = ("scene_key: sha256 of the scene's fields as given (Scene.key()), the same from "
+                    "`vacfrac run` and `vacfrac validate` for the same scene")
 #: the state column of the progress lines
 STATES = {True: "minimum (verified)", False: "SADDLE (left along its unstable mode)", None: "not checked"}
 
@@ -53,7 +56,7 @@ def run(args) -> int:
     from sim.store.outputs import write_outputs
     from sim.store.run_folder import RunFolder, safe_filename
 
-    from report.cli.run_events import SCENE_KEY_COVERS, event_lines, run_events
+    from validation.analysis.run_events import run_events
     scene = scene_from_args(args)  # bad input: ValueError, one line and exit 2 (inputs.guarded)
     out = Path(args.out) if args.out else Path("runs") / f"{safe_filename(scene.name)}-{scene.key()}"
     with RunFolder(out, scene, force=args.force, restart=restart_command(args, out)) as folder:
@@ -72,3 +75,27 @@ def run(args) -> int:
         print(f"wrote {out}/summary.json, steps.csv, trajectory.xyz ({summ['n_steps']} steps, "
               f"{summ['wall_s_total']:.2f} s)")
     return 0
+
+
+def _site(s) -> str:
+    (k, j), (x, y) = s["site"], s["position"]
+    return f"({k}, {j}) at x = {x:.4g}, y = {y:.4g}"
+
+
+def event_lines(events: dict, sites: dict) -> list[str]:
+    """The text of validation.analysis.run_events.run_events and the sites
+    (sim.lattice.sites_summary)."""
+    drops = events["energy_drops"]
+    out = [f"energy drops: {len(drops) or 'none'}"]
+    for d in drops:
+        rows = ("" if d["rows_before"] is None else f", rows {d['rows_before']} -> {d['rows_after']}")
+        out.append(f"  {100 * d['strain_before']:.3f} % -> {100 * d['strain_after']:.3f} % (step "
+                   f"{d['step']}): drop {d['drop']:.4g} E R^(alpha + 1/2){rows}")
+    rows = events["rows"]
+    out.append(f"rows: {rows['start']} at the start, {rows['end']} at the end")
+    out.append(f"stopped: {events['stop']}")
+    vac = "; ".join(_site(v) for v in sites["vacancies"]) or "none"
+    out.append(f"sites (row k, index j): centre {_site(sites['centre'])}; vacancies {vac}; "
+               + ("mirror symmetric" if sites["mirror_symmetric"] else
+                  "no mirror symmetry (the vacancies are not symmetric under x -> W - x)"))
+    return out

@@ -52,7 +52,7 @@ def _fmt(ev, state):
 
 
 def run(args) -> int:
-    from report.cli.run_events import SCENE_KEY_COVERS
+    from report.cli.run import SCENE_KEY_COVERS
     from validation.analysis.consistency import order_flags
     from validation.analysis.scene import analyse_scene
     from validation.analysis.topology import mirror_permutation
