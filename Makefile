@@ -14,7 +14,7 @@ PEERS_VENV  := .venv-peers
 PEERS_STAMP := $(PEERS_VENV)/.installed-stamp
 PYTEST := $(BIN)/python -m pytest theory sim validation report tests
 
-.PHONY: test report bench bench-sizes venv peers clean sizes
+.PHONY: test report bench bench-sizes venv peers clean sizes studies
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -66,6 +66,14 @@ sizes: $(STAMP)
 	$(BIN)/vacfrac sweep scans/sizes-large.toml --workers 1 --out scans/results
 	$(BIN)/vacfrac sweep scans/sizes-317.toml --workers 1 --out scans/results
 	$(BIN)/python -c "from validation.scans.size_claims import write_size_law; write_size_law('scans/results')"
+
+# The layering studies (validation.studies: box scale, hysteresis, failure sites, split glide,
+# rigidity, glide angles, sectors, passing range) rerun into scans/results, replacing the
+# committed files (2.5 CPU minutes, ~10 min on 2 busy cores); box-scale and passing-range read
+# the scan tables there (scans/heights, widths, aspect, vacancy-count: `vacfrac sweep
+# scans/NAME.toml --out scans/results`).
+studies: $(STAMP)
+	$(BIN)/vacfrac studies --force
 
 clean:
 	rm -rf $(VENV) $(PEERS_VENV) .pytest_cache .hypothesis

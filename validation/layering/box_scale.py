@@ -259,8 +259,9 @@ def box_scale(rows, scene_events=SCENE_EVENTS) -> tuple:
 RESULT_FILE = "box-scale.json"
 
 
-def write_box_scale(folder) -> tuple:
-    """``folder/box-scale.json`` from the scan tables in ``folder`` (atomic write)."""
-    scales = box_scale(table_rows(folder))
+def write_box_scale(folder, source=None) -> tuple:
+    """``folder/box-scale.json`` from the scan tables in ``source`` (default ``folder``; atomic
+    write)."""
+    scales = box_scale(table_rows(folder if source is None else source))
     write_json(Path(folder) / RESULT_FILE, list(scales))
     return scales

@@ -167,11 +167,12 @@ RESULT_FILE = "passing-range.json"
 TABLES = ("vacancy-count",)
 
 
-def write_passing_range(folder, tables=TABLES) -> PassingRange:
-    """``folder/passing-range.json`` from the scan tables ``tables`` in ``folder``."""
+def write_passing_range(folder, tables=TABLES, source=None) -> PassingRange:
+    """``folder/passing-range.json`` from the scan tables ``tables`` in ``source`` (default
+    ``folder``)."""
     rows = []
     for name in tables:
-        data = read_json(Path(folder) / f"{name}.json")
+        data = read_json(Path(folder if source is None else source) / f"{name}.json")
         if data is not None:
             rows += data["rows"]
     pr = replace(passing_range(rows), code_version=code_version())
