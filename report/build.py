@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from validation.bench.machine import machine_info, versions
@@ -26,6 +27,9 @@ from validation.scans.size_law import size_law_of
 from validation.paper.plan import report_plan
 from validation.paper.scenes import compute_scenes, expected_cost, stress_result, task_labels
 from validation.failure import AnalysisError, ok
+from validation.layering.evidence import read_evidence
+from validation.layering.picture import picture
+from validation.layering.verdicts import study_verdicts
 
 from . import paths
 from .figures import paper as F
@@ -34,6 +38,7 @@ from .figures.catalogue import make_figures
 from .html import markdown_to_html
 from .progress import BuildProgress
 from .sections.stress import stress_markdown
+from .sections.study_claims import study_rows, supersede
 from .sections.tables import timing_markdown
 from .sections.theory import theory_markdown
 
@@ -85,6 +90,14 @@ def previous_timing(out: Path) -> dict | None:
     return got if isinstance(got, dict) else None
 
 
+def with_studies(found, evidence):
+    """``found`` with the layering studies' evidence, its picture and its claims rows in place
+    of the headline rows they recompute (report.sections.study_claims.supersede)."""
+    rows = study_rows(study_verdicts(evidence))
+    return replace(found, claims=tuple(supersede(list(found.claims), rows)), evidence=evidence,
+                   picture=picture(evidence))
+
+
 def build_report(out_dir=None, *, quick=False, force=False, jobs=None, cache_dir=None,
                  stream=None, client=None) -> dict:
     """Compute (or read) every scene, draw the figures, write the report's files into ``out_dir``.
@@ -120,6 +133,7 @@ def _render(out, plan, results, computed, stress, study, t0, t_study, quick, sho
     """Findings, figures and the report's files (the figures and writing phases of a build)."""
     found = findings(plan, results, stress, branch_findings(plan, results, study),
                      size_law_of(paths.SCAN_RESULTS))
+    found = with_studies(found, read_evidence(paths.SCAN_RESULTS))
     bench = bench_data()
     mach = machine()
     figs = make_figures(found, bench)

@@ -16,6 +16,7 @@ from .sections import tables as T
 from .sections.bench import bench_markdown
 from .format import demote_headings, event_cell, image, pct
 from .figures.size_law import size_law_table
+from .sections.layering import layering_markdown, picture_markdown
 from .sections.table1 import table1_explanation, table1_markdown
 
 
@@ -78,6 +79,7 @@ def compose(f, figs: dict, theory_md: str, stress_md: str, bench: dict, machine:
         size_scaling=_md(T.size_scaling_table([(lab, r, f.layering.get(plan.size_label(m)))
                                                for (lab, r), m in zip(sizes, plan.sizes)])),
         size_law=_md(size_law_table(f.size_law)) if f.size_law is not None else "",
+        picture=picture_markdown(f.picture), layering=layering_markdown(f.evidence, img),
         events_stiff=_md(T.events_table([("stiff-one-point", results.get("stiff-one-point"))])),
         push=next((r.push for r in f.table1_grid if r.ok), None),
         table1=_md(table1_markdown(f.table1_grid, f.table1_refs)),

@@ -23,23 +23,12 @@ from report.cli.inputs import InputError, path, writable_folder
 from report.cli.interrupts import starts_again
 
 
-def _names():
-    from validation.studies import NAMES
-    return NAMES
-
-
-def _name(text):
-    import argparse
-    if text not in _names():
-        raise argparse.ArgumentTypeError(f"must be one of {', '.join(_names())} (a study), got {text!r}")
-    return text
-
-
 def register(sub) -> None:
     p = sub.add_parser("studies", help="rerun the layering studies (box scale, hysteresis, ...) "
                                        "into scans/results")
-    p.add_argument("names", nargs="*", metavar="NAME", type=_name,
-                   help=f"studies to run (default all): {', '.join(_names())}")
+    p.add_argument("names", nargs="*", metavar="NAME",
+                   help="studies to run (default all; --list names them: box-scale, hysteresis, "
+                        "failure-sites, ...)")
     p.add_argument("--out", type=path("output folder"), default=None, metavar="DIR",
                    help="where the result files go (default scans/results, where the report reads "
                         "them); a file there is replaced only with --force")
@@ -55,7 +44,10 @@ def register(sub) -> None:
 def _plan(args):
     """The studies to run, refused (InputError) before any work when a file they write exists
     without --force, a scan table they read is missing, or --out cannot be written."""
-    from validation.studies import STUDIES, study
+    from validation.studies import NAMES, STUDIES, study
+    bad = [n for n in args.names if n not in NAMES]
+    if bad:
+        raise InputError(f"NAME must be one of {', '.join(NAMES)} (a study), got {bad[0]!r}")
     todo = [study(n) for n in dict.fromkeys(args.names)] if args.names else list(STUDIES)
     out = Path(args.out) if args.out else paths.SCAN_RESULTS
     source = Path(args.tables) if args.tables else paths.SCAN_RESULTS

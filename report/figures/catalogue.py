@@ -20,6 +20,9 @@ from .bench import fig_bench, fig_costs, fig_slide
 from ..branch_figures import fig_bifurcation
 from .size_law import fig_size_law
 from .table1 import fig_table1
+from .box_scale import fig_box_scale
+from .failure_site import fig_failure_sites
+from .hysteresis import fig_hysteresis
 
 
 @dataclass(frozen=True)
@@ -71,6 +74,23 @@ def _bifurcation(name):
     return draw
 
 
+def _evidence(attr, draw, pick=lambda x: x):
+    """A figure of one study of ``f.evidence`` (validation.layering.evidence), None without it."""
+    def fig(f, bench):
+        ev = getattr(f, "evidence", None)
+        data = None if ev is None else getattr(ev, attr)
+        return draw(pick(data)) if data else None
+    return fig
+
+
+#: the hysteresis loops drawn: both lattices at m = 20 and 40
+LOOPS_DRAWN = (("one-point", 20), ("perfect", 20), ("one-point", 40), ("perfect", 40))
+
+
+def _loops_drawn(loops):
+    return [lp for key in LOOPS_DRAWN for lp in loops if (lp.name, lp.m) == key]
+
+
 def _bench(f, bench):
     acc = bench.get("accuracy")
     return fig_bench(acc) if isinstance(acc, AccuracyResult) and acc.entries else None
@@ -115,6 +135,21 @@ FIGURES = (
                                                               _size_folds(f)))),
     FigureSpec("fig_size_law", "The size law (scans/results, make sizes): critical strains against 1/m with the laws chosen by their residuals, and against the row-squeezing strain eps_rows = sqrt(3) R / H0.",
                lambda f, bench: fig_size_law(f.size_law) if f.size_law is not None else None),
+    FigureSpec("fig_box_scale", "What sets eps_c, height and width apart (scans/heights, widths, "
+               "aspect; `vacfrac studies box-scale`): (a) the collapse, eps / eps_rows against W / H0 "
+               "for every box with each lattice's two-length law; (b) eps against H0 at fixed widths; "
+               "(c) eps against W at fixed heights (log-log).", _evidence("box_scale", fig_box_scale)),
+    FigureSpec("fig_hysteresis", "The layering transition loaded and unloaded (`vacfrac studies "
+               "hysteresis`), both lattices at m = 20 and 40: top, the energy of both branches "
+               "against strain (as U - c eps^(5/2), c fitted to the n-row states), loading (circles: "
+               "filled n rows, open n - 1) and unloading (crosses) paths, the loop's ends and the "
+               "Maxwell strain; bottom, the piston force.",
+               _evidence("loops", fig_hysteresis, _loops_drawn)),
+    FigureSpec("fig_failure_sites", "Where each lattice first gives way (`vacfrac studies "
+               "failure-sites`): the state just before the first rearrangement, particles coloured "
+               "by their share of the failing mode, the jump's displacements as arrows, the vacancy "
+               "ringed, the mode's peak starred; perfect and one-point side by side.",
+               _evidence("sites", fig_failure_sites, lambda s: s.sites)),
     FigureSpec("fig4_two_three_point", "Fig. 4. Two-point (top) and three-point (bottom) vacancies: Delaunay "
                "triangulations at the story strains.", _multi),
     FigureSpec("fig5_two_vacancies", "Fig. 5. Two one-point vacancies: triangulations and energies.",

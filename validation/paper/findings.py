@@ -53,6 +53,10 @@ class Findings:
     code_version: str
     branches: BranchFindings | None = None
     size_law: SizeLaw | None = None
+    #: the layering studies (validation.layering.evidence.Evidence) and the picture read off them
+    #: (validation.layering.picture.Picture), None when not read
+    evidence: object = None
+    picture: object = None
 
     @property
     def main(self):
