@@ -26,7 +26,7 @@ from report.cli.interrupts import starts_again
 def register(sub) -> None:
     p = sub.add_parser("studies", help="rerun the layering studies (box scale, hysteresis, ...) "
                                        "into scans/results")
-    p.add_argument("names", nargs="*", metavar="NAME",
+    p.add_argument("names", nargs="*", metavar="NAME", type=path("a study", noun="name"),
                    help="studies to run (default all; --list names them: box-scale, hysteresis, "
                         "failure-sites, ...)")
     p.add_argument("--out", type=path("output folder"), default=None, metavar="DIR",
@@ -45,7 +45,7 @@ def _plan(args):
     """The studies to run, refused (InputError) before any work when a file they write exists
     without --force, a scan table they read is missing, or --out cannot be written."""
     from validation.studies import NAMES, STUDIES, study
-    bad = [n for n in args.names if n not in NAMES]
+    bad = [n for n in args.names if n not in NAMES]  # here, not in the parser: NAMES loads numba
     if bad:
         raise InputError(f"NAME must be one of {', '.join(NAMES)} (a study), got {bad[0]!r}")
     todo = [study(n) for n in dict.fromkeys(args.names)] if args.names else list(STUDIES)
