@@ -2,6 +2,7 @@
 scans/results, where the report reads them.
 
     vacfrac studies [NAME ...] [--out DIR] [--tables DIR] [--force] [--list] [--quiet]
+    vacfrac studies --summary [--out DIR] [--json]   the headline numbers of the files in DIR
 
 Without NAME every study runs, in the listed order (2.5 CPU minutes, 10 minutes on 2 busy
 shared cores). A file a study would replace in DIR is refused before any work, in one line
@@ -38,6 +39,11 @@ def register(sub) -> None:
     p.add_argument("--force", action="store_true", help="replace the result files in --out")
     p.add_argument("--list", action="store_true", help="list the studies and exit")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.add_argument("--summary", action="store_true",
+                   help="run nothing: print the headline numbers of the result files in --out (the "
+                        "exponents against H0 and W, the loops' widths and Maxwell strains)")
+    p.add_argument("--json", action="store_true", help="with --summary: one JSON object (the "
+                   "picture's numbers, validation.layering.picture.Picture; strains as fractions)")
     p.set_defaults(func=run, resume=starts_again("the studies finished before it are written"))
 
 
@@ -65,7 +71,37 @@ def _plan(args):
     return todo, out, source
 
 
+def _pm(v, e):
+    return f"{v:.3f} ± {e:.3f}"
+
+
+def summary(args) -> int:
+    """The headline numbers of the studies in --out (nothing is computed)."""
+    from validation.layering.evidence import read_evidence
+    from validation.layering.picture import picture
+    from report.cli.output import dumps
+    p = picture(read_evidence(Path(args.out) if args.out else paths.SCAN_RESULTS))
+    if args.json:
+        print(dumps(p.to_json()))
+        return 0
+    for label, f in (("wide boxes (W/H0 >= 1.5)", p.wide), ("tall boxes (W/H0 <= 0.6)", p.tall)):
+        if f is not None:
+            print(f"eps_vanish, one-point, {label}: p_H0 = {_pm(f.p_H0, f.p_H0_err)}, "
+                  f"p_W = {_pm(f.p_W, f.p_W_err)} ({f.n_boxes} boxes, rms {100 * f.rms:.1f} %)")
+    for lp in p.loops:
+        print(f"m = {lp.m}: up {100 * lp.up:.4f} %, down {100 * lp.down:.4f} %, width "
+              f"{100 * lp.width:.4f} ± {100 * lp.width_error:.4f} %, Maxwell {100 * lp.maxwell:.4f} "
+              f"± {100 * lp.maxwell_error:.0e} % ({lp.maxwell_over_rows:.3f} eps_rows); perfect "
+              f"lattice: width {100 * lp.perfect_width:.4f} %, Maxwell {100 * lp.perfect_maxwell:.4f} "
+              f"± {100 * (lp.perfect_maxwell_error or 0):.1g} %")
+    return 0
+
+
 def run(args) -> int:
+    if args.json and not args.summary:
+        raise InputError("--json applies to --summary")
+    if args.summary:
+        return summary(args)
     if args.list:
         from validation.studies import STUDIES
         for s in STUDIES:

@@ -50,3 +50,20 @@ def test_list_names_every_study(capsys):
     assert main(["studies", "--list"]) == 0
     out = capsys.readouterr().out
     assert all(n in out for n in NAMES)
+
+
+def test_summary_prints_the_files_numbers(capsys):
+    """--summary computes nothing: its exponents and loop widths are box-scale.json's and
+    hysteresis.json's."""
+    assert main(["studies", "--summary", "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)
+    vac = next(s for s in json.loads((RESULTS / "box-scale.json").read_text())
+               if (s["base"], s["key"]) == ("one-point", "eps_vanish"))
+    assert [got["wide"]["p_H0"], got["wide"]["p_W"]] == vac["power_wide"]["p"]
+    loops = {(lp["name"], lp["m"]): lp for lp in json.loads((RESULTS / "hysteresis.json").read_text())["loops"]}
+    assert [lp["width"] for lp in got["loops"]] == [loops[("one-point", m)]["width"] for m in (20, 40)]
+    assert main(["studies", "--summary"]) == 0
+    text = capsys.readouterr().out
+    assert f"p_H0 = {vac['power_wide']['p'][0]:.3f}" in text and "m = 40: up" in text
+    assert main(["studies", "--json"]) == 2
+    assert "--json" in capsys.readouterr().err
