@@ -369,3 +369,19 @@ def test_table1_comparison_reads_the_observable():
     assert sp.event == "split" and sp.moves and sp.spread == pytest.approx(0.017)
     (r,) = c.references
     assert r.closer_to_six == "split" and r.differences["split"] == pytest.approx((0.004, 0.021))
+
+
+def test_report_opens_with_the_picture_from_the_studies(built):
+    """The first paragraph under the title is the picture (report.sections.layering), its
+    exponents those of scans/results/box-scale.json; the size-law section holds the studies'
+    tables and figures."""
+    from tests import REPO
+    md = built[3]
+    first = md.split("\n\n")[1]
+    assert first.startswith("**What sets ε_c in this box.**")
+    vac = next(s for s in json.loads((REPO / "scans" / "results" / "box-scale.json").read_text())
+               if (s["base"], s["key"]) == ("one-point", "eps_vanish"))
+    p, e = vac["power_wide"]["p"], vac["power_wide"]["p_err"]
+    assert f"p_H = {p[0]:.3f} ± {e[0]:.3f}" in md.split("\n## ", 1)[0]
+    for name in ("fig_box_scale", "fig_hysteresis", "fig_failure_sites"):
+        assert f"(figures/{name}.png)" in md
