@@ -1,4 +1,4 @@
-"""``vacfrac studies``: rerun the studies of the layering transition (validation.studies) into
+"""``vacfrac studies``: rerun the studies of the layering transition (validation.layering.studies) into
 scans/results, where the report reads them.
 
     vacfrac studies [NAME ...] [--out DIR] [--tables DIR] [--force] [--list] [--quiet]
@@ -50,7 +50,7 @@ def register(sub) -> None:
 def _plan(args):
     """The studies to run, refused (InputError) before any work when a file they write exists
     without --force, a scan table they read is missing, or --out cannot be written."""
-    from validation.studies import NAMES, STUDIES, study
+    from validation.layering.studies import NAMES, STUDIES, study
     bad = [n for n in args.names if n not in NAMES]  # here, not in the parser: NAMES loads numba
     if bad:
         raise InputError(f"NAME must be one of {', '.join(NAMES)} (a study), got {bad[0]!r}")
@@ -103,7 +103,7 @@ def run(args) -> int:
     if args.summary:
         return summary(args)
     if args.list:
-        from validation.studies import STUDIES
+        from validation.layering.studies import STUDIES
         for s in STUDIES:
             print(f"{s.name:17s} {s.file:22s} {s.cost:>7s}  {s.what}")
         return 0

@@ -12,7 +12,6 @@ from ..analysis import glide_angles as GA
 from ..record import read_json
 from ..stress import passing_range as PR
 from ..stress import sectors as SR
-from ..scans.table import ScanTable
 from . import box_scale as BS
 from . import failure_site as FS
 from . import hysteresis as HY
@@ -29,8 +28,8 @@ class Evidence:
     """Each study's record (None: its file is missing): ``box_scale`` (EventScale tuple),
     ``loops`` (Hysteresis tuple), ``sites`` (FailureSites), ``placement`` (Placement),
     ``split`` (SplitGlideStudy), ``rigidity`` (RigidityStudy), ``glide`` (GlideAngles),
-    ``sectors`` (SectorResiduals), ``passing`` (PassingRange), ``pushes`` and ``stiff``
-    (ScanTable)."""
+    ``sectors`` (SectorResiduals), ``passing`` (PassingRange), ``pushes`` and ``stiff`` (the
+    rows of those scan tables, JSON as written: validation.scans.table.PointResult's keys)."""
 
     box_scale: tuple | None = None
     loops: tuple | None = None
@@ -41,8 +40,8 @@ class Evidence:
     glide: GA.GlideAngles | None = None
     sectors: SR.SectorResiduals | None = None
     passing: PR.PassingRange | None = None
-    pushes: ScanTable | None = None
-    stiff: ScanTable | None = None
+    pushes: tuple | None = None
+    stiff: tuple | None = None
 
     def scale(self, base, key):
         """The EventScale of ``base`` and event ``key``, or None."""
@@ -71,6 +70,11 @@ def _record(folder, name, cls):
     return None if data is None else cls.from_json(data)
 
 
+def _rows(folder, name):
+    data = read_json(Path(folder) / f"{name}.json")
+    return None if data is None else tuple(data["rows"])
+
+
 def read_evidence(folder) -> Evidence:
     """The :class:`Evidence` of the result files in ``folder``."""
     folder = Path(folder)
@@ -86,5 +90,4 @@ def read_evidence(folder) -> Evidence:
         glide=_record(folder, GA.RESULT_FILE, GA.GlideAngles),
         sectors=_record(folder, SR.RESULT_FILE, SR.SectorResiduals),
         passing=_record(folder, PR.RESULT_FILE, PR.PassingRange),
-        pushes=_record(folder, f"{PUSHES_TABLE}.json", ScanTable),
-        stiff=_record(folder, f"{STIFF_TABLE}.json", ScanTable))
+        pushes=_rows(folder, PUSHES_TABLE), stiff=_rows(folder, STIFF_TABLE))

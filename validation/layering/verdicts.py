@@ -118,21 +118,22 @@ def passing_nv_verdict(passing) -> Verdict | None:
 
 
 def _event(row, key):
-    ev = row.event(key)
-    return None if ev is None else [ev.value, ev.bracket[0], ev.bracket[1]]
+    """[value, lo, hi] of event ``key`` of a scan row (JSON), or None."""
+    ev = row.get(key)
+    return None if ev is None else [ev["value"], ev["bracket"][0], ev["bracket"][1]]
 
 
 def modulus_verdict(stiff) -> Verdict | None:
-    """``modulus``, from the stiff scan table: the events of each contact exponent at E = 0.01,
+    """``modulus``, from the stiff scan table's rows (JSON): the events of each contact exponent at E = 0.01,
     1, 100 (rows named BASE, BASE-E0.01, BASE-E100 at m = 20) and alpha = 7/2 against 5/2."""
     if stiff is None:
         return None
     by = {}
-    for r in stiff.rows:
-        p = r.params
+    for r in stiff:
+        p = r["params"]
         if p.get("m", MAIN_M) != MAIN_M or p.get("seed", 0) != 0 or p.get("base") == "perfect":
             continue
-        base = p.get("base", r.name)
+        base = p.get("base", r["name"])
         by.setdefault(base, {})[f"{p.get('E', 1.0):g}"] = {
             k: _event(r, k) for k in ("eps_symmetry_break", "eps_split", "eps_vanish")}
     moves = []
@@ -180,8 +181,8 @@ def gap_verdict(loops, base="one-point", rtol=FLAT_RTOL) -> Verdict | None:
 
 
 def split_verdict(split_study, pushes=None) -> Verdict | None:
-    """``split``, from a SplitGlideStudy and the pushes scan table (eps_split and eps_vanish per
-    push size and m)."""
+    """``split``, from a SplitGlideStudy and the pushes scan table's rows (JSON: eps_split and
+    eps_vanish per push size and m)."""
     if split_study is None:
         return None
     sizes = {}
@@ -196,8 +197,8 @@ def split_verdict(split_study, pushes=None) -> Verdict | None:
             match_energy=max((abs(x.energy_difference) for x in matches), default=None),
             match_minima=all(x.both_minima for x in matches))
     push = {}
-    for r in () if pushes is None else pushes.rows:
-        p = r.params
+    for r in pushes or ():
+        p = r["params"]
         push.setdefault(str(p.get("m", MAIN_M)), {})[f"{p['strain_step']:g}"] = dict(
             split=_event(r, "eps_split"), vanish=_event(r, "eps_vanish"))
     moves = []

@@ -5,7 +5,7 @@ import json
 
 from report.cli import main
 from tests import REPO
-from validation.studies import NAMES, STUDIES
+from validation.layering.studies import NAMES, STUDIES
 
 RESULTS = REPO / "scans" / "results"
 

@@ -9,13 +9,11 @@ import pytest
 
 from tests import REPO
 from validation.analysis.glide_angles import GlideAngles, TrackAngle
-from validation.analysis.records import EventValue
 from validation.layering.evidence import read_evidence
 from validation.layering.rigidity import RigidityStudy, Slope
 from validation.layering.verdicts import (flat_from, gap_verdict, glide_verdict, modulus_verdict,
                                           passing_nv_verdict, passing_range_verdict,
                                           rigidity_verdict, study_verdicts)
-from validation.scans.table import PointResult, ScanTable
 from validation.stress.passing_range import Measured, PassingRange
 
 RESULTS = REPO / "scans" / "results"
@@ -73,14 +71,14 @@ def test_passing_range_verdict_by_size():
 
 
 def _row(name, params, split):
-    ev = EventValue(split, (split - 3e-5, split + 3e-5))
-    return PointResult(params, name, "k", "v", 1e-4, None, ev, ev, 0.0)
+    ev = {"value": split, "bracket": [split - 3e-5, split + 3e-5]}
+    return {"params": params, "name": name, "eps_symmetry_break": None, "eps_split": ev,
+            "eps_vanish": ev}
 
 
 def _stiff(split_at_e100):
-    rows = (_row("one-point", {"base": "one-point", "m": 20}, 0.0636),
+    return (_row("one-point", {"base": "one-point", "m": 20}, 0.0636),
             _row("one-point-E100", {"base": "one-point", "E": 100.0}, split_at_e100))
-    return ScanTable("stiff", rows, 2, 0)
 
 
 def test_modulus_verdict_agrees_only_when_an_event_moves_with_E():

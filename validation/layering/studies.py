@@ -12,14 +12,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-from .analysis import glide_angles as GA
-from .layering import box_scale as BS
-from .layering import failure_site as FS
-from .layering import hysteresis as HY
-from .layering import rigidity as RG
-from .layering import split_glide as SG
-from .stress import passing_range as PR
-from .stress import sectors as SR
+from ..analysis import glide_angles as GA
+from ..stress import passing_range as PR
+from ..stress import sectors as SR
+from . import box_scale as BS
+from . import failure_site as FS
+from . import hysteresis as HY
+from . import rigidity as RG
+from . import split_glide as SG
 
 
 @dataclass(frozen=True)
