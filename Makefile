@@ -67,8 +67,8 @@ sizes: $(STAMP)
 	$(BIN)/vacfrac sweep scans/sizes-317.toml --workers 1 --out scans/results
 	$(BIN)/python -c "from validation.scans.size_claims import write_size_law; write_size_law('scans/results')"
 
-# The layering studies (validation.layering.studies: box scale, hysteresis, failure sites, split glide,
-# rigidity, glide angles, sectors, passing range) rerun into scans/results, replacing the
+# The layering studies (validation.layering.studies: box scale, hysteresis, failure sites, split
+# glide, rigidity, glide angles, sectors, passing range) rerun into scans/results, replacing the
 # committed files (2.5 CPU minutes, ~10 min on 2 busy cores); box-scale and passing-range read
 # the scan tables there (scans/heights, widths, aspect, vacancy-count: `vacfrac sweep
 # scans/NAME.toml --out scans/results`).
