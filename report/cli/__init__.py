@@ -1,4 +1,4 @@
-"""The ``vacfrac`` command line: theory, run, validate, branches, sweep, studies, report, bench.
+"""The ``vacfrac`` command line: theory, run, validate, studies, branches, sweep, report, bench.
 
 One module per command, each with a ``register(sub)`` that adds its parser and sets ``func``.
 To add a command, write ``report/cli/NAME.py`` with ``register(sub)`` and list it in ``COMMANDS``.
@@ -10,11 +10,11 @@ from __future__ import annotations
 import argparse
 import sys
 
-from report.cli import bench, branches, report, run, studies, sweep, theory, validate
+from report.cli import bench, branches, report, run, sweep, theory, validate
 from report.cli.inputs import Parser, guarded, parse
 
 # the order of the commands in ``vacfrac --help``
-COMMANDS = (theory, run, validate, branches, sweep, studies, report, bench)
+COMMANDS = (theory, run, validate, branches, sweep, report, bench)
 
 
 def parser() -> argparse.ArgumentParser:
