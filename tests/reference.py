@@ -152,7 +152,7 @@ def hertz_lattice_stress(e1_2, e2_2, H_22, alpha=2.5, c=1.0, d0=2.0):
     e1, e2 after the homogeneous deformation F = I + H, with the *nonlinear* Hertz pair force
     F(l) = c alpha (d0 - l)^(alpha - 1) for l < d0 (else 0) on the three bonds e1, e2, e2 - e1:
     sigma = -(1/A) sum_b F(l_b) rho_b rho_b^T / l_b, rho_b = F r_b, A = det[F e1, F e2].
-    Written independently of theory.lattice_moduli (no linearization) for finite differences."""
+    Written independently of theory.lattice.lattice_moduli (no linearization) for finite differences."""
     import numpy as np
 
     F = np.eye(2) + np.asarray(H_22, dtype=float)

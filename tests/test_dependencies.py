@@ -154,6 +154,36 @@ def test_validation_layer_names_every_folder(tmp_path):
         _validation_layer("validation.nowhere.module", tmp_path)
 
 
+# --- the order of theory's subpackages ----------------------------------------------------------
+
+#: theory's layers, lowest first: a module imports theory modules of its own layer or of lower ones
+#: only; "top" are the modules directly in theory/ (closed forms, the compiled cache, the summaries)
+THEORY_LAYERS = ("tools", "isotropic", "dislocation", "lattice", "top")
+
+
+def _theory_layer(module):
+    """The layer of a dotted module name of theory: its subpackage, or "top"."""
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 and parts[1] in THEORY_LAYERS else "top"
+
+
+def test_theory_subpackages_in_order():
+    rank = {name: i for i, name in enumerate(THEORY_LAYERS)}
+    folders = {p.name for p in (ROOT / "theory").iterdir() if (p / "__init__.py").is_file()}
+    assert folders == set(THEORY_LAYERS) - {"top"}, f"theory/ subpackages {sorted(folders)}"
+    wrong = [f"{f.relative_to(ROOT)} imports {mod}"
+             for f in sorted((ROOT / "theory").rglob("*.py"))
+             for mod in _imports(f) if mod.startswith("theory.")
+             and rank[_theory_layer(mod)] > rank[_theory_layer(_module(f))]]
+    assert not wrong, "imports against theory's layer order:\n" + "\n".join(wrong)
+
+
+def test_theory_layer_names_the_subpackage():
+    assert _theory_layer("theory.lattice.anisotropic") == "lattice"
+    assert _theory_layer("theory.tools") == "tools"
+    assert _theory_layer("theory.summary") == _theory_layer("theory") == "top"
+
+
 # --- no import cycle, no import inside a function -----------------------------------------------
 
 #: modules of issue 25's continuation work, which restructures them (sim/continuation/,
@@ -260,11 +290,10 @@ def test_no_import_of_our_modules_inside_functions():
 #: the most lines a module of ours holds (a longer one is split by job)
 MAX_MODULE_LINES = 400
 #: the most modules (``__init__`` aside) a folder of ours holds, with the folders still above it:
-#: theory/ (18: the sympy derivations, their code generation and the anisotropic solid; to be cut
-#: into subpackages), sim/ and report/cli/ (13 each: sim's continuation and singular modules leave
-#: for sim/continuation/ with issue 25; report/cli has one module per command)
+#: sim/ and report/cli/ (13 each: sim's continuation and singular modules leave for
+#: sim/continuation/ with issue 25; report/cli has one module per command)
 MAX_FOLDER_MODULES = 12
-OVER_FOLDERS = {"theory": 18, "sim": 13, "report/cli": 13}
+OVER_FOLDERS = {"sim": 13, "report/cli": 13}
 
 
 def test_no_module_over_400_lines():

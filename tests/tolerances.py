@@ -63,7 +63,7 @@ THEORY_IDENTITY_RTOL = 1e-12
 #: tolerance: truncation h^2 sigma''' / 6 ~ 1e-12, round-off eps |sigma| / h ~ 1e-10 (relative).
 LATTICE_FD_STEP = 1e-6
 LATTICE_FD_RTOL = 1e-7
-#: Bisection tolerance of theory.compressed_lattice.self_consistent_passing_strain (its default).
+#: Bisection tolerance of theory.lattice.compressed_lattice.self_consistent_passing_strain (its default).
 SELF_CONSISTENT_ATOL = 1e-10
 
 # --- sim.minimizers.minimize / sim.protocol (tests/sim/minimizers/test_minimize.py, tests/sim/test_protocol.py) ---
@@ -142,7 +142,7 @@ STAB_ENERGY_ATOL = 1e-20
 #: undetermined to ~ f_res / lambda_min and beyond (the valley is anharmonic): compare energies only.
 STAB_SOFT_MODE_RTOL = 1e-3  # hypothesis found lambda ratios 1e-8..4e-4 at 1e-4 strain (Hertz k ~ overlap^0.5) and unjammed m = 5 packings with several minima
 
-# --- theory.anisotropic / theory.anisotropic_glide (tests/test_theory_anisotropic*.py) ---------------
+# --- theory.lattice.anisotropic / theory.lattice.anisotropic_glide (tests/test_theory_anisotropic*.py) ---------------
 #: Hole field against Kirsch, the traction-free edge, closed forms: the field is a sum of a few
 #: O(load) terms of rational functions of mu_k, zeta_k; round-off of order 1e-15, amplified up to
 #: 1/|mu_1 - mu_2| ~ 1/DEGENERATE_SPLIT near the double root (measured <= 3e-14 of the load).

@@ -1,17 +1,26 @@
 """vacfrac.theory: the continuum and lattice theory of the paper, symbolic first.
 
 Every formula is one sympy expression built by one ``*_expr()`` function (cached); numbers come from
-one code-generation helper, :func:`theory.codegen.numeric`. Stresses are tension-positive; the load
-P > 0 is a compression. This package imports only sympy, numpy and the standard library.
+one code-generation helper, :func:`theory.tools.codegen.numeric`. Stresses are tension-positive; the
+load P > 0 is a compression. This package imports only sympy, numpy and the standard library.
 
-Modules: ``symbols`` (the shared sympy symbols), ``codegen`` (expr -> vectorized numpy),
-``checks`` (input validation), ``frames`` (rotation of 2x2 tensors), ``uniform`` (compressed box),
-``kirsch`` (hole in a biaxially loaded plate), ``glide`` (glide frame and Peach-Koehler force),
-``passing`` (resolved shear, passing stress and strain), ``lattice_moduli`` (elastic constants of the
-triangular contact lattice from the lattice sum), ``compressed_lattice`` (Hertz contacts, nu_eff of
-the pre-compressed lattice), ``roots`` (fixed points by grid scan and bisection), ``closed_forms``
-(the simplified closed forms the summary quotes), ``compiled`` (the summary's numeric code and closed
-forms cached on disk, so it runs without sympy), ``summary`` (the numbers the report quotes).
+Subpackages, each importing only those before it:
+
+- ``tools``: ``symbols`` (the shared sympy symbols), ``codegen`` (expr -> vectorized numpy),
+  ``checks`` (input validation), ``frames`` (rotation of 2x2 tensors), ``roots`` (fixed points by
+  grid scan and bisection);
+- ``isotropic``: ``uniform`` (the compressed box), ``kirsch`` (hole in a biaxially loaded plate);
+- ``dislocation``: ``glide`` (glide frame and Peach-Koehler force), ``passing`` (resolved shear,
+  passing stress and strain of the vacancy's dislocation pair);
+- ``lattice``: ``lattice_moduli`` (elastic constants of the triangular contact lattice from the
+  lattice sum), ``compressed_lattice`` (Hertz contacts, nu_eff of the pre-compressed lattice),
+  ``stiffness`` (the in-plane stiffness, Voigt form), ``anisotropic`` (Lekhnitskii's hole in an
+  anisotropic solid), ``anisotropic_glide`` (its glide force and passing estimate).
+
+On top, the numbers the report quotes: ``closed_forms`` (the simplified closed forms the summary
+quotes), ``compiled`` (the summary's numeric code and closed forms cached on disk, so it runs
+without sympy), ``summary`` (the numbers the report quotes), ``anisotropic_summary`` (the same for
+a given orthotropic stiffness, ``vacfrac theory --moduli``).
 """
 
 
@@ -22,12 +31,12 @@ import importlib as _importlib
 _WHERE = {
     "theory_numbers": ".summary",
     "format_table": ".summary",
-    "passing_strain": ".passing",
-    "passing_stress_over_mu": ".passing",
-    "critical_pressure_over_E": ".passing",
-    "kirsch_polar": ".kirsch",
-    "kirsch_cartesian": ".kirsch",
-    "rotate_stress": ".glide",
+    "passing_strain": ".dislocation.passing",
+    "passing_stress_over_mu": ".dislocation.passing",
+    "critical_pressure_over_E": ".dislocation.passing",
+    "kirsch_polar": ".isotropic.kirsch",
+    "kirsch_cartesian": ".isotropic.kirsch",
+    "rotate_stress": ".dislocation.glide",
 }
 __all__ = sorted(_WHERE)
 

@@ -1,6 +1,6 @@
 """The theory's numbers for a given orthotropic in-plane stiffness (``vacfrac theory --moduli``): the
 anisotropic hole's concentration factors, the box's far field in the glide frame, the energy
-factor and the passing stress and strain (``theory.anisotropic``, ``theory.anisotropic_glide``).
+factor and the passing stress and strain (``theory.lattice.anisotropic``, ``theory.lattice.anisotropic_glide``).
 
 Moduli (C_xxxx, C_yyyy, C_xxyy, C_xyxy) in units of E (any common unit: only their ratios enter
 the dimensionless numbers; stresses over P, energy factors and passing stresses in the unit of
@@ -12,10 +12,10 @@ import math
 
 import numpy as np
 
-from theory import anisotropic as an
-from theory import stiffness
-from theory import anisotropic_glide as ag
-from theory import checks
+from theory.lattice import anisotropic as an
+from theory.lattice import stiffness
+from theory.lattice import anisotropic_glide as ag
+from theory.tools import checks
 from theory.summary import H_OVER_B_RANGE
 
 #: key -> meaning, in table order
@@ -63,7 +63,7 @@ def parse_moduli(text: str, name: str = "--moduli") -> np.ndarray:
 #: The largest |modulus|, in any unit. The numbers are computed for the moduli over their scale
 #: (a power of two, so exactly; the physics is scale-free) and those in the unit of the moduli are
 #: scaled back: within a factor 1e14 of the scale for every stiffness the checks admit
-#: (``theory.stiffness.MIN_EIGEN_RATIO``, ``theory.summary.H_OVER_B_RANGE``), so within this
+#: (``theory.lattice.stiffness.MIN_EIGEN_RATIO``, ``theory.summary.H_OVER_B_RANGE``), so within this
 #: range none overflows or underflows (float64 ends at 1.8e308 and, normal, 2.2e-308).
 MODULI_SCALE_RANGE = (1e-250, 1e250)
 #: the numbers in the unit of the moduli (the others are dimensionless)

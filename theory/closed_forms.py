@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import sympy as sp
 
-from theory import glide, kirsch, lattice_moduli, passing
-from theory.symbols import E, P, b, h, k, nu
+from theory.dislocation import glide, passing
+from theory.isotropic import kirsch
+from theory.lattice import lattice_moduli
+from theory.tools.symbols import E, P, b, h, k, nu
 
 
 def _closed(expr: sp.Expr) -> str:

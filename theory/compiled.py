@@ -3,7 +3,7 @@
 ``vacfrac theory`` must answer without importing sympy (half a second of CPU alone) or simplifying a
 single expression. ``load()`` returns a namespace with the functions ``theory.summary`` composes
 (same names and signatures as the public functions of the theory modules) and the closed-form
-strings. It runs a module printed from the lambdified expressions (``theory.codegen.printed``, the
+strings. It runs a module printed from the lambdified expressions (``theory.tools.codegen.printed``, the
 very code ``numeric`` runs, so the numbers are identical bit for bit), cached under
 ``$XDG_CACHE_HOME/vacfrac/theory`` (default ``~/.cache``) keyed by a hash of the theory sources and
 the sympy version; when it is missing it is built with sympy (a few seconds, once). The file's first
@@ -32,15 +32,15 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from theory import checks
-from theory.codegen import vectorize
-from theory.roots import smallest_fixed_point
+from theory.tools import checks
+from theory.tools.codegen import vectorize
+from theory.tools.roots import smallest_fixed_point
 
 THEORY_DIR = Path(__file__).resolve().parent
 #: the cache's size cap (the module is about 3 kB)
 THEORY_CACHE_MAX_BYTES = 2 ** 20
 
-#: compiled name -> (theory module, expression function, symbols of theory.symbols in call order)
+#: compiled name -> (theory module, expression function, symbols of theory.tools.symbols in call order)
 EXPRESSIONS = {
     "uniform_stress": ("uniform", "uniform_stress_expr", ("P", "nu")),
     "glide_frame_stress": ("glide", "glide_frame_stress_expr", ("sxx", "sxy", "syx", "syy", "phi")),
@@ -72,9 +72,12 @@ def cache_path() -> Path:
 
 def build_source() -> str:
     """The module text: one printed function per entry of EXPRESSIONS, SHAPES and CLOSED_FORMS."""
-    from theory import compressed_lattice, glide, kirsch, lattice_moduli, passing, symbols, uniform
+    from theory.lattice import compressed_lattice, lattice_moduli
+    from theory.dislocation import glide, passing
+    from theory.isotropic import kirsch, uniform
+    from theory.tools import symbols
     from theory.closed_forms import closed_forms
-    from theory.codegen import printed
+    from theory.tools.codegen import printed
     modules = {"uniform": uniform, "glide": glide, "kirsch": kirsch, "passing": passing,
                "lattice_moduli": lattice_moduli, "compressed_lattice": compressed_lattice}
     functions, names, shapes = [], set(), {}
@@ -235,7 +238,9 @@ def load() -> SimpleNamespace:
 @functools.lru_cache(maxsize=1)
 def reference() -> SimpleNamespace:
     """The same namespace from the theory modules (sympy): what ``load()`` must reproduce."""
-    from theory import compressed_lattice, glide, kirsch, lattice_moduli, passing, uniform
+    from theory.lattice import compressed_lattice, lattice_moduli
+    from theory.dislocation import glide, passing
+    from theory.isotropic import kirsch, uniform
     from theory.closed_forms import closed_forms
     return SimpleNamespace(
         uniform_stress=uniform.uniform_stress, rotate_stress=glide.rotate_stress,

@@ -12,7 +12,8 @@ import math
 
 import numpy as np
 
-from theory import checks, compiled
+from theory.tools import checks
+from theory import compiled
 
 #: The inputs' ranges, each with its reason. nu: 2D isotropic elasticity needs -1 < nu < 1; the
 #: numbers carry 1/(1 - nu)^2 and 1/(1 + nu), and 1 -+ nu in float64 carries a relative round-off

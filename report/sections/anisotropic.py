@@ -25,7 +25,7 @@ def _anisotropic_lines(result) -> list[str]:
     kir = a.theories[0]
     lines = ["### 7.4 The solid this packing is: the anisotropic hole", "",
              "Lekhnitskii's traction-free hole in a rectilinearly anisotropic 2D solid "
-             "(`theory.anisotropic`; the field depends on the material through the roots "
+             "(`theory.lattice.anisotropic`; the field depends on the material through the roots "
              "$\\mu_1, \\mu_2$ of its characteristic equation, $\\mu = i$ for isotropy) under the same "
              f"measured far load ($P_1$ = {a.P1:.4e}, $P_2$ = {a.P2:.4e}), averaged over the same "
              "bins and fitted in its hole radius like Kirsch, with three tangents of the box lattice "
@@ -145,7 +145,7 @@ def _passing_lines(result) -> list[str]:
     lines = ["### 7.5 The passing estimate with the packing's own tangent", "",
              "The passing stress of the pair, $\\tau_P = K b/(8\\pi h)$, with the energy factor $K(60°)$ of "
              "an edge dislocation in the anisotropic solid (Stroh; Hirth & Lothe's orthotropic closed form, "
-             "`theory.anisotropic_glide`) in place of $\\mu/(1-\\nu)$, and the box's resolved shear "
+             "`theory.lattice.anisotropic_glide`) in place of $\\mu/(1-\\nu)$, and the box's resolved shear "
              "$|\\tau| = \\frac{\\sqrt{3}}{4}(C_{yyyy} - C_{xxyy})|e_{yy}|$: "
              "$e_P = K (b/h) / (2\\sqrt{3}\\pi (C_{yyyy} - C_{xxyy}))$, $h = b$, with the symmetric part of "
              "the tangent measured along the sweep. For a 2D isotropic solid $K = 2\\mu(\\lambda+\\mu)/"
@@ -156,7 +156,7 @@ def _passing_lines(result) -> list[str]:
              "is the largest shear one dislocation exerts along its partner's path (for the vacancy the "
              "partner sits on the $-y'$ side in the glide frame of $+b$, 7.3, and the compression drives "
              "it to $+x'$; split at $s = 0$, the pair settles at the stable zero of the partner's field "
-             "and passes at the largest lobe ahead, `theory.anisotropic_glide.passing_stress`), shown "
+             "and passes at the largest lobe ahead, `theory.lattice.anisotropic_glide.passing_stress`), shown "
              "beside the largest lobe in any direction.", "",
              "| $\\varepsilon_y$ | $C_{xxxx}/C_{yyyy}$ perfect | vacancy | $e_P$ perfect | $e_P$ vacancy | "
              "exact: pair's path, largest lobe (vacancy) | concentration factor (box), vacancy |", "|---|---|---|---|---|---|---|"]

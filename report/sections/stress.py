@@ -80,7 +80,7 @@ def _glide_lines(result) -> list[str]:
             f"{d.angle_deg:.1f}° | {d.tau_core / t:.3f} ± {d.tau_core_std / abs(t):.3f} | "
             f"{d.tau_far / t:.3f} | {rel[0]} | {rel[1]} | {rel[2]} | {t:.3e} (= 1) |")
     return ["Resolved shear $\\sigma_{x'y'}$ in the glide frame of each dislocation (rotation "
-            "`theory.glide.rotate_stress` by the angle of $b$), in units of the theory's value:", ""] + lines
+            "`theory.dislocation.glide.rotate_stress` by the angle of $b$), in units of the theory's value:", ""] + lines
 
 
 def _critical_lines(result) -> list[str]:
@@ -91,7 +91,7 @@ def _critical_lines(result) -> list[str]:
     lines = [f"Passing strain (theory, $h = b$, $\\nu = {result.params.nu_theory:.4g}$): "
              f"{_pct(c.passing_strain)}. The passing load uses the incremental shear modulus "
              "$\\mu$ of the pre-compressed Hertz lattice at the event's strain "
-             "(`theory.compressed_lattice.box_moduli`), $P_c = \\tau_P / (\\sqrt{3}(1-\\nu)/4)$; "
+             "(`theory.lattice.compressed_lattice.box_moduli`), $P_c = \\tau_P / (\\sqrt{3}(1-\\nu)/4)$; "
              "$P$ is the piston load on the branch before the event. That $\\mu$ is the isotropic "
              "projection of an anisotropic tangent (7.1), so $P_c$ is an estimate.", "",
              "| event | strain | strain / passing strain | $P$ ($E$) | $\\mu$ of the compressed lattice ($E$) | "

@@ -1,17 +1,19 @@
 """The report's "Theory" section as Markdown (pure function: no file I/O, no plotting).
 
 Formulas are printed with ``sympy.latex`` from the same expressions that ``theory`` evaluates; the
-numbers come from ``theory.summary`` and ``theory.compressed_lattice``.
+numbers come from ``theory.summary`` and ``theory.lattice.compressed_lattice``.
 """
 from __future__ import annotations
 
 import numpy as np
 import sympy as sp
 
-from theory import glide, kirsch, lattice_moduli, passing, uniform
-from theory import compressed_lattice as cl
+from theory.dislocation import glide, passing
+from theory.isotropic import kirsch, uniform
+from theory.lattice import lattice_moduli
+from theory.lattice import compressed_lattice as cl
 from theory.summary import theory_numbers
-from theory.symbols import a, b, f, h, k, nu
+from theory.tools.symbols import a, b, f, h, k, nu
 
 #: Strains of the nu_eff table (alpha = 5/2).
 TABLE_STRAINS = (0.0, 0.02, 0.04, 0.06, 0.08, 0.10)

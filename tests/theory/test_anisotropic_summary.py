@@ -82,8 +82,8 @@ import numpy as np  # noqa: E402
 from hypothesis import given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
-from theory import anisotropic as an  # noqa: E402
-from theory import stiffness  # noqa: E402
+from theory.lattice import anisotropic as an  # noqa: E402
+from theory.lattice import stiffness  # noqa: E402
 from theory.anisotropic_summary import DIMENSIONAL, MODULI_SCALE_RANGE  # noqa: E402
 
 

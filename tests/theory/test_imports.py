@@ -19,11 +19,11 @@ def _imports(path):
 
 
 def test_theory_imports_only_stdlib_numpy_sympy():
-    files = sorted(THEORY.glob("*.py"))
+    files = sorted(THEORY.rglob("*.py"))
     assert len(files) > 5
     for path in files:
         for name in _imports(path):
-            assert name in ALLOWED or name in sys.stdlib_module_names, f"{path.name} imports {name}"
+            assert name in ALLOWED or name in sys.stdlib_module_names, f"{path.relative_to(THEORY)} imports {name}"
 
 
 def test_layering_check_would_catch_a_bad_import(tmp_path):

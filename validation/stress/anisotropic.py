@@ -1,11 +1,11 @@
 """The solid this packing is, against its particle stresses: Lekhnitskii's anisotropic hole
-(``theory.anisotropic``) with the packing's own tangent beside the isotropic Kirsch field, and the
-anisotropic passing estimate (``theory.anisotropic_glide``) with the tangent measured along the
+(``theory.lattice.anisotropic``) with the packing's own tangent beside the isotropic Kirsch field, and the
+anisotropic passing estimate (``theory.lattice.anisotropic_glide``) with the tangent measured along the
 quasi-static sweep.
 
 Tangents. The incremental Cauchy-stress tangent C_ijkl of the prestressed lattice
-(``theory.lattice_moduli.lattice_tangent``) from three bond states: ``affine`` (the box lattice
-mapped affinely, ``theory.compressed_lattice.box_lattice_state``), ``perfect`` (the mean contact
+(``theory.lattice.lattice_moduli.lattice_tangent``) from three bond states: ``affine`` (the box lattice
+mapped affinely, ``theory.lattice.compressed_lattice.box_lattice_state``), ``perfect`` (the mean contact
 forces and stiffnesses of the relaxed perfect lattice's far field) and ``vacancy`` (those of the
 vacancy lattice's far field), :func:`validation.stress.particles.contact_families`. A prestressed
 tangent has neither minor nor major symmetry; elasticity needs a symmetric stiffness, taken as
@@ -28,11 +28,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from theory.anisotropic import characteristic_roots, concentration_factor, hole_stress_polar
-from theory.stiffness import tensor_to_voigt
-from theory.anisotropic_glide import energy_factor, passing_strain_exact
-from theory.compressed_lattice import box_lattice_state
-from theory.lattice_moduli import lattice_tangent, tangent_asymmetry
+from theory.lattice.anisotropic import characteristic_roots, concentration_factor, hole_stress_polar
+from theory.lattice.stiffness import tensor_to_voigt
+from theory.lattice.anisotropic_glide import energy_factor, passing_strain_exact
+from theory.lattice.compressed_lattice import box_lattice_state
+from theory.lattice.lattice_moduli import lattice_tangent, tangent_asymmetry
 
 from ..record import Record
 from .hole_fit import (fit_hole_radius, hole_field_n22, hole_profiles, long_range_rms, ring_residuals,
@@ -63,7 +63,7 @@ def symmetric_stiffness(C_2222, choice: str = "symmetric") -> tuple[np.ndarray, 
 @dataclass(frozen=True)
 class Tangent(Record):
     """One tangent: where it comes from, at which strain, its entries (C_ijkl, units c_pp / R) and
-    its symmetry defects (``theory.lattice_moduli.tangent_asymmetry``)."""
+    its symmetry defects (``theory.lattice.lattice_moduli.tangent_asymmetry``)."""
 
     TUPLES = ("C_2222",)
     DERIVED = ("anisotropy",)
@@ -245,7 +245,7 @@ class PassingPoint(Record):
     """The passing estimate with one tangent: its source and strain, moduli (C11, C22, C12, C66) / C22
     (symmetric part), the energy factor of b at 60 deg over C22, the passing strain by the energy
     factor, by the exact field along the vacancy pair's path and by its largest lobe
-    (``theory.anisotropic_glide.passing_stress``; None when not positive definite)."""
+    (``theory.lattice.anisotropic_glide.passing_stress``; None when not positive definite)."""
 
     TUPLES = ("moduli",)
     source: str

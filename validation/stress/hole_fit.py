@@ -12,7 +12,7 @@ import math
 import numpy as np
 from scipy.optimize import least_squares
 
-from theory.kirsch import kirsch_polar
+from theory.isotropic.kirsch import kirsch_polar
 
 from .particles import (CONCENTRATION_HALF_ANGLE_DEG, CORE_RADIUS, FIRST_SHELL_RADIUS, LATTICE_AREA,
                               field_profiles, polar_frame, to_polar)
@@ -29,7 +29,7 @@ def hole_field_n22(polar_fn, r_n, theta_n, a):
 
 
 def kirsch_field(P1, P2):
-    """polar_fn(r, theta, a) of the Kirsch field under the loads P1, P2 (``theory.kirsch``)."""
+    """polar_fn(r, theta, a) of the Kirsch field under the loads P1, P2 (``theory.isotropic.kirsch``)."""
     return lambda r, t, a: kirsch_polar(r, t, a, P1, P2)
 
 

@@ -24,12 +24,12 @@ from sim.lattice import centre_site, lattice_positions, site_position
 from sim.neighbours import cell_list_pairs
 from sim.protocol import run
 from sim.scene import named_scene
-from theory.compressed_lattice import box_lattice_state, box_moduli
-from theory.anisotropic_glide import box_glide_frame, hole_resolved_shear
-from theory.glide import rotate_stress
-from theory.lattice_moduli import lattice_tangent
-from theory.passing import passing_strain, passing_stress_over_mu, resolved_shear_over_P
-from theory.uniform import uniform_stress
+from theory.lattice.compressed_lattice import box_lattice_state, box_moduli
+from theory.lattice.anisotropic_glide import box_glide_frame, hole_resolved_shear
+from theory.dislocation.glide import rotate_stress
+from theory.lattice.lattice_moduli import lattice_tangent
+from theory.dislocation.passing import passing_strain, passing_stress_over_mu, resolved_shear_over_P
+from theory.isotropic.uniform import uniform_stress
 
 from .anisotropic import (AnisotropicPassing, anisotropic_comparison, anisotropic_passing, measured_tangents,
                                  symmetric_stiffness)
@@ -169,9 +169,9 @@ def load_before(steps, eps_lo, eps, W) -> float:
 def critical_load(critical, scene, nu, c_pp) -> CriticalLoad:
     """The load at eps_split and eps_vanish of an ``analyse_scene`` result (:func:`load_before`)
     against the passing estimate P_c = tau_P / (|tau| / P) = mu / (2 sqrt(3) pi (1 - nu)^2) (h = b)
-    with tau_P = mu b / (8 pi (1 - nu) h) and |tau| / P = sqrt(3)(1 - nu)/4 (``theory.passing``),
+    with tau_P = mu b / (8 pi (1 - nu) h) and |tau| / P = sqrt(3)(1 - nu)/4 (``theory.dislocation.passing``),
     mu the incremental shear modulus of the pre-compressed Hertz lattice at that strain
-    (``theory.compressed_lattice.box_moduli``, in units of c per R, times the pair prefactor
+    (``theory.lattice.compressed_lattice.box_moduli``, in units of c per R, times the pair prefactor
     ``c_pp``); and the strains against the passing strain. Stresses in E."""
     e_pass = float(passing_strain(nu))
     out = {}

@@ -16,7 +16,7 @@ Coarse graining. A bin (a set of particles) has the stress sum_i virial_i / sum_
 area-weighted mean of sigma_i; a theory is averaged over the same particles with the same
 weights (:func:`field_profiles`), so simulation and theory are compared bin by bin. Polar
 components at particle i use its own angle theta_i about the vacancy centre
-(``theory.glide.rotate_stress`` with phi = theta_i). Bins are rings of width :data:`RING_WIDTH`
+(``theory.dislocation.glide.rotate_stress`` with phi = theta_i). Bins are rings of width :data:`RING_WIDTH`
 (one lattice spacing) times three sectors of the angle folded into [0, 90 deg] by the mirrors
 x -> -x, y -> -y of the box (edges 22.5 and 67.5 deg, so no lattice direction of the first shells
 sits on an edge); sigma_rtheta changes sign under either mirror and is folded with
@@ -31,9 +31,9 @@ from scipy.spatial import Voronoi
 
 from sim.contact import Law
 from sim.neighbours import cell_list_pairs
-from theory.compressed_lattice import hertz_force, hertz_stiffness
-from theory.glide import rotate_stress
-from theory.lattice_moduli import isotropic_moduli, lattice_tangent
+from theory.lattice.compressed_lattice import hertz_force, hertz_stiffness
+from theory.dislocation.glide import rotate_stress
+from theory.lattice.lattice_moduli import isotropic_moduli, lattice_tangent
 
 #: Area per particle of the triangular lattice of spacing 2R: 2 sqrt(3) R^2 (R = 1).
 LATTICE_AREA = 2.0 * math.sqrt(3.0)
@@ -133,7 +133,7 @@ def polar_frame(pos_n2, centre_2):
 
 def to_polar(tensor_n22, theta_n) -> np.ndarray:
     """Tensors (N, 2, 2) in the polar basis at each theta_i: [[rr, r theta], [theta r, theta theta]]
-    (the frame rotated by theta_i, ``theory.glide.rotate_stress``)."""
+    (the frame rotated by theta_i, ``theory.dislocation.glide.rotate_stress``)."""
     return rotate_stress(tensor_n22, theta_n)
 
 
@@ -212,9 +212,9 @@ def contact_families(state: dict, W, law: Law, centre_2=None, far_radius=FAR_RAD
     """The three contact families of the far-field particles (both ends in the far-field set of
     :func:`far_field`): horizontal (bond angle within 30 deg of 0), +60 and +120 deg. Per family
     the mean Hertz force and stiffness over its neighbour pairs (r < 2.1 R; pairs out of contact
-    count 0; ``theory.compressed_lattice.hertz_force`` / ``hertz_stiffness`` with c = c_pp), the
+    count 0; ``theory.lattice.compressed_lattice.hertz_force`` / ``hertz_stiffness`` with c = c_pp), the
     share of the pair virial_xx carried by the horizontal contacts, and the incremental tangent of
-    that bond state (``theory.lattice_moduli.lattice_tangent`` with the mean bond vectors):
+    that bond state (``theory.lattice.lattice_moduli.lattice_tangent`` with the mean bond vectors):
     anisotropy C_xxxx / C_yyyy (1 for an isotropic solid), lateral ratio C_xxyy / C_yyyy and the
     isotropic projection's nu, and the tangent itself (``tangent``, C_ijkl as nested lists, units of
     c_pp / R). None when a family has no pair in the far field (small boxes)."""

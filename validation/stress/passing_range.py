@@ -1,7 +1,7 @@
 """The passing estimate of eps_c as a range over its readings, and what it predicts for larger
 vacancies.
 
-The paper's estimate (theory.passing): the resolved shear of the box on the glide plane reaches
+The paper's estimate (theory.dislocation.passing): the resolved shear of the box on the glide plane reaches
 the passing stress tau_P = K b / (8 pi h) of a dislocation dipole of height h. Its readings:
 
 - the dipole height: h = b (the paper, and the suite so far), or h = sqrt(3) R from the missing
@@ -28,7 +28,7 @@ from pathlib import Path
 from sim.contact import Law
 from sim.scene import named_scene
 from sim.version import code_version
-from theory.passing import passing_strain
+from theory.dislocation.passing import passing_strain
 
 from ..record import Record, read_json, write_json
 from .anisotropic import anisotropic_passing, measured_tangents

@@ -4,7 +4,7 @@ import re
 import pytest
 
 from report.sections.theory import TABLE_STRAINS, theory_markdown
-from theory.compressed_lattice import nu_eff
+from theory.lattice.compressed_lattice import nu_eff
 
 
 def test_section_quotes_the_papers_results():

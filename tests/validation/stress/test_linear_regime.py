@@ -19,8 +19,8 @@ from sim.contact import pair_potential, wall_potential
 from sim.contact import Law
 from sim.neighbours import cell_list_pairs
 from sim.scene import named_scene
-from theory.kirsch import kirsch_cartesian
-from theory.passing import passing_stress_over_mu, resolved_shear_over_P
+from theory.isotropic.kirsch import kirsch_cartesian
+from theory.dislocation.passing import passing_stress_over_mu, resolved_shear_over_P
 from tests.tolerances import (AFFINE_ONE_THIRD_ATOL, AFFINE_RATIO_RTOL, CONCENTRATION_SIGMAS,
                         CORE_RESIDUAL_FACTOR, KIRSCH_FIT_ATOL, STRESS_MEAN_ROUNDOFF_RTOL,
                         STRESS_VIRIAL_SUM_RTOL, VORONOI_AREA_SUM_RTOL)
@@ -321,7 +321,7 @@ def test_figures_have_labelled_axes(paper_result, name):
 # ---------------------------------------------------------------- the anisotropic solid
 
 def _iso_tangent(lam=1.0, mu=1.0):
-    from theory.stiffness import voigt_to_tensor
+    from theory.lattice.stiffness import voigt_to_tensor
     return voigt_to_tensor([[lam + 2 * mu, lam, 0.0], [lam, lam + 2 * mu, 0.0], [0.0, 0.0, mu]])
 
 
@@ -347,8 +347,8 @@ def test_affine_tangent_is_a_mechanism():
     stiffness), so only two bond families carry stiffness: the bond (Born) part of the tangent has
     the zero-energy normal strain e_xx = -3 e_yy, det of its normal block = 0; the prestress tips it
     below zero, so no anisotropic hole solution exists for the affine tangent."""
-    from theory.compressed_lattice import box_lattice_state
-    from theory.lattice_moduli import lattice_tangent
+    from theory.lattice.compressed_lattice import box_lattice_state
+    from theory.lattice.lattice_moduli import lattice_tangent
     from validation.stress.anisotropic import symmetric_stiffness
     e1, e2, f3, k3 = box_lattice_state(0.005)
     born, _ = symmetric_stiffness(lattice_tangent(e1, e2, 0 * f3, k3))
@@ -428,7 +428,7 @@ def test_glide_table_has_the_anisotropic_shear(paper_result):
     """Each dislocation's entry carries the anisotropic box's uniform sigma_x'y' (sigma_xx/sigma_yy =
     C12/C22 of the vacancy far-field tangent) and, outside the fitted hole, the anisotropic hole
     field's sigma_x'y' at the core; far from the hole the latter would tend to the former."""
-    from theory.anisotropic_glide import box_glide_frame
+    from theory.lattice.anisotropic_glide import box_glide_frame
     from validation.stress.anisotropic import symmetric_stiffness
     a = paper_result.vacancy.anisotropic
     tan = next(t for t in a.tangents if t.source == "vacancy")

@@ -6,7 +6,7 @@ Chain of substitutions (each an expression below):
   tau_P = mu b / (8 pi (1 - nu) h)           passing stress of a dipole of height h
   mu    = E / (2 (1 + nu))
   P_c   : |tau|(P_c) = tau_P                 critical load
-  |u_yy,P| = P_c (1 - nu^2) / E              strain of the box at P_c (theory.uniform)
+  |u_yy,P| = P_c (1 - nu^2) / E              strain of the box at P_c (theory.isotropic.uniform)
 and the closed form |u_yy,P| = (b/h) / (4 sqrt(3) pi (1 - nu)), sqrt(3)/(8 pi) = 0.0689 at
 nu = 1/3, h = b. Strains are reported as positive compressions; stresses per unit E.
 """
@@ -17,11 +17,11 @@ import functools
 import numpy as np
 import sympy as sp
 
-from theory import checks
-from theory.codegen import numeric
-from theory.glide import paper_glide_frame_expr
-from theory.symbols import E, P, b, h, nu
-from theory.uniform import uniform_strain_expr
+from theory.tools import checks
+from theory.tools.codegen import numeric
+from theory.dislocation.glide import paper_glide_frame_expr
+from theory.tools.symbols import E, P, b, h, nu
+from theory.isotropic.uniform import uniform_strain_expr
 
 #: The closed form of the passing strain as a sympy-parsable string (tested against the chain).
 PASSING_STRAIN_CLOSED_FORM = "(b/h)/(4*sqrt(3)*pi*(1 - nu))"

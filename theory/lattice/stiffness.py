@@ -1,14 +1,14 @@
 """The in-plane stiffness of a 2D solid, numerically: its Voigt form checked (finite, symmetric,
 positive definite and not nearly singular, :func:`voigt_stiffness`), an orthotropic one from its
 four moduli, the fourth-order tensor and back, and its rotation. Units: any 2D stress; Voigt
-order (xx, yy, xy) with the engineering shear 2 e_xy (:mod:`theory.anisotropic`'s convention)."""
+order (xx, yy, xy) with the engineering shear 2 e_xy (:mod:`theory.lattice.anisotropic`'s convention)."""
 from __future__ import annotations
 
 import math
 
 import numpy as np
 
-from theory import checks
+from theory.tools import checks
 
 
 #: The smallest eigenvalue of a stiffness over its largest must be at least this (the eigenvalues

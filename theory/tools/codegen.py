@@ -83,7 +83,7 @@ def vectorize(fn: Callable, arg_names: Sequence[str], shape: tuple[int, ...], na
         return stacked.reshape(stacked.shape[:-1] + shape)
 
     evaluate.__name__ = f"numeric_{name}"
-    evaluate.__doc__ = f"Numeric {name}() over {arg_names} (see theory.codegen)."
+    evaluate.__doc__ = f"Numeric {name}() over {arg_names} (see theory.tools.codegen)."
     return evaluate
 
 

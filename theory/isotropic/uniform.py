@@ -14,9 +14,9 @@ import functools
 import numpy as np
 import sympy as sp
 
-from theory import checks
-from theory.codegen import numeric
-from theory.symbols import E, P, nu
+from theory.tools import checks
+from theory.tools.codegen import numeric
+from theory.tools.symbols import E, P, nu
 
 
 def hooke_strain_expr(stress: sp.Matrix) -> sp.Matrix:

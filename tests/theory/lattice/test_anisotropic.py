@@ -1,4 +1,4 @@
-"""Lekhnitskii's anisotropic hole (theory.anisotropic): the isotropic limit is Kirsch, the edge is
+"""Lekhnitskii's anisotropic hole (theory.lattice.anisotropic): the isotropic limit is Kirsch, the edge is
 traction free, the field is in equilibrium, compatible with the material and tends to the load,
 the orthotropic concentration factor equals its closed form, rotations act as they must, bad
 stiffnesses are refused."""
@@ -12,9 +12,9 @@ from hypothesis import given, settings, strategies as st
 
 from tests.strategies import loads
 from tests.tolerances import ANISO_DEGENERATE_ATOL, ANISO_FD_ATOL, ANISO_FIELD_ATOL
-from theory import anisotropic as an
-from theory import stiffness
-from theory.kirsch import kirsch_cartesian, kirsch_polar
+from theory.lattice import anisotropic as an
+from theory.lattice import stiffness
+from theory.isotropic.kirsch import kirsch_cartesian, kirsch_polar
 
 ISO = np.array([[3.0, 1.0, 0.0], [1.0, 3.0, 0.0], [0.0, 0.0, 1.0]])     # lambda = mu = 1, nu = 1/3
 

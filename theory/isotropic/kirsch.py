@@ -23,10 +23,10 @@ import functools
 import numpy as np
 import sympy as sp
 
-from theory import checks
-from theory.codegen import numeric
-from theory.frames import rotate_tensor_expr
-from theory.symbols import P, P1, P2, a, nu, r, theta, x, y
+from theory.tools import checks
+from theory.tools.codegen import numeric
+from theory.tools.frames import rotate_tensor_expr
+from theory.tools.symbols import P, P1, P2, a, nu, r, theta, x, y
 
 
 @functools.lru_cache(maxsize=None)

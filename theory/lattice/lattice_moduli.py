@@ -35,11 +35,11 @@ import functools
 import numpy as np
 import sympy as sp
 
-from theory import checks
-from theory.codegen import numeric
-from theory.symbols import K_t as K_SYM
-from theory.symbols import a, e1x, e1y, e2x, e2y, f, f_b, hxx, hxy, hyx, hyy, k, k_b
-from theory.symbols import mu_t as MU_SYM
+from theory.tools import checks
+from theory.tools.codegen import numeric
+from theory.tools.symbols import K_t as K_SYM
+from theory.tools.symbols import a, e1x, e1y, e2x, e2y, f, f_b, hxx, hxy, hyx, hyy, k, k_b
+from theory.tools.symbols import mu_t as MU_SYM
 
 H_SYMBOLS = (hxx, hxy, hyx, hyy)
 LATTICE_ARGS = (e1x, e1y, e2x, e2y) + tuple(f_b) + tuple(k_b)

@@ -4,7 +4,7 @@ straight edge dislocation (Stroh; Eshelby, Read & Shockley) and the passing stre
 the vacancy's dislocation pair with it in place of the isotropic mu / (1 - nu).
 
 Box. Rigid shear-free side walls (e_xx = 0) and a piston load P along y give, for an orthotropic
-stiffness (Voigt C11, C12, C22, C66 of ``theory.anisotropic``), sigma = -P [[C12/C22, 0], [0, 1]]
+stiffness (Voigt C11, C12, C22, C66 of ``theory.lattice.anisotropic``), sigma = -P [[C12/C22, 0], [0, 1]]
 and e_yy = -P / C22; in the glide frame at phi the resolved shear is
 sigma_x'y' = (sigma_yy - sigma_xx) sin phi cos phi, so |tau| = |sin phi cos phi| (C22 - C12) |e_yy|.
 
@@ -45,14 +45,14 @@ import math
 import numpy as np
 import sympy as sp
 
-from theory import checks
-from theory.anisotropic import (C11, C12, C22, C66, characteristic_roots, hole_stress_cartesian,
+from theory.tools import checks
+from theory.lattice.anisotropic import (C11, C12, C22, C66, characteristic_roots, hole_stress_cartesian,
                                 symmetric_in_roots)
-from theory.codegen import numeric
-from theory.frames import rotate_tensor_expr
-from theory.glide import rotate_stress
-from theory.stiffness import rotate_stiffness, voigt_stiffness
-from theory.symbols import P, b, h, phi
+from theory.tools.codegen import numeric
+from theory.tools.frames import rotate_tensor_expr
+from theory.dislocation.glide import rotate_stress
+from theory.lattice.stiffness import rotate_stiffness, voigt_stiffness
+from theory.tools.symbols import P, b, h, phi
 
 #: The glide angle of the paper's upper dislocation (Fig. 2a): 60 degrees.
 GLIDE_ANGLE = math.pi / 3
@@ -265,6 +265,6 @@ def passing_strain_exact(C_33, phi_value=GLIDE_ANGLE, h_over_b=1.0) -> dict:
 
 
 def hole_resolved_shear(x_value, y_value, a_value, sigma_far_22, C_33, phi_value=GLIDE_ANGLE) -> np.ndarray:
-    """sigma_x'y' of the anisotropic hole field (``theory.anisotropic.hole_stress_cartesian``) in the
+    """sigma_x'y' of the anisotropic hole field (``theory.lattice.anisotropic.hole_stress_cartesian``) in the
     glide frame at phi, shape broadcast(x, y)."""
     return rotate_stress(hole_stress_cartesian(x_value, y_value, a_value, sigma_far_22, C_33), phi_value)[..., 0, 1]

@@ -1,4 +1,4 @@
-"""Resolved shear, passing stress and passing strain (theory.passing)."""
+"""Resolved shear, passing stress and passing strain (theory.dislocation.passing)."""
 import math
 
 import numpy as np
@@ -8,8 +8,8 @@ from hypothesis import assume, given, settings, strategies as st
 
 from tests.reference import sympy_eval
 from tests.tolerances import THEORY_IDENTITY_RTOL, THEORY_SYMPY_RTOL
-from theory import passing
-from theory.symbols import E, P, b, h, nu
+from theory.dislocation import passing
+from theory.tools.symbols import E, P, b, h, nu
 
 NU = st.floats(-0.99, 0.99)
 H_OVER_B = st.floats(0.1, 10.0)

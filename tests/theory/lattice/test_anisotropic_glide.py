@@ -1,4 +1,4 @@
-"""The anisotropic glide force and passing estimate (theory.anisotropic_glide): the energy factor's
+"""The anisotropic glide force and passing estimate (theory.lattice.anisotropic_glide): the energy factor's
 isotropic limit, the orthotropic closed form against the dislocation's own field, that field
 against the isotropic edge dislocation, the passing stress and strain."""
 import math
@@ -10,11 +10,11 @@ from hypothesis import given, settings, strategies as st
 
 from tests.reference import edge_dislocation_displacement
 from tests.tolerances import ANISO_FD_ATOL, ANISO_FIELD_ATOL
-from theory import anisotropic as an
-from theory import stiffness
-from theory import anisotropic_glide as ag
-from theory.glide import paper_glide_frame_expr
-from theory.symbols import b, h, nu, phi
+from theory.lattice import anisotropic as an
+from theory.lattice import stiffness
+from theory.lattice import anisotropic_glide as ag
+from theory.dislocation.glide import paper_glide_frame_expr
+from theory.tools.symbols import b, h, nu, phi
 
 ISO = np.array([[3.0, 1.0, 0.0], [1.0, 3.0, 0.0], [0.0, 0.0, 1.0]])     # lambda = mu = 1, nu = 1/3
 

@@ -1,4 +1,4 @@
-"""Kirsch field of the compressed plate with a hole (theory.kirsch): symbolic identities, the
+"""Kirsch field of the compressed plate with a hole (theory.isotropic.kirsch): symbolic identities, the
 paper's numbers, numeric == symbolic."""
 import math
 
@@ -10,10 +10,10 @@ from hypothesis import given, settings, strategies as st
 from tests.strategies import loads
 from tests.reference import sympy_eval
 from tests.tolerances import THEORY_IDENTITY_RTOL, THEORY_SYMPY_ATOL_SCALE, THEORY_SYMPY_RTOL
-from theory import kirsch
-from theory.frames import rotate_tensor_expr
-from theory.symbols import P, P1, P2, a, nu, r, theta, x, y
-from theory.uniform import uniform_stress_expr
+from theory.isotropic import kirsch
+from theory.tools.frames import rotate_tensor_expr
+from theory.tools.symbols import P, P1, P2, a, nu, r, theta, x, y
+from theory.isotropic.uniform import uniform_stress_expr
 
 LOAD = loads(-5.0, 5.0)
 ANGLE = st.floats(-2 * math.pi, 2 * math.pi)

@@ -1,4 +1,4 @@
-"""Glide frame and Peach-Koehler force (theory.glide, theory.frames)."""
+"""Glide frame and Peach-Koehler force (theory.dislocation.glide, theory.tools.frames)."""
 import math
 
 import numpy as np
@@ -9,8 +9,8 @@ from hypothesis.extra.numpy import arrays
 
 from tests.reference import sympy_eval
 from tests.tolerances import THEORY_IDENTITY_RTOL, THEORY_SYMPY_ATOL_SCALE, THEORY_SYMPY_RTOL
-from theory import glide
-from theory.symbols import P, bx, by, nu, phi, sxx, sxy, syx, syy
+from theory.dislocation import glide
+from theory.tools.symbols import P, bx, by, nu, phi, sxx, sxy, syx, syy
 
 ENTRY = st.floats(-10.0, 10.0, allow_subnormal=False)
 STRESS = arrays(np.float64, (2, 2), elements=ENTRY)

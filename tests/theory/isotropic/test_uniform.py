@@ -1,4 +1,4 @@
-"""The uniform solution of the compressed box (theory.uniform)."""
+"""The uniform solution of the compressed box (theory.isotropic.uniform)."""
 import numpy as np
 import pytest
 import sympy as sp
@@ -7,8 +7,8 @@ from hypothesis import given, settings, strategies as st
 from tests.strategies import loads
 from tests.reference import sympy_eval
 from tests.tolerances import THEORY_SYMPY_RTOL
-from theory import uniform
-from theory.symbols import E, P, nu
+from theory.isotropic import uniform
+from theory.tools.symbols import E, P, nu
 
 NU = st.floats(-0.99, 0.99)
 LOAD = loads(-10.0, 10.0)

@@ -1,5 +1,5 @@
-"""Elastic constants of the triangular contact lattice from the lattice sum (theory.lattice_moduli)
-and the pre-compressed Hertz lattice (theory.compressed_lattice)."""
+"""Elastic constants of the triangular contact lattice from the lattice sum (theory.lattice.lattice_moduli)
+and the pre-compressed Hertz lattice (theory.lattice.compressed_lattice)."""
 import math
 
 import numpy as np
@@ -10,10 +10,10 @@ from hypothesis import assume, given, settings, strategies as st
 from tests.reference import hertz_lattice_stress, sympy_eval
 from tests.tolerances import (LATTICE_FD_RTOL, LATTICE_FD_STEP, SELF_CONSISTENT_ATOL,
                               THEORY_IDENTITY_RTOL, THEORY_SYMPY_RTOL)
-from theory import compressed_lattice as cl
-from theory import lattice_moduli as lm
-from theory.passing import passing_strain
-from theory.symbols import a, alpha, c, delta, f, f_b, k, k_b
+from theory.lattice import compressed_lattice as cl
+from theory.lattice import lattice_moduli as lm
+from theory.dislocation.passing import passing_strain
+from theory.tools.symbols import a, alpha, c, delta, f, f_b, k, k_b
 
 S3 = sp.sqrt(3)
 

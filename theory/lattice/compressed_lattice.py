@@ -1,5 +1,5 @@
 """The pre-compressed Hertzian lattice: contact stiffness, its effective Poisson ratio, and the
-passing strain evaluated with it (a lattice-sum estimate, see ``theory.lattice_moduli``).
+passing strain evaluated with it (a lattice-sum estimate, see ``theory.lattice.lattice_moduli``).
 
 Pair law V = c delta^alpha of the overlap delta = d0 - l (d0 = 2R the contact distance, l the bond
 length): repulsive force F = dV/d delta = c alpha delta^(alpha - 1) and stiffness
@@ -24,12 +24,12 @@ import functools
 import numpy as np
 import sympy as sp
 
-from theory import checks
-from theory.codegen import numeric
-from theory.lattice_moduli import isotropic_moduli, lattice_tangent, precompressed_moduli_expr, tangent_asymmetry
-from theory.passing import passing_strain
-from theory.roots import smallest_fixed_point
-from theory.symbols import a, alpha, c, d0, delta, eps_b, f, k
+from theory.tools import checks
+from theory.tools.codegen import numeric
+from theory.lattice.lattice_moduli import isotropic_moduli, lattice_tangent, precompressed_moduli_expr, tangent_asymmetry
+from theory.dislocation.passing import passing_strain
+from theory.tools.roots import smallest_fixed_point
+from theory.tools.symbols import a, alpha, c, d0, delta, eps_b, f, k
 
 
 @functools.lru_cache(maxsize=None)

@@ -31,7 +31,7 @@ and the orthotropic concentration factor equal to its closed form
 (``orthotropic_concentration_expr``).
 
 Numbers. ``zeta`` inverts the map (the root with |zeta| >= 1); the stresses are generated from
-the expressions (``theory.codegen.numeric``) over the real and imaginary parts of mu_k, zeta_k.
+the expressions (``theory.tools.codegen.numeric``) over the real and imaginary parts of mu_k, zeta_k.
 Each c_k carries 1/(mu_1 - mu_2), so near the isotropic double root the two terms cancel: for
 |mu_1 - mu_2| < ``DEGENERATE_SPLIT`` Im(mu) the field, an even analytic function of
 d = (mu_1 - mu_2)/2 at fixed mean, is interpolated in d^2 from three splits
@@ -46,11 +46,11 @@ import functools
 import numpy as np
 import sympy as sp
 
-from theory import checks
-from theory.codegen import numeric
-from theory.frames import rotate_tensor_expr
-from theory.stiffness import binary_exponent, voigt_stiffness
-from theory.symbols import a, sxx, sxy, syy, theta, x, y
+from theory.tools import checks
+from theory.tools.codegen import numeric
+from theory.tools.frames import rotate_tensor_expr
+from theory.lattice.stiffness import binary_exponent, voigt_stiffness
+from theory.tools.symbols import a, sxx, sxy, syy, theta, x, y
 
 # stiffness (Voigt) and compliance entries of a 2D solid
 C11, C12, C16, C22, C26, C66 = sp.symbols("C_11 C_12 C_16 C_22 C_26 C_66", real=True)

@@ -1,7 +1,7 @@
 """The glide frame of a dislocation and the Peach-Koehler force on it (paper Eq. fi).
 
 Glide frame: x' along the Burgers vector b, which makes angle phi with the x axis; y' is x' turned
-by +pi/2. Stress components in that frame are sigma' = Q(phi) sigma Q(phi)^T (``theory.frames``).
+by +pi/2. Stress components in that frame are sigma' = Q(phi) sigma Q(phi)^T (``theory.tools.frames``).
 For the box (uniform stress [[-nu P, 0], [0, -P]]) and the upper dislocation of the paper's Fig. 2a,
 phi = pi/3 gives sigma_x'x' = -(3 + nu) P/4, sigma_y'y' = -(3 nu + 1) P/4,
 sigma_x'y' = sqrt(3) (nu - 1) P/4.
@@ -23,11 +23,11 @@ import functools
 import numpy as np
 import sympy as sp
 
-from theory import checks
-from theory.codegen import numeric
-from theory.frames import rotate_tensor_expr
-from theory.symbols import P, bx, by, nu, phi, sxx, sxy, syx, syy
-from theory.uniform import uniform_stress_expr
+from theory.tools import checks
+from theory.tools.codegen import numeric
+from theory.tools.frames import rotate_tensor_expr
+from theory.tools.symbols import P, bx, by, nu, phi, sxx, sxy, syx, syy
+from theory.isotropic.uniform import uniform_stress_expr
 
 #: The angle of the upper dislocation's Burgers vector in the paper's Fig. 2a.
 PAPER_BURGERS_ANGLE = sp.pi / 3
