@@ -109,11 +109,24 @@ def _scene_arg(p):
 
 def register(sub) -> None:
     """Add ``bench`` (with its sub-subcommands, module docstring) to the vacfrac parser."""
-    from sim.scene import FIRE_THROUGH_RANGE, TOL_ABS_RANGE, TOL_REL_RANGE
     b = sub.add_parser("bench", help="benchmarks: sweep time, time against accuracy, scaling, peers")
     bs = b.add_subparsers(dest="bench_command", required=True)
     again = starts_again()
+    _add_sweep(bs, again)
+    _add_accuracy(bs, again)
+    _add_scaling(bs, again)
+    _add_peers(bs, again)
+    _add_sizes(bs, again)
+    _add_costs(bs, again)
+    _add_slide(bs, again)
+    _add_fold(bs, again)
+    _add_checkpoint(bs, again)
+    _add_all(bs)
 
+
+def _add_sweep(bs, again) -> None:
+    """Add ``vacfrac bench sweep`` to the bench subparsers ``bs`` (``again``: its resume hint)."""
+    from sim.scene import TOL_ABS_RANGE, TOL_REL_RANGE
     s = bs.add_parser("sweep", help="time one scene's quasi-static sweep (0 to 10 %%)")
     _scene_arg(s)
     s.add_argument("--minimizer", choices=MINIMIZERS, default=None,
@@ -139,6 +152,9 @@ def register(sub) -> None:
     _blas_arg(s, None)
     s.set_defaults(func=cmd_sweep, resume=again)
 
+
+def _add_accuracy(bs, again) -> None:
+    """Add ``vacfrac bench accuracy`` to the bench subparsers ``bs`` (``again``: its resume hint)."""
     a = bs.add_parser("accuracy", help="run time against error, main scene; writes accuracy.json")
     a.add_argument("--repeat", type=REPEAT_ARG, default=3,
                    help=f"timed runs of each setting, in [1, {REPEAT_MAX}] (default 3)")
@@ -147,6 +163,9 @@ def register(sub) -> None:
     _blas_arg(a, 1)
     a.set_defaults(func=cmd_accuracy, resume=again)
 
+
+def _add_scaling(bs, again) -> None:
+    """Add ``vacfrac bench scaling`` to the bench subparsers ``bs`` (``again``: its resume hint)."""
     c = bs.add_parser("scaling", help="cost against N = 1e2..1e6; writes scaling.json")
     c.add_argument("--max-m", type=integer("largest lattice width of the series", 23, 1000),
                    default=1000, dest="max_m",
@@ -170,6 +189,9 @@ def register(sub) -> None:
     _blas_arg(c, 1)
     c.set_defaults(func=cmd_scaling, resume=again)
 
+
+def _add_peers(bs, again) -> None:
+    """Add ``vacfrac bench peers`` to the bench subparsers ``bs`` (``again``: its resume hint)."""
     pe = bs.add_parser("peers", help="LAMMPS and JAX-MD on the main scene beside the suite; "
                                      "writes peers.json (after `make peers`)")
     pe.add_argument("--repeat", type=PEER_REPEAT_ARG, default=3,
@@ -197,12 +219,18 @@ def register(sub) -> None:
     _json_arg(pe)
     pe.set_defaults(func=cmd_peers, resume=again)
 
+
+def _add_sizes(bs, again) -> None:
+    """Add ``vacfrac bench sizes`` to the bench subparsers ``bs`` (``again``: its resume hint)."""
     sz = bs.add_parser("sizes", help="the peers files of m = 20, 100, 317 side by side: the ratios "
                                      "and the cost exponent in N; writes peers-sizes.json")
     _out_arg(sz, reads=True)
     _json_arg(sz)
     sz.set_defaults(func=cmd_sizes, resume=again)
 
+
+def _add_costs(bs, again) -> None:
+    """Add ``vacfrac bench costs`` to the bench subparsers ``bs`` (``again``: its resume hint)."""
     co = bs.add_parser("costs", help="where the suite's verified sweep spends its time at m = 20, "
                                      "100, 317 (the peers' sweeps); writes costs.json")
     co.add_argument("--max-m", type=SIZE_M_ARG, default=317, dest="max_m",
@@ -212,6 +240,10 @@ def register(sub) -> None:
     _json_arg(co)
     co.set_defaults(func=cmd_costs, resume=again)
 
+
+def _add_slide(bs, again) -> None:
+    """Add ``vacfrac bench slide`` to the bench subparsers ``bs`` (``again``: its resume hint)."""
+    from sim.scene import FIRE_THROUGH_RANGE
     sl = bs.add_parser("slide", help="the peers' sweeps at m = 20, 100, 317 with FIRE through "
                                      "each rearrangement (Scene.fire_through) against Newton "
                                      "alone; writes slide.json")
@@ -228,6 +260,9 @@ def register(sub) -> None:
     _json_arg(sl)
     sl.set_defaults(func=cmd_slide, resume=again)
 
+
+def _add_fold(bs, again) -> None:
+    """Add ``vacfrac bench fold`` to the bench subparsers ``bs`` (``again``: its resume hint)."""
     fo = bs.add_parser("fold", help="the vanishing fold by continuation (1e-9) against the "
                                     "bisection (1e-4), timed from the same state")
     _scene_arg(fo)
@@ -236,12 +271,18 @@ def register(sub) -> None:
     _json_arg(fo)
     fo.set_defaults(func=cmd_fold, resume=again)
 
+
+def _add_checkpoint(bs, again) -> None:
+    """Add ``vacfrac bench checkpoint`` to the bench subparsers ``bs`` (``again``: its resume hint)."""
     ck = bs.add_parser("checkpoint", help="what a checkpoint save costs at 2500 and 10000 pushes "
                                           "(m = 4); writes checkpoint.json")
     _out_arg(ck)
     _json_arg(ck)
     ck.set_defaults(func=cmd_checkpoint, resume=again)
 
+
+def _add_all(bs) -> None:
+    """Add ``vacfrac bench all`` to the bench subparsers ``bs``."""
     al = bs.add_parser("all", help="sweep, accuracy, scaling and peers (after `make peers`); "
                                    "writes the JSONs, prints a table")
     al.add_argument("--repeat", type=REPEAT_ARG, default=3,

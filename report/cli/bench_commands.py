@@ -135,12 +135,12 @@ def cmd_scaling(args) -> int:
 
 
 def _peers(args, progress=_say):
-    from validation.bench.peers.benchmark import peers_benchmark
+    from validation.bench.peers.benchmark import PeerGrid, peers_benchmark
+    grid = PeerGrid(budget_s=args.budget,
+                    pair_styles=("table", "lepton") if args.lepton else ("table",),
+                    jax_pairs=("neighbor_list", "dense") if args.jax_dense else ("neighbor_list",))
     return peers_benchmark(repeat=args.repeat, peers=args.peers, m=args.m, strain_max=args.strain_max,
-                           budget_s=args.budget,
-                           pair_styles=("table", "lepton") if args.lepton else ("table",),
-                           jax_pairs=("neighbor_list", "dense") if args.jax_dense else ("neighbor_list",),
-                           python=paths.peers_python(), progress=progress)
+                           grid=grid, python=paths.peers_python(), progress=progress)
 
 
 def cmd_peers(args) -> int:

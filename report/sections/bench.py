@@ -46,71 +46,104 @@ def bench_markdown(bench: dict) -> list[str]:
     out = []
     acc = bench.get("accuracy")
     if isinstance(acc, AccuracyResult):
-        ax = acc.pareto_axes or ["wall_s_median", "energy_rel_error_max"]
-        sc = acc.scene
-        out += [f"### Accuracy against run time (`accuracy.json`)", "",
-                f"One sweep of {sc.get('name', '?')}, m = {sc.get('m', '?')}, n = {sc.get('n', '?')} per setting, "
-                f"errors against the reference run; {acc.repeat} timed repeats (median). "
-                f"Pareto axes: {', '.join(ax)}.", ""]
-        rows = [[e.get("label"), _g(e.get("wall_s_median")), _g(e.get("energy_rel_error_max")),
-                 _g(e.get("energy_rel_error_fixed_max")), _g(e.get("position_error_max_same_branch")),
-                 ("—" if e.get("eps_vanish") is None else
-                  f"{pct(e['eps_vanish'], 1)} ± {100 * (e.get('eps_vanish_error') or 0):.1f}"),
-                 _g(e.get("n_unconverged")), _g(e.get("n_not_minima")),
-                 "yes" if e.get("pareto") else ("reference" if e.get("is_reference") else "")]
-                for e in acc.entries]
-        out += table(("setting", "run time (s)", "max rel. energy error", "rel. energy error at fixed strains",
-                      "max position error, same branch (R)", "ε_vanish", "unconverged", "not minima",
-                      "Pareto front"), rows) + [""]
-        out += default_setting_paragraph(default_setting(acc.entries))
+        out += accuracy_markdown(acc)
     sw = bench.get("sweep")
     if isinstance(sw, SweepSet) and sw.runs:
-        out += ["### One full sweep (`sweep.json`)", ""]
-        out += table(("configuration", "run time (s)", "steps", "iterations", "force evaluations", "ε_vanish",
-                      "all minima", "bit-identical repeats"),
-                     [[k, _g(v.wall_s_median), _g(v.steps), _g(v.iterations),
-                       _g(v.force_evaluations), pct(v.eps_vanish, 1), _g(v.all_minima),
-                       _g(v.bit_identical_repeats)] for k, v in sw.runs.items()]) + [""]
-        target = sweep_target(sw)
-        if target is not None:
-            out += [f"Target: the verified sweep of the main scene under {target.target_s:g} s "
-                    f"on one core, ten times faster than LAMMPS FIRE's ~0.9 s: {_g(target.wall_s)} s, "
-                    f"{'met' if target.met else 'not met'}.", ""]
+        out += sweep_markdown(sw)
     scl = bench.get("scaling")
     if isinstance(scl, ScalingResult):
-        out += ["### Scaling with the number of particles (`scaling.json`)", ""]
-        rows = []
-        for r in scl.rows:
-            rel = r.get("relax") or {}
-            rows.append([_g(r.get("N")), _g(r.get("force_eval_s")), _g(r.get("cell_list_s"))]
-                        + [f"{_g((rel.get(k) or {}).get('wall_s'))} ({_g((rel.get(k) or {}).get('n_iter'))} it.)"
-                           for k in ("fire", "newton")])
-        out += table(("N", "force evaluation (s)", "cell list (s)", "relaxation, fire (s)", "relaxation, newton (s)"),
-                     rows) + [""]
-        fits = scl.fits
-        if fits:
-            out += table(("quantity", "exponent (time ∝ N^p)", "prefactor"),
-                         [[k, _g(v.get("exponent")), _g(v.get("prefactor"))] for k, v in fits.items()]) + [""]
-        big = scl.big_relaxation
-        if big:
-            out += [f"Largest relaxation: N = {_g(big.get('N'))}, {big.get('minimizer')}, {_g(big.get('wall_s'))} s, "
-                    f"converged: {_g(big.get('converged'))} ({big.get('reason')}), max force {_g(big.get('fmax'))} "
-                    f"E R (target {_g(big.get('tol_abs'))}).", ""]
-            fac = big.get("newton_one_factorization")
-            if fac:
-                out += [f"One Newton factorization at this N ({fac.get('factorization', fac.get('kind'))}), "
-                        f"from scratch (Hessian assembly, ordering and symbolic analysis included): "
-                        f"{_g(fac.get('wall_s'))} s; the Hessian of the start has "
-                        f"{_g(fac.get('n_negative_eigenvalues'))} negative eigenvalues (counted by "
-                        f"{fac.get('inertia_by', 'LDL^T')} in {_g(fac.get('inertia_wall_s'))} s).", ""]
-        if scl.big_push is not None:
-            out += push_markdown(scl.big_push)
+        out += scaling_markdown(scl)
     prs = bench.get("peers")
     if isinstance(prs, PeersResult):
         out += peers_markdown(prs)
     sizes = bench.get("peers-sizes")
     if isinstance(sizes, PeersSizes):
         out += sizes_markdown(sizes)
+    out += other_files_markdown(bench)
+    costs = bench.get("costs")
+    if isinstance(costs, CostsResult):
+        out += costs_markdown(with_peers(costs, bench))
+    slide = bench.get("slide")
+    if isinstance(slide, SlideResult):
+        out += slide_markdown(slide)
+    return out
+
+
+def accuracy_markdown(acc: AccuracyResult) -> list[str]:
+    """Accuracy against run time (``accuracy.json``): one row per setting, and the default's reason."""
+    ax = acc.pareto_axes or ["wall_s_median", "energy_rel_error_max"]
+    sc = acc.scene
+    out = [f"### Accuracy against run time (`accuracy.json`)", "",
+            f"One sweep of {sc.get('name', '?')}, m = {sc.get('m', '?')}, n = {sc.get('n', '?')} per setting, "
+            f"errors against the reference run; {acc.repeat} timed repeats (median). "
+            f"Pareto axes: {', '.join(ax)}.", ""]
+    rows = [[e.get("label"), _g(e.get("wall_s_median")), _g(e.get("energy_rel_error_max")),
+             _g(e.get("energy_rel_error_fixed_max")), _g(e.get("position_error_max_same_branch")),
+             ("—" if e.get("eps_vanish") is None else
+              f"{pct(e['eps_vanish'], 1)} ± {100 * (e.get('eps_vanish_error') or 0):.1f}"),
+             _g(e.get("n_unconverged")), _g(e.get("n_not_minima")),
+             "yes" if e.get("pareto") else ("reference" if e.get("is_reference") else "")]
+            for e in acc.entries]
+    out += table(("setting", "run time (s)", "max rel. energy error", "rel. energy error at fixed strains",
+                  "max position error, same branch (R)", "ε_vanish", "unconverged", "not minima",
+                  "Pareto front"), rows) + [""]
+    out += default_setting_paragraph(default_setting(acc.entries))
+    return out
+
+
+def sweep_markdown(sw: SweepSet) -> list[str]:
+    """One full sweep per configuration (``sweep.json``) and the sweep's time target."""
+    out = ["### One full sweep (`sweep.json`)", ""]
+    out += table(("configuration", "run time (s)", "steps", "iterations", "force evaluations", "ε_vanish",
+                  "all minima", "bit-identical repeats"),
+                 [[k, _g(v.wall_s_median), _g(v.steps), _g(v.iterations),
+                   _g(v.force_evaluations), pct(v.eps_vanish, 1), _g(v.all_minima),
+                   _g(v.bit_identical_repeats)] for k, v in sw.runs.items()]) + [""]
+    target = sweep_target(sw)
+    if target is not None:
+        out += [f"Target: the verified sweep of the main scene under {target.target_s:g} s "
+                f"on one core, ten times faster than LAMMPS FIRE's ~0.9 s: {_g(target.wall_s)} s, "
+                f"{'met' if target.met else 'not met'}.", ""]
+    return out
+
+
+def scaling_markdown(scl: ScalingResult) -> list[str]:
+    """Scaling with N (``scaling.json``): times per N, their power-law fits, the largest relaxation
+    and push."""
+    out = ["### Scaling with the number of particles (`scaling.json`)", ""]
+    rows = []
+    for r in scl.rows:
+        rel = r.get("relax") or {}
+        rows.append([_g(r.get("N")), _g(r.get("force_eval_s")), _g(r.get("cell_list_s"))]
+                    + [f"{_g((rel.get(k) or {}).get('wall_s'))} ({_g((rel.get(k) or {}).get('n_iter'))} it.)"
+                       for k in ("fire", "newton")])
+    out += table(("N", "force evaluation (s)", "cell list (s)", "relaxation, fire (s)", "relaxation, newton (s)"),
+                 rows) + [""]
+    fits = scl.fits
+    if fits:
+        out += table(("quantity", "exponent (time ∝ N^p)", "prefactor"),
+                     [[k, _g(v.get("exponent")), _g(v.get("prefactor"))] for k, v in fits.items()]) + [""]
+    big = scl.big_relaxation
+    if big:
+        out += [f"Largest relaxation: N = {_g(big.get('N'))}, {big.get('minimizer')}, {_g(big.get('wall_s'))} s, "
+                f"converged: {_g(big.get('converged'))} ({big.get('reason')}), max force {_g(big.get('fmax'))} "
+                f"E R (target {_g(big.get('tol_abs'))}).", ""]
+        fac = big.get("newton_one_factorization")
+        if fac:
+            out += [f"One Newton factorization at this N ({fac.get('factorization', fac.get('kind'))}), "
+                    f"from scratch (Hessian assembly, ordering and symbolic analysis included): "
+                    f"{_g(fac.get('wall_s'))} s; the Hessian of the start has "
+                    f"{_g(fac.get('n_negative_eigenvalues'))} negative eigenvalues (counted by "
+                    f"{fac.get('inertia_by', 'LDL^T')} in {_g(fac.get('inertia_wall_s'))} s).", ""]
+    if scl.big_push is not None:
+        out += push_markdown(scl.big_push)
+    return out
+
+
+def other_files_markdown(bench: dict) -> list[str]:
+    """The peers files other than ``peers`` and ``peers-sizes``, and a list of the scalar fields of
+    every file with no section of its own."""
+    out = []
     done = {"accuracy", "sweep", "scaling", "costs", "slide"}
     for stem, rec in bench.items():
         if stem.startswith("peers") and isinstance(rec, (PeersResult, PeersSizes)):
@@ -131,12 +164,6 @@ def bench_markdown(bench: dict) -> list[str]:
             out += (items or ["(no scalar fields)"]) + [""]
         else:
             out += ["(not a JSON object)", ""]
-    costs = bench.get("costs")
-    if isinstance(costs, CostsResult):
-        out += costs_markdown(with_peers(costs, bench))
-    slide = bench.get("slide")
-    if isinstance(slide, SlideResult):
-        out += slide_markdown(slide)
     return out
 
 

@@ -126,19 +126,16 @@ def _axis_deviation(vac, core) -> str:
 def stress_markdown(result: dict) -> str:
     """The Markdown of report section 7 from a :func:`validation.stress.linear_regime.stress_analysis` result
     (numbers with their errors; the explanations quote the measured values)."""
+    lines = (_intro_lines(result) + _far_field_lines(result) + [""] + _hole_lines(result)
+             + _glide_section_lines(result) + _critical_lines(result) + [""]
+             + _anisotropic_lines(result) + [""] + _passing_lines(result))
+    return "\n".join(lines) + "\n"
+
+
+def _intro_lines(result) -> list[str]:
+    """The scenes, the per-particle stress and the far field's particles."""
     p = result.params
-    vac = result.vacancy
-    fit = vac.fit
-    conc = vac.concentration
-    far0 = result.far_field
-    nu = p.nu_theory
-    row_map = next((r for r in far0 if abs(r.strain - vac.strain) < 1e-12), far0[len(far0) // 2])
-    cp, cv = row_map.contacts_perfect, row_map.contacts_vacancy
-    outside = [r for r in vac.ring_residuals if not r.core and not r.wall]
-    walls = [r for r in vac.ring_residuals if r.wall]
-    core = [r for r in vac.ring_residuals if r.core]
-    incr = result.incremental_ratio
-    lines = [
+    return [
         "## 7. Theory against simulation in the linear regime", "",
         f"Perfect and one-point-vacancy lattices, $m = {p.m}$, $n = {p.n}$ (Hertz, "
         f"$\\alpha = {p.alpha:g}$), relaxed along the quasi-static protocol to the strains "
@@ -153,7 +150,20 @@ def stress_markdown(result: dict) -> str:
         f"from every wall and, in the vacancy lattice, at least {p.far_radius:g} $R$ from the hole; "
         "error bars are the spread (std) over those particles.", "",
         "### 7.1 Far field, Poisson ratio and the piston load", "",
-    ] + _far_table(result) + [
+    ]
+
+
+def _far_field_lines(result) -> list[str]:
+    """7.1: the far-field table, the mean stress, the side-wall factor, the Poisson ratio, the
+    anisotropy and the contact families."""
+    p = result.params
+    vac = result.vacancy
+    far0 = result.far_field
+    nu = p.nu_theory
+    row_map = next((r for r in far0 if abs(r.strain - vac.strain) < 1e-12), far0[len(far0) // 2])
+    cp, cv = row_map.contacts_perfect, row_map.contacts_vacancy
+    incr = result.incremental_ratio
+    return _far_table(result) + [
         "",
         "*Mean stress.* The Voronoi-weighted box mean of $\\sigma_{yy}$ equals $-P = -F_\\mathrm{piston}/W$ "
         "to the equilibrium tolerance (the virial theorem; the Voronoi areas sum to $WH$), in both "
@@ -198,8 +208,19 @@ def stress_markdown(result: dict) -> str:
         f"{_f(_attr(cp, 'anisotropy'), 3)} / {_f(_attr(cv, 'anisotropy'), 3)} for the relaxed perfect / "
         "vacancy far field (isotropic: 1), although its isotropic projection gives "
         f"$\\nu \\approx$ {row_map.lattice_nu:.4f}. Contact families:", "",
-    ] + _contacts_table(result) + [
-        "",
+    ] + _contacts_table(result)
+
+
+def _hole_lines(result) -> list[str]:
+    """7.2: the Kirsch fit around the vacancy, where it fails, and the concentration factor."""
+    p = result.params
+    vac = result.vacancy
+    fit = vac.fit
+    conc = vac.concentration
+    outside = [r for r in vac.ring_residuals if not r.core and not r.wall]
+    walls = [r for r in vac.ring_residuals if r.wall]
+    core = [r for r in vac.ring_residuals if r.core]
+    return [
         f"### 7.2 The stress field around the vacancy (Kirsch), $\\varepsilon_y$ = {_pct(vac.strain, 1)}", "",
         f"Rings {p.ring_width:g} $R$ wide (one spacing) about the hole centre (the mean of the "
         f"first shell) times three sectors of the angle folded into [0°, 90°] by the box's mirrors "
@@ -243,8 +264,15 @@ def stress_markdown(result: dict) -> str:
         "The measured value is to be compared with Kirsch averaged over the same particles; the "
         "Voronoi value is lower still because the side neighbours' cells take in part of the empty "
         "site (a cell average over material and void).", "",
-        "### 7.3 Resolved shear on the glide planes", "",
-    ] + _glide_lines(result) + [
+    ]
+
+
+def _glide_section_lines(result) -> list[str]:
+    """7.3: the resolved shear on the glide planes and why the near-core stress is not the
+    Peach-Koehler force's."""
+    vac = result.vacancy
+    nu = result.params.nu_theory
+    return ["### 7.3 Resolved shear on the glide planes", ""] + _glide_lines(result) + [
         "",
         "The far field rotated into the glide frame differs from the theory only by the far field's "
         "departures from $(-\\nu P, -P)$: $(\\sigma_{yy} - \\sigma_{xx})^\\mathrm{far} / (-(1 - \\nu) P)$ = "
@@ -254,5 +282,4 @@ def stress_markdown(result: dict) -> str:
         "(about one spacing from its centre): the disc around each core includes the hole and the "
         "other core, so the near-core stress measures the core, not the external stress the "
         "Peach-Koehler force needs.", "",
-    ] + _critical_lines(result) + [""] + _anisotropic_lines(result) + [""] + _passing_lines(result)
-    return "\n".join(lines) + "\n"
+    ]

@@ -229,6 +229,27 @@ def stress_analysis(m=20, n=19, strains=(0.002, 0.005, 0.01), *, nu_theory=1.0 /
     st_v = {s["strain"]: s for s in relaxed_states(vac, all_strains)}
     law = Law.from_scene(vac)
 
+    far = _far_field_rows(strains, perfect, vac, st_p, st_v, law, far_radius)
+    incr = _incremental_ratios(far)
+    vacancy = _vacancy_stress(vac, st_v[float(map_strain)], st_p[float(map_strain)], law,
+                              map_strain, nu_theory, far_radius)
+    return StressAnalysis(
+        params=StressParams(m=int(m), n=int(n), strains=list(strains), nu_theory=float(nu_theory),
+                            alpha=float(vac.alpha), ring_width=RING_WIDTH, sector_edges_deg=list(SECTOR_EDGES_DEG),
+                            core_radius=CORE_RADIUS, far_radius=float(far_radius), wall_clearance=WALL_CLEARANCE,
+                            dislocation_disc=DISLOCATION_DISC, lattice_area=LATTICE_AREA,
+                            W=float(W), H0=float(vac.H0), n_particles_perfect=perfect.n_particles,
+                            n_particles_vacancy=vac.n_particles, side_wall_factor=m / (m - 1.0)),
+        far_field=tuple(far), incremental_ratio=tuple(incr), vacancy=vacancy,
+        critical=critical_load(critical, vac, nu_theory, law.c_pp) if critical else None,
+        passing=anisotropic_passing_strain(m, n, far_radius=far_radius) if passing else None)
+
+
+def _far_field_rows(strains, perfect, vac, st_p, st_v, law, far_radius) -> list:
+    """One :class:`FarFieldRow` per strain: the far fields of the perfect lattice ``perfect`` and
+    the vacancy lattice ``vac`` from their relaxed states ``st_p``, ``st_v`` ({strain: state}),
+    the affine and lattice theory's ratios, the contact families and the mean-stress checks."""
+    W = perfect.W
     far = []
     for e in strains:
         sv = st_v[e]
@@ -245,6 +266,11 @@ def stress_analysis(m=20, n=19, strains=(0.002, 0.005, 0.01), *, nu_theory=1.0 /
             contacts_vacancy=ContactFamilies.from_json(contact_families(sv, W, law, c, far_radius)),
             mean_perfect=MeanStress(**mean_stress_check(st_p[e], W)),
             mean_vacancy=MeanStress(**mean_stress_check(sv, W))))
+    return far
+
+
+def _incremental_ratios(far) -> list:
+    """d sigma_xx / d sigma_yy of the far fields between consecutive strains of ``far``."""
     incr = []
     for f0, f1 in zip(far[:-1], far[1:]):
         ratio = {}
@@ -253,9 +279,15 @@ def stress_analysis(m=20, n=19, strains=(0.002, 0.005, 0.01), *, nu_theory=1.0 /
             d_yy = getattr(f1, lat).syy - getattr(f0, lat).syy
             ratio[lat] = d_xx / d_yy
         incr.append(IncrementalRatio(f0.strain, f1.strain, ratio["perfect"], ratio["vacancy"]))
+    return incr
 
-    # -- around the vacancy at the map strain
-    sv = st_v[float(map_strain)]
+
+def _vacancy_stress(vac, sv, st_perfect, law, map_strain, nu_theory, far_radius) -> VacancyStress:
+    """The stress around the vacancy of ``vac`` in its relaxed state ``sv`` at ``map_strain``
+    (``st_perfect``: the perfect lattice's state there, for its tangent): the far-field loads, the
+    ring profiles and Kirsch fit, the residuals, the concentration factor, the maps, the
+    anisotropic comparison and the glide stresses."""
+    W = vac.W
     pos, vir, H = sv["pos_n2"], sv["virial_n22"], sv["H"]
     centre = vacancy_centre(vac, pos, H)
     area = voronoi_areas(pos, W, H)
@@ -294,26 +326,16 @@ def stress_analysis(m=20, n=19, strains=(0.002, 0.005, 0.01), *, nu_theory=1.0 /
                     r_mean=_lst(bins["r_mean"]), n=bins["n"].tolist(), wall=bins["wall"].tolist(),
                     sim=_lst(bins["sim"]), std=_lst(bins["std"]), kirsch_fit=_lst(k_fit),
                     kirsch_a1=_lst(k_a1), kirsch_a2=_lst(k_a2), components=["rr", "thth", "rth_folded"])
-    tangents = measured_tangents({"perfect": st_p[float(map_strain)], "vacancy": sv}, law, W, centre, far_radius)
+    tangents = measured_tangents({"perfect": st_perfect, "vacancy": sv}, law, W, centre, far_radius)
     aniso = anisotropic_comparison(bins, pos, area, centre, P1, P2, tangents, conc, kirsch_field(P1, P2))
     pref = next((t for t in aniso.theories if t.label == aniso.preferred), None)
     an_args = None if pref is None or pref.reason is not None else (
         symmetric_stiffness(next(t for t in tangents if t.source == "vacancy").C)[0], pref.a)
     glide = glide_stresses(vac, pos, vir, area, H, P, sigma_far, nu_theory, (centre, a_fit, P1, P2), an_args)
-    vacancy = VacancyStress(strain=float(map_strain), centre=_lst(centre), P=float(P), P1=P1, P2=P2,
-                            far_field=FarField(**ff), profiles=RingProfiles(**profiles), fit=HoleFit(**fit),
-                            ring_residuals=tuple(ring_res), concentration=Concentration(**conc), glide=glide,
-                            maps=StressMaps(**maps), anisotropic=aniso)
-    return StressAnalysis(
-        params=StressParams(m=int(m), n=int(n), strains=list(strains), nu_theory=float(nu_theory),
-                            alpha=float(vac.alpha), ring_width=RING_WIDTH, sector_edges_deg=list(SECTOR_EDGES_DEG),
-                            core_radius=CORE_RADIUS, far_radius=float(far_radius), wall_clearance=WALL_CLEARANCE,
-                            dislocation_disc=DISLOCATION_DISC, lattice_area=LATTICE_AREA,
-                            W=float(W), H0=float(vac.H0), n_particles_perfect=perfect.n_particles,
-                            n_particles_vacancy=vac.n_particles, side_wall_factor=m / (m - 1.0)),
-        far_field=tuple(far), incremental_ratio=tuple(incr), vacancy=vacancy,
-        critical=critical_load(critical, vac, nu_theory, law.c_pp) if critical else None,
-        passing=anisotropic_passing_strain(m, n, far_radius=far_radius) if passing else None)
+    return VacancyStress(strain=float(map_strain), centre=_lst(centre), P=float(P), P1=P1, P2=P2,
+                         far_field=FarField(**ff), profiles=RingProfiles(**profiles), fit=HoleFit(**fit),
+                         ring_residuals=tuple(ring_res), concentration=Concentration(**conc), glide=glide,
+                         maps=StressMaps(**maps), anisotropic=aniso)
 
 
 def anisotropic_passing_strain(m=20, n=19, strains=PASSING_STRAINS, h_over_b=1.0,

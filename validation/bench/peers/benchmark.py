@@ -49,6 +49,7 @@ import statistics
 import subprocess
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -84,36 +85,51 @@ CG_LINES = ("forcezero", None)
 JAX_DT_STARTS = (0.05, 0.1, 0.2, 0.5)
 
 
-def default_settings(scene, repeat=3, *, min_styles=("fire", "cg"), pair_styles=("table",),
-                     table_n=TABLE_N, jax_pairs=("neighbor_list",), timesteps=LAMMPS_TIMESTEPS,
-                     cg_lines=CG_LINES, jax_dt_starts=JAX_DT_STARTS, budget_s=None) -> dict:
-    """The peers' settings for ``scene``, each peer at its best: its tol_abs as ftol; LAMMPS FIRE
-    at every time step of ``timesteps`` and CG with every line search of ``cg_lines``; JAX-MD's
-    fire_descent at every dt_start of ``jax_dt_starts`` (dt_max = 4 dt_start, its default ratio
+@dataclass(frozen=True)
+class PeerGrid:
+    """The peers' settings a benchmark scans, each peer timed at its best: LAMMPS's minimizers
+    ``min_styles`` ("fire", "cg"), ``pair_styles`` ("table", "lepton") with ``table_n`` table
+    points, FIRE at every time step of ``timesteps`` and CG with every line search of
+    ``cg_lines``; JAX-MD's ``jax_pairs`` ("neighbor_list", "dense") and fire_descent at every
+    dt_start of ``jax_dt_starts``; ``budget_s``: a setting's sweep that takes longer stops at that
+    push and is reported so (None: no limit)."""
+    min_styles: tuple = ("fire", "cg")
+    pair_styles: tuple = ("table",)
+    table_n: int = TABLE_N
+    jax_pairs: tuple = ("neighbor_list",)
+    timesteps: tuple = LAMMPS_TIMESTEPS
+    cg_lines: tuple = CG_LINES
+    jax_dt_starts: tuple = JAX_DT_STARTS
+    budget_s: float | None = None
+
+
+def default_settings(scene, repeat=3, grid: PeerGrid = PeerGrid()) -> dict:
+    """The peers' settings for ``scene`` over the :class:`PeerGrid` ``grid``, each peer at its
+    best: its tol_abs as ftol; LAMMPS FIRE at every time step and CG with every line search of
+    the grid; JAX-MD's fire_descent at every dt_start (dt_max = 4 dt_start, its default ratio
     0.4 / 0.1; the suite's own dt0 = 0.1 sqrt(m / k0) with dt_max = 10 dt0 did not survive:
-    no convergence in 2e5 steps at 2.4 %, NaN at 2.5 %). ``budget_s``: a setting's sweep that
-    takes longer stops at that push and is reported so (None: no limit)."""
+    no convergence in 2e5 steps at 2.4 %, NaN at 2.5 %)."""
     law = Law.from_scene(scene)
     dt0 = 0.1 * math.sqrt(1.0 / (law.c_pp * scene.R ** (scene.alpha - 2.0)))
     runs = []
-    for ms in min_styles:
+    for ms in grid.min_styles:
         if ms == "fire":
-            runs += [dict(min_style="fire", timestep=float(dt)) for dt in timesteps]
+            runs += [dict(min_style="fire", timestep=float(dt)) for dt in grid.timesteps]
         else:
-            runs += [dict(min_style=ms, timestep=float(dt0), line=ln) for ln in cg_lines]
+            runs += [dict(min_style=ms, timestep=float(dt0), line=ln) for ln in grid.cg_lines]
     # JAX-MD's cell list needs no N^2 distance matrix; below ~2000 particles the dense build is faster
     dense_build = scene.n_particles < 2000
     return dict(
         ftol=float(scene.tol_abs), repeat=int(repeat),
-        lammps=dict(pair_styles=list(pair_styles), min_styles=list(min_styles), runs=runs,
+        lammps=dict(pair_styles=list(grid.pair_styles), min_styles=list(grid.min_styles), runs=runs,
                     maxiter=100000, maxeval=1000000, timestep=float(dt0), skin=float(scene.skin),
-                    pair_table_n=int(table_n), pair_rlo=1.5 * scene.R, wall_table_n=int(table_n),
-                    wall_hlo=0.5 * scene.R, budget_s=budget_s),
-        jax=dict(max_steps=int(scene.max_iter), skin=float(scene.skin), budget_s=budget_s,
+                    pair_table_n=int(grid.table_n), pair_rlo=1.5 * scene.R, wall_table_n=int(grid.table_n),
+                    wall_hlo=0.5 * scene.R, budget_s=grid.budget_s),
+        jax=dict(max_steps=int(scene.max_iter), skin=float(scene.skin), budget_s=grid.budget_s,
                  neighbor_list=dict(disable_cell_list=dense_build, capacity_multiplier=1.25),
                  variants=[dict(dt_start=float(dt), dt_max=4.0 * float(dt), pairs=p,
                                 note="JAX-MD's default time steps" if dt == 0.1 else "")
-                           for p in jax_pairs for dt in jax_dt_starts]),
+                           for p in grid.jax_pairs for dt in grid.jax_dt_starts]),
     )
 
 
@@ -214,12 +230,10 @@ def _nanmax(v):
 
 
 # -- the benchmark -------------------------------------------------------------------------------
-def peers_benchmark(repeat=3, peers=PEERS, *, m=None, strain_max=0.10, min_styles=("fire", "cg"),
-                    pair_styles=("table",), table_n=TABLE_N, jax_pairs=("neighbor_list",),
-                    timesteps=LAMMPS_TIMESTEPS, cg_lines=CG_LINES, jax_dt_starts=JAX_DT_STARTS,
-                    budget_s=None, python: str, progress=None) -> PeersResult:
+def peers_benchmark(repeat=3, peers=PEERS, *, m=None, strain_max=0.10, grid: PeerGrid = PeerGrid(),
+                    python: str, progress=None) -> PeersResult:
     """``vacfrac bench peers``: the suite's sweep (time_sweep, ``repeat`` runs) and each peer's at
-    every setting (:func:`default_settings`), in one run, on the one-point scene of size ``m``
+    every setting of ``grid`` (:func:`default_settings`), in one run, on the one-point scene of size ``m``
     (None: 20) from 0 to ``strain_max``; one :class:`~validation.bench.records.PeersResult`
     (header, suite, per peer: status, version, settings, tabulation error, and per run
     wall_s_median/min, repeats, force_evaluations, steps, agreement, ratio; ``fastest_peer`` the
@@ -228,28 +242,13 @@ def peers_benchmark(repeat=3, peers=PEERS, *, m=None, strain_max=0.10, min_style
     head = header()
     scene = sweep_scene("one-point", m, strain_max=strain_max)
     law = Law.from_scene(scene)
-    if repeat == 0:  # one timed run, which is also the reference (positions kept)
-        say(f"suite: one timed sweep of {scene.name} m={scene.m} ({scene.minimizer})")
-        suite, ref = time_sweep(scene.replace(observables=("positions",)), repeat=0,
-                                progress=lambda m: say(f"  [suite] {m}"), keep_state=True)
-    else:
-        say(f"suite: reference sweep of {scene.name} m={scene.m} ({scene.minimizer}, "
-            f"tol_abs {scene.tol_abs:g})")
-        ref = run(scene.replace(observables=("positions",)))
-        say("suite: timing")
-        suite = time_sweep(scene, repeat=repeat, progress=lambda m: say(f"  [suite] {m}"))
+    suite, ref = _suite_sweep(scene, repeat, say)
     suite_steps, suite_frames = ref.steps, ref.frames
-    suite_E = [s.energy for s in suite_steps]
-    suite.update(energies=suite_E, strains=[s.strain for s in suite_steps],
-                 all_minima_verified=bool(all(s.is_minimum for s in suite_steps)),
-                 saddle_escape_steps=[s.step for s in suite_steps if s.saddle_escapes])
     n_push = len(suite_steps)
     check_steps = sorted({k for k in CHECK_STEPS if k <= n_push} | {n_push})
     checks = [dict(step=s.step, H=s.H, pos=f.pos_n2.tolist())
               for s, f in zip(suite_steps, suite_frames) if s.step in check_steps]
-    settings = default_settings(scene, repeat, min_styles=min_styles, pair_styles=pair_styles,
-                                table_n=table_n, jax_pairs=jax_pairs, timesteps=timesteps,
-                                cg_lines=cg_lines, jax_dt_starts=jax_dt_starts, budget_s=budget_s)
+    settings = default_settings(scene, repeat, grid)
     out_peers = {}
     rows = []
     for peer in PEERS:
@@ -282,55 +281,21 @@ def peers_benchmark(repeat=3, peers=PEERS, *, m=None, strain_max=0.10, min_style
                 rows.append(dict(peer=peer, label=r["label"], min_style=r.get("min_style"),
                                  status=r.get("status"), note=r.get("error")))
                 continue
-            cmp_ = compare_run(scene, law, r, suite_steps, suite_frames)
-            ratio = r["wall_s_median"] / suite["wall_s_median"]  # final after the suite's 2nd timing
-            item = {k: v for k, v in r.items() if k != "steps"}
-            converged = bool(len(r["steps"]) == n_push and all(s["converged"] for s in r["steps"]))
-            item.update(
-                steps=len(r["steps"]), ratio_to_suite=float(ratio),
-                all_converged=converged,
-                n_unconverged=int(sum(not s["converged"] for s in r["steps"])),
-                max_fmax=float(max(s["fmax"] for s in r["steps"])),
-                energies=[s["energy"] for s in r["steps"]],
-                iterations_per_step=[s["n_iter"] for s in r["steps"]],
-                force_evaluations_per_step=[s["n_force_evals"] for s in r["steps"]],
-                agreement=cmp_)
+            item, row = _peer_run(peer, r, scene, law, ref, suite, n_push)
             entry["runs"].append(item)
-            fd, sp = cmp_["first_disagreement"], cmp_["split"]
-            rows.append(dict(
-                peer=peer, label=r["label"], min_style=r["min_style"], status="ok",
-                wall_s_median=item["wall_s_median"], wall_s_min=item["wall_s_min"],
-                repeats=item["repeats"], force_evaluations=item["force_evaluations"],
-                ratio_to_suite=item["ratio_to_suite"], all_converged=item["all_converged"],
-                over_budget=bool(r.get("over_budget")), pushes_done=len(r["steps"]),
-                rel_energy_deviation_max=_nanmax(cmp_["rel_diff"]),
-                n_agree=cmp_["n_agree"], n_steps=cmp_["n_steps"],
-                first_push_rel_diff=cmp_["first_push"]["rel_diff"],
-                first_disagreement_strain=None if fd is None else fd["strain"],
-                first_disagreement_rel_diff=None if fd is None else fd["rel_diff"],
-                split_strain=None if sp is None else sp["strain"],
-                split_rel_diff=None if sp is None else sp["rel_diff"],
-                rel_diff_max_before_split=cmp_["rel_diff_max_before_split"],
-                eps_vanish_peer=cmp_["eps_vanish_peer"]))
+            rows.append(row)
+            cmp_, ratio = item["agreement"], item["ratio_to_suite"]
+            sp = cmp_["split"]
             say(f"{r['label']}: {item['wall_s_median']:.3f} s (x{ratio:.1f} the suite), "
                 f"{item['force_evaluations']} force evaluations, agree on {cmp_['n_agree']}/{cmp_['n_steps']} "
                 f"pushes, split at {None if sp is None else sp['strain']}")
         out_peers[peer] = entry
     if repeat > 0 and any(e.get("runs") for e in out_peers.values()):  # a peer ran
-        say("suite: timing again, after the peers")
-        _pool_suite_timing(suite, time_sweep(scene, repeat=repeat,
-                                             progress=lambda m: say(f"  [suite] {m}")))
-        for entry in out_peers.values():
-            for item in entry.get("runs", []):
-                if "ratio_to_suite" in item:
-                    item["ratio_to_suite"] = float(item["wall_s_median"] / suite["wall_s_median"])
-        for row in rows:
-            if "ratio_to_suite" in row:
-                row["ratio_to_suite"] = float(row["wall_s_median"] / suite["wall_s_median"])
+        _time_suite_again(scene, repeat, suite, out_peers, rows, say)
     fastest = fastest_converging(rows)
     return PeersResult.from_json(head | dict(
         benchmark="peers", scene=scene.to_dict(), scene_key=scene.key(), n_particles=scene.n_particles,
-        m=scene.m, strain_max=scene.strain_max, budget_s=budget_s,
+        m=scene.m, strain_max=scene.strain_max, budget_s=grid.budget_s,
         agree_rel=AGREE_REL, check_steps=check_steps, peers_python=python,
         suite=suite, peers=out_peers, rows=rows,
         fastest_peer=None if fastest is None else dict(label=fastest["label"],
@@ -338,6 +303,77 @@ def peers_benchmark(repeat=3, peers=PEERS, *, m=None, strain_max=0.10, min_style
                                                        ratio_to_suite=fastest["ratio_to_suite"]),
         definitions=__doc__[__doc__.index("Definitions"):].strip(),
     ))
+
+
+def _suite_sweep(scene, repeat, say) -> tuple:
+    """The suite's timing (a time_sweep result, with the reference run's energies, strains and
+    minimum checks) and its reference run (positions kept) of ``scene``; ``repeat`` 0: one timed
+    run, which is also the reference."""
+    if repeat == 0:  # one timed run, which is also the reference (positions kept)
+        say(f"suite: one timed sweep of {scene.name} m={scene.m} ({scene.minimizer})")
+        suite, ref = time_sweep(scene.replace(observables=("positions",)), repeat=0,
+                                progress=lambda m: say(f"  [suite] {m}"), keep_state=True)
+    else:
+        say(f"suite: reference sweep of {scene.name} m={scene.m} ({scene.minimizer}, "
+            f"tol_abs {scene.tol_abs:g})")
+        ref = run(scene.replace(observables=("positions",)))
+        say("suite: timing")
+        suite = time_sweep(scene, repeat=repeat, progress=lambda m: say(f"  [suite] {m}"))
+    suite.update(energies=[s.energy for s in ref.steps], strains=[s.strain for s in ref.steps],
+                 all_minima_verified=bool(all(s.is_minimum for s in ref.steps)),
+                 saddle_escape_steps=[s.step for s in ref.steps if s.saddle_escapes])
+    return suite, ref
+
+
+def _peer_run(peer, r, scene, law, ref, suite, n_push) -> tuple:
+    """One run ``r`` of ``peer`` whose status is ok, against the suite's reference run
+    ``ref`` and timing ``suite``: its entry (the run without its steps, with the agreement and the
+    ratio to the suite) and its table row."""
+    cmp_ = compare_run(scene, law, r, ref.steps, ref.frames)
+    ratio = r["wall_s_median"] / suite["wall_s_median"]  # final after the suite's 2nd timing
+    item = {k: v for k, v in r.items() if k != "steps"}
+    converged = bool(len(r["steps"]) == n_push and all(s["converged"] for s in r["steps"]))
+    item.update(
+        steps=len(r["steps"]), ratio_to_suite=float(ratio),
+        all_converged=converged,
+        n_unconverged=int(sum(not s["converged"] for s in r["steps"])),
+        max_fmax=float(max(s["fmax"] for s in r["steps"])),
+        energies=[s["energy"] for s in r["steps"]],
+        iterations_per_step=[s["n_iter"] for s in r["steps"]],
+        force_evaluations_per_step=[s["n_force_evals"] for s in r["steps"]],
+        agreement=cmp_)
+    fd, sp = cmp_["first_disagreement"], cmp_["split"]
+    row = dict(
+        peer=peer, label=r["label"], min_style=r["min_style"], status="ok",
+        wall_s_median=item["wall_s_median"], wall_s_min=item["wall_s_min"],
+        repeats=item["repeats"], force_evaluations=item["force_evaluations"],
+        ratio_to_suite=item["ratio_to_suite"], all_converged=item["all_converged"],
+        over_budget=bool(r.get("over_budget")), pushes_done=len(r["steps"]),
+        rel_energy_deviation_max=_nanmax(cmp_["rel_diff"]),
+        n_agree=cmp_["n_agree"], n_steps=cmp_["n_steps"],
+        first_push_rel_diff=cmp_["first_push"]["rel_diff"],
+        first_disagreement_strain=None if fd is None else fd["strain"],
+        first_disagreement_rel_diff=None if fd is None else fd["rel_diff"],
+        split_strain=None if sp is None else sp["strain"],
+        split_rel_diff=None if sp is None else sp["rel_diff"],
+        rel_diff_max_before_split=cmp_["rel_diff_max_before_split"],
+        eps_vanish_peer=cmp_["eps_vanish_peer"])
+    return item, row
+
+
+def _time_suite_again(scene, repeat, suite, out_peers, rows, say) -> None:
+    """Time the suite again after the peers, pool both timings into ``suite`` and update every
+    ratio to the suite in ``out_peers`` and ``rows``."""
+    say("suite: timing again, after the peers")
+    _pool_suite_timing(suite, time_sweep(scene, repeat=repeat,
+                                         progress=lambda m: say(f"  [suite] {m}")))
+    for entry in out_peers.values():
+        for item in entry.get("runs", []):
+            if "ratio_to_suite" in item:
+                item["ratio_to_suite"] = float(item["wall_s_median"] / suite["wall_s_median"])
+    for row in rows:
+        if "ratio_to_suite" in row:
+            row["ratio_to_suite"] = float(row["wall_s_median"] / suite["wall_s_median"])
 
 
 def _pool_suite_timing(suite, after) -> None:

@@ -31,7 +31,12 @@ def make_jax_relaxer(req, dt_start, dt_max, pairs="neighbor_list"):
     (then the caller reallocates with ``allocate(pos)`` and relaxes again from the same start).
     ``pairs``: "neighbor_list" (``energy.soft_sphere_neighbor_list``, OrderedSparse, skin
     ``dr_threshold`` = the suite's skin, rebuilt by ``nbrs.update`` every step as JAX-MD does) or
-    "dense" (``energy.soft_sphere_pair``, all N^2 pairs; ``nbrs`` is then None)."""
+    "dense" (``energy.soft_sphere_pair``, all N^2 pairs; ``nbrs`` is then None).
+
+    One body on purpose (81 lines): ``total``, ``relax`` and the while loop's ``cond``/``body``
+    close over the scene's constants and the pair function of ``pairs``, which ``jax.jit`` traces
+    as constants; as module functions they would pass them as traced arguments, and the two pair
+    variants differ only in the pair term and the neighbor list."""
     import jax
     import jax.numpy as jnp
     from jax_md import energy, minimize, partition, space
@@ -120,6 +125,16 @@ def missing() -> str | None:
 
 
 def run_jax(req, progress):
+    """The worker's JAX-MD side of a request ``req`` (:func:`validation.bench.peers.benchmark
+    .build_request`): for every variant of ``req["settings"]["jax"]`` one warm-up sweep that records
+    each push, ``repeat`` timed sweeps and their summary; a variant that fails is one error row.
+    ``progress(msg)`` reports each sweep. {"status": "missing", ...} when JAX-MD is not installed.
+
+    One body on purpose (111 lines, its ``one`` variant 85): it runs in the peers' interpreter
+    (jax imported here), and ``one``/``sweep`` close over the jitted relaxer, the start, the
+    heights and the budget of the request; split into module functions, those would travel as
+    eight or more loose arguments. It runs under ``vacfrac bench peers`` (the peers' venv), not
+    under ``make test``."""
     why = missing()
     if why is not None:
         return dict(status="missing", error=why, install=INSTALL)

@@ -36,7 +36,7 @@ from sim.protocol import run
 
 from .costs import peers_file_row
 from ..machine import header
-from .benchmark import build_request, default_settings, run_worker
+from .benchmark import PeerGrid, build_request, default_settings, run_worker
 from .compare import AGREE_REL
 from ..records import SlideResult
 from .sizes import SIZE_SWEEPS
@@ -62,8 +62,8 @@ def lammps_settings(scene, setting, repeat) -> dict | None:
     ms = setting["min_style"]
     kw = (dict(timesteps=(setting["timestep"],)) if ms == "fire" else
           dict(cg_lines=(setting.get("line"),)))
-    return default_settings(scene, repeat, min_styles=(ms,), pair_styles=(setting["pair_style"],),
-                            **kw)
+    return default_settings(scene, repeat, PeerGrid(min_styles=(ms,), pair_styles=(setting["pair_style"],),
+                                                    **kw))
 
 
 def peer_in_run(scene, label, setting, repeat, python: str, progress=None) -> dict | None:

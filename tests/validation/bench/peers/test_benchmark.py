@@ -145,7 +145,8 @@ def _one_push(peer):
     """The first push 0 -> 0.1 % by the peer (FIRE) and by the suite, from the same start."""
     sc = _scene()
     dt0 = peers.default_settings(sc, 1)["lammps"]["timestep"]  # the suite's FIRE time step
-    st = peers.default_settings(sc, 1, min_styles=("fire",), timesteps=(dt0,), jax_dt_starts=(0.1,))
+    st = peers.default_settings(sc, 1, peers.PeerGrid(min_styles=("fire",), timesteps=(dt0,),
+                                                   jax_dt_starts=(0.1,)))
     suite = advance(sc, initial_state(sc))
     check = [dict(step=1, H=suite.steps[0].H, pos=suite.pos_n2.tolist())]
     res = peers.run_worker(peers.build_request(peer, sc, st, check, n_push=1), peers_python())
