@@ -312,3 +312,94 @@ def test_no_folder_over_12_modules():
                 over[folder.relative_to(ROOT).as_posix()] = n
     grown = {k: n for k, n in over.items() if n > OVER_FOLDERS.get(k, MAX_FOLDER_MODULES)}
     assert not grown, f"folders over {MAX_FOLDER_MODULES} modules: {grown}"
+
+
+# --- sizes: functions -----------------------------------------------------------------------------
+
+#: the most lines a function spans (``def`` to its last line) and the most parameters it takes
+#: (``self``/``cls`` aside), outside the jitted kernels, where numba wants plain arrays and scalars
+MAX_FUNCTION_LINES = 80
+MAX_PARAMETERS = 8
+#: the functions still above them ("path:qualified name": why, or whose issue changes them); the
+#: test fails on a new one and on one that is no longer above, so this list only shrinks
+FUNCTION_EXEMPTIONS = {
+    # issue 25 (sim/continuation*, sim/singular.py): the continuation's state as a record there
+    "sim/continuation.py:continue_branch": "issue 25",
+    "sim/singular.py:locate_singular": "issue 25",
+    # the contact law as a record through evaluate / hessian / factorize crosses issue 25's files
+    "sim/evaluation.py:_prepare": "contact law as a record (after issue 25)",
+    "sim/evaluation.py:evaluate": "contact law as a record (after issue 25)",
+    "sim/evaluation.py:hessian_csr": "contact law as a record (after issue 25)",
+    "sim/linalg/factor.py:hessian": "contact law as a record (after issue 25)",
+    "sim/linalg/factor.py:factorize": "contact law as a record (after issue 25)",
+    "sim/linalg/factor.py:factorize_shifted": "contact law as a record (after issue 25)",
+    "sim/linalg/factor.py:Factor.__init__": "contact law as a record (after issue 25)",
+    "sim/minimizers/newton.py:_fire": "contact law as a record (after issue 25)",
+    # issue 26 (sim/scene.py, sim/protocol.py, sim/minimizers/minimize.py, validation/paper/claims.py)
+    "sim/scene.py:Scene.__post_init__": "issue 26",
+    "sim/protocol.py:relax_verified": "issue 26",
+    "sim/minimizers/minimize.py:relax": "issue 26",
+    "validation/paper/claims.py:claims_table": "issue 26",
+    # issues 28/29 (report/build.py)
+    "report/build.py:_render": "issues 28/29",
+    # not yet split (issue 24's remainder)
+    "sim/minimizers/newton.py:newton": "to be split into its steps (211 lines)",
+    "sim/minimizers/quasi_newton.py:lbfgs_phase": "to be split into its steps (102 lines)",
+    "validation/analysis/critical.py:bisect_event": "the bracket as a record",
+    "validation/analysis/critical.py:_bisect": "the bracket as a record",
+    "validation/bench/suite/scaling.py:scaling_benchmark": "the large relaxation's settings as a record",
+    "validation/bench/suite/scaling.py:_scaling": "the large relaxation's settings as a record",
+    "validation/bench/suite/sweep.py:sweep_benchmark": "the minimizer settings as a record",
+    "validation/stress/anisotropic.py:_theory": "the binned hole (bins, pos, area, centre, loads) as a record",
+    "validation/stress/anisotropic.py:anisotropic_comparison": "the binned hole as a record",
+    "validation/stress/linear_regime.py:glide_stresses": "the binned hole as a record",
+    # one body on purpose: the reason stands in the docstring
+    "validation/bench/peers/run_jax.py:make_jax_relaxer": "docstring",
+    "validation/bench/peers/run_jax.py:run_jax": "docstring",
+    "validation/bench/peers/run_jax.py:run_jax.one": "docstring",
+}
+
+
+def _jitted(fn) -> bool:
+    return any("jit" in ast.unparse(d) for d in fn.decorator_list)
+
+
+def _function_sizes(path):
+    """(qualified name, lines, parameters, jitted) of every function in ``path``."""
+    def walk(node, prefix):
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                a = child.args
+                params = [*a.posonlyargs, *a.args, *a.kwonlyargs, *filter(None, (a.vararg, a.kwarg))]
+                if isinstance(node, ast.ClassDef) and params and params[0].arg in ("self", "cls"):
+                    params = params[1:]
+                name = prefix + child.name
+                yield name, child.end_lineno - child.lineno + 1, len(params), _jitted(child)
+                yield from walk(child, name + ".")
+            elif isinstance(child, ast.ClassDef):
+                yield from walk(child, prefix + child.name + ".")
+            else:
+                yield from walk(child, prefix)
+    yield from walk(ast.parse(path.read_text(), filename=str(path)), "")
+
+
+def test_function_sizes_measure_lines_and_parameters(tmp_path):
+    f = tmp_path / "probe.py"
+    f.write_text("class A:\n    def m(self, a, *b, c, **d):\n        def inner(x):\n            return x\n"
+                 "        return inner\n\n@numba.njit(cache=True)\ndef k(a, b):\n    return a\n")
+    assert list(_function_sizes(f)) == [("A.m", 4, 4, False), ("A.m.inner", 2, 1, False),
+                                        ("k", 2, 2, True)]
+
+
+def test_no_function_over_80_lines_or_8_parameters():
+    over = {}
+    for pkg in sorted(OURS):
+        for f in sorted((ROOT / pkg).rglob("*.py")):
+            for name, lines, params, jitted in _function_sizes(f):
+                if not jitted and (lines > MAX_FUNCTION_LINES or params > MAX_PARAMETERS):
+                    over[f"{f.relative_to(ROOT).as_posix()}:{name}"] = (lines, params)
+    new = {k: v for k, v in over.items() if k not in FUNCTION_EXEMPTIONS}
+    assert not new, (f"functions over {MAX_FUNCTION_LINES} lines or {MAX_PARAMETERS} parameters "
+                     f"(lines, parameters): {new}")
+    gone = sorted(set(FUNCTION_EXEMPTIONS) - set(over))
+    assert not gone, f"no longer over the limits: take them out of FUNCTION_EXEMPTIONS: {gone}"
