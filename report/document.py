@@ -12,6 +12,7 @@ import jinja2
 from validation.failure import ok
 from validation.paper.plan import CASES
 
+from . import branch_section as B
 from .sections import tables as T
 from .sections.bench import bench_markdown
 from .format import demote_headings, event_cell, image, pct
@@ -64,7 +65,7 @@ def compose(f, figs: dict, theory_md: str, stress_md: str, bench: dict, machine:
             sc = None if rec is None else rec.fold_scaling
             lam_rows.append([n, event_cell(r.eps_instability), event_cell(r.eps_vanish),
                              "—" if fs is None else pct(fs.value, 7),
-                             "—" if sc is None else f"{sc.slope:.4f} ± {sc.error:.4f} ({sc.n_points} points)"])
+                             B.scaling_cell(sc)])
     sizes = [(f"m = {m}", results.get(plan.size_label(m))) for m in plan.sizes]
     text = _template().render(
         f=f, plan=plan, main=main, s=s, g=f.glide, belt=f.belt, story=story, pct=pct, img=img,
@@ -89,9 +90,12 @@ def compose(f, figs: dict, theory_md: str, stress_md: str, bench: dict, machine:
         eigen=_md(T.table(("case", "instability (bisected)", "vanish (bisected)",
                            "fold_stable (continuation)", "slope of log λ_min against log(ε_c − ε)"),
                           lam_rows)),
-        br=br, branch_figures=[k for k in figs if k.startswith("fig_branches_")],
-        branch_points=_md(T.branch_points_table(br.checks)) if br else "",
-        branch_sizes=_md(T.size_branches_table(br.sizes)) if br and br.sizes else "",
+        br=br, branch_figures=[k for k in figs if k.startswith(("fig_branches_", "fig_modes_"))],
+        branch_points=_md(B.branch_points_table(br.checks)) if br else "",
+        branch_diagrams={n: _md(B.diagram_table(r)) for n, r in br.records.items()
+                         if r.branch_points} if br else {},
+        branch_closure=[B.closure_line(n, r) for n, r in br.records.items()] if br else [],
+        branch_sizes=_md(B.size_branches_table(br.sizes)) if br and br.sizes else "",
         branch_errors=br.errors if br else {},
         bench=_md(bench_markdown(bench)) if bench else "",
         parameters=_md(T.parameters_table([(lab, results.get(lab)) for lab in plan.scenes])),

@@ -17,15 +17,8 @@ The Morse index counts eigenvalues below the zero-mode floor of :func:`sim.linal
 Cholesky of H that succeeds certifies index 0 with nothing else computed; otherwise the index is
 the inertia of the LDL^T of H - floor I.
 
-Mirror symmetry x -> W - x (:class:`Mirror`): a permutation sigma of the particles with
-site(sigma(a)) the mirror of site(a). The symmetric states form the affine subspace
-x = x_c + S z (x_c: every particle at (W/2, 0)); S (2N, n_s) is orthonormal with, per mirror pair
-a < sigma(a), the columns (e_xa - e_x sigma(a)) / sqrt(2) and (e_ya + e_y sigma(a)) / sqrt(2), and per
-particle on the mirror line (sigma(a) = a, kept at x = W/2) the column e_ya; A (2N, n_a) spans
-the antisymmetric rest. At a symmetric state H commutes with the mirror, so H is block diagonal,
-S^T H S and A^T H A; the restricted problem S^T G(x_c + S z, eps) = 0 has Jacobian S^T H S, and
-its pitchfork is where A^T H A turns singular, with
-grad_z (w^T A^T H A w) = S^T d/ddelta [H(x + delta A w) A w] (symmetric third derivatives).
+The scene's symmetries (x-mirror, y-mirror, half-turn) and the problems restricted to the states
+they fix are in :mod:`sim.symmetry` and :mod:`sim.continuation.symmetry`.
 """
 from __future__ import annotations
 
@@ -35,7 +28,7 @@ import numpy as np
 import scipy.sparse
 
 from .contact import Law, piston_strain_derivative
-from .continuation import SymmetricLDL, System
+from .continuation import System
 from .linalg.factor import hessian, lowest_mode, triplet_matvec, zero_mode_floor
 from .forcefield import energy_forces, energy_forces_piston, fmax
 from .neighbours import cell_list_pairs, needs_rebuild
@@ -80,19 +73,6 @@ class HessianFactor:
             h = self._hess
             x = x + self.factor.solve(b - triplet_matvec(h.rows, h.cols, h.vals, 0.0, x))
         return x
-
-
-class MatrixFactor:
-    """As :class:`HessianFactor` for an explicit sparse symmetric matrix (a restricted block)."""
-
-    def __init__(self, matrix, floor):
-        self._ldl = SymmetricLDL(matrix)
-        n = matrix.shape[0]
-        shifted = SymmetricLDL(matrix - floor * scipy.sparse.identity(n, format="csr"))
-        self.n_negative = shifted.n_negative
-
-    def solve(self, b):
-        return self._ldl.solve(b)
 
 
 class Packing:
@@ -191,112 +171,3 @@ class Packing:
         return System(self.gradient, self.jacobian, self.dgrad_deps, factor=self.factor,
                       norm=self.residual_norm, weight=self.weight(x0), fd_step=fd_step,
                       jvp=self.hessvec)
-
-
-def mirror_partner(pos_n2, W, tol=1e-6):
-    """sigma (N,) int with pos[sigma[a]] = (W - x_a, y_a) within ``tol``, or None when some
-    particle has no mirror image (the configuration, e.g. the scene's lattice, is not mirror
-    symmetric)."""
-    pos = np.asarray(pos_n2, float)
-    key = {}
-    for a, (x, y) in enumerate(pos):
-        key[(round(x / tol), round(y / tol))] = a
-    sigma = np.empty(len(pos), dtype=np.int64)
-    for a, (x, y) in enumerate(pos):
-        b = key.get((round((W - x) / tol), round(y / tol)))
-        if b is None:
-            return None
-        sigma[a] = b
-    return sigma
-
-
-class Mirror:
-    """The mirror x -> W - x of a packing with particle permutation ``sigma``: the symmetric and
-    antisymmetric bases S, A (module docstring) and the restricted problem."""
-
-    def __init__(self, sigma, W):
-        sigma = np.asarray(sigma, np.int64)
-        n = len(sigma)
-        if not np.array_equal(sigma[sigma], np.arange(n)):
-            raise ValueError("sigma must be an involution (sigma[sigma[a]] == a)")
-        self.sigma, self.W, self.n_dof = sigma, float(W), 2 * n
-        r = 1.0 / math.sqrt(2.0)
-        s_rows, s_cols, s_vals, a_rows, a_cols, a_vals = [], [], [], [], [], []
-        ns = na = 0
-        for a in range(n):
-            b = int(sigma[a])
-            if b < a:
-                continue
-            if b == a:  # on the mirror line: y free, x fixed at W/2
-                s_rows.append(2 * a + 1), s_cols.append(ns), s_vals.append(1.0)
-                a_rows.append(2 * a), a_cols.append(na), a_vals.append(1.0)
-                ns, na = ns + 1, na + 1
-                continue
-            s_rows += [2 * a, 2 * b, 2 * a + 1, 2 * b + 1]
-            s_cols += [ns, ns, ns + 1, ns + 1]
-            s_vals += [r, -r, r, r]
-            a_rows += [2 * a, 2 * b, 2 * a + 1, 2 * b + 1]
-            a_cols += [na, na, na + 1, na + 1]
-            a_vals += [r, r, r, -r]
-            ns, na = ns + 2, na + 2
-        self.S = scipy.sparse.csr_matrix((s_vals, (s_rows, s_cols)), shape=(2 * n, ns))
-        self.A = scipy.sparse.csr_matrix((a_vals, (a_rows, a_cols)), shape=(2 * n, na))
-        self.x_c = np.tile([0.5 * self.W, 0.0], n)
-
-    def reflect(self, x):
-        """The mirror image of the state x (2N,)."""
-        pos = np.reshape(x, (-1, 2))
-        out = np.column_stack([self.W - pos[self.sigma, 0], pos[self.sigma, 1]])
-        return out.ravel()
-
-    def asymmetry(self, x):
-        """max_a |M(x_a) - x_sigma(a)| (0 for a symmetric state), units of R."""
-        d = np.reshape(self.reflect(x) - np.asarray(x, float), (-1, 2))
-        return float(np.max(np.hypot(d[:, 0], d[:, 1])))
-
-    def to_z(self, x):
-        return self.S.T @ (np.asarray(x, float) - self.x_c)
-
-    def to_x(self, z):
-        return self.x_c + self.S @ z
-
-    def anti_block(self, packing, z, eps):
-        """A^T H A at the symmetric state x(z)."""
-        return (self.A.T @ packing.jacobian(self.to_x(z), eps) @ self.A).tocsr()
-
-    def anti_index(self, packing, z, eps):
-        """Negative eigenvalues of A^T H A below the zero-mode floor."""
-        h = packing.hessian(self.to_x(z), eps)
-        block = self.anti_block(packing, z, eps)
-        return MatrixFactor(block, packing.floor(h)).n_negative
-
-    def anti_gradient(self, packing, fd_step=1e-7, fd_step_p=1e-7):
-        """(grad_z, d/deps) of w^T (A^T H A) w at fixed w (module docstring), central differences."""
-        def gradient(z, eps, w):
-            x = self.to_x(z)
-            u = self.A @ w
-            h = fd_step / max(float(np.max(np.abs(u))), 1e-300)
-            gx = (packing.jacobian(x + h * u, eps) @ u - packing.jacobian(x - h * u, eps) @ u) / (2 * h)
-            gp = float(u @ (packing.jacobian(x, eps + fd_step_p) @ u
-                            - packing.jacobian(x, eps - fd_step_p) @ u)) / (2 * fd_step_p)
-            return self.S.T @ gx, gp
-        return gradient
-
-    def system(self, packing, z0, fd_step=1e-7) -> System:
-        """The problem restricted to the symmetric states, in z."""
-        def residual(z, eps):
-            return self.S.T @ packing.gradient(self.to_x(z), eps)
-
-        def jacobian(z, eps):
-            return (self.S.T @ packing.jacobian(self.to_x(z), eps) @ self.S).tocsr()
-
-        def factor(z, eps):
-            h = packing.hessian(self.to_x(z), eps)
-            return MatrixFactor(jacobian(z, eps), packing.floor(h))
-
-        def norm(g):
-            return packing.residual_norm(self.S @ g)
-
-        return System(residual, jacobian, lambda z, eps: self.S.T @ packing.dgrad_deps(
-            self.to_x(z), eps), factor=factor, norm=norm,
-            weight=packing.weight(self.to_x(z0)), fd_step=fd_step)

@@ -240,7 +240,9 @@ def cmd_slide(args) -> int:
 
 
 def cmd_fold(args) -> int:
-    from validation.bench.fold import NoFold, fold_benchmark, fold_line
+    from validation.bench.fold import NoFold, fold_benchmark
+
+    from ..sections.bench import fold_line
     _scene_checked(args.scene, args.m)
     try:
         data = fold_benchmark(args.scene, args.m, repeat=args.repeat, progress=_say)

@@ -1,4 +1,5 @@
-"""``vacfrac branches``: a scene's equilibrium branches by continuation, and their special points."""
+"""``vacfrac branches``: a scene's equilibrium branches by continuation, its symmetries and every
+special point, located and classified."""
 from __future__ import annotations
 
 import sys
@@ -23,8 +24,9 @@ CAPPED = "max_steps"
 
 
 def register(sub) -> None:
-    b = sub.add_parser("branches", help="equilibrium branches by continuation: folds and the "
-                                        "pitchfork, located exactly")
+    b = sub.add_parser("branches", help="equilibrium branches by continuation: the symmetric "
+                                        "branch, the tines of its pitchforks, every special point "
+                                        "located and classified")
     add_scene_args(b, "a built-in case (default one-point)")
     b.add_argument("--ds", type=real("continuation step, arclength", *DS_RANGE), default=None,
                    help=f"continuation step (arclength, about sqrt(2) x strain), in [{DS_RANGE[0]:g}, "
@@ -43,8 +45,26 @@ def register(sub) -> None:
 def _row(name, p):
     if p is None:
         return f"  {name:15s} none"
-    return (f"  {name:15s} {100 * p.value:.9f} %   error {p.error:.1e}   "
+    err = "—" if p.error is None else f"{p.error:.1e}"
+    return (f"  {name:15s} {100 * p.value:.9f} %   error {err}   "
             f"energy {p.energy:.10g}   residual {p.residual:.1e}")
+
+
+def point_line(k, p) -> str:
+    """One located point: number, strain, kind, broken symmetry, criticality, Morse index before
+    -> after, a contact switch near it, where its null vector lives."""
+    broken = ", ".join(p.broken_symmetry) or "-"
+    crit = p.criticality or "-"
+    sw = p.contact_switch
+    contact = ("contact switch" if sw is not None and sw.switched else "smooth") + (
+        ", corner" if p.corner else "")
+    loc = p.localisation
+    where = "" if loc is None else (f"   PR {loc.participation_ratio:.2f}, mean distance "
+                                    f"{loc.mean_distance:.1f} R (uniform {loc.box_mean_distance:.1f})")
+    tines = f", {p.tines} tines" if p.tines else ""
+    return (f"  [{k:2d}] {100 * p.value:.7f} %  {p.kind:12s} breaks {broken:32s} {crit:13s} "
+            f"index {p.morse_index[0]} -> {p.morse_index[1]}  branch {p.branch}{tines}; "
+            f"{contact}{where}")
 
 
 def capped_branches(res) -> list[str]:
@@ -53,7 +73,8 @@ def capped_branches(res) -> list[str]:
     out = []
     for br in res.branches:
         if br.stop_reason.startswith(CAPPED) and br.points:
-            kind = "the symmetric branch" if br.symmetric else "a branch of the stable path"
+            kind = ("the symmetric branch" if br.symmetric else "a branch of the stable path"
+                    if br.from_point is None else f"the tine of point {br.from_point}")
             out.append(f"warning: {kind} stopped at its cap of {len(br.points)} points at strain "
                        f"{100 * max(p.strain for p in br.points):.3f} % before a fold; a larger --ds "
                        f"(up to {DS_RANGE[1]:g}) reaches further")
@@ -75,16 +96,25 @@ def run(args) -> int:
         print(dumps(res.to_json()))
         return 0
     print(f"scene {scene.name}: m = {scene.m}, n = {scene.n}, alpha = {scene.alpha}, "
-          f"vacancies {list(scene.vacancies)}, jitter seed {scene.seed}")
+          f"vacancies {list(scene.vacancies)}, jitter seed {scene.seed}; symmetries: "
+          f"{', '.join(res.symmetry) or 'none'}")
     for name in POINTS:
         print(_row(name, res.point(name)))
     for k, f in enumerate(res.folds):
         print(_row(f"fold {k + 1} (path)", f))
-    for br in res.branches:
+    print("  branch points:")
+    for k, p in enumerate(res.branch_points):
+        print(point_line(k, p))
+    for k, br in enumerate(res.branches):
         pts = br.points
-        kind = "symmetric" if br.symmetric else "stable path"
+        kind = ("symmetric" if br.symmetric else "stable path" if br.from_point is None else
+                f"tine {'+' if br.tine > 0 else '-'} of point {br.from_point}")
         idx = sorted({p.morse_index for p in pts if p.morse_index is not None})
-        print(f"  branch ({kind}): {len(pts)} points, strain {100 * pts[0].strain:.3f} -> "
-              f"{100 * max(p.strain for p in pts):.3f} %, Morse indices {idx}")
+        keeps = f", keeps {', '.join(br.symmetry)}" if br.symmetry else ""
+        print(f"  branch {k} ({kind}{keeps}): {len(pts)} points, strain "
+              f"{100 * min(p.strain for p in pts):.3f} -> {100 * max(p.strain for p in pts):.3f} %, "
+              f"Morse indices {idx}")
+    if res.closure is not None:
+        print(f"  protocol minima on the tine: largest distance {res.closure:.1e} R")
     print(f"  {res.wall_s:.2f} s")
     return 0

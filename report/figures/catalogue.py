@@ -12,12 +12,12 @@ from validation.failure import ok
 from validation.paper.plan import CASES
 from validation.paper.table1 import PAPER_TABLE1_S, PAPER_TABLE1_TAU
 
-from validation.branch_study import DIAGRAM_SCENES
+from validation.branches.study import DIAGRAM_SCENES
 
 from . import paper as F
 from ..sections import stress as S
 from .bench import fig_bench, fig_costs, fig_slide
-from ..branch_figures import fig_bifurcation
+from ..branch_figures import fig_bifurcation, fig_null_modes
 from .size_law import fig_size_law
 from .table1 import fig_table1
 from .box_scale import fig_box_scale
@@ -91,6 +91,16 @@ def _loops_drawn(loops):
     return [lp for key in LOOPS_DRAWN for lp in loops if (lp.name, lp.m) == key]
 
 
+def _modes(name):
+    def draw(f, bench):
+        b = f.branches
+        if b is None or name not in b.records:
+            return None
+        return fig_null_modes(b.records[name], f"{name}, m = {b.main_m}: null vectors of the "
+                                               "special points")
+    return draw
+
+
 def _bench(f, bench):
     acc = bench.get("accuracy")
     return fig_bench(acc) if isinstance(acc, AccuracyResult) and acc.entries else None
@@ -161,11 +171,22 @@ FIGURES = (
                "converged newton events (bands: dashed at the paper's pushes, dotted at 0.1 % steps).",
                lambda f, bench: fig_table1(f.table1_grid, f.table1_refs, PAPER_TABLE1_TAU, PAPER_TABLE1_S)),
     *(FigureSpec(f"fig_branches_{n.replace('-', '_')}",
-                 f"Bifurcation diagram, {n}: (a) piston force of every continued branch (minima solid, "
-                 "saddles dashed; blue the stable path, red the mirror-symmetric branch) with the "
-                 "located folds and pitchfork, the paper's value (dotted) and the bisected brackets "
-                 "(bands); (b) the lowest Hessian eigenvalue along them; (c) λ_min below the stable "
-                 "fold against the distance to it, slope 1/2 for a fold.", _bifurcation(n))
+                 f"Bifurcation diagram, {n}: (a) the order parameter (amplitude along the primary "
+                 "pitchfork's null vector) of every continued branch, the Morse index as line style "
+                 "(0 solid, 1 dashed, 2 dotted, 3+ dash-dot; red the symmetric branch, one colour "
+                 "per pitchfork's pair of tines, grey the protocol's stable path), each located "
+                 "point marked by kind and numbered as in the legend (a cross: a contact opens or "
+                 "closes near it); (b) the piston force along them, the paper's value (dotted) and "
+                 "the bisected brackets (bands); (c) the lowest eigenvalue of each isotypic block of "
+                 "the Hessian along the symmetric branch (thin: the tines' lowest); (d) λ_min below "
+                 "the stable fold against the distance to it where the branch is smooth, slope 1/2 "
+                 "for a fold.", _bifurcation(n))
+      for n in DIAGRAM_SCENES),
+    *(FigureSpec(f"fig_modes_{n.replace('-', '_')}",
+                 f"Null vectors, {n}: the null vector of each distinct special point (numbered as in "
+                 "the bifurcation diagram) as arrows on the particles, coloured by |v_a|; the cross "
+                 "marks the vacancy; participation ratio and the weighted mean distance from the "
+                 "vacancy beside that of a uniform mode.", _modes(n))
       for n in DIAGRAM_SCENES),
     FigureSpec("fig8_eigenvalues", "Lowest Hessian eigenvalue against strain up to the instability, and "
                "the continuation's check of each located fold: log λ_min against log(ε_c − ε), slope "

@@ -321,7 +321,7 @@ def fig_eigenvalues(results: dict, scalings: dict | None = None) -> Figure:
     """The lowest Hessian eigenvalue against strain up to each scene's instability (left, log
     scale) and the continuation's check of the fold (right): lambda_min on the stable side of the
     located fold against eps_c - eps, log-log, with the fitted slope and its standard error beside
-    the saddle-node's 1/2 (``scalings``: scene -> validation.branch_records.FoldScaling or None)."""
+    the saddle-node's 1/2 (``scalings``: scene -> validation.branches.records.FoldScaling or None)."""
     fig = Figure(figsize=(7.4, 3.4), layout="constrained")
     a1, a2 = fig.subplots(1, 2)
     k = 0
@@ -345,7 +345,7 @@ def fig_eigenvalues(results: dict, scalings: dict | None = None) -> Figure:
             if sb and pos.any():
                 a1.plot([100 * sb.value], [lam[pos].min()], "s", mfc="none", color=col, ms=5)
         sc = (scalings or {}).get(name)
-        if sc:
+        if sc and sc.slope is not None:
             d, ev = np.array(sc.distances), np.array(sc.eigenvalues)
             a2.loglog(100 * d, ev, "o", color=col, ms=3.5,
                       label=f"{name}: slope {sc.slope:.4f} ± {sc.error:.4f}")

@@ -286,3 +286,13 @@ def costs_markdown(d: CostsResult) -> list[str]:
             "factorizations (good + failed)"
             for r, q in zip([r for r in d.rows if r["per_push"]], worst)) + ".", ""]
     return out
+
+
+def fold_line(d) -> str:
+    """One line of text for ``vacfrac bench fold`` (a validation.bench.records.FoldResult)."""
+    b, c = d.bisection, d.continuation
+    return (f"{d.scene['name']} m={d.scene['m']}: continuation {100 * c['value']:.9f} % "
+            f"(error {c['error']:.1e}, residual {c['residual']:.1e}) in {c['wall_s_median']:.3f} s; "
+            f"bisection [{100 * b['bracket'][0]:.4f}, {100 * b['bracket'][1]:.4f}] % in "
+            f"{b['wall_s_median']:.3f} s ({b['trials']} trials); fold in bracket: "
+            f"{d.fold_in_bracket}; {d.speedup:.1f}x faster; sweep {d.sweep_s:.3f} s")

@@ -100,42 +100,6 @@ def size_scaling_table(items) -> list[str]:
                   "ε_vanish / ε_rows"), rows)
 
 
-POINT_TITLES = {"fold_stable": "fold (stable path)", "pitchfork": "pitchfork",
-                "fold_symmetric": "fold (symmetric branch)"}
-
-
-def branch_points_table(checks) -> list[str]:
-    """The special points of every scene beside the bisected brackets (validation.branch_claims
-    BracketChecks): value (%, 7 digits), error and residual of the located point, the bracket and
-    the verdict validation gave."""
-    rows = []
-    for c in checks:
-        if c.value is None:
-            if c.point == "fold_stable":
-                rows.append([c.scene, POINT_TITLES[c.point], "none", "—", "—",
-                             "—" if c.bracket is None else f"{c.event} [{100 * c.bracket[0]:.5f}, "
-                             f"{100 * c.bracket[1]:.5f}] %", c.note])
-            continue
-        inside = {True: "inside", False: f"outside: {c.note}", None: c.note}[c.inside]
-        rows.append([c.scene, POINT_TITLES.get(c.point, c.point), f"{100 * c.value:.7f} %",
-                     f"{100 * c.error:.1g} %", f"{c.residual:.1g}",
-                     "—" if c.bracket is None else f"{c.event} [{100 * c.bracket[0]:.5f}, "
-                     f"{100 * c.bracket[1]:.5f}] %", inside])
-    return table(("scene", "point", "strain", "error", "residual (E R)", "bisected bracket",
-                  "inside?"), rows)
-
-
-def size_branches_table(sizes) -> list[str]:
-    """fold_stable, pitchfork and fold_symmetric of the size series: ``sizes`` = ((m, Branches), ...)
-    (validation.branch_records)."""
-    rows = [[f"m = {m}", f"{r.m} × {r.m - 1}"]
-            + [pct(None if r.point(k) is None else r.point(k).value, 4) for k in POINT_TITLES]
-            + ["—" if r.fold_scaling is None else
-               value_err(r.fold_scaling.slope, r.fold_scaling.error)]
-            for m, r in sizes]
-    return table(("size", "m × n", *POINT_TITLES.values(), "slope of log λ (1/2 at a fold)"), rows)
-
-
 def fits_table(r) -> list[str]:
     """The two quadratic fits E = a eps^2 + b eps + c of a result, with errors."""
     f = r.fits if r else None

@@ -16,7 +16,7 @@ import pytest
 import scipy.sparse as sp
 
 from sim.continuation import System, continue_branch, corrector, point_at
-from sim.singular import bordered_test, locate_singular
+from sim.continuation import bordered_test, locate_singular
 
 
 def manufactured(eta=0.0):

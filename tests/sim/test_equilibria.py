@@ -1,12 +1,12 @@
 """The packing as a continuation system (sim.equilibria) on the one-point vacancy at m = 8:
-the exact strain derivative, the mirror subspace, and the stable branch against the protocol."""
+the exact strain derivative and the stable branch against the protocol (the symmetries:
+tests/test_symmetry.py)."""
 import numpy as np
 import pytest
 
 from sim.continuation import continue_branch, point_at
-from sim.singular import bordered_test
-from sim.equilibria import Mirror, Packing, mirror_partner
-from sim.lattice import lattice_positions
+from sim.continuation import bordered_test
+from sim.equilibria import Packing
 from sim.protocol import run
 from sim.scene import named_scene
 
@@ -115,20 +115,3 @@ def test_corrector_converges_quadratically_on_the_packing(stable):
                 assert b < 1e4 * a * a
                 checked += 1
     assert checked >= 3
-
-
-def test_mirror_bases_split_the_space_and_symmetric_states_stay_symmetric():
-    scene = named_scene("one-point", m=8)
-    pos, _ = lattice_positions(scene.m, scene.n, scene.vacancies, scene.R)
-    sigma = mirror_partner(pos, scene.W)
-    mir = Mirror(sigma, scene.W)
-    basis = np.hstack([mir.S.toarray(), mir.A.toarray()])
-    assert basis.shape[0] == basis.shape[1]
-    assert np.allclose(basis.T @ basis, np.eye(basis.shape[1]), atol=1e-15)
-    z = np.random.default_rng(0).standard_normal(mir.S.shape[1])
-    x = mir.to_x(z)
-    assert mir.asymmetry(x) < 1e-13
-    assert np.max(np.abs(mir.to_z(x) - z)) < 1e-13
-    assert mirror_partner(pos, scene.W)[sigma].tolist() == list(range(len(pos)))
-    two = named_scene("two-point", m=8)
-    assert mirror_partner(lattice_positions(two.m, two.n, two.vacancies, two.R)[0], two.W) is None

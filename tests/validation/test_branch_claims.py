@@ -1,4 +1,4 @@
-"""validation.branch_claims on synthetic branch records: a located point inside, above and below
+"""validation.branches.claims on synthetic branch records: a located point inside, above and below
 its bisected bracket; the mechanism of a paper's strain (a special point, the first push after
 one, or none within 10 %); the claims table's mechanism column; the unchecked-minimizer row;
 the passing-strain row with the 2D energy factor; the report lists the bifurcation figures."""
@@ -6,25 +6,27 @@ import math
 
 import pytest
 
-from validation.branch_records import Branches, UncheckedRun
-from validation.branch_claims import (Mechanisms, bracket_check, diagram_marks, mechanism_text,
-                                      unchecked_row)
-from validation.paper.claims import claims_table, headline_rows, passing_claim
+from validation.branches.claims import (Mechanisms, bracket_check, diagram_marks,
+                                       mechanism_text, unchecked_row)
+from validation.branches.records import Branches, UncheckedRun
 from validation.failure import AnalysisError
+from validation.paper.claims import claims_table, headline_rows, passing_claim
 
 from tests.reference import bracketed, synthetic_analysis
 
 
-def _sp(value):
-    return dict(value=value, error=1e-16, energy=0.4, residual=3e-15, piston_force=0.42)
+def _sp(value, kind="fold"):
+    return dict(kind=kind, value=value, error=1e-16, energy=0.4, residual=3e-15,
+                piston_force=0.42, converged=True)
 
 
 def _record(fold_stable=0.0655987, pitchfork=0.0224600, fold_symmetric=0.0878622, m=20):
     return Branches.from_json(dict(
         scene="one-point", m=m, seed=0, fold_stable=_sp(fold_stable),
-        pitchfork=None if pitchfork is None else _sp(pitchfork),
+        pitchfork=None if pitchfork is None else _sp(pitchfork, "pitchfork"),
         fold_symmetric=None if fold_symmetric is None else _sp(fold_symmetric),
-        folds=[_sp(fold_stable)], branches=[], fold_scaling=None, vanish_pushes=None, wall_s=0.0))
+        folds=[_sp(fold_stable)], branches=[], fold_scaling=None, vanish_pushes=None, wall_s=0.0,
+        symmetry=[], branch_points=[], modes=[], closure=None))
 
 
 def _event(lo, hi):
@@ -160,7 +162,7 @@ def test_branch_findings_from_a_synthetic_study():
     marks, the unchecked runs and the failures."""
     from types import SimpleNamespace
 
-    from validation.branch_claims import branch_findings
+    from validation.branches.claims import branch_findings
     plan = SimpleNamespace(main_m=20, sizes=(10, 20), size_label=lambda m: "one-point" if m == 20
                            else f"size-m{m}")
     results = {"one-point": _bisected(eps_vanish=_event(0.0655625, 0.065625),
@@ -181,15 +183,18 @@ def test_branch_findings_from_a_synthetic_study():
 
 def test_branch_records_read_back_unchanged():
     """to_json -> from_json -> to_json is the identity on the study's records (the cache entries)."""
-    from validation.branch_records import FoldScaling, Mechanism
-    from validation.branches import mechanism
+    from validation.branches.claims import mechanism
+    from validation.branches.records import FoldScaling, Mechanism
     rec = _record().to_json() | dict(
         fold_scaling=dict(slope=0.5, error=1e-3, n_points=4, distances=[1e-3, 1e-4, 1e-5, 1e-6],
-                          eigenvalues=[1e-2, 3e-3, 1e-3, 3e-4]),
+                          eigenvalues=[1e-2, 3e-3, 1e-3, 3e-4], smooth=False, dropped=2,
+                          switch_distance=1e-3),
         vanish_pushes=[0.065, 0.066],
         branches=[dict(points=[dict(strain=0.01, energy=0.1, piston_force=0.4,
-                                    lowest_eigenvalue=None, morse_index=0)],
-                       symmetric=True, folds=[_sp(0.08)], stop_reason="p left [0, 0.6]")])
+                                    lowest_eigenvalue=None, morse_index=0, order_parameter=None,
+                                    blocks={"symmetric": [0, 1e-3]})],
+                       symmetric=True, folds=[_sp(0.08)], stop_reason="p left [0, 0.6]",
+                       symmetry=["x-mirror"], tine=None, **{"from": None})])
     assert Branches.from_json(rec).to_json() == rec
     assert FoldScaling.from_json(None) is None
     run = _run([0.029, 0.030], [0.065, 0.066]).to_json() | dict(steps=[[0.01, 0.2, 0.0]])

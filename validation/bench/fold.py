@@ -17,8 +17,13 @@ import time
 
 from sim.continuation import continue_branch
 from sim.equilibria import Packing
-from sim.protocol import blas_threads
+from sim.protocol import blas_threads, run
+from sim.scene import named_scene
 
+from ..branches.path import sweep_for_branches
+from ..branches.scene import DEFAULT_STEP, RESIDUAL_TOL
+from ..analysis.critical import bisect_event
+from ..analysis.order import count_rows
 from .machine import header
 from .records import FoldResult
 
@@ -32,7 +37,6 @@ class NoFold(RuntimeError):
 
 
 def _last_before_vanish(scene, state):
-    from validation.analysis.order import count_rows
     frames = {f.step: f.pos_n2 for f in state.frames if f.pos_n2 is not None}
     steps = [s for s in state.steps if s.step in frames]
     rows0 = count_rows(frames[steps[0].step], scene.R)
@@ -43,14 +47,12 @@ def _last_before_vanish(scene, state):
 
 
 def _bisect(scene, lo, hi, pos, rows0):
-    from validation.analysis.critical import bisect_event
     a, b, trials = bisect_event(scene, "vanish", pos, lo.strain, hi.strain, rows0=rows0,
                                 resolution=BISECTION_RESOLUTION)
     return dict(bracket=[a, b], value=0.5 * (a + b), error=0.5 * (b - a), trials=trials)
 
 
 def _continue(scene, lo, hi, pos):
-    from validation.branches import DEFAULT_STEP, RESIDUAL_TOL
     packing = Packing.from_scene(scene, force_tol=RESIDUAL_TOL)
     x0 = pos.ravel()
     br = continue_branch(packing.system(x0), x0, lo.strain, ds=DEFAULT_STEP / 8,
@@ -68,9 +70,6 @@ def fold_benchmark(name="one-point", m=None, *, repeat=3, progress=None) -> Fold
     """Time both methods on the named scene (module docstring). Returns the header, the sweep's
     time, each method's median time, value, error estimate and (bisection) bracket, whether the
     fold lies in the bracket, and the speed-up (a :class:`~validation.bench.records.FoldResult`)."""
-    from sim.protocol import run
-    from sim.scene import named_scene
-    from validation.branches import sweep_for_branches
     repeat = int(repeat)
     if repeat < 1:
         raise ValueError(f"repeat must be an integer >= 1, got {repeat!r}")
@@ -110,13 +109,3 @@ def fold_benchmark(name="one-point", m=None, *, repeat=3, progress=None) -> Fold
         finer_by=bis["error"] / max(con["error"], 1e-300),
         meets_target=bool(med["continuation"] < med["bisection"] and con["error"] < FOLD_TOLERANCE),
         repeat=repeat))
-
-
-def fold_line(d) -> str:
-    """One line of text for ``vacfrac bench fold``."""
-    b, c = d.bisection, d.continuation
-    return (f"{d.scene['name']} m={d.scene['m']}: continuation {100 * c['value']:.9f} % "
-            f"(error {c['error']:.1e}, residual {c['residual']:.1e}) in {c['wall_s_median']:.3f} s; "
-            f"bisection [{100 * b['bracket'][0]:.4f}, {100 * b['bracket'][1]:.4f}] % in "
-            f"{b['wall_s_median']:.3f} s ({b['trials']} trials); fold in bracket: "
-            f"{d.fold_in_bracket}; {d.speedup:.1f}x faster; sweep {d.sweep_s:.3f} s")

@@ -1,4 +1,4 @@
-"""What the branch study decides (records of :mod:`validation.branch_study` in, verdicts out):
+"""What the branch study decides (records of :mod:`validation.branches.study` in, verdicts out):
 whether each located special point lies inside the bisected bracket of its event, which special
 point (or first push after one) produces each of the paper's strains (the claims table's
 mechanism column), where the suite's minimizers leave the symmetric branch without the minimum
@@ -7,12 +7,14 @@ report/ only renders it.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
-from .branch_records import Branches, FoldScaling, UncheckedRun
-from .branches import mechanism
-from .branch_study import DIAGRAM_SCENES, UNCHECKED_MINIMIZERS
-from .failure import ok as _ok
+from ..failure import ok as _ok
+from ..vocabulary import ABOUT_RTOL
+from .record import Record
+from .records import Branches, FoldScaling, Mechanism, UncheckedRun
+from .study import DIAGRAM_SCENES, UNCHECKED_MINIMIZERS
 
 POINTS = ("fold_stable", "pitchfork", "fold_symmetric")
 #: the bisected event each special point is checked against (None: no bisected counterpart)
@@ -24,9 +26,11 @@ PAPER_VALUES = {"one-point": 0.06, "stiff-one-point": 0.10}
 
 
 @dataclass(frozen=True)
-class BracketCheck:
+class BracketCheck(Record):
     """One special point of one scene beside its bisected event: ``inside`` is None when there is
     no bracket to compare; ``offset`` the distance outside it (strain, 0 inside); ``note`` why."""
+
+    TUPLES = ("bracket",)
 
     scene: str
     point: str
@@ -38,12 +42,6 @@ class BracketCheck:
     inside: bool | None
     offset: float
     note: str
-
-    def to_json(self) -> dict:
-        return dict(scene=self.scene, point=self.point, value=self.value, error=self.error,
-                    residual=self.residual, event=self.event,
-                    bracket=None if self.bracket is None else list(self.bracket),
-                    inside=self.inside, offset=self.offset, note=self.note)
 
 
 def bracket_check(scene: str, point: str, record: Branches | None, analysis) -> BracketCheck:
@@ -74,6 +72,29 @@ def bracket_check(scene: str, point: str, record: Branches | None, analysis) -> 
             f"{-off:.2g} below the bracket: at the bracket's lower end the packing is already past "
             "this fold, on the branch it jumped to, and still has all its rows; they drop later")
     return BracketCheck(scene, point, val, err, res, event, (lo, hi), False, off, note)
+
+
+def mechanism(paper_value, record: Branches, push=None, rel_tol=None) -> Mechanism:
+    """Which special point of ``record`` produces the paper's ``paper_value``
+    (a strain): every fold of the path, fold_stable, the pitchfork, fold_symmetric and, with the
+    paper's ``push`` (its strain resolution, e.g. 0.01), the first push after each of them (a
+    protocol of pushes records an event at the first push beyond it). Returns the nearest as a
+    :class:`Mechanism` (``explains``: within rel_tol, default the claims' 10 %)."""
+    rel_tol = ABOUT_RTOL if rel_tol is None else rel_tol
+    cands = {}
+    for key in ("fold_stable", "pitchfork", "fold_symmetric"):
+        if record.point(key) is not None:
+            cands[key] = record.point(key).value
+    for k, f in enumerate(record.folds):
+        cands.setdefault(f"fold {k + 1} of the path", f.value)
+    if push:
+        for key, v in list(cands.items()):
+            cands[f"first {100 * push:g} % push after {key}"] = push * math.floor(v / push + 1.0)
+    if not cands:
+        return Mechanism(None, None, None, False, {})
+    best = min(cands, key=lambda k: abs(cands[k] - paper_value))
+    dist = abs(cands[best] - paper_value) / abs(paper_value)
+    return Mechanism(best, cands[best], dist, bool(dist <= rel_tol), cands)
 
 
 def mechanism_text(paper_value: float, record, push=PAPER_PUSH) -> str | None:
@@ -214,7 +235,7 @@ def diagram_marks(scene: str, analysis) -> dict:
 
 def branch_findings(plan, results: dict, study: dict) -> BranchFindings:
     """The :class:`BranchFindings` of a plan's scene ``results`` and its branch ``study``
-    (validation.branch_study.compute_branch_study)."""
+    (validation.branches.study.compute_branch_study)."""
     records, errors, checks = {}, {}, []
     analyses = dict(results) | {"perfect": study.get("analysis-perfect")}
     for lab, r in study.items():

@@ -12,8 +12,18 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .executor import run_tasks
-from .paper.plan import CASES, Plan
+from sim.scene import named_scene
+from sim.store.entry import read_cache_entry, write_cache_entry
+from sim.store.files import json_safe
+from sim.version import code_version
+
+from ..analysis.scene import analyse_one
+from ..executor import run_tasks
+from ..failure import AnalysisError
+from ..paper.plan import CASES, Plan
+from .records import Branches, UncheckedRun
+from .scene import scene_branches
+from .unchecked import unchecked_symmetric_run
 
 #: scenes whose branches the report computes at the main size (mirror-symmetric or not)
 BRANCH_CASES = CASES + ("perfect",)
@@ -29,7 +39,6 @@ def branch_tasks(plan: Plan) -> dict:
     lattice at the main size, ``branches-size-mM`` for the size series (the main size is the
     one-point case), ``analysis-perfect`` (its bisected events) and ``unchecked-MINIMIZER`` for the
     one-point vacancy at the main size."""
-    from sim.scene import named_scene
     out = {}
     for name in BRANCH_CASES:
         sc = plan.scenes.get(name) or named_scene(name, m=plan.main_m)
@@ -50,16 +59,10 @@ def _cost(task) -> float:
 
 def run_task(task, cache_dir, force: bool):
     """One task of :func:`branch_tasks`, read from or written to the cache. Returns its record
-    (validation.branch_records.Branches or UncheckedRun, read back from the JSON the cache holds
-    whether just computed or not; the analysis task's SceneAnalysis), or an AnalysisError."""
-    from sim.store.entry import read_cache_entry, write_cache_entry
-    from sim.store.files import json_safe
-    from sim.version import code_version
-
-    from .branch_records import Branches, UncheckedRun
+    (validation.branches.records.Branches or UncheckedRun, read back from the JSON the cache
+    holds whether just computed or not; the analysis task's SceneAnalysis), or an AnalysisError."""
     kind, sc, mz = task
     if kind == "analysis":
-        from .analysis.scene import analyse_one
         return analyse_one(sc, cache_dir, force)[0]
     record = Branches if kind == "branches" else UncheckedRun
     tag = f"{kind}-{mz or ''}-{sc.key()}-{code_version()}"
@@ -72,13 +75,10 @@ def run_task(task, cache_dir, force: bool):
         return cached
     try:
         if kind == "branches":
-            from .branches import scene_branches
             res = scene_branches(sc)
         else:
-            from .branches import unchecked_symmetric_run
             res = unchecked_symmetric_run(sc, minimizer=mz, strain_max=UNCHECKED_STRAIN_MAX)
     except Exception as exc:  # noqa: BLE001 -- shown in the report, not swallowed
-        from .failure import AnalysisError
         return AnalysisError(f"{type(exc).__name__}: {exc}")
     data = json_safe(res.to_json())
     write_cache_entry(path, data, key=tag, version=code_version())

@@ -1,11 +1,14 @@
-"""Pseudo-arclength continuation of F(x, p) = 0.
+"""The shared pieces of continuation: the problem F(x, p) = 0 as a :class:`System`, its points,
+factorizations of symmetric (possibly indefinite) matrices, Newton at fixed p, and the
+pseudo-arclength corrector. :mod:`.stepper` marches along a branch with them and :mod:`.singular`
+locates its singular points; both import this module, neither imports the other's internals.
 
 Generic: nothing here knows about particles. A :class:`System` gives callables for the residual
 F(x, p) (n,), its Jacobian J = dF/dx (sparse, symmetric: F is the gradient of an energy), a
 factorization of J (``solve`` and, when known, ``n_negative``, the number of negative eigenvalues)
 and dF/dp (n,).
 
-Continuation (Keller's pseudo-arclength). With the inner product <u, v> = w u_x . v_x + u_p v_p
+Corrector (Keller's pseudo-arclength). With the inner product <u, v> = w u_x . v_x + u_p v_p
 (w = ``System.weight``, so that strain and positions count alike) and the unit tangent t of the
 branch at a point (x_k, p_k), the predictor is (x, p) = (x_k, p_k) + ds t and the corrector is
 Newton on
@@ -16,24 +19,18 @@ i.e. on the bordered matrix [[J, F_p], [w t_x^T, t_p]], solved by block eliminat
 factor of J: J a = F, J b = F_p, dp = (w t_x . a - N) / (t_p - w t_x . b), dx = -a - b dp. J may be
 indefinite (unstable branches): the factor must handle that (an LDL^T). The tangent solves
 J b = F_p, t = (-b, 1) normalized, oriented along the previous one (or ``direction`` at the start).
-Step control: ds grows by 1.6 after an easy corrector (<= 2 iterations), shrinks by 0.6 after a
-hard one (>= 5), and a step is redone at ds / 2 when the corrector fails or the tangent turns by
-more than arccos(``cos_min``), or when the Morse index changed without a fold (the corrector
-jumped to another branch near a pitchfork), unless ds is already at ds_min (a true branch point).
-
-Folds are where t_p changes sign between two points; they are located by :mod:`sim.singular`.
 """
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 import qdldl
+import scipy.linalg
 import scipy.sparse
-
-from . import singular
 
 
 def max_abs(r) -> float:
@@ -61,6 +58,50 @@ class SymmetricLDL:
             raise np.linalg.LinAlgError("SymmetricLDL.solve: the matrix is singular")
         x = self._lu.solve(b)
         return x + self._lu.solve(b - self._a @ x)
+
+
+class BlockFactor:
+    """The factor of an explicit sparse symmetric matrix (a restricted problem's Jacobian, a
+    block): ``solve``, and ``n_negative`` the eigenvalues below ``floor`` (<= 0: the zero-mode
+    floor), counted on first use only (a corrector iterate never needs it). Up to ``DENSE_MAX``
+    rows dense (LU with pivoting; the count from the eigenvalues), beyond by
+    :class:`SymmetricLDL` (the count its inertia of matrix - floor I)."""
+
+    DENSE_MAX = 400
+
+    def __init__(self, matrix, floor=0.0):
+        self._a, self._floor = matrix, float(floor)
+        self._n_negative = None
+        n = matrix.shape[0]
+        if n <= self.DENSE_MAX:
+            self._dense = matrix.toarray() if scipy.sparse.issparse(matrix) else np.asarray(matrix)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", scipy.linalg.LinAlgWarning)
+                lu = scipy.linalg.lu_factor(self._dense, check_finite=False)
+            singular = not np.all(np.isfinite(lu[0])) or np.any(np.diag(lu[0]) == 0.0)
+            self._lu = None if singular else lu
+        else:
+            self._dense = None
+            self._ldl = SymmetricLDL(matrix)
+
+    @property
+    def n_negative(self):
+        if self._n_negative is None:
+            if self._dense is not None:
+                lam = np.linalg.eigvalsh(self._dense)
+                self._n_negative = int(np.sum(lam < self._floor))
+            else:
+                n = self._a.shape[0]
+                eye = scipy.sparse.identity(n, format="csr")
+                self._n_negative = SymmetricLDL(self._a - self._floor * eye).n_negative
+        return self._n_negative
+
+    def solve(self, b):
+        if self._dense is None:
+            return self._ldl.solve(b)
+        if self._lu is None:
+            raise np.linalg.LinAlgError("BlockFactor.solve: the matrix is singular")
+        return scipy.linalg.lu_solve(self._lu, b, check_finite=False)
 
 
 @dataclass(frozen=True)
@@ -93,11 +134,13 @@ class System:
         return SymmetricLDL(self.jacobian(x, p))
 
 
+
 @dataclass(frozen=True, eq=False)
 class Point:
     """One converged point of a branch: parameter p, state x (n,), unit tangent (t_x, t_p),
     residual norm, corrector iterations (and the residual norms they went through), n_negative of
-    J there (None: unknown) and the values of the caller's monitors."""
+    J there (None: unknown), the values of the caller's monitors and ``spectra``: block name ->
+    (its negative eigenvalues, its lowest eigenvalue), from the caller's ``spectra`` callable."""
 
     p: float
     x: np.ndarray
@@ -108,6 +151,7 @@ class Point:
     history: tuple
     n_negative: int | None
     monitors: dict = field(default_factory=dict)
+    spectra: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True, eq=False)
@@ -148,7 +192,7 @@ def newton_fixed(system, x, p, *, tol=1e-10, max_iter=30):
                        f"iterations at p = {p!r}")
 
 
-def _unit_tangent(system, fac, x, p, ref):
+def unit_tangent(system, fac, x, p, ref):
     """Unit tangent (t_x, t_p) from J b = F_p, t ~ (-b, 1), oriented so that <t, ref> > 0 (ref: a
     previous tangent (t_x, t_p), or (None, direction) at the start)."""
     b = fac.solve(system.dfdp(x, p))
@@ -203,113 +247,23 @@ def corrector(system, x_pred, p_pred, t_x, t_p, *, tol=1e-10, max_iter=8):
     return x, p, tuple(hist), hist[-1] <= tol
 
 
-def make_point(system, x, p, hist, ref, monitors):
+def morse_index(point) -> int | None:
+    """The Morse index of a point: the sum of its blocks' negative counts when it has spectra
+    (a branch in a symmetric subspace, each block of the Hessian counted), else its factor's."""
+    if point.spectra:
+        return int(sum(n for n, _ in point.spectra.values()))
+    return point.n_negative
+
+
+def make_point(system, x, p, hist, ref, monitors, spectra=None):
     """The :class:`Point` at the converged (x, p): factor there, tangent oriented along ``ref``
-    ((t_x, t_p), or (None, direction)), index and monitors."""
+    ((t_x, t_p), or (None, direction)), index, monitors and ``spectra(x, p, factor)`` -> {block:
+    (n_negative, lowest eigenvalue)} (None: none)."""
     fac = system.factorize(x, p)
-    t_x, t_p = _unit_tangent(system, fac, x, p, ref)
+    t_x, t_p = unit_tangent(system, fac, x, p, ref)
     mon = {name: float(f(x, p, fac)) for name, f in (monitors or {}).items()}
+    spec = {} if spectra is None else dict(spectra(x, p, fac))
     x = np.array(x, float)
     x.flags.writeable = False
     return Point(float(p), x, t_x, float(t_p), hist[-1], len(hist) - 1, hist,
-                 getattr(fac, "n_negative", None), mon)
-
-
-def continue_branch(system, x0, p0, *, ds, direction=1, p_min=-math.inf, p_max=math.inf,
-                    ds_min=None, ds_max=None, max_steps=400, max_folds=1, steps_after_fold=0,
-                    tol=1e-10, max_iter=8, cos_min=0.98, monitors=None, locate=True,
-                    fold_tol_p=1e-12, fold_tol_res=None, stop_at_branch_point=False,
-                    fold_window=None) -> Branch:
-    """Follow the branch through the equilibrium (x0, p0) (first corrected at fixed p0) in the
-    direction of p's sign ``direction``, until p leaves [p_min, p_max], ``max_folds`` folds were
-    passed (then ``steps_after_fold`` more points), ``max_steps`` points, or the step falls below
-    ``ds_min``. ``monitors``: {name: f(x, p, factor) -> float}, evaluated at every point; their
-    sign changes are listed in ``crossings``. ``locate``: locate each fold
-    (:func:`sim.singular.fold_between`).
-    ``stop_at_branch_point``: stop where the index changes without a fold (a branch point).
-    ``fold_window``: stop ``fold_window`` points after a fold unless a fold back to a forward,
-    stable (index 0) branch comes first (then go on, up to ``max_folds``): a fold pair of a small
-    hysteresis loop (a contact switching) is passed, the branch's end is not.
-    ds (default bounds ds / 4096 and 8 ds) is arclength in the weighted norm; a sharply curved
-    fold may need the small lower bound."""
-    ds_min = ds / 4096.0 if ds_min is None else ds_min
-    ds_max = 8.0 * ds if ds_max is None else ds_max
-    check_step(ds, ds_min, ds_max)
-    if direction not in (1, -1):
-        raise ValueError(f"direction must be +1 or -1, got {direction!r}")
-    x, res, it = newton_fixed(system, x0, p0, tol=tol)
-    pts = [make_point(system, x, p0, (res,) * (it + 1), (None, float(direction)), monitors)]
-    folds, crossings = [], []
-    after = None
-    reason = f"max_steps ({max_steps})"
-    w = system.weight
-    while len(pts) < max_steps:
-        cur = pts[-1]
-        xp = cur.x + ds * cur.t_x
-        pp = cur.p + ds * cur.t_p
-        x, p, hist, ok = corrector(system, xp, pp, cur.t_x, cur.t_p, tol=tol, max_iter=max_iter)
-        new = None
-        if ok:
-            new = make_point(system, x, p, hist, (cur.t_x, cur.t_p), monitors)
-            cos = w * float(new.t_x @ cur.t_x) + new.t_p * cur.t_p
-            turned = (new.t_p < 0.0) != (cur.t_p < 0.0)
-            # the index changes along a branch only at a fold; anywhere else the corrector has
-            # jumped to another branch (near a pitchfork), unless the step is already minimal
-            jumped = (new.n_negative is not None and cur.n_negative is not None
-                      and new.n_negative != cur.n_negative and not turned)
-            if (cos < cos_min or jumped) and ds > ds_min:
-                ok = False
-        if not ok:
-            if ds <= ds_min:
-                reason = f"step below ds_min ({ds_min:.3g}) at p = {cur.p:.10g}"
-                break
-            ds = max(0.5 * ds, ds_min)
-            continue
-        pts.append(new)
-        n_it = new.n_iter
-        ds = min(ds * 1.6, ds_max) if n_it <= 2 else max(ds * 0.6, ds_min) if n_it >= 5 else ds
-        if (new.n_negative != cur.n_negative and (new.t_p < 0.0) == (cur.t_p < 0.0)
-                and new.n_negative is not None and cur.n_negative is not None):
-            crossings.append(("index", len(pts) - 2, len(pts) - 1))  # a branch point
-            if stop_at_branch_point:
-                reason = f"branch point (index {cur.n_negative} -> {new.n_negative}) at p = {new.p:.10g}"
-                break
-        for name in new.monitors:
-            a, b = cur.monitors[name], new.monitors[name]
-            if (a < 0.0) != (b < 0.0):
-                crossings.append((name, len(pts) - 2, len(pts) - 1))
-        if (new.t_p < 0.0) != (cur.t_p < 0.0):
-            if locate:
-                folds.append(singular.fold_between(system, cur, new, tol, fold_tol_p,
-                                           fold_tol_res or tol, monitors))
-            else:
-                folds.append(None)
-            if len(folds) >= max_folds:
-                after = steps_after_fold if after is None else min(after, steps_after_fold)
-            elif fold_window is not None:
-                # a fold back to a forward, stable branch closes a small loop: go on; any other
-                # fold ends the branch unless such a fold follows within the window
-                back = new.t_p * (1 if direction > 0 else -1) > 0 and new.n_negative == 0
-                after = None if back else fold_window
-        if not p_min <= new.p <= p_max:
-            reason = f"p left [{p_min}, {p_max}]"
-            break
-        if after is not None:
-            if after <= 0:
-                reason = f"{len(folds)} fold(s) passed"
-                break
-            after -= 1
-    return Branch(tuple(pts), tuple(folds), tuple(crossings), reason)
-
-
-def point_at(system, branch, p, *, tol=1e-10) -> np.ndarray:
-    """The state of ``branch`` at parameter p: predicted from the nearest point before p along the
-    branch (its tangent), then corrected by Newton at fixed p. ValueError if no segment of the
-    branch spans p."""
-    pts = branch.points
-    for a, b in zip(pts[:-1], pts[1:]):
-        if min(a.p, b.p) <= p <= max(a.p, b.p):
-            start = a if abs(a.p - p) <= abs(b.p - p) else b
-            guess = start.x + start.t_x * (p - start.p) / start.t_p
-            return newton_fixed(system, guess, p, tol=tol)[0]
-    raise ValueError(f"p = {p!r} is not spanned by the branch ({pts[0].p} .. {pts[-1].p})")
+                 getattr(fac, "n_negative", None), mon, spec)

@@ -1,4 +1,4 @@
-"""The exact location of singular points of F(x, p) = 0 (the systems of :mod:`sim.continuation`).
+"""The exact location of singular points of F(x, p) = 0 (the systems of :mod:`.base`).
 
 Folds are where t_p changes sign between two points. Any singular point of a symmetric test
 matrix B(x, p) (B = J for a fold; the antisymmetric block of a symmetric state for a pitchfork) is
@@ -29,14 +29,15 @@ import numpy as np
 import scipy.sparse
 import scipy.sparse.linalg
 
-from . import continuation as _c
+from .base import corrector, make_point
 
 
 @dataclass(frozen=True, eq=False)
 class Special:
     """A located singular point: ``kind`` ("fold", "pitchfork", ...), p, x, residual norm of F,
     error (last Newton correction |dp|), psi (test function at the end), null vector v of the test
-    matrix (unit), transversality v . F_p, Newton iterations, converged, history of (|dp|, |F|)."""
+    matrix (unit, in the test matrix's coordinates), transversality v . F_p (nan when v is not
+    in x's space), Newton iterations, converged, history of (|dp|, |F|)."""
 
     kind: str
     p: float
@@ -58,11 +59,11 @@ def refine_zero(system, cur, s_hi, value, *, tol=1e-10, max_iter=12, monitors=No
     (value(cur) and value(point(s_hi)) of opposite signs), each point a corrector step from
     ``cur``. Returns (point, |p change of the last iteration|) or (None, inf)."""
     def at(s):
-        x, p, hist, ok = _c.corrector(system, cur.x + s * cur.t_x, cur.p + s * cur.t_p, cur.t_x,
+        x, p, hist, ok = corrector(system, cur.x + s * cur.t_x, cur.p + s * cur.t_p, cur.t_x,
                                       cur.t_p, tol=tol, max_iter=12)
         if not ok:
             return None
-        return _c.make_point(system, x, p, hist, (cur.t_x, cur.t_p), monitors)
+        return make_point(system, x, p, hist, (cur.t_x, cur.t_p), monitors)
     lo, hi = 0.0, float(s_hi)
     g_lo = value(cur)
     pt_hi = at(hi)
@@ -243,5 +244,8 @@ def locate_singular(system, x, p, border, *, matrix=None, gradient=None, kind="f
         psi, v = bordered_test(matrix(x, p), b)
     v = v / np.linalg.norm(v)
     x.flags.writeable = False
-    return Special(kind, p, x, hist[-1][1], abs(dp), psi, v,
-                   float(v @ system.dfdp(x, p)), len(hist), converged, tuple(hist))
+    fp = system.dfdp(x, p)
+    # v . F_p: a fold's transversality; a block's null vector lives in another space (nan)
+    trans = float(v @ fp) if v.shape == np.shape(fp) else math.nan
+    return Special(kind, p, x, hist[-1][1], abs(dp), psi, v, trans, len(hist), converged,
+                   tuple(hist))

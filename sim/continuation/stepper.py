@@ -1,0 +1,180 @@
+"""Marching along a branch of F(x, p) = 0 (pseudo-arclength continuation, the corrector of
+:mod:`.base`) and reading states off a continued branch.
+
+Step control: ds grows by 1.6 after an easy corrector (<= 2 iterations), shrinks by 0.6 after a
+hard one (>= 5), and a step is redone at ds / 2 when the corrector fails or the tangent turns by
+more than arccos(``cos_min``), or when the Morse index changed without a fold (the corrector
+jumped to another branch near a branch point), unless ds is already at ds_min (a true branch
+point). Folds are where t_p changes sign between two points; they are located by
+:func:`.singular.fold_between`.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .base import Branch, check_step, corrector, make_point, morse_index, newton_fixed
+from .singular import fold_between
+
+
+def continue_branch(system, x0, p0, *, ds, direction=1, monitors=None, spectra=None,
+                    tol=1e-10, **options) -> Branch:
+    """Follow the branch through the equilibrium (x0, p0) (first corrected at fixed p0) in the
+    direction of p's sign ``direction`` (:func:`march` with its ``options``)."""
+    if direction not in (1, -1):
+        raise ValueError(f"direction must be +1 or -1, got {direction!r}")
+    x, res, it = newton_fixed(system, x0, p0, tol=tol)
+    first = make_point(system, x, p0, (res,) * (it + 1), (None, float(direction)), monitors,
+                       spectra)
+    return march(system, first, ds=ds, direction=direction, monitors=monitors, spectra=spectra,
+                 tol=tol, **options)
+
+
+def _accept(system, cur, new, ds, ds_min, cos_min):
+    """Whether the corrected point ``new`` is the next point of the branch after ``cur``: the
+    tangent turned by less than arccos(cos_min) and the index changed only at a fold (elsewhere
+    the corrector has jumped to another branch near a branch point), unless ds is already
+    minimal."""
+    if ds <= ds_min:
+        return True
+    cos = system.weight * float(new.t_x @ cur.t_x) + new.t_p * cur.t_p
+    turned = (new.t_p < 0.0) != (cur.t_p < 0.0)
+    jumped = (new.n_negative is not None and cur.n_negative is not None
+              and new.n_negative != cur.n_negative and not turned)
+    return cos >= cos_min and not jumped
+
+
+def _corner_step(system, pts, ds_min, ds, tol, max_iter, monitors, spectra, direction=None):
+    """A step past a corner of the branch (a contact opening or closing where the Hessian is not
+    Lipschitz can turn the tangent by more than 90 degrees within ds_min: then no hyperplane
+    normal to the tangent a small step ahead meets the branch). The branch is then parametrized
+    by its state alone, along ``direction`` (the caller's, e.g. a tine's amplitude), the secant of
+    the last two points or the last tangent's x part: the hyperplane normal to (u, 0) at
+    distances 2 ds_min, 8 ds_min, ... up to the nominal step ds (p free), u oriented along the secant. Returns
+    the new Point or None."""
+    w, cur = system.weight, pts[-1]
+    secant = cur.x - pts[-2].x if len(pts) > 1 else cur.t_x
+    for d in (direction, secant, cur.t_x):
+        if d is None:
+            continue
+        nrm = math.sqrt(w) * float(np.linalg.norm(d))
+        if nrm == 0.0:
+            continue
+        u = d / nrm * (1.0 if float(d @ secant) >= 0.0 else -1.0)
+        h = 2.0 * ds_min
+        while h <= ds:
+            x, p, hist, ok = corrector(system, cur.x + h * u, cur.p, u, 0.0, tol=tol,
+                                       max_iter=max_iter)
+            if ok:
+                return make_point(system, x, p, hist, (u, 0.0), monitors, spectra)
+            h *= 4.0
+    return None
+
+
+def _crossings(cur, new, k):
+    """The branch points between points k - 1 (cur) and k (new): ("index", k - 1, k) where J's
+    index changed without a fold, (name, k - 1, k) for each monitor that changed sign and
+    (("spectrum", block), k - 1, k) for each block whose negative count changed."""
+    out = []
+    if (new.n_negative != cur.n_negative and (new.t_p < 0.0) == (cur.t_p < 0.0)
+            and new.n_negative is not None and cur.n_negative is not None):
+        out.append(("index", k - 1, k))
+    for name in new.monitors:
+        if (cur.monitors[name] < 0.0) != (new.monitors[name] < 0.0):
+            out.append((name, k - 1, k))
+    for name, (n_neg, _) in new.spectra.items():
+        if cur.spectra.get(name, (n_neg,))[0] != n_neg:
+            out.append((("spectrum", name), k - 1, k))
+    return out
+
+
+def march(system, first, *, ds, direction=1, p_min=-math.inf, p_max=math.inf, ds_min=None,
+          ds_max=None, max_steps=400, max_folds=1, steps_after_fold=0, tol=1e-10, max_iter=8,
+          cos_min=0.98, monitors=None, spectra=None, locate=True, fold_tol_p=1e-12,
+          fold_tol_res=None, stop_at_branch_point=False, fold_window=None, stop_on=(),
+          corner_direction=None) -> Branch:
+    """Follow the branch from its point ``first`` (a :class:`.base.Point`, oriented by its
+    tangent) until p leaves [p_min, p_max], ``max_folds`` folds were passed (then
+    ``steps_after_fold`` more points), ``max_steps`` points, or the step falls below ``ds_min``.
+    ``monitors``: {name: f(x, p, factor) -> float}, evaluated at every point; their sign changes
+    are listed in ``crossings``; ``spectra(x, p, factor)`` -> {block: (n_negative, lowest)},
+    evaluated at every point, each change of a block's negative count listed there too.
+    ``locate``: locate each fold (:func:`.singular.fold_between`).
+    ``stop_at_branch_point``: stop where the index changes without a fold (a branch point);
+    ``stop_on``: monitor names whose sign change stops the march. Where the step falls to
+    ds_min, a corner step (:func:`_corner_step`, along ``corner_direction`` first) is tried
+    before giving up; each is listed in ``crossings`` as ("corner", k - 1, k).
+    ``fold_window``: stop ``fold_window`` points after a fold unless a fold back to a forward
+    (sign of p's change ``direction``), stable (index 0) branch comes first (then go on, up to
+    ``max_folds``): a fold pair of a small hysteresis loop (a contact switching) is passed, the
+    branch's end is not.
+    ds (default bounds ds / 4096 and 8 ds) is arclength in the weighted norm; a sharply curved
+    fold may need the small lower bound."""
+    ds_min = ds / 4096.0 if ds_min is None else ds_min
+    ds_max = 8.0 * ds if ds_max is None else ds_max
+    check_step(ds, ds_min, ds_max)
+    ds0 = ds
+    pts = [first]
+    folds, crossings = [], []
+    after = None
+    reason = f"max_steps ({max_steps})"
+    while len(pts) < max_steps:
+        cur = pts[-1]
+        x, p, hist, ok = corrector(system, cur.x + ds * cur.t_x, cur.p + ds * cur.t_p, cur.t_x,
+                                   cur.t_p, tol=tol, max_iter=max_iter)
+        new = make_point(system, x, p, hist, (cur.t_x, cur.t_p), monitors, spectra) if ok else None
+        if new is None or not _accept(system, cur, new, ds, ds_min, cos_min):
+            if ds > ds_min:
+                ds = max(0.5 * ds, ds_min)
+                continue
+            new = _corner_step(system, pts, ds_min, ds0, tol, max_iter, monitors, spectra,
+                               corner_direction)
+            if new is None:
+                reason = f"step below ds_min ({ds_min:.3g}) at p = {cur.p:.10g}"
+                break
+            crossings.append(("corner", len(pts) - 1, len(pts)))
+        pts.append(new)
+        n_it = new.n_iter
+        ds = min(ds * 1.6, ds_max) if n_it <= 2 else max(ds * 0.6, ds_min) if n_it >= 5 else ds
+        found = _crossings(cur, new, len(pts) - 1)
+        crossings += found
+        if stop_at_branch_point and any(c[0] == "index" for c in found):
+            reason = f"branch point (index {cur.n_negative} -> {new.n_negative}) at p = {new.p:.10g}"
+            break
+        hit = [c[0] for c in found if c[0] in stop_on]
+        if hit:
+            reason = f"monitor {hit[0]} changed sign at p = {new.p:.10g}"
+            break
+        if (new.t_p < 0.0) != (cur.t_p < 0.0):
+            folds.append(fold_between(system, cur, new, tol, fold_tol_p, fold_tol_res or tol,
+                                      monitors) if locate else None)
+            if len(folds) >= max_folds:
+                after = steps_after_fold if after is None else min(after, steps_after_fold)
+            elif fold_window is not None:
+                # a fold back to a forward, stable branch closes a small loop: go on; any other
+                # fold ends the branch unless such a fold follows within the window
+                back = new.t_p * (1 if direction > 0 else -1) > 0 and morse_index(new) == 0
+                after = None if back else fold_window
+        if not p_min <= new.p <= p_max:
+            reason = f"p left [{p_min}, {p_max}]"
+            break
+        if after is not None:
+            if after <= 0:
+                reason = f"{len(folds)} fold(s) passed"
+                break
+            after -= 1
+    return Branch(tuple(pts), tuple(folds), tuple(crossings), reason)
+
+
+def point_at(system, branch, p, *, tol=1e-10) -> np.ndarray:
+    """The state of ``branch`` at parameter p: predicted from the nearest point before p along the
+    branch (its tangent), then corrected by Newton at fixed p. ValueError if no segment of the
+    branch spans p."""
+    pts = branch.points
+    for a, b in zip(pts[:-1], pts[1:]):
+        if min(a.p, b.p) <= p <= max(a.p, b.p):
+            start = a if abs(a.p - p) <= abs(b.p - p) else b
+            guess = start.x + start.t_x * (p - start.p) / start.t_p
+            return newton_fixed(system, guess, p, tol=tol)[0]
+    raise ValueError(f"p = {p!r} is not spanned by the branch ({pts[0].p} .. {pts[-1].p})")
