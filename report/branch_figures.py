@@ -167,14 +167,18 @@ def _blocks(ax, record):
 def _scaling(ax, scaling):
     d = np.array(scaling.distances)
     lam = np.array(scaling.eigenvalues)
-    ax.loglog(100 * d, lam, "o", color=TINE_COLOURS[0], label="continuation")
-    ref = lam[-1] * np.sqrt(d / d[-1])
-    ax.loglog(100 * d, ref, "k--", lw=0.8, label="slope 1/2")
+    note = "" if scaling.smooth else f"; {scaling.dropped} farther samples not smooth"
+    if len(d):
+        ax.loglog(100 * d, lam, "o", color=TINE_COLOURS[0], label="continuation (smooth window)")
+        ref = lam[-1] * np.sqrt(d / d[-1])
+        ax.loglog(100 * d, ref, "k--", lw=0.8, label="slope 1/2")
+        ax.legend(frameon=False)
     ax.set_xlabel("distance to the fold, eps_c - eps (%)")
     ax.set_ylabel("lowest eigenvalue (E)")
-    note = "" if scaling.smooth else f", {scaling.dropped} dropped (contact switch)"
-    ax.set_title(f"(d) slope {scaling.slope:.4f} ± {scaling.error:.4f}{note}")
-    ax.legend(frameon=False)
+    if scaling.slope is None:
+        ax.set_title(f"(d) no smooth window at the fold{note}")
+    else:
+        ax.set_title(f"(d) slope {scaling.slope:.4f} ± {scaling.error:.4f}{note}")
 
 
 @styled
@@ -189,7 +193,7 @@ def fig_bifurcation(record, marks=None, title=None) -> Figure:
     if has_order:
         _branches(ax_q, record, "order_parameter")
         _specials(ax_q, record, "order_parameter", numbered)
-    ax_q.set_ylabel("order parameter: amplitude along the pitchfork's null vector (R)")
+    ax_q.set_ylabel("order parameter a = v₁ · (x − x_c) (R)")
     ax_q.set_title("(a) branches of equilibria" + ("" if has_order else ": no symmetry broken"))
     _branches(ax_f, record, "piston_force")
     _specials(ax_f, record, "piston_force", numbered)
@@ -199,7 +203,7 @@ def fig_bifurcation(record, marks=None, title=None) -> Figure:
     ax_f.legend(frameon=False, fontsize=5.5, loc="upper left")
     _blocks(ax_l, record)
     ax_l.set_ylabel("lowest eigenvalue of each block (E)")
-    ax_l.set_title("(c) stability: the Hessian's blocks along the symmetric branch")
+    ax_l.set_title("(c) the Hessian's blocks along the symmetric branch (thin: tines' lowest)")
     for ax in (ax_q, ax_f, ax_l):
         ax.set_xlabel("strain (%)")
     if scaling:

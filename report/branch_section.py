@@ -104,8 +104,10 @@ def closure_line(name, record) -> str:
         text += " (not located: " + ", ".join(f"branch {c.branch} in [{pct(min(c.lo, c.hi), 4)}, "
                                              f"{pct(max(c.lo, c.hi), 4)}]" for c in missing) + ")"
     if record.closure is not None:
-        text += (f"; the protocol's minima between the pitchfork and fold_stable lie on a tine to "
-                 f"{record.closure:.1g} R")
+        text += (f"; the protocol's minima between the pitchfork and the path's next fold lie on "
+                 f"a tine to {record.closure:.1g} R")
+    if record.closure_missed:
+        text += f" ({record.closure_missed} of them on no continued tine)"
     return text + "."
 
 

@@ -22,6 +22,7 @@ J b = F_p, t = (-b, 1) normalized, oriented along the previous one (or ``directi
 """
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -88,13 +89,17 @@ class BlockFactor:
     def n_negative(self):
         if self._n_negative is None:
             if self._dense is not None:
-                lam = np.linalg.eigvalsh(self._dense)
-                self._n_negative = int(np.sum(lam < self._floor))
+                self._n_negative = int(np.sum(self.eigenvalues < self._floor))
             else:
                 n = self._a.shape[0]
                 eye = scipy.sparse.identity(n, format="csr")
                 self._n_negative = SymmetricLDL(self._a - self._floor * eye).n_negative
         return self._n_negative
+
+    @functools.cached_property
+    def eigenvalues(self):
+        """All eigenvalues, ascending (dense matrices only: None beyond DENSE_MAX)."""
+        return None if self._dense is None else np.linalg.eigvalsh(self._dense)
 
     def solve(self, b):
         if self._dense is None:

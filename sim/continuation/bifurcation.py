@@ -78,8 +78,12 @@ def spectra_of(sym: Symmetric, trivial_summary=None):
         x = sym.to_x(z, p)
         jac = sym.full.jacobian(x, p) if trivial_summary is None or sym.blocks else None
         floor = sym.floor(x, p)
-        out = {trivial: (trivial_summary(x, p, fac) if trivial_summary is not None else
-                         block_summary((sym.S.T @ jac @ sym.S).tocsr(), floor))}
+        if trivial_summary is not None:
+            out = {trivial: trivial_summary(x, p, fac)}
+        elif getattr(fac, "eigenvalues", None) is not None:  # the restricted Jacobian's, dense
+            out = {trivial: (fac.n_negative, float(fac.eigenvalues[0]))}
+        else:
+            out = {trivial: block_summary((sym.S.T @ jac @ sym.S).tocsr(), floor)}
         for chi in sym.blocks:
             out[chi] = block_summary(sym.block(chi, z, p, jac), floor)
         return out
@@ -90,13 +94,18 @@ def _distance(system, a, b):
     return math.sqrt(system.weight * float((b.x - a.x) @ (b.x - a.x)) + (b.p - a.p) ** 2)
 
 
+def _count(pt, chi):
+    return pt.spectra[chi][0] if chi in pt.spectra else pt.n_negative
+
+
 def locate_crossing(sym: Symmetric, system, chi, a, b, *, tol=1e-10, kind=PITCHFORK) -> Special:
     """The singular point of the block ``chi`` between the branch points a and b (``system`` the
-    restricted problem, a and b Points continued with :func:`spectra_of`): the crossing
-    eigenvalue (the k-th lowest, k the smaller count) refined on the branch, then located by the
-    minimally augmented system; kept if it lands between a and b, else the refined point (its
-    error the last change of p, not converged)."""
-    k = min(a.spectra[chi][0], b.spectra[chi][0])
+    restricted problem, a and b Points continued with :func:`spectra_of`, or without spectra for
+    the trivial block, counted by their factors): the crossing eigenvalue (the k-th lowest, k the
+    smaller count) refined on the branch, then located by the minimally augmented system; kept if
+    it lands between a and b, else the refined point (its error the last change of p, not
+    converged)."""
+    k = min(_count(a, chi), _count(b, chi))
     trivial = chi == sym.group.characters[0]
     matrix = ((lambda z, p: system.jacobian(z, p)) if trivial else
               (lambda z, p: sym.block(chi, z, p)))
@@ -171,13 +180,16 @@ def branch_points(sym: Symmetric, system, branch, *, tol=1e-10) -> list:
         out.append(Bifurcation(FOLD, f, sym.to_x(f.x, f.p), _unit(sym.S @ f.null_vector),
                                trivial, (), None, (morse_index(pts[i]), morse_index(pts[j])),
                                (i, j)))
-    folds = set(pairs)
+    near_fold = {(i + d, j + d) for i, j in pairs for d in (-1, 0, 1)}
     for name, i, j in branch.crossings:
-        if not (isinstance(name, tuple) and name[0] == "spectrum"):
+        if isinstance(name, tuple) and name[0] == "spectrum":
+            chi = name[1]
+        elif name == "index" and not pts[i].spectra:
+            chi = trivial  # a branch without blocks: its factor's count changed
+        else:
             continue
-        chi = name[1]
-        if chi == trivial and (i, j) in folds:
-            continue  # the fold itself
+        if chi == trivial and (i, j) in near_fold:
+            continue  # the fold itself (the count may change a point before or after the turn)
         kind = OTHER if chi == trivial else PITCHFORK
         sp = locate_crossing(sym, system, chi, pts[i], pts[j], tol=tol, kind=kind)
         basis = sym.S if chi == trivial else sym.blocks[chi]

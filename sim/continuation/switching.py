@@ -8,7 +8,10 @@ predicts the same way from the normal form), the corrector the pseudo-arclength 
 restricted problem of K' with the hyperplane v . (x - x_pred) = 0 (tangent (v, 0)): it cannot
 return to the parent branch, whose states have no v component. The amplitude is
 min(ds / sqrt(w), a_max, sqrt(ds |c1 / c3|)) (the weighted arclength ds, at most a shift of ds
-in p by the normal form), halved when the corrector fails. The tine is the branch of that point,
+in p by the normal form); the first point is taken where the corrector converges and lands where
+the normal form says ((p - p*) / a^2 of the same sign as -c3 / c1 and within a factor 3 of it:
+a larger amplitude can reach a far part of the tine), the amplitude divided by SHRINK until it
+does (the smallest amplitude's point when it never does). The tine is the branch of that point,
 oriented away from x* (its tangent along +-v).
 """
 from __future__ import annotations
@@ -21,6 +24,10 @@ import numpy as np
 from .base import Point, corrector, make_point
 from .bifurcation import Bifurcation
 from .symmetry import Symmetric
+
+
+#: the amplitude's reduction between tries
+SHRINK = 0.25
 
 
 @dataclass(frozen=True, eq=False)
@@ -45,7 +52,7 @@ def predicted_ratio(bif: Bifurcation) -> float:
 
 
 def tine_start(parent: Symmetric, bif: Bifurcation, sign, *, ds, a_max=math.inf, tol=1e-10,
-               monitors=None, spectra=None, max_halvings=8) -> TineStart:
+               monitors=None, spectra=None, max_halvings=6) -> TineStart:
     """The first point of the tine of sign ``sign`` (+1 or -1) from the pitchfork ``bif`` of a
     branch in ``parent`` (module docstring). ``spectra(sym)`` -> the stepper's spectra callable
     for the tine's symmetry (or None); ``monitors(sym)`` -> its monitors (or None). Raises RuntimeError when the corrector fails at every
@@ -63,6 +70,7 @@ def tine_start(parent: Symmetric, bif: Bifurcation, sign, *, ds, a_max=math.inf,
     if math.isfinite(ratio) and ratio != 0.0:
         a = min(a, math.sqrt(ds / abs(ratio)))
     z0 = sym.to_z(x0, p0)
+    found = None
     for _ in range(max_halvings + 1):
         p_pred = p0 + (ratio * a * a if math.isfinite(ratio) else 0.0)
         z_pred = z0 + sign * a * vz
@@ -72,6 +80,15 @@ def tine_start(parent: Symmetric, bif: Bifurcation, sign, *, ds, a_max=math.inf,
                             None if monitors is None else monitors(sym),
                             None if spectra is None else spectra(sym))
             amp = float(v @ (sym.to_x(z, p) - x0))
-            return TineStart(sign, sym, system, pt, amp, (p - p0) / (amp * amp))
-        a *= 0.5
-    raise RuntimeError(f"tine_start: no tine point found from the pitchfork at p = {p0!r}")
+            found = TineStart(sign, sym, system, pt, amp, (p - p0) / (amp * amp))
+            if not math.isfinite(ratio) or _near(found.ratio, ratio):
+                return found
+        a *= SHRINK
+    if found is None:
+        raise RuntimeError(f"tine_start: no tine point found from the pitchfork at p = {p0!r}")
+    return found  # the smallest amplitude's point: the normal form did not hold at any
+
+
+def _near(measured, predicted, factor=3.0):
+    """The same sign and within ``factor`` of each other."""
+    return measured * predicted > 0 and 1.0 / factor <= measured / predicted <= factor

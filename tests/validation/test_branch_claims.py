@@ -26,7 +26,7 @@ def _record(fold_stable=0.0655987, pitchfork=0.0224600, fold_symmetric=0.0878622
         pitchfork=None if pitchfork is None else _sp(pitchfork, "pitchfork"),
         fold_symmetric=None if fold_symmetric is None else _sp(fold_symmetric),
         folds=[_sp(fold_stable)], branches=[], fold_scaling=None, vanish_pushes=None, wall_s=0.0,
-        symmetry=[], branch_points=[], modes=[], closure=None))
+        symmetry=[], branch_points=[], modes=[], closure=None, closure_missed=0))
 
 
 def _event(lo, hi):

@@ -1,11 +1,12 @@
 """Whether a scene's diagram closes: every change of the Morse index along every continued branch
 is a located special point.
 
-Between two consecutive points of a branch whose Morse indices differ, a located point must lie
-with the same index change (before, after): on that branch, within the pair's strain bracket
-widened by the bracket's width (a fold's strain lies beyond both points); or, for a segment of the
-stable path (continued in all coordinates, where a symmetric state's pitchfork shows only as the
-index change at which the segment stops), on any branch inside the bracket.
+Between two consecutive points k, k + 1 of a branch whose Morse indices differ, a located point
+must lie with the same index change (before, after): on that branch, between the same points or
+the pair before or after (at a fold the count can change a step before or after the strain turns);
+or, for a segment of the stable path (continued in all coordinates, where a symmetric state's
+pitchfork shows only as the index change at which the segment stops), on any branch inside the
+pair's strain bracket.
 """
 from __future__ import annotations
 
@@ -29,13 +30,12 @@ class IndexChange(Record):
     point: int | None
 
 
-def _explains(p, k, br, lo, hi, before, after) -> bool:
+def _explains(p, k, i, br, lo, hi, before, after) -> bool:
     if tuple(p.morse_index) != (before, after):
         return False
-    a, b = min(lo, hi), max(lo, hi)
     if p.branch == k:
-        w = b - a + 1e-12
-        return a - w <= p.value <= b + w
+        return bool(p.bracket) and abs(p.bracket[0] - i) <= 1
+    a, b = min(lo, hi), max(lo, hi)
     return br.from_point is None and not br.symmetric and a - 1e-12 <= p.value <= b + 1e-12
 
 
@@ -44,12 +44,12 @@ def index_changes(record) -> tuple:
     with the located point that explains it (module docstring)."""
     out = []
     for k, br in enumerate(record.branches):
-        for a, b in zip(br.points, br.points[1:]):
+        for i, (a, b) in enumerate(zip(br.points, br.points[1:])):
             if a.morse_index is None or b.morse_index is None or a.morse_index == b.morse_index:
                 continue
             hit = next((n for n, p in enumerate(record.branch_points)
-                        if _explains(p, k, br, a.strain, b.strain, a.morse_index, b.morse_index)),
-                       None)
+                        if _explains(p, k, i, br, a.strain, b.strain, a.morse_index,
+                                     b.morse_index)), None)
             out.append(IndexChange(k, a.strain, b.strain, (a.morse_index, b.morse_index), hit))
     return tuple(out)
 

@@ -111,7 +111,8 @@ def located_point(scene, packing, cont, bif, branch, tol, ratios=(), tines=0):
                        tuple(int(k) for k in bif.morse_index), switch,
                        localisation(scene, bif.x, bif.null_vector, sp.p), float(sp.error),
                        float(sp.residual), bool(sp.converged), float(energy), float(piston),
-                       int(branch), normal, (i, j) in corners(cont.branch), int(tines))
+                       int(branch), normal, (i, j) in corners(cont.branch), int(tines),
+                       (int(i), int(j)))
     return rec, (bif.x, bif.null_vector)
 
 

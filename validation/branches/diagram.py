@@ -146,7 +146,8 @@ def diagram(scene, packing, group, *, eps0, strain_max, ds, tol, switch_max=None
             max_index=1, max_branches=MAX_BRANCHES) -> Diagram:
     """The diagram of ``scene`` (module docstring): the symmetric branch from eps0 to its
     terminal fold or strain_max, then breadth first the tines of its pitchforks at strains up to
-    ``switch_max`` (default: all), each within the symmetric branch's strain range."""
+    ``switch_max`` (default: all), each within the symmetric branch's strain range or up to
+    switch_max, whichever is larger."""
     spectra = spectra_for(packing)
     sym, system, z0 = symmetric_start(scene, packing, group, eps0, tol)
     br = continue_branch(system, z0, eps0, spectra=spectra(sym), corner_direction=None,
@@ -154,8 +155,8 @@ def diagram(scene, packing, group, *, eps0, strain_max, ds, tol, switch_max=None
     first = Continued(sym, system, br, tuple(branch_points(sym, system, br, tol=tol)), None,
                       None, None)
     out = [first]
-    p_hi = max(p.p for p in br.points)
-    opts = _options(tol, ds, eps0, p_hi)
+    p_hi = max([p.p for p in br.points] + ([] if switch_max is None else [switch_max]))
+    opts = _options(tol, ds, eps0, min(p_hi, strain_max))
     queue = [(0, 0)]  # (branch index, depth)
     while queue:
         b, level = queue.pop(0)

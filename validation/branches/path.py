@@ -143,19 +143,20 @@ def state_on(cont: Continued, p, tol):
 
 
 def closure(packing, path: Path, tines, lo, hi, tol):
-    """The largest distance (max over particles, R) between a protocol minimum at a strain in
-    (lo, hi) (corrected by Newton at its strain) and the nearest of the ``tines``' stable states
-    there; None when no minimum lies there or a tine misses one of their strains."""
-    worst = None
+    """(largest distance, missed): the largest distance (max over particles, R) between a
+    protocol minimum at a strain in (lo, hi) (corrected by Newton at its strain) and the nearest
+    stable state of the ``tines`` there, over the minima that have one; and the number of minima
+    that have none. (None, 0) when no minimum lies there."""
+    worst, missed = None, 0
     for s in path.steps:
         if not lo < s.strain < hi:
             continue
-        x = newton_fixed(packing.system(path.frames[s.step].ravel()), path.frames[s.step].ravel(),
-                         s.strain, tol=tol)[0]
-        near = [state_on(t, s.strain, tol) for t in tines]
-        near = [y for y in near if y is not None]
+        x0 = path.frames[s.step].ravel()
+        x = newton_fixed(packing.system(x0), x0, s.strain, tol=tol)[0]
+        near = [y for y in (state_on(t, s.strain, tol) for t in tines) if y is not None]
         if not near:
-            return None
+            missed += 1
+            continue
         d = min(float(np.max(np.hypot(*np.reshape(x - y, (-1, 2)).T))) for y in near)
         worst = d if worst is None else max(worst, d)
-    return worst
+    return worst, missed

@@ -134,11 +134,12 @@ class LocatedPoint(Record):
     and convergence; energy and piston force; the index of its branch in Branches.branches; the
     normal form (pitchforks), whether it is a corner of the branch (non-smooth: the
     continuation stepped across it with the state as parameter) and the number of tines
-    continued from it (0: not switched; validation.branches.diagram says which are)."""
+    continued from it (0: not switched; validation.branches.diagram says which are); ``bracket``:
+    the numbers of the two points of its branch it lies between."""
 
     NESTED = {"contact_switch": ContactSwitch, "localisation": Localisation,
               "normal_form": NormalForm}
-    TUPLES = ("broken_symmetry", "morse_index")
+    TUPLES = ("broken_symmetry", "morse_index", "bracket")
 
     value: float
     kind: str
@@ -156,6 +157,7 @@ class LocatedPoint(Record):
     normal_form: NormalForm | None = None
     corner: bool = False
     tines: int = 0
+    bracket: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -200,8 +202,9 @@ class Branches(Record):
     fold lies there (the rows then drop continuously along a stable branch, no instability).
     ``symmetry``: the scene's symmetries (element names); ``branch_points``: every located
     point of the diagram; ``modes``: their null vectors as maps; ``closure``: the largest
-    distance (R) of a protocol minimum between the pitchfork and fold_stable from the tine (None
-    when not checked)."""
+    distance (R) of a protocol minimum between the pitchfork and the path's first fold after it
+    from the stable part of a tine, over the minima a tine reaches (None: not checked or none);
+    ``closure_missed``: the minima there no tine reaches."""
 
     NESTED = {"fold_stable": SpecialPoint, "pitchfork": SpecialPoint,
               "fold_symmetric": SpecialPoint, "folds": ("tuple", SpecialPoint),
@@ -224,6 +227,7 @@ class Branches(Record):
     branch_points: tuple = ()
     modes: tuple = ()
     closure: float | None = None
+    closure_missed: int = 0
 
     def point(self, name: str) -> SpecialPoint | None:
         """The special point ``name`` (one of POINT_KINDS)."""

@@ -28,7 +28,7 @@ from .contacts import gaps, switched
 from .records import FoldScaling
 
 #: arclengths (weighted norm, sim.continuation) from a fold at which its stable side is sampled
-SCALING_ARCLENGTHS = tuple(float(s) for s in np.geomspace(1e-3, 1e-9, 13))
+SCALING_ARCLENGTHS = tuple(float(s) for s in np.geomspace(1e-3, 1e-9, 19))
 #: the largest relative change of a contact's overlap in a smooth sample
 SMOOTH_RTOL = 0.1
 #: samples nearer the fold than RESOLUTION |eps_c| (+ 100 x the fold's error) are left out: their

@@ -15,6 +15,7 @@ import math
 import time
 
 from sim.continuation.base import morse_index
+from sim.continuation.bifurcation import FOLD
 from sim.equilibria import Packing
 from sim.protocol import blas_threads
 from sim.symmetry import scene_group
@@ -68,13 +69,25 @@ def branch_end(branch):
     return None
 
 
-def _path_points(scene, packing, path, offset_modes, tol):
-    """The located folds of the path's segments as LocatedPoints and their modes."""
+def _known(bif, dia) -> bool:
+    """Whether the diagram located the path's branch point ``bif`` already (the same index change
+    within 1e-6 in strain: a symmetric state's pitchfork, met by the path in all coordinates)."""
+    if bif.kind == FOLD or dia is None:
+        return False
+    return any(tuple(b.morse_index) == tuple(bif.morse_index) and abs(b.p - bif.p) < 1e-6
+               for c in dia.branches for b in c.located)
+
+
+def _path_points(scene, packing, path, dia, tol):
+    """The located points of the path's segments (its folds; an index change without one unless
+    the diagram has it) as LocatedPoints, and their modes."""
     points, modes = [], []
     for s, seg in enumerate(path.segments):
         for bif in seg.located:
+            if _known(bif, dia):
+                continue
             rec, (x, v) = located_point(scene, packing, seg, bif, s, tol)
-            modes.append(null_mode(offset_modes + len(points), x, v))
+            modes.append(null_mode(len(points), x, v))
             points.append(rec)
     return points, modes
 
@@ -94,14 +107,16 @@ def _named(packing, dia: Diagram | None):
     return pitchfork, fold
 
 
-def _closure(packing, path, dia, fold_stable, tol):
-    """validation.branches.path.closure over the primary pitchfork's tines, from the pitchfork to
-    fold_stable (None without either)."""
-    if dia is None or dia.primary() is None or fold_stable is None:
-        return None
-    k = dia.symmetric.located.index(dia.primary())
-    tines = [c for c in dia.branches if c.parent == (0, k)]
-    return closure(packing, path, tines, dia.primary().p, fold_stable.value, tol)
+def _closure(packing, path, dia, tol):
+    """validation.branches.path.closure over every tine of the diagram, from its first pitchfork
+    to the path's first fold after it (where the branch the protocol rides from the pitchfork
+    ends); (None, 0) without either."""
+    pf = None if dia is None else dia.primary()
+    folds = [] if pf is None else sorted(f.p for _, f in path.folds if f.p > pf.p)
+    if not folds:
+        return None, 0
+    tines = [c for c in dia.branches if c.parent is not None]
+    return closure(packing, path, tines, pf.p, folds[0], tol)
 
 
 def scene_branches(scene, *, ds=DEFAULT_STEP, strain_max=0.6, symmetric=None, eigenvalues=True,
@@ -131,7 +146,7 @@ def scene_branches(scene, *, ds=DEFAULT_STEP, strain_max=0.6, symmetric=None, ei
         order = order_parameter(group, None if primary is None else primary.null_vector)
         records = [branch_record(packing, seg, symmetric=False, order=order,
                                  eigenvalues=eigenvalues) for seg in path.segments]
-        points, modes = _path_points(scene, packing, path, 0, RESIDUAL_TOL)
+        points, modes = _path_points(scene, packing, path, dia, RESIDUAL_TOL)
         if dia is not None:
             recs, pts, mds = diagram_records(scene, packing, dia, offset=len(records),
                                              point_offset=len(points), order=order,
@@ -148,8 +163,8 @@ def scene_branches(scene, *, ds=DEFAULT_STEP, strain_max=0.6, symmetric=None, ei
         pitchfork, fold_sym = _named(packing, dia)
         steps, vanish = path.steps, path.vanish
         pushes = (steps[vanish - 1].strain, steps[vanish].strain) if vanish else None
-        closed = _closure(packing, path, dia, fold_stable, RESIDUAL_TOL)
+        closed, missed = _closure(packing, path, dia, RESIDUAL_TOL)
     return Branches(scene.name, scene.m, scene.seed, fold_stable, pitchfork, fold_sym,
                     path_folds(packing, path), tuple(records), scaling, pushes,
                     time.perf_counter() - t0, tuple(g.name for g in group.elements),
-                    tuple(points), tuple(modes), closed)
+                    tuple(points), tuple(modes), closed, missed)

@@ -32,20 +32,23 @@ DIAGRAM_SCENES = ("one-point", "stiff-one-point", "perfect")
 #: the suite's minimizers run without the minimum check from the symmetric start
 UNCHECKED_MINIMIZERS = ("newton", "fire", "sd")
 UNCHECKED_STRAIN_MAX = 0.2
+#: how deep the size series switches branches (validation.branches.diagram): the tines of the
+#: symmetric branch's pitchforks only (the main size's one-point case goes two deep)
+SIZE_DEPTH = 1
 
 
 def branch_tasks(plan: Plan) -> dict:
-    """label -> (kind, Scene, minimizer or None): ``branches-NAME`` for every case and the perfect
-    lattice at the main size, ``branches-size-mM`` for the size series (the main size is the
-    one-point case), ``analysis-perfect`` (its bisected events) and ``unchecked-MINIMIZER`` for the
-    one-point vacancy at the main size."""
+    """label -> (kind, Scene, minimizer or switching depth or None): ``branches-NAME`` for every
+    case and the perfect lattice at the main size, ``branches-size-mM`` for the size series (the
+    main size is the one-point case; SIZE_DEPTH), ``analysis-perfect`` (its bisected events) and
+    ``unchecked-MINIMIZER`` for the one-point vacancy at the main size."""
     out = {}
     for name in BRANCH_CASES:
         sc = plan.scenes.get(name) or named_scene(name, m=plan.main_m)
         out[f"branches-{name}"] = ("branches", sc, None)
     for m in plan.sizes:
         if m != plan.main_m:
-            out[f"branches-size-m{m}"] = ("branches", plan.scenes[plan.size_label(m)], None)
+            out[f"branches-size-m{m}"] = ("branches", plan.scenes[plan.size_label(m)], SIZE_DEPTH)
     out["analysis-perfect"] = ("analysis", out["branches-perfect"][1], None)
     for mz in UNCHECKED_MINIMIZERS:
         out[f"unchecked-{mz}"] = ("unchecked", plan.scenes["one-point"], mz)
@@ -55,6 +58,12 @@ def branch_tasks(plan: Plan) -> dict:
 def _cost(task) -> float:
     kind, sc, mz = task
     return sc.n_particles ** 1.5 * (8.0 if mz == "sd" else 1.0) * (0.2 if kind == "analysis" else 1.0)
+
+
+def _run(kind, sc, opt):
+    if kind == "branches":
+        return scene_branches(sc) if opt is None else scene_branches(sc, depth=opt)
+    return unchecked_symmetric_run(sc, minimizer=opt, strain_max=UNCHECKED_STRAIN_MAX)
 
 
 def run_task(task, cache_dir, force: bool):
@@ -74,10 +83,7 @@ def run_task(task, cache_dir, force: bool):
     if cached is not None:
         return cached
     try:
-        if kind == "branches":
-            res = scene_branches(sc)
-        else:
-            res = unchecked_symmetric_run(sc, minimizer=mz, strain_max=UNCHECKED_STRAIN_MAX)
+        res = _run(kind, sc, mz)
     except Exception as exc:  # noqa: BLE001 -- shown in the report, not swallowed
         return AnalysisError(f"{type(exc).__name__}: {exc}")
     data = json_safe(res.to_json())

@@ -1,0 +1,50 @@
+"""validation.branches.scaling and .contacts: a contact switch and a large relative change of a
+contact's overlap make a sample non-smooth; and (slow) the fold-scaling anomalies of the size series
+and the two-point vacancy: fitted only where the branch is smooth, the slope is 1/2 (10 s)."""
+import math
+
+import pytest
+
+from sim.equilibria import Packing
+from sim.protocol import blas_threads
+from sim.scene import named_scene
+from validation.branches.contacts import gaps, switched
+from validation.branches.path import stable_path, sweep_for_branches
+from validation.branches.scaling import SMOOTH_RTOL, fold_scaling, overlap_change
+from validation.branches.scene import DEFAULT_STEP, RESIDUAL_TOL
+
+
+def test_overlap_change_and_switches():
+    here = {(0, 1): -1e-4, (1, 2): 2e-4, (3, "floor"): -1e-2}
+    assert overlap_change(here, {(0, 1): -1.05e-4, (1, 2): 1e-4, (3, "floor"): -1e-2}) == \
+        pytest.approx(0.05)
+    assert overlap_change(here, {(1, 2): 2e-4}) == math.inf      # the contact left the list
+    opening, closing = switched(here, {(0, 1): 1e-6, (1, 2): -1e-6, (3, "floor"): -1e-2})
+    assert opening == [(0, 1)] and closing == [(1, 2)]
+    assert 0 < SMOOTH_RTOL < 1
+
+
+def test_gaps_of_a_lattice_state():
+    sc = named_scene("perfect", m=6)
+    pk = Packing.from_scene(sc)
+    from sim.lattice import lattice_positions
+    pos, _ = lattice_positions(sc.m, sc.n, (), sc.R)
+    g = gaps(pk, pos.ravel(), 0.0)
+    assert abs(g[(0, 1)]) < 1e-12                     # neighbours in a row touch
+    assert abs(g[(0, "left")]) < 1e-12 and abs(g[(0, "floor")]) < 1e-12
+
+
+@pytest.mark.parametrize("name, m", [("one-point", 32), ("two-point", 20)])
+def test_anomalous_slopes_are_one_half_where_the_branch_is_smooth(name, m):
+    """Measured: over the old window (eps_c - eps ~ 1e-9..1e-3) slopes 0.29 (m = 32) and
+    0.471 (two-point); a contact is nearly tangent at the fold (overlap 3.3e-5 R and 4.9e-4 R)
+    and its overlap changes by more than 10 % beyond eps_c - eps ~ 1e-9."""
+    sc = named_scene(name, m=m)
+    pk = Packing.from_scene(sc, force_tol=RESIDUAL_TOL)
+    with blas_threads(1):
+        scn, state = sweep_for_branches(sc)
+        path = stable_path(scn, pk, state, ds=DEFAULT_STEP, tol=RESIDUAL_TOL)
+        s, f = path.fold_stable
+        r = fold_scaling(pk, path.segments[s].system, f, tol=RESIDUAL_TOL)
+    assert not r.smooth and r.dropped >= 1 and r.nearest_overlap < 1e-3
+    assert r.n_points >= 4 and abs(r.slope - 0.5) < 0.005
