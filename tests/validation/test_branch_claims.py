@@ -188,7 +188,7 @@ def test_branch_records_read_back_unchanged():
     rec = _record().to_json() | dict(
         fold_scaling=dict(slope=0.5, error=1e-3, n_points=4, distances=[1e-3, 1e-4, 1e-5, 1e-6],
                           eigenvalues=[1e-2, 3e-3, 1e-3, 3e-4], smooth=False, dropped=2,
-                          switch_distance=1e-3),
+                          switch_distance=1e-3, nearest_overlap=3e-5),
         vanish_pushes=[0.065, 0.066],
         branches=[dict(points=[dict(strain=0.01, energy=0.1, piston_force=0.4,
                                     lowest_eigenvalue=None, morse_index=0, order_parameter=None,

@@ -17,9 +17,10 @@ from .records import (Branches, BranchPoint, BranchRecord, ContactSwitch, FoldSc
                       UncheckedRun)
 from .scene import (DEFAULT_STEP, RESIDUAL_TOL, STRAIN_LIMITS, branch_end, check_strain_range,
                     scene_branches)
+from .path import sweep_for_branches
 from .unchecked import unchecked_symmetric_run
 
 __all__ = ["Branches", "BranchPoint", "BranchRecord", "ContactSwitch", "DEFAULT_STEP",
            "FoldScaling", "Localisation", "LocatedPoint", "Mechanism", "NormalForm", "NullMode",
            "RESIDUAL_TOL", "STRAIN_LIMITS", "SpecialPoint", "UncheckedRun", "branch_end",
-           "check_strain_range", "scene_branches", "unchecked_symmetric_run"]
+           "check_strain_range", "scene_branches", "sweep_for_branches", "unchecked_symmetric_run"]

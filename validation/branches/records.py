@@ -201,7 +201,7 @@ class Branches(Record):
     the protocol's pushes (lo, hi) across which the rows dropped; fold_stable is None when no
     fold lies there (the rows then drop continuously along a stable branch, no instability).
     ``symmetry``: the scene's symmetries (element names); ``branch_points``: every located
-    point of the diagram; ``modes``: their null vectors as maps; ``closure``: the largest
+    point of the diagram; ``modes``: the null vectors of the distinct ones as maps; ``closure``: the largest
     distance (R) of a protocol minimum between the pitchfork and the path's first fold after it
     from the stable part of a tine, over the minima a tine reaches (None: not checked or none);
     ``closure_missed``: the minima there no tine reaches."""

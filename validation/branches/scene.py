@@ -107,6 +107,20 @@ def _named(packing, dia: Diagram | None):
     return pitchfork, fold
 
 
+def distinct_modes(points, modes) -> tuple:
+    """The modes of the distinct located points only (a point met on both tines of a pitchfork,
+    or on the stable path and a tine, has the same null vector up to a symmetry): the first of
+    each (kind, strain to 1e-9, index change)."""
+    seen, out = set(), []
+    by_point = {m.point: m for m in modes}
+    for k, p in enumerate(points):
+        key = (p.kind, round(p.value, 9), tuple(p.morse_index))
+        if key not in seen and k in by_point:
+            seen.add(key)
+            out.append(by_point[k])
+    return tuple(out)
+
+
 def _closure(packing, path, dia, tol):
     """validation.branches.path.closure over every tine of the diagram, from its first pitchfork
     to the path's first fold after it (where the branch the protocol rides from the pitchfork
@@ -167,4 +181,4 @@ def scene_branches(scene, *, ds=DEFAULT_STEP, strain_max=0.6, symmetric=None, ei
     return Branches(scene.name, scene.m, scene.seed, fold_stable, pitchfork, fold_sym,
                     path_folds(packing, path), tuple(records), scaling, pushes,
                     time.perf_counter() - t0, tuple(g.name for g in group.elements),
-                    tuple(points), tuple(modes), closed, missed)
+                    tuple(points), distinct_modes(points, modes), closed, missed)
