@@ -87,7 +87,8 @@ def diagram_table(record) -> list[str]:
                      else "—", _contact(p),
                      "—" if loc is None else f"{loc.participation_ratio:.2f}",
                      "—" if loc is None else f"{loc.mean_distance:.1f} / {loc.box_mean_distance:.1f}",
-                     f"{100 * p.error:.0e} %" + ("" if p.converged else " (not converged)")])
+                     ("—" if p.error is None else f"{100 * p.error:.0e} %")
+                     + ("" if p.converged else " (not converged)")])
     return table(("strain", "kind", "breaks", "criticality", "Morse index", "on branches",
                   "tines", "contacts", "participation", "mean distance / uniform (R)", "error"),
                  rows)

@@ -152,3 +152,22 @@ def test_a_corner_is_stepped_across_with_the_state_as_parameter():
                          steps_after_fold=3, locate=False)
     assert any(name == "corner" for name, _, _ in br.crossings)
     assert max(p.x[0] for p in br.points) > 0.02 and max(p.p for p in br.points) <= p0 + 1e-12
+
+
+@pytest.mark.parametrize("offset", [-0.3, 1e-3])
+def test_block_spectrum_of_a_large_block_agrees_with_dense(offset):
+    """Beyond DENSE_MAX rows: the count from the LDL^T inertia, the lowest eigenvalue by
+    shift-invert Lanczos (warm start or none), the k lowest pairs by ARPACK."""
+    from sim.continuation.spectrum import DENSE_MAX, block_summary, lowest_pairs
+    n = DENSE_MAX + 100
+    rng = np.random.default_rng(4)
+    a = sp.random(n, n, density=0.01, random_state=5)
+    a = (0.05 * (a + a.T) + sp.diags(np.linspace(offset, 2.0, n) + offset)).tocsr()
+    lam = np.linalg.eigvalsh(a.toarray())
+    floor = -1e-9
+    count, low, vec = block_summary(a, floor, guess=lam[0] * 0.9, v0=rng.standard_normal(n),
+                                    with_vector=True)
+    assert count == int(np.sum(lam < floor)) and low == pytest.approx(lam[0], abs=1e-10)
+    assert np.linalg.norm(a @ vec - low * vec) < 1e-8
+    pl, pv = lowest_pairs(a, 3, guess=lam[0])
+    assert np.allclose(pl, lam[:3], atol=1e-10)

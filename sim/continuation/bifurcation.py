@@ -73,6 +73,13 @@ def spectra_of(sym: Symmetric, trivial_summary=None):
     ``trivial_summary(x, p, factor)``, when given, gives the trivial block's pair (e.g. from the
     factor's inertia and an inverse iteration of a large full problem)."""
     trivial = sym.group.characters[0]
+    last = {}  # block -> (lowest, vector) at the previous point: the large blocks' warm start
+
+    def summary(chi, matrix, floor):
+        guess, v0 = last.get(chi, (0.0, None))
+        n, lam, v = block_summary(matrix, floor, guess, v0, with_vector=True)
+        last[chi] = (lam, v)
+        return n, lam
 
     def spectra(z, p, fac):
         x = sym.to_x(z, p)
@@ -83,9 +90,9 @@ def spectra_of(sym: Symmetric, trivial_summary=None):
         elif getattr(fac, "eigenvalues", None) is not None:  # the restricted Jacobian's, dense
             out = {trivial: (fac.n_negative, float(fac.eigenvalues[0]))}
         else:
-            out = {trivial: block_summary((sym.S.T @ jac @ sym.S).tocsr(), floor)}
+            out = {trivial: summary(trivial, (sym.S.T @ jac @ sym.S).tocsr(), floor)}
         for chi in sym.blocks:
-            out[chi] = block_summary(sym.block(chi, z, p, jac), floor)
+            out[chi] = summary(chi, sym.block(chi, z, p, jac), floor)
         return out
     return spectra
 

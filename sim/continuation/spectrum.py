@@ -56,10 +56,34 @@ def count_below(matrix, floor):
     return SymmetricLDL(matrix - floor * scipy.sparse.identity(n, format="csr")).n_negative
 
 
-def block_summary(matrix, floor, guess=0.0):
-    """(eigenvalues below ``floor``, lowest eigenvalue) of ``matrix``."""
+def _nearest_above(ldl, matrix, shift, v0):
+    """The eigenpair of ``matrix`` nearest ``shift`` (the lowest when matrix - shift I is positive
+    definite, ``ldl`` its factor): shift-invert Lanczos (ARPACK) with that factor, started from
+    ``v0`` (the previous point's vector) when given."""
+    n = matrix.shape[0]
+    op = scipy.sparse.linalg.LinearOperator((n, n), matvec=ldl.solve, dtype=float)
+    start = None if v0 is None or np.shape(v0) != (n,) else np.asarray(v0, float)
+    lam, vec = scipy.sparse.linalg.eigsh(matrix, k=1, sigma=shift, which="LM", OPinv=op,
+                                         v0=start, tol=1e-10)
+    return float(lam[0]), vec[:, 0]
+
+
+def block_summary(matrix, floor, guess=0.0, v0=None, with_vector=False):
+    """(eigenvalues below ``floor``, lowest eigenvalue) of ``matrix`` (and its eigenvector with
+    ``with_vector``). Large matrices: the count from the LDL^T of matrix - floor I; the lowest by
+    shift-invert Lanczos with that factor when nothing lies below the floor, else with the factor
+    of matrix - s I for a shift s below the spectrum found from ``guess``, started from ``v0``
+    (the previous point's vector)."""
     n = matrix.shape[0]
     if n <= DENSE_MAX:
-        lam = scipy.linalg.eigvalsh(matrix.toarray())
-        return int(np.sum(lam < floor)), float(lam[0])
-    return count_below(matrix, floor), float(lowest_pairs(matrix, 1, guess)[0][0])
+        lam, vec = scipy.linalg.eigh(matrix.toarray())
+        out = (int(np.sum(lam < floor)), float(lam[0]))
+        return out + (vec[:, 0],) if with_vector else out
+    eye = scipy.sparse.identity(n, format="csr")
+    ldl = SymmetricLDL(matrix - floor * eye)
+    count, shift = ldl.n_negative, floor
+    if count:
+        shift = _shift_below(matrix, guess)
+        ldl = SymmetricLDL(matrix - shift * eye)
+    lam, v = _nearest_above(ldl, matrix, shift, v0)
+    return (count, lam, v) if with_vector else (count, lam)

@@ -5,8 +5,8 @@ Between two consecutive points k, k + 1 of a branch whose Morse indices differ, 
 must lie with the same index change (before, after): on that branch, between the same points or
 the pair before or after (at a fold the count can change a step before or after the strain turns);
 or, for a segment of the stable path (continued in all coordinates, where a symmetric state's
-pitchfork shows only as the index change at which the segment stops), on any branch inside the
-pair's strain bracket.
+pitchfork shows only as the index change at which the segment stops), a pitchfork or branch point
+of any branch inside the pair's strain bracket with the same index before it.
 """
 from __future__ import annotations
 
@@ -31,12 +31,14 @@ class IndexChange(Record):
 
 
 def _explains(p, k, i, br, lo, hi, before, after) -> bool:
-    if tuple(p.morse_index) != (before, after):
-        return False
     if p.branch == k:
-        return bool(p.bracket) and abs(p.bracket[0] - i) <= 1
+        return (tuple(p.morse_index) == (before, after) and bool(p.bracket)
+                and abs(p.bracket[0] - i) <= 1)
     a, b = min(lo, hi), max(lo, hi)
-    return br.from_point is None and not br.symmetric and a - 1e-12 <= p.value <= b + 1e-12
+    # a path segment's stop at a symmetric state's pitchfork: the diagram's point there (its own
+    # index change may count a second block crossing within the same step)
+    return (br.from_point is None and not br.symmetric and p.kind != "fold"
+            and p.morse_index[0] == before and a - 1e-12 <= p.value <= b + 1e-12)
 
 
 def index_changes(record) -> tuple:

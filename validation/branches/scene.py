@@ -70,11 +70,12 @@ def branch_end(branch):
 
 
 def _known(bif, dia) -> bool:
-    """Whether the diagram located the path's branch point ``bif`` already (the same index change
-    within 1e-6 in strain: a symmetric state's pitchfork, met by the path in all coordinates)."""
+    """Whether the diagram located the path's branch point ``bif`` already (a pitchfork within
+    1e-6 in strain: a symmetric state's pitchfork, met by the path in all coordinates; the
+    diagram's index change may count two blocks crossing within one step)."""
     if bif.kind == FOLD or dia is None:
         return False
-    return any(tuple(b.morse_index) == tuple(bif.morse_index) and abs(b.p - bif.p) < 1e-6
+    return any(b.kind != FOLD and abs(b.p - bif.p) < 1e-6
                for c in dia.branches for b in c.located)
 
 
