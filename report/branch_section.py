@@ -112,15 +112,34 @@ def closure_line(name, record) -> str:
     return text + "."
 
 
+def symmetric_points(record) -> str:
+    """The located points of the fully symmetric branch in order: "P" a pitchfork, "F" a fold,
+    "B" another branch point, with its strain (%) and, for a pitchfork, the symmetry it breaks
+    (x, y, or xy when both mirrors)."""
+    k = next((i for i, b in enumerate(record.branches) if b.symmetric), None)
+    if k is None:
+        return "—"
+    short = {"x-mirror": "x", "y-mirror": "y", "half-turn": "r"}
+    out = []
+    for p in sorted((p for p in record.branch_points if p.branch == k), key=lambda p: p.value):
+        tag = {"pitchfork": "P", "fold": "F"}.get(p.kind, "B")
+        broken = "".join(short.get(b, "?") for b in p.broken_symmetry if b != "half-turn") or (
+            "r" if p.broken_symmetry else "")
+        out.append(f"{tag}{'(' + broken + ')' if broken else ''} {100 * p.value:.3f}")
+    return ", ".join(out)
+
+
 def size_branches_table(sizes) -> list[str]:
-    """The size series' named points, symmetries and fold fits: ``sizes`` = ((m, Branches), ...)."""
+    """The size series' named points, symmetries, every located point of the symmetric branch and
+    the fold fits: ``sizes`` = ((m, Branches), ...)."""
     rows = []
     for m, r in sizes:
         pf = next((p for p in r.branch_points if p.kind == "pitchfork"
                    and r.pitchfork is not None and p.value == r.pitchfork.value), None)
         rows.append([f"m = {m}", f"{r.m} × {r.m - 1}", ", ".join(r.symmetry) or "none"]
                     + [pct(None if r.point(k) is None else r.point(k).value, 4) for k in POINT_TITLES]
-                    + ["—" if pf is None else (pf.criticality or "—"),
-                       str(sum(1 for p, _ in distinct(r))), scaling_cell(r.fold_scaling)])
+                    + ["—" if pf is None else (pf.criticality or "—"), symmetric_points(r),
+                       scaling_cell(r.fold_scaling)])
     return table(("size", "m × n", "symmetries", *POINT_TITLES.values(), "pitchfork is",
-                  "special points", "slope of log λ at fold_stable (1/2 at a smooth fold)"), rows)
+                  "the symmetric branch's points (%; P pitchfork breaking x, y or both, F fold)",
+                  "slope of log λ at fold_stable (1/2 at a smooth fold)"), rows)
