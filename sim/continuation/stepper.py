@@ -92,8 +92,8 @@ def _crossings(cur, new, k):
 def march(system, first, *, ds, direction=1, p_min=-math.inf, p_max=math.inf, ds_min=None,
           ds_max=None, max_steps=400, max_folds=1, steps_after_fold=0, tol=1e-10, max_iter=8,
           cos_min=0.98, monitors=None, spectra=None, locate=True, fold_tol_p=1e-12,
-          fold_tol_res=None, stop_at_branch_point=False, fold_window=None, stop_on=(),
-          corner_direction=None) -> Branch:
+          fold_tol_res=None, stop_at_branch_point=False, fold_window=None, fold_retreat=None,
+          stop_on=(), corner_direction=None) -> Branch:
     """Follow the branch from its point ``first`` (a :class:`.base.Point`, oriented by its
     tangent) until p leaves [p_min, p_max], ``max_folds`` folds were passed (then
     ``steps_after_fold`` more points), ``max_steps`` points, or the step falls below ``ds_min``.
@@ -108,7 +108,8 @@ def march(system, first, *, ds, direction=1, p_min=-math.inf, p_max=math.inf, ds
     ``fold_window``: stop ``fold_window`` points after a fold unless a fold back to a forward
     (sign of p's change ``direction``), stable (index 0) branch comes first (then go on, up to
     ``max_folds``): a fold pair of a small hysteresis loop (a contact switching) is passed, the
-    branch's end is not.
+    branch's end is not. ``fold_retreat``: the window also lasts while p stays within
+    fold_retreat of that fold (up to 4 windows): a loop of many small steps is passed too.
     ds (default bounds ds / 4096 and 8 ds) is arclength in the weighted norm; a sharply curved
     fold may need the small lower bound."""
     ds_min = ds / 4096.0 if ds_min is None else ds_min
@@ -117,7 +118,7 @@ def march(system, first, *, ds, direction=1, p_min=-math.inf, p_max=math.inf, ds
     ds0 = ds
     pts = [first]
     folds, crossings = [], []
-    after = None
+    after = end_p = None
     reason = f"max_steps ({max_steps})"
     while len(pts) < max_steps:
         cur = pts[-1]
@@ -156,11 +157,14 @@ def march(system, first, *, ds, direction=1, p_min=-math.inf, p_max=math.inf, ds
                 # fold ends the branch unless such a fold follows within the window
                 back = new.t_p * (1 if direction > 0 else -1) > 0 and morse_index(new) == 0
                 after = None if back else fold_window
+                end_p = None if back else (new.p if end_p is None else end_p)
         if not p_min <= new.p <= p_max:
             reason = f"p left [{p_min}, {p_max}]"
             break
         if after is not None:
-            if after <= 0:
+            near = (fold_retreat is not None and end_p is not None
+                    and abs(new.p - end_p) < fold_retreat and after > -3 * (fold_window or 0))
+            if after <= 0 and not near:
                 reason = f"{len(folds)} fold(s) passed"
                 break
             after -= 1

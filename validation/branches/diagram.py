@@ -41,6 +41,9 @@ from sim.minimize import relax
 #: hysteresis loop after which the branch goes on, stable again)
 MAX_FOLDS = 8
 FOLD_WINDOW = 12
+#: ... and while the strain stays within FOLD_RETREAT of the fold (a loop of many small steps:
+#: one-point m = 32's subcritical tines turn back stable 3e-4 below their fold after 16 points)
+FOLD_RETREAT = 1e-3
 #: the largest first step of a tine along the null vector (R; the vector is a unit vector over
 #: all 2N coordinates)
 TINE_AMPLITUDE = 0.05
@@ -123,7 +126,7 @@ def symmetric_start(scene, packing, group, eps0, tol):
 
 def _options(tol, ds, p_min, p_max):
     return dict(ds=ds, p_min=p_min, p_max=p_max, max_folds=MAX_FOLDS, steps_after_fold=3,
-                fold_window=FOLD_WINDOW, tol=tol)
+                fold_window=FOLD_WINDOW, fold_retreat=FOLD_RETREAT, tol=tol)
 
 
 def _amplitude(bif):

@@ -127,9 +127,10 @@ def stable_part(cont: Continued):
     return [(a, b) for a, b in zip(pts[:-1], pts[1:]) if morse_index(a) == 0 == morse_index(b)]
 
 
-def state_on(cont: Continued, p, tol):
-    """The state (2N,) of the stable part of ``cont`` at strain p (Newton at fixed p from the
-    nearer end of a stable segment spanning p), or None."""
+def states_on(cont: Continued, p, tol) -> list:
+    """The states (2N,) of the stable parts of ``cont`` at strain p, one for each stable segment
+    spanning p (Newton at fixed p from its nearer end; a loop can give several)."""
+    out = []
     for a, b in stable_part(cont):
         if min(a.p, b.p) <= p <= max(a.p, b.p):
             start = a if abs(a.p - p) <= abs(b.p - p) else b
@@ -137,9 +138,9 @@ def state_on(cont: Continued, p, tol):
             try:
                 z = newton_fixed(cont.system, guess, p, tol=tol)[0]
             except RuntimeError:
-                return None
-            return cont.sym.to_x(z, p)
-    return None
+                continue
+            out.append(cont.sym.to_x(z, p))
+    return out
 
 
 def closure(packing, path: Path, tines, lo, hi, tol):
@@ -153,7 +154,7 @@ def closure(packing, path: Path, tines, lo, hi, tol):
             continue
         x0 = path.frames[s.step].ravel()
         x = newton_fixed(packing.system(x0), x0, s.strain, tol=tol)[0]
-        near = [y for y in (state_on(t, s.strain, tol) for t in tines) if y is not None]
+        near = [y for t in tines for y in states_on(t, s.strain, tol)]
         if not near:
             missed += 1
             continue
