@@ -93,7 +93,7 @@ def march(system, first, *, ds, direction=1, p_min=-math.inf, p_max=math.inf, ds
           ds_max=None, max_steps=400, max_folds=1, steps_after_fold=0, tol=1e-10, max_iter=8,
           cos_min=0.98, monitors=None, spectra=None, locate=True, fold_tol_p=1e-12,
           fold_tol_res=None, stop_at_branch_point=False, fold_window=None, fold_retreat=None,
-          stop_on=(), corner_direction=None) -> Branch:
+          stop_on=(), corner_direction=None, index=morse_index) -> Branch:
     """Follow the branch from its point ``first`` (a :class:`.base.Point`, oriented by its
     tangent) until p leaves [p_min, p_max], ``max_folds`` folds were passed (then
     ``steps_after_fold`` more points), ``max_steps`` points, or the step falls below ``ds_min``.
@@ -110,6 +110,8 @@ def march(system, first, *, ds, direction=1, p_min=-math.inf, p_max=math.inf, ds
     ``max_folds``): a fold pair of a small hysteresis loop (a contact switching) is passed, the
     branch's end is not. ``fold_retreat``: the window also lasts while p stays within
     fold_retreat of that fold (up to 4 windows): a loop of many small steps is passed too.
+    ``index(point)``: the index that says "stable" there (default the Morse index, every block;
+    a branch of symmetric states may pass ``lambda pt: pt.n_negative``, stable among them).
     ds (default bounds ds / 4096 and 8 ds) is arclength in the weighted norm; a sharply curved
     fold may need the small lower bound."""
     ds_min = ds / 4096.0 if ds_min is None else ds_min
@@ -155,7 +157,7 @@ def march(system, first, *, ds, direction=1, p_min=-math.inf, p_max=math.inf, ds
             elif fold_window is not None:
                 # a fold back to a forward, stable branch closes a small loop: go on; any other
                 # fold ends the branch unless such a fold follows within the window
-                back = new.t_p * (1 if direction > 0 else -1) > 0 and morse_index(new) == 0
+                back = new.t_p * (1 if direction > 0 else -1) > 0 and index(new) == 0
                 after = None if back else fold_window
                 end_p = None if back else (new.p if end_p is None else end_p)
         if not p_min <= new.p <= p_max:

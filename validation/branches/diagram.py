@@ -41,8 +41,9 @@ from sim.minimize import relax
 #: hysteresis loop after which the branch goes on, stable again)
 MAX_FOLDS = 8
 FOLD_WINDOW = 12
-#: ... and while the strain stays within FOLD_RETREAT of the fold (a loop of many small steps:
-#: one-point m = 32's subcritical tines turn back stable 3e-4 below their fold after 16 points)
+#: ... and, for the tines, while the strain stays within FOLD_RETREAT of the fold (a loop of many
+#: small steps: one-point m = 32's subcritical tines turn back stable 3e-4 below their fold after
+#: 16 points)
 FOLD_RETREAT = 1e-3
 #: the largest first step of a tine along the null vector (R; the vector is a unit vector over
 #: all 2N coordinates)
@@ -153,8 +154,12 @@ def diagram(scene, packing, group, *, eps0, strain_max, ds, tol, switch_max=None
     switch_max, whichever is larger."""
     spectra = spectra_for(packing)
     sym, system, z0 = symmetric_start(scene, packing, group, eps0, tol)
-    br = continue_branch(system, z0, eps0, spectra=spectra(sym), corner_direction=None,
-                         **_options(tol, ds, -math.inf, strain_max))
+    # stable among the symmetric states (its own restricted problem's count), as the minimizer
+    # riding it sees it: its small loops are passed as before the blocks were monitored
+    # (its window in points only, as before the tines: with FOLD_RETREAT too, one-point m = 20's
+    # symmetric branch would pass its 8.786 / 8.725 % fold pair and end at 10.96 %)
+    br = continue_branch(system, z0, eps0, spectra=spectra(sym), index=lambda pt: pt.n_negative,
+                         **(_options(tol, ds, -math.inf, strain_max) | {"fold_retreat": None}))
     first = Continued(sym, system, br, tuple(branch_points(sym, system, br, tol=tol)), None,
                       None, None)
     out = [first]

@@ -51,18 +51,20 @@ def check_step(ds):
         raise ValueError(f"ds (continuation step) must be finite and > 0, got {ds!r}")
 
 
-def branch_end(branch):
+def branch_end(branch, index=lambda pt: pt.n_negative):
     """Index into branch.folds of the fold where the branch of minima really ends: the first fold
-    after which the branch does not turn forward again at a later fold to become stable (Morse
-    index 0) again; a fold pair that does is a small hysteresis loop, passed by a quasi-static
-    path with a tiny jump. None if the branch has no such fold."""
+    after which the branch does not turn forward again at a later fold to become stable again
+    (``index`` 0 there: by default the count of the branch's own restricted problem, stable among
+    the states of its symmetry, as a minimizer riding the symmetric branch sees it); a fold pair
+    that does is a small hysteresis loop, passed by a quasi-static path with a tiny jump. None if
+    the branch has no such fold."""
     pts = branch.points
     flips = [k for k in range(1, len(pts)) if (pts[k].t_p < 0.0) != (pts[k - 1].t_p < 0.0)]
     flips = flips[:len(branch.folds)]
     j = 0
     while j < len(flips):
         back = (j + 1 < len(flips) and pts[flips[j + 1]].t_p > 0.0
-                and morse_index(pts[flips[j + 1]]) == 0)
+                and index(pts[flips[j + 1]]) == 0)
         if not back:
             return j if branch.folds[j] is not None else None
         j += 2
