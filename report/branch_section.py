@@ -17,7 +17,7 @@ def distinct(record):
     the number of branches each lies on: [(point, count)] in order."""
     seen = {}
     for p in record.branch_points:
-        key = (p.kind, round(p.value, 9), tuple(p.morse_index))
+        key = p.identity
         if key in seen:
             seen[key][1] += 1
         else:
@@ -33,8 +33,11 @@ def scaling_cell(sc) -> str:
         return (f"no smooth window (a contact at overlap {sc.nearest_overlap:.1g} R; "
                 f"{sc.dropped} samples not smooth)")
     note = "" if sc.smooth else (f"; {sc.dropped} farther samples dropped (contact not smooth "
-                                 f"beyond ε_c − ε = {sc.switch_distance:.1g})")
-    return f"{value_err(sc.slope, sc.error)} ({sc.n_points} points{note})"
+                                 f"beyond ε_c − ε = {sc.switch_distance:.1g}, nearest overlap "
+                                 f"{sc.nearest_overlap:.1g} R)")
+    blind = "" if sc.smooth or sc.slope_all is None else (
+        f"; over all {sc.n_all} samples {value_err(sc.slope_all, sc.error_all)}")
+    return f"{value_err(sc.slope, sc.error)} ({sc.n_points} points{note}{blind})"
 
 
 def branch_points_table(checks) -> list[str]:
@@ -104,9 +107,14 @@ def closure_line(name, record) -> str:
     if missing:
         text += " (not located: " + ", ".join(f"branch {c.branch} in [{pct(min(c.lo, c.hi), 4)}, "
                                              f"{pct(max(c.lo, c.hi), 4)}]" for c in missing) + ")"
-    if record.closure is not None:
-        text += (f"; the protocol's minima between the pitchfork and the path's next fold lie on "
-                 f"a tine to {record.closure:.1g} R")
+    win = record.closure_window
+    if win is not None:
+        where = (f"between the pitchfork ({pct(win[0], 4)}) and the path's next fold or the end of "
+                 f"the tines' stable parts ({pct(win[1], 4)})")
+        if record.closure is not None:
+            text += f"; the protocol's minima {where} lie on a tine to {record.closure:.1g} R"
+        elif not record.closure_missed:
+            text += f"; no protocol minimum lies {where}"
     if record.closure_missed:
         text += f" ({record.closure_missed} of them on no continued tine)"
     return text + "."

@@ -48,3 +48,6 @@ def test_anomalous_slopes_are_one_half_where_the_branch_is_smooth(name, m):
         r = fold_scaling(pk, path.segments[s].system, f, tol=RESIDUAL_TOL)
     assert not r.smooth and r.dropped >= 1 and r.nearest_overlap < 1e-3
     assert r.n_points >= 4 and abs(r.slope - 0.5) < 0.005
+    # blind to the contacts, the fit over every stable sample is the anomaly: far from 1/2
+    assert r.n_all == r.n_points + r.dropped and r.slope_all < r.slope - 0.015
+    assert abs(r.slope_all - 0.5) > 5 * r.error_all

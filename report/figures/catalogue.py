@@ -174,13 +174,14 @@ FIGURES = (
                  f"Bifurcation diagram, {n}: (a) the order parameter (amplitude along the primary "
                  "pitchfork's null vector) of every continued branch, the Morse index as line style "
                  "(0 solid, 1 dashed, 2 dotted, 3+ dash-dot; red the symmetric branch, one colour "
-                 "per pitchfork's pair of tines, grey the protocol's stable path), each located "
-                 "point marked by kind and numbered as in the legend (a cross: a contact opens or "
-                 "closes near it); (b) the piston force along them, the paper's value (dotted) and "
+                 "per pitchfork's pair of tines, the protocol's stable path a pale band beneath the "
+                 "tine it follows), each located point marked by kind and numbered as in the legend "
+                 "(a cross: a contact opens or closes near it); (b) the piston force along them, the paper's value (dotted) and "
                  "the bisected brackets (bands); (c) the lowest eigenvalue of each isotypic block of "
                  "the Hessian along the symmetric branch (thin: the tines' lowest); (d) λ_min below "
                  "the stable fold against the distance to it where the branch is smooth, slope 1/2 "
-                 "for a fold.", _bifurcation(n))
+                 "for a fold; (e), (f) panel (a) zoomed on the crowded clusters of located points "
+                 "(shaded in (a)): the primary pitchfork's, then the stable fold's.", _bifurcation(n))
       for n in DIAGRAM_SCENES),
     *(FigureSpec(f"fig_modes_{n.replace('-', '_')}",
                  f"Null vectors, {n}: the null vector of each distinct special point (numbered as in "

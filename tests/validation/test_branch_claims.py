@@ -26,7 +26,8 @@ def _record(fold_stable=0.0655987, pitchfork=0.0224600, fold_symmetric=0.0878622
         pitchfork=None if pitchfork is None else _sp(pitchfork, "pitchfork"),
         fold_symmetric=None if fold_symmetric is None else _sp(fold_symmetric),
         folds=[_sp(fold_stable)], branches=[], fold_scaling=None, vanish_pushes=None, wall_s=0.0,
-        symmetry=[], branch_points=[], modes=[], closure=None, closure_missed=0))
+        symmetry=[], branch_points=[], modes=[], closure=None, closure_missed=0,
+        closure_window=None))
 
 
 def _event(lo, hi):
@@ -188,7 +189,8 @@ def test_branch_records_read_back_unchanged():
     rec = _record().to_json() | dict(
         fold_scaling=dict(slope=0.5, error=1e-3, n_points=4, distances=[1e-3, 1e-4, 1e-5, 1e-6],
                           eigenvalues=[1e-2, 3e-3, 1e-3, 3e-4], smooth=False, dropped=2,
-                          switch_distance=1e-3, nearest_overlap=3e-5),
+                          switch_distance=1e-3, nearest_overlap=3e-5, slope_all=0.3,
+                          error_all=0.01, n_all=7),
         vanish_pushes=[0.065, 0.066],
         branches=[dict(points=[dict(strain=0.01, energy=0.1, piston_force=0.4,
                                     lowest_eigenvalue=None, morse_index=0, order_parameter=None,

@@ -189,6 +189,13 @@ def test_bifurcation_figures_draw_every_branch_and_point(one_point):
     labels = [t.get_text() for t in fig.legends[0].get_texts()]
     assert sum(1 for t in labels if "pitchfork" in t) >= 1
     assert len([t for t in labels if t[:1].isdigit()]) == len(distinct_points(b))
+    assert sum(1 for t in labels if t.startswith("tines of")) >= 1
+    # the zoom on the primary pitchfork's cluster: the subcritical turn (a fold just below it)
+    zoom = fig.axes[4]
+    lo, hi = zoom.get_xlim()
+    assert lo < 100 * b.pitchfork.value < hi and hi - lo < 0.2 * 100 * b.fold_stable.value
+    turn = [p.value for p in b.branch_points if p.kind == "fold" and p.value < b.pitchfork.value]
+    assert turn and lo < 100 * max(turn) < hi
     modes = fig_null_modes(b)
     assert modes is not None and len([a for a in modes.axes if a.get_title()]) >= 2
 

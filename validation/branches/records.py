@@ -159,6 +159,23 @@ class LocatedPoint(Record):
     tines: int = 0
     bracket: tuple = ()
 
+    @property
+    def identity(self) -> tuple:
+        """The point across branches (a point met on both tines of a pitchfork, or on the stable
+        path and a tine, is one point): kind, strain to 1e-9, index change."""
+        return (self.kind, round(self.value, 9), tuple(self.morse_index))
+
+
+def distinct_points(points) -> list:
+    """Indices of the located ``points`` that differ (LocatedPoint.identity), first copy of
+    each, in order."""
+    seen, out = set(), []
+    for k, p in enumerate(points):
+        if p.identity not in seen:
+            seen.add(p.identity)
+            out.append(k)
+    return out
+
 
 @dataclass(frozen=True)
 class NullMode(Record):
@@ -180,7 +197,9 @@ class FoldScaling(Record):
     number of points fitted, their ``distances`` eps_c - eps and ``eigenvalues``; ``smooth``:
     whether every stable sample was smooth (no contact switched, no overlap changed by more than
     10 %), ``dropped``: the samples left out, ``switch_distance``: eps_c - eps of the nearest of
-    them (None), ``nearest_overlap``: the smallest overlap of a contact at the fold (R)."""
+    them (None), ``nearest_overlap``: the smallest overlap of a contact at the fold (R);
+    ``slope_all``, ``error_all``, ``n_all``: the same fit over every stable sample, smooth or not
+    (what a fit blind to the contacts gives: the anomaly the smooth window explains)."""
 
     TUPLES = ("distances", "eigenvalues")
 
@@ -193,6 +212,9 @@ class FoldScaling(Record):
     dropped: int = 0
     switch_distance: float | None = None
     nearest_overlap: float | None = None
+    slope_all: float | None = None
+    error_all: float | None = None
+    n_all: int = 0
 
 
 @dataclass(frozen=True)
@@ -204,13 +226,14 @@ class Branches(Record):
     point of the diagram; ``modes``: the null vectors of the distinct ones as maps; ``closure``: the largest
     distance (R) of a protocol minimum between the pitchfork and the path's first fold after it
     from the stable part of a tine, over the minima a tine reaches (None: not checked or none);
-    ``closure_missed``: the minima there no tine reaches."""
+    ``closure_missed``: the minima there no tine reaches; ``closure_window``: (lo, hi) the
+    strains between which the minima were compared (None: not checked)."""
 
     NESTED = {"fold_stable": SpecialPoint, "pitchfork": SpecialPoint,
               "fold_symmetric": SpecialPoint, "folds": ("tuple", SpecialPoint),
               "branches": ("tuple", BranchRecord), "fold_scaling": FoldScaling,
               "branch_points": ("tuple", LocatedPoint), "modes": ("tuple", NullMode)}
-    TUPLES = ("vanish_pushes", "symmetry")
+    TUPLES = ("vanish_pushes", "symmetry", "closure_window")
 
     scene: str
     m: int
@@ -228,6 +251,7 @@ class Branches(Record):
     modes: tuple = ()
     closure: float | None = None
     closure_missed: int = 0
+    closure_window: tuple | None = None
 
     def point(self, name: str) -> SpecialPoint | None:
         """The special point ``name`` (one of POINT_KINDS)."""

@@ -14,7 +14,10 @@ than ``SMOOTH_RTOL`` of its value at the fold; the fit uses the smooth samples n
 to the first that is not (``FoldScaling.smooth`` False when any was left out, ``dropped`` their
 number, ``switch_distance`` the nearest left out's eps_c - eps, ``nearest_overlap`` the smallest
 overlap of a contact at the fold). Fewer than MIN_POINTS smooth samples: no slope (None), the
-branch is not smooth on any sampled scale.
+branch is not smooth on any sampled scale. The fit over every stable sample (``slope_all``) is kept
+beside it: blind to the contacts, it is what the anomalous slopes were (one-point m = 32 over the
+former window of 7 arclengths 1e-3..1e-6: 0.29; near the fold the local slope is 1/2 and drifts
+down once the nearly tangent contact's overlap has changed by a fair part of itself).
 """
 from __future__ import annotations
 
@@ -69,10 +72,20 @@ def samples(packing, system, fold, sign, arclengths=SCALING_ARCLENGTHS, tol=1e-1
     return out
 
 
+def _fit(pts):
+    """(slope, standard error) of log lambda against log(eps_c - eps) over the samples ``pts``,
+    (None, None) below MIN_POINTS."""
+    if len(pts) < MIN_POINTS:
+        return None, None
+    (slope, _), cov = np.polyfit(np.log([q[0] for q in pts]), np.log([q[1] for q in pts]), 1,
+                                 cov=True)
+    return float(slope), float(math.sqrt(cov[0, 0]))
+
+
 def fold_scaling(packing, system, fold, arclengths=SCALING_ARCLENGTHS, tol=1e-11):
     """The :class:`FoldScaling` of the located fold ``fold`` (a sim Special of the full problem
-    ``system``), fitted on its stable side where the branch is smooth (module docstring), or
-    None when neither side has a stable sample."""
+    ``system``), fitted on its stable side where the branch is smooth (module docstring) and over
+    every stable sample, or None when neither side has a stable sample."""
     best = []
     for sign in (1.0, -1.0):
         pts = samples(packing, system, fold, sign, arclengths, tol)
@@ -82,14 +95,10 @@ def fold_scaling(packing, system, fold, arclengths=SCALING_ARCLENGTHS, tol=1e-11
         return None
     cut = next((k for k, (_, _, ok) in enumerate(best) if not ok), len(best))
     kept = best[:cut]
-    d = np.array([q[0] for q in kept])
-    lam = np.array([q[1] for q in kept])
-    slope = err = None
-    if len(kept) >= MIN_POINTS:
-        (slope, _), cov = np.polyfit(np.log(d), np.log(lam), 1, cov=True)
-        slope, err = float(slope), float(math.sqrt(cov[0, 0]))
+    slope, err = _fit(kept)
+    slope_all, err_all = _fit(best)
     overlaps = [-g for g in gaps(packing, fold.x, fold.p).values() if g < 0.0]
-    return FoldScaling(slope, err, len(kept), tuple(float(q) for q in d[::-1]),
-                       tuple(float(q) for q in lam[::-1]), cut == len(best), len(best) - cut,
+    return FoldScaling(slope, err, len(kept), tuple(float(q[0]) for q in kept[::-1]),
+                       tuple(float(q[1]) for q in kept[::-1]), cut == len(best), len(best) - cut,
                        None if cut == len(best) else best[cut][0],
-                       min(overlaps) if overlaps else None)
+                       min(overlaps) if overlaps else None, slope_all, err_all, len(best))

@@ -24,8 +24,8 @@ from .classify import (branch_record, diagram_records, located_point, order_para
                        special)
 from .diagram import Diagram, diagram
 from .modes import null_mode
-from .path import closure, path_folds, stable_path, sweep_for_branches
-from .records import Branches
+from .path import closure, path_folds, stable_part, stable_path, sweep_for_branches
+from .records import Branches, distinct_points
 from .scaling import fold_scaling
 
 #: the strain range continuation may explore (fractions)
@@ -113,27 +113,26 @@ def _named(packing, dia: Diagram | None):
 def distinct_modes(points, modes) -> tuple:
     """The modes of the distinct located points only (a point met on both tines of a pitchfork,
     or on the stable path and a tine, has the same null vector up to a symmetry): the first of
-    each (kind, strain to 1e-9, index change)."""
-    seen, out = set(), []
+    each (records.distinct_points)."""
     by_point = {m.point: m for m in modes}
-    for k, p in enumerate(points):
-        key = (p.kind, round(p.value, 9), tuple(p.morse_index))
-        if key not in seen and k in by_point:
-            seen.add(key)
-            out.append(by_point[k])
-    return tuple(out)
+    return tuple(by_point[k] for k in distinct_points(points) if k in by_point)
 
 
 def _closure(packing, path, dia, tol):
     """validation.branches.path.closure over every tine of the diagram, from its first pitchfork
     to the path's first fold after it (where the branch the protocol rides from the pitchfork
-    ends); (None, 0) without either."""
+    ends) or, when sooner, to the largest strain of the tines' stable parts (the stable tine
+    ends in a fold there and the protocol jumps to a branch of its own, continued from its next
+    minimum: two-point's tines end at 0.1079 %, below the next 0.1 % push). Returns (largest
+    distance, missed, (lo, hi)); (None, 0, None) without a window."""
     pf = None if dia is None else dia.primary()
     folds = [] if pf is None else sorted(f.p for _, f in path.folds if f.p > pf.p)
     if not folds:
-        return None, 0
+        return None, 0, None
     tines = [c for c in dia.branches if c.parent is not None]
-    return closure(packing, path, tines, pf.p, folds[0], tol)
+    ends = [max(a.p, b.p) for t in tines for a, b in stable_part(t)]
+    hi = min([folds[0]] + ([max(ends)] if ends else []))
+    return closure(packing, path, tines, pf.p, hi, tol) + ((pf.p, hi),)
 
 
 def scene_branches(scene, *, ds=DEFAULT_STEP, strain_max=0.6, symmetric=None, eigenvalues=True,
@@ -180,8 +179,8 @@ def scene_branches(scene, *, ds=DEFAULT_STEP, strain_max=0.6, symmetric=None, ei
         pitchfork, fold_sym = _named(packing, dia)
         steps, vanish = path.steps, path.vanish
         pushes = (steps[vanish - 1].strain, steps[vanish].strain) if vanish else None
-        closed, missed = _closure(packing, path, dia, RESIDUAL_TOL)
+        closed, missed, window = _closure(packing, path, dia, RESIDUAL_TOL)
     return Branches(scene.name, scene.m, scene.seed, fold_stable, pitchfork, fold_sym,
                     path_folds(packing, path), tuple(records), scaling, pushes,
                     time.perf_counter() - t0, tuple(g.name for g in group.elements),
-                    tuple(points), distinct_modes(points, modes), closed, missed)
+                    tuple(points), distinct_modes(points, modes), closed, missed, window)
