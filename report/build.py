@@ -1,5 +1,5 @@
 """Build the report: compute (or read from the cache) the scenes of :func:`validation.paper.plan.report_plan`
-and the branch study (:func:`validation.branches.study.compute_branch_study`), read the findings off them (:func:`validation.paper.findings.findings`), draw the figures and write
+and the branch study (:func:`validation.paper.branch_study.compute_branch_study`), read the findings off them (:func:`validation.paper.findings.findings`), draw the figures and write
 REPORT.md, index.html, figures/*.png, claims.csv/json and the run-time note TIMING.md /
 timing.json into the output folder (default :data:`report.paths.OUT_DIR`, report/out).
 
@@ -19,8 +19,8 @@ from pathlib import Path
 
 from validation.bench.machine import machine_info, versions
 from validation.bench.records import OtherBench, read_bench
-from validation.branches.claims import branch_findings
-from validation.branches.study import branch_tasks, compute_branch_study
+from validation.paper.branch_claims import branch_findings
+from validation.paper.branch_study import branch_tasks, compute_branch_study
 from validation.claim import claims_csv, claims_json
 from validation.paper.findings import findings
 from validation.scans.size_law import size_law_of

@@ -12,7 +12,7 @@ import jinja2
 from validation.failure import ok
 from validation.paper.plan import CASES
 
-from . import branch_section as B
+from .sections import branches as B
 from .sections import tables as T
 from .sections.bench import bench_markdown
 from .format import demote_headings, event_cell, image, pct

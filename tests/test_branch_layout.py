@@ -1,16 +1,20 @@
 """The layout of the continuation and branch code (issue 24's rules for this area): no import
 cycle among sim.continuation's modules, sim.continuation generic (it imports nothing else of ours),
 no in-function import of our own modules and no module over 400 lines in sim/continuation,
-sim/symmetry.py and validation/branches; and the code version covers subpackages."""
+sim/symmetry.py, validation/branches, the report's branch study and its figures and section; no
+function there over 8 parameters or 80 lines unless its docstring says why ("Signature:" or
+"Length:")."""
 import ast
 from pathlib import Path
 
-from sim.version import source_hash
-
 ROOT = Path(__file__).resolve().parent.parent
-AREA = sorted((ROOT / "sim" / "continuation").glob("*.py")) + [ROOT / "sim" / "symmetry.py"] + \
-    sorted((ROOT / "validation" / "branches").glob("*.py"))
+AREA = (sorted((ROOT / "sim" / "continuation").glob("*.py")) + [ROOT / "sim" / "symmetry.py"]
+        + sorted((ROOT / "validation" / "branches").glob("*.py"))
+        + [ROOT / "validation" / "paper" / f for f in ("branch_study.py", "branch_claims.py")]
+        + [ROOT / "validation" / "bench" / "fold.py", ROOT / "report" / "figures" / "branches.py",
+           ROOT / "report" / "sections" / "branches.py"])
 OURS = ("theory", "sim", "validation", "report")
+MAX_PARAMETERS, MAX_LINES = 8, 80
 
 
 def _module(path):
@@ -63,10 +67,18 @@ def test_no_in_function_imports_of_our_modules_and_short_modules():
         assert n <= 400, f"{p.relative_to(ROOT)} has {n} lines"
 
 
-def test_code_version_covers_subpackages(tmp_path):
-    (tmp_path / "sim" / "sub").mkdir(parents=True)
-    (tmp_path / "sim" / "a.py").write_text("x = 1\n")
-    (tmp_path / "sim" / "sub" / "b.py").write_text("y = 1\n")
-    before = source_hash.__wrapped__(("sim",), root=tmp_path)  # uncached
-    (tmp_path / "sim" / "sub" / "b.py").write_text("y = 2\n")
-    assert source_hash.__wrapped__(("sim",), root=tmp_path) != before
+def test_short_signatures_and_bodies_or_a_stated_reason():
+    long = []
+    for p in AREA:
+        for node in ast.walk(ast.parse(p.read_text())):
+            if not isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                continue
+            a = node.args
+            n_par = len(a.posonlyargs) + len(a.args) + len(a.kwonlyargs)
+            n_lines = node.end_lineno - node.lineno + 1
+            doc = ast.get_docstring(node) or ""
+            if n_par > MAX_PARAMETERS and "Signature:" not in doc:
+                long.append(f"{p.relative_to(ROOT)}:{node.lineno} {node.name}: {n_par} parameters")
+            if n_lines > MAX_LINES and "Length:" not in doc:
+                long.append(f"{p.relative_to(ROOT)}:{node.lineno} {node.name}: {n_lines} lines")
+    assert not long, "\n".join(long)

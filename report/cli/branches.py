@@ -11,8 +11,10 @@ from report.cli.output import dumps
 POINTS = ("fold_stable", "pitchfork", "fold_symmetric")
 #: --ds, the continuation's arclength step (weighted norm, about sqrt(2) x the strain increment).
 #: Measured on the built-in scenes (one-point at m = 6, 8, 10, 12, 20, 40 and every other case at
-#: m = 20, default strain_max 0.6): every step in this range finds the same special points (each
-#: located exactly, to 1e-9 in strain, whatever the step). Below it a branch's 400-point cap
+#: m = 20, default strain_max 0.6): every step in this range finds the same fold_stable and
+#: pitchfork (each located exactly, to 1e-9 in strain, whatever the step); fold_symmetric can
+#: depend on it where the symmetric branch has a fold pair within one step (m = 12: 21.918 % at
+#: 1e-3, 18.644 % at 4e-3). Below it a branch's 400-point cap
 #: (sim.continuation) can end the branch before its fold (one-point m = 8 loses its symmetric
 #: fold at 46.9 % with 2.5e-4, m = 20 with 3e-5; 1e-300 gave 400 points at one strain); above it a
 #: step can pass over the symmetric fold unseen (m = 40 at 6e-3, m = 20 at 0.02).

@@ -12,12 +12,12 @@ from validation.failure import ok
 from validation.paper.plan import CASES
 from validation.paper.table1 import PAPER_TABLE1_S, PAPER_TABLE1_TAU
 
-from validation.branches.study import DIAGRAM_SCENES
+from validation.paper.branch_study import DIAGRAM_SCENES
 
 from . import paper as F
 from ..sections import stress as S
 from .bench import fig_bench, fig_costs, fig_slide
-from ..branch_figures import fig_bifurcation, fig_null_modes
+from .branches import fig_bifurcation, fig_null_modes
 from .size_law import fig_size_law
 from .table1 import fig_table1
 from .box_scale import fig_box_scale
@@ -61,7 +61,7 @@ def _size_folds(f):
     if f.branches is None:
         return None
     value = lambda p: None if p is None else p.value  # noqa: E731
-    return [(m, value(r.fold_stable), value(r.fold_symmetric)) for m, r in f.branches.sizes]
+    return [(m, value(r.fold_stable), value(r.fold_symmetric)) for m, r in f.branches.sizes.items()]
 
 
 def _bifurcation(name):

@@ -198,7 +198,9 @@ def locate_singular(system, x, p, border, *, matrix=None, gradient=None, kind="f
     that keeps a degenerate fold's first steps from leaving its neighbourhood.
     A fold (B = J) with a factor of J is solved by block elimination with that factor (the
     factorization the corrector uses); if that does not converge in max_iter / 2 iterations, and
-    for any other B, by sparse LU of the bordered matrices."""
+    for any other B, by sparse LU of the bordered matrices.
+    Signature: the state, its border and the optional test matrix with its gradient, then four
+    independent tolerances with defaults; a record of them would only be unpacked here."""
     factored = matrix is None and system.factor is not None
     matrix = matrix or system.jacobian
     gradient = gradient or fd_hessian_gradient(system)

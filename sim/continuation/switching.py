@@ -56,7 +56,9 @@ def tine_start(parent: Symmetric, bif: Bifurcation, sign, *, ds, a_max=math.inf,
     """The first point of the tine of sign ``sign`` (+1 or -1) from the pitchfork ``bif`` of a
     branch in ``parent`` (module docstring). ``spectra(sym)`` -> the stepper's spectra callable
     for the tine's symmetry (or None); ``monitors(sym)`` -> its monitors (or None). Raises RuntimeError when the corrector fails at every
-    amplitude tried."""
+    amplitude tried.
+    Signature: the parent, the point and the sign, then the step control (ds, a_max, tol,
+    max_halvings) and the branch's callables, as march takes them."""
     if sign not in (1, -1):
         raise ValueError(f"sign must be +1 or -1, got {sign!r}")
     sym = Symmetric(parent.full, bif.kept, parent.floor)

@@ -16,10 +16,8 @@ from validation.claim import claim_row, claims_json
 from validation.analysis.glide_angles import TrackAngle
 from validation.record import Record, plain, record_classes
 
-#: the branch study's records keep their own base until issue 25 moves them onto this one;
 #: OtherBench is any JSON a benchmark file holds, not a record
-NOT_YET = {"validation.branch_records", "validation.branch_claims", "validation.branch_study",
-           "validation.branches", "validation.bench.fold"}
+NOT_YET = set()
 NOT_RECORDS = {"OtherBench"}
 
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .record import Record
+from ..record import Record
 
 
 @dataclass(frozen=True)

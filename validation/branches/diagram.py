@@ -151,7 +151,10 @@ def diagram(scene, packing, group, *, eps0, strain_max, ds, tol, switch_max=None
     """The diagram of ``scene`` (module docstring): the symmetric branch from eps0 to its
     terminal fold or strain_max, then breadth first the tines of its pitchforks at strains up to
     ``switch_max`` (default: all), each within the symmetric branch's strain range or up to
-    switch_max, whichever is larger."""
+    switch_max, whichever is larger.
+    Signature: the scene, its packing and group, the strain range and step, then the three limits
+    of branch switching (switch_max, depth, max_index) and the cap on branches, each a keyword
+    with a default the report's study sets."""
     spectra = spectra_for(packing)
     sym, system, z0 = symmetric_start(scene, packing, group, eps0, tol)
     # stable among the symmetric states (its own restricted problem's count), as the minimizer

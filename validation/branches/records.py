@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .record import Record
+from ..record import Record
 
 #: the kinds of special point (sim.continuation.bifurcation)
 KINDS = ("fold", "pitchfork", "branch point")
@@ -40,6 +40,8 @@ class BranchPoint(Record):
     ``blocks``: block label -> (negative eigenvalues, lowest eigenvalue) of each isotypic block
     of a symmetric branch (empty elsewhere)."""
 
+    TUPLES = ("blocks",)
+
     strain: float
     energy: float
     piston_force: float
@@ -47,12 +49,6 @@ class BranchPoint(Record):
     morse_index: int | None
     order_parameter: float | None = None
     blocks: dict | None = None
-
-    @classmethod
-    def _read(cls, name, v):
-        if name == "blocks" and v is not None:
-            return {k: tuple(x) for k, x in v.items()}
-        return super()._read(name, v)
 
 
 @dataclass(frozen=True)

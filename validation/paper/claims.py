@@ -146,7 +146,7 @@ def _strain_claim(claim, paper, r, key="eps_split", theory=None, also="eps_vanis
 def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0,
                  mechanisms=None) -> list[dict]:
     """Rows of the comparison table (see the module docstring). ``mechanisms``
-    (validation.branches.claims.Mechanisms): ``mechanisms(scene, paper_strain, push=None)`` gives
+    (validation.paper.branch_claims.Mechanisms): ``mechanisms(scene, paper_strain, push=None)`` gives
     each strain row its mechanism column, ``mechanisms.size_text()`` the size rows'; without it
     the column stays empty."""
     th = theory_numbers(nu)

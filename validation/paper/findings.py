@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 from theory.summary import theory_numbers
 
-from ..branches.claims import BranchFindings, unchecked_row
+from .branch_claims import BranchFindings, unchecked_row
 from .claims import headline_rows, passing_claim
 from ..analysis.glide import GlideSummary, glide_summary, tracks_before_vanishing
 from ..layering.geometry import layering
@@ -34,7 +34,7 @@ class Findings:
     size label -> Layering of the size series; ``table1_grid`` / ``table1_refs``: the Table-1 runs and
     the newton references, ``table1`` their comparison; ``stress``: the stress analysis (or None
     when it failed, with ``stress_error``); ``passing_strain``: the theory's at nu = 1/3, h = b;
-    ``branches``: the branch study (validation.branches.claims), None when not computed."""
+    ``branches``: the branch study (validation.paper.branch_claims), None when not computed."""
 
     plan: Plan
     layout: Layout
@@ -75,7 +75,7 @@ def _reference_label(label, result):
 def findings(plan: Plan, results: dict, stress, branches: BranchFindings | None = None,
              law: SizeLaw | None = None) -> Findings:
     """The :class:`Findings` of a plan's results, its stress analysis (an AnalysisError when
-    that failed), its branch study (validation.branches.claims.branch_findings, or None) and the
+    that failed), its branch study (validation.paper.branch_claims.branch_findings, or None) and the
     size law of the size scans (validation.scans.size_law.size_law_of, or None)."""
     main = results.get("one-point")
     grid = tuple(table1_run(lab, results.get(lab), tau=t, s=s) for t, s, lab in plan.grid)

@@ -1,4 +1,4 @@
-"""validation.branches.claims on synthetic branch records: a located point inside, above and below
+"""validation.paper.branch_claims on synthetic branch records: a located point inside, above and below
 its bisected bracket; the mechanism of a paper's strain (a special point, the first push after
 one, or none within 10 %); the claims table's mechanism column; the unchecked-minimizer row;
 the passing-strain row with the 2D energy factor; the report lists the bifurcation figures."""
@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from validation.branches.claims import (Mechanisms, bracket_check, diagram_marks,
+from validation.paper.branch_claims import (Mechanisms, bracket_check, diagram_marks,
                                        mechanism_text, unchecked_row)
 from validation.branches.records import Branches, UncheckedRun
 from validation.failure import AnalysisError
@@ -163,7 +163,7 @@ def test_branch_findings_from_a_synthetic_study():
     marks, the unchecked runs and the failures."""
     from types import SimpleNamespace
 
-    from validation.branches.claims import branch_findings
+    from validation.paper.branch_claims import branch_findings
     plan = SimpleNamespace(main_m=20, sizes=(10, 20), size_label=lambda m: "one-point" if m == 20
                            else f"size-m{m}")
     results = {"one-point": _bisected(eps_vanish=_event(0.0655625, 0.065625),
@@ -173,7 +173,7 @@ def test_branch_findings_from_a_synthetic_study():
              "branches-perfect": AnalysisError("ConvergenceError: x"),
              "unchecked-newton": _run([0.029, 0.030], [0.065, 0.066]), "analysis-perfect": None}
     b = branch_findings(plan, results, study)
-    assert set(b.records) == {"one-point"} and [m for m, _ in b.sizes] == [10, 20]
+    assert set(b.records) == {"one-point"} and list(b.sizes) == [10, 20]
     assert b.errors == {"branches-perfect": "ConvergenceError: x", "analysis-perfect": "not computed"}
     checks = {(c.scene, c.point): c for c in b.checks}
     assert checks[("one-point", "fold_stable")].inside and checks[("one-point", "pitchfork")].inside
@@ -184,7 +184,7 @@ def test_branch_findings_from_a_synthetic_study():
 
 def test_branch_records_read_back_unchanged():
     """to_json -> from_json -> to_json is the identity on the study's records (the cache entries)."""
-    from validation.branches.claims import mechanism
+    from validation.paper.branch_claims import mechanism
     from validation.branches.records import FoldScaling, Mechanism
     rec = _record().to_json() | dict(
         fold_scaling=dict(slope=0.5, error=1e-3, n_points=4, distances=[1e-3, 1e-4, 1e-5, 1e-6],

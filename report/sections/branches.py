@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from validation.branches.checks import index_changes, unexplained
 
-from .format import pct, table, value_err
+from ..format import pct, table, value_err
 
 POINT_TITLES = {"fold_stable": "fold (stable path)", "pitchfork": "pitchfork",
                 "fold_symmetric": "fold (symmetric branch)"}
@@ -42,7 +42,7 @@ def scaling_cell(sc) -> str:
 
 def branch_points_table(checks) -> list[str]:
     """The named special points of every scene beside the bisected brackets
-    (validation.branches.claims BracketChecks): value (%, 7 digits), error and residual of the
+    (validation.paper.branch_claims BracketChecks): value (%, 7 digits), error and residual of the
     located point, the bracket and the verdict validation gave."""
     rows = []
     for c in checks:
@@ -139,9 +139,9 @@ def symmetric_points(record) -> str:
 
 def size_branches_table(sizes) -> list[str]:
     """The size series' named points, symmetries, every located point of the symmetric branch and
-    the fold fits: ``sizes`` = ((m, Branches), ...)."""
+    the fold fits: ``sizes`` = {m: Branches} in size order."""
     rows = []
-    for m, r in sizes:
+    for m, r in sizes.items():
         pf = next((p for p in r.branch_points if p.kind == "pitchfork"
                    and r.pitchfork is not None and p.value == r.pitchfork.value), None)
         rows.append([f"m = {m}", f"{r.m} × {r.m - 1}", ", ".join(r.symmetry) or "none"]

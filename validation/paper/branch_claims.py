@@ -1,4 +1,4 @@
-"""What the branch study decides (records of :mod:`validation.branches.study` in, verdicts out):
+"""What the branch study decides (records of :mod:`validation.paper.branch_study` in, verdicts out):
 whether each located special point lies inside the bisected bracket of its event, which special
 point (or first push after one) produces each of the paper's strains (the claims table's
 mechanism column), where the suite's minimizers leave the symmetric branch without the minimum
@@ -12,9 +12,9 @@ from dataclasses import dataclass, field
 
 from ..failure import ok as _ok
 from ..vocabulary import ABOUT_RTOL
-from .record import Record
-from .records import Branches, FoldScaling, Mechanism, UncheckedRun
-from .study import DIAGRAM_SCENES, UNCHECKED_MINIMIZERS
+from ..record import Record
+from ..branches.records import Branches, FoldScaling, Mechanism, UncheckedRun
+from .branch_study import DIAGRAM_SCENES, UNCHECKED_MINIMIZERS
 
 POINTS = ("fold_stable", "pitchfork", "fold_symmetric")
 #: the bisected event each special point is checked against (None: no bisected counterpart)
@@ -188,16 +188,21 @@ def unchecked_row(records: dict, main: Branches | None) -> dict | None:
 
 
 @dataclass(frozen=True)
-class BranchFindings:
+class BranchFindings(Record):
     """``records``: scene name -> :class:`Branches` at the main size; ``checks``: every scene's
-    BracketChecks; ``sizes``: ((m, Branches), ...) of the size series; ``marks``: diagram scene ->
-    {label: strain or (lo, hi)}; ``unchecked``: minimizer -> :class:`UncheckedRun`; ``errors``:
-    label -> text."""
+    BracketChecks; ``sizes``: m -> Branches of the size series (in size order); ``marks``:
+    diagram scene -> {label: strain or (lo, hi)}; ``unchecked``: minimizer ->
+    :class:`UncheckedRun`; ``errors``: label -> text."""
+
+    NESTED = {"records": ("dict", Branches), "checks": ("tuple", BracketCheck),
+              "sizes": ("dict", Branches), "unchecked": ("dict", UncheckedRun)}
+    KEYED = {"sizes": int}
+    TUPLES = ("marks",)
 
     main_m: int
     records: dict
     checks: tuple
-    sizes: tuple
+    sizes: dict
     marks: dict
     unchecked: dict
     errors: dict
@@ -209,13 +214,6 @@ class BranchFindings:
     def scaling(self, scene: str) -> FoldScaling | None:
         r = self.records.get(scene)
         return None if r is None else r.fold_scaling
-
-    def to_json(self) -> dict:
-        return dict(main_m=self.main_m, records={k: r.to_json() for k, r in self.records.items()},
-                    checks=[c.to_json() for c in self.checks],
-                    sizes=[[m, r.to_json()] for m, r in self.sizes], marks=self.marks,
-                    unchecked={k: r.to_json() for k, r in self.unchecked.items()},
-                    errors=self.errors)
 
 
 def diagram_marks(scene: str, analysis) -> dict:
@@ -235,7 +233,7 @@ def diagram_marks(scene: str, analysis) -> dict:
 
 def branch_findings(plan, results: dict, study: dict) -> BranchFindings:
     """The :class:`BranchFindings` of a plan's scene ``results`` and its branch ``study``
-    (validation.branches.study.compute_branch_study)."""
+    (validation.paper.branch_study.compute_branch_study)."""
     records, errors, checks = {}, {}, []
     analyses = dict(results) | {"perfect": study.get("analysis-perfect")}
     for lab, r in study.items():
@@ -258,5 +256,5 @@ def branch_findings(plan, results: dict, study: dict) -> BranchFindings:
     marks = {n: diagram_marks(n, analyses.get(n)) for n in DIAGRAM_SCENES if n in records}
     unchecked = {mz: study.get(f"unchecked-{mz}") for mz in UNCHECKED_MINIMIZERS
                  if _ok(study.get(f"unchecked-{mz}"))}
-    return BranchFindings(plan.main_m, records, tuple(checks), tuple(sizes), marks, unchecked,
-                          errors)
+    return BranchFindings(plan.main_m, records, tuple(checks), dict(sorted(sizes)), marks,
+                          unchecked, errors)

@@ -31,7 +31,7 @@ from matplotlib.figure import Figure  # noqa: E402
 
 from validation.branches.records import distinct_points as _distinct  # noqa: E402
 
-from .figures.paper import styled  # noqa: E402
+from .paper import styled  # noqa: E402
 
 SYMMETRIC_COLOUR, PATH_COLOUR = "#d62728", "#7f7f7f"
 TINE_COLOURS = ("#1f4fd6", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22")

@@ -4,26 +4,25 @@ perfect lattice's bisected events (the other scenes' are in the report's plan), 
 demonstration of the saddle-branch mechanism: the suite's minimizers without the minimum check from
 the exactly symmetric start (:func:`validation.branches.unchecked_symmetric_run`).
 
-Each task is a checksummed cache entry (sim.entry) keyed by its scene and the code version, as the
+Each task is a checksummed cache entry (validation.cache) keyed by its scene and the code version, as the
 scenes' analyses are, in the cache's ``branches/`` folder; a task that fails is recorded as a
-validation.analysis.records.AnalysisError and shown as such.
+validation.failure.AnalysisError (validation.executor) and shown as such.
 """
 from __future__ import annotations
 
 from pathlib import Path
 
 from sim.scene import named_scene
-from sim.store.entry import read_cache_entry, write_cache_entry
 from sim.store.files import json_safe
 from sim.version import code_version
 
 from ..analysis.scene import analyse_one
+from ..branches.records import Branches, UncheckedRun
+from ..branches.scene import scene_branches
+from ..branches.unchecked import unchecked_symmetric_run
+from ..cache import cached
 from ..executor import run_tasks
-from ..failure import AnalysisError
-from ..paper.plan import CASES, Plan
-from .records import Branches, UncheckedRun
-from .scene import scene_branches
-from .unchecked import unchecked_symmetric_run
+from .plan import CASES, Plan
 
 #: scenes whose branches the report computes at the main size (mirror-symmetric or not)
 BRANCH_CASES = CASES + ("perfect",)
@@ -66,10 +65,11 @@ def _run(kind, sc, opt):
     return unchecked_symmetric_run(sc, minimizer=opt, strain_max=UNCHECKED_STRAIN_MAX)
 
 
-def run_task(task, cache_dir, force: bool):
-    """One task of :func:`branch_tasks`, read from or written to the cache. Returns its record
-    (validation.branches.records.Branches or UncheckedRun, read back from the JSON the cache
-    holds whether just computed or not; the analysis task's SceneAnalysis), or an AnalysisError."""
+def run_task(task, cache_dir, force: bool, on_step=None):
+    """One task of :func:`branch_tasks`, read from or written to the cache (validation.cache).
+    Returns its record (validation.branches.records.Branches or UncheckedRun, as read back from
+    the JSON the cache holds whether just computed or not; the analysis task's SceneAnalysis);
+    an exception propagates (validation.executor turns it into an AnalysisError)."""
     kind, sc, mz = task
     if kind == "analysis":
         return analyse_one(sc, cache_dir, force)[0]
@@ -77,31 +77,17 @@ def run_task(task, cache_dir, force: bool):
     tag = f"{kind}-{mz or ''}-{sc.key()}-{code_version()}"
     folder = Path(cache_dir) / "branches"  # apart from the scenes' analyses
     folder.mkdir(parents=True, exist_ok=True)
-    path = folder / f"{kind}-{sc.name}-{tag}.json"
-    cached = None if force else read_cache_entry(path, key=tag, version=code_version(),
-                                                 decode=record.from_json)
-    if cached is not None:
-        return cached
-    try:
-        res = _run(kind, sc, mz)
-    except Exception as exc:  # noqa: BLE001 -- shown in the report, not swallowed
-        return AnalysisError(f"{type(exc).__name__}: {exc}")
-    data = json_safe(res.to_json())
-    write_cache_entry(path, data, key=tag, version=code_version())
-    return record.from_json(data)
+    rec, computed = cached(folder / f"{kind}-{sc.name}-{tag}.json", tag,
+                           lambda: _run(kind, sc, mz), record.from_json, force=force)
+    return record.from_json(json_safe(rec.to_json())) if computed else rec
 
 
 def compute_branch_study(plan: Plan, cache_dir, force=False, jobs=None, progress=None) -> dict:
-    """label -> record of every task of :func:`branch_tasks`, in ``jobs`` processes (default
-    os.cpu_count()), the costliest first, on :func:`validation.executor.run_tasks` (a Ctrl-C
-    cancels the pending tasks and ends the workers at once); ``progress(event, label)`` as
-    run_tasks says."""
+    """label -> record of every task of :func:`branch_tasks` (an AnalysisError for a task that
+    failed: validation.executor's policy), in ``jobs`` processes (default os.cpu_count()), the
+    costliest first, on :func:`validation.executor.run_tasks` (a Ctrl-C cancels the pending tasks
+    and ends the workers at once); ``progress(event, label)`` as run_tasks says."""
     tasks = branch_tasks(plan)
     order = sorted(tasks, key=lambda lab: -_cost(tasks[lab]))
-    return run_tasks(_study_task, {lab: (tasks[lab], cache_dir, force) for lab in order},
-                     jobs=jobs, progress=progress)
-
-
-def _study_task(task, cache_dir, force, on_step=None):
-    """:func:`run_task` as :func:`validation.executor.run_tasks` calls it (no per-push events)."""
-    return run_task(task, cache_dir, force)
+    return run_tasks(run_task, {lab: (tasks[lab], cache_dir, force) for lab in order}, jobs=jobs,
+                     progress=progress)

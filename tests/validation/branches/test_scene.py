@@ -139,7 +139,10 @@ def test_json_keys_and_lossless_round_trip(one_point):
     with pytest.raises(ValueError, match="unknown keys"):
         Branches.from_json(j | {"extra": 1})
     with pytest.raises(ValueError, match="missing keys"):
-        Branches.from_json({k: v for k, v in j.items() if k != "closure"})
+        Branches.from_json({k: v for k, v in j.items() if k != "fold_stable"})
+    # a key added later (a field with a default) may be missing: files written before it
+    assert Branches.from_json({k: v for k, v in j.items() if k != "closure_window"}) == \
+        Branches.from_json(j | {"closure_window": None})
 
 
 def test_bad_input_is_refused_naming_the_parameter():
@@ -180,7 +183,7 @@ def test_lowest_eigenvalue_vanishes_as_the_square_root_of_the_distance_to_the_fo
 
 
 def test_bifurcation_figures_draw_every_branch_and_point(one_point):
-    from report.branch_figures import distinct_points, fig_bifurcation, fig_null_modes
+    from report.figures.branches import distinct_points, fig_bifurcation, fig_null_modes
     _, b = one_point
     fig = fig_bifurcation(b, marks={"bisected": (0.1335, 0.1337), "paper": 0.06})
     ax = fig.axes[0]
