@@ -3,6 +3,7 @@ contact's overlap make a sample non-smooth; and (slow) the fold-scaling anomalie
 and the two-point vacancy: fitted only where the branch is smooth, the slope is 1/2 (10 s)."""
 import math
 
+import numpy as np
 import pytest
 
 from sim.equilibria import Packing
@@ -34,11 +35,17 @@ def test_gaps_of_a_lattice_state():
     assert abs(g[(0, "left")]) < 1e-12 and abs(g[(0, "floor")]) < 1e-12
 
 
-@pytest.mark.parametrize("name, m", [("one-point", 32), ("two-point", 20)])
-def test_anomalous_slopes_are_one_half_where_the_branch_is_smooth(name, m):
-    """Measured: over the old window (eps_c - eps ~ 1e-9..1e-3) slopes 0.29 (m = 32) and
-    0.471 (two-point); a contact is nearly tangent at the fold (overlap 3.3e-5 R and 4.9e-4 R)
-    and its overlap changes by more than 10 % beyond eps_c - eps ~ 1e-9."""
+#: the former fit's window: 7 arclengths 1e-3..1e-6, every stable sample
+OLD_WINDOW = tuple(float(s) for s in np.geomspace(1e-3, 1e-6, 7))
+
+
+@pytest.mark.parametrize("name, m, old", [("one-point", 32, 0.2922), ("two-point", 20, 0.4709)])
+def test_anomalous_slopes_are_one_half_where_the_branch_is_smooth(name, m, old):
+    """The anomaly reproduced and explained: over the former window (7 arclengths 1e-3..1e-6,
+    every stable sample) the slope is 0.2922 +- 0.0097 (m = 32) and 0.4709 +- 0.0041
+    (two-point), as reported; a contact is nearly tangent at the fold (overlap 3.3e-5 R and
+    4.9e-4 R) and its overlap changes by more than 10 % beyond eps_c - eps ~ 1.5e-9 and 8e-9;
+    nearer the fold, where the branch is smooth, the slope is 1/2."""
     sc = named_scene(name, m=m)
     pk = Packing.from_scene(sc, force_tol=RESIDUAL_TOL)
     with blas_threads(1):
@@ -46,6 +53,10 @@ def test_anomalous_slopes_are_one_half_where_the_branch_is_smooth(name, m):
         path = stable_path(scn, pk, state, ds=DEFAULT_STEP, tol=RESIDUAL_TOL)
         s, f = path.fold_stable
         r = fold_scaling(pk, path.segments[s].system, f, tol=RESIDUAL_TOL)
+        former = fold_scaling(pk, path.segments[s].system, f, arclengths=OLD_WINDOW,
+                              tol=RESIDUAL_TOL)
+    assert former.slope_all == pytest.approx(old, abs=2e-3) and former.n_all == 7
+    assert former.slope is None and former.n_points < 4   # too few of them are smooth to fit
     assert not r.smooth and r.dropped >= 1 and r.nearest_overlap < 1e-3
     assert r.n_points >= 4 and abs(r.slope - 0.5) < 0.005
     # blind to the contacts, the fit over every stable sample is the anomaly: far from 1/2
