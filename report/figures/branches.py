@@ -271,7 +271,7 @@ def _legend(fig, record, numbered):
 def _blocks(ax, record):
     sym = next((b for b in record.branches if b.symmetric), None)
     if sym is not None and sym.points and sym.points[0].blocks:
-        for i, label in enumerate(sym.points[0].blocks):
+        for i, label in enumerate(sorted(sym.points[0].blocks, key=lambda b: (b != "symmetric", b))):
             x = np.array([100 * q.strain for q in sym.points])
             y = np.array([q.blocks[label][1] if q.blocks else np.nan for q in sym.points])
             ax.plot(x, y, color=TINE_COLOURS[i % len(TINE_COLOURS)], lw=1.0, label=label)
