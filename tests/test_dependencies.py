@@ -99,13 +99,13 @@ def test_peer_worker_imports_nothing_of_the_suite():
 #: validation's layers, lowest first: a module imports validation modules of its own layer or of
 #: lower ones only. "shared" are the modules directly in validation/ that every layer uses (record,
 #: vocabulary, failure, claim, cache, executor): they import no subpackage. "branches" holds the
-#: continuation study (today still the loose validation/branch*.py modules, issue 25 moves them into
-#: validation/branches/); "accepted" the paper's unchecked relaxation's accepted states (issue 26).
+#: continuation study of one scene (validation/branches/; the report's branch study and its claims
+#: are in paper/); "accepted" the paper's unchecked relaxation's accepted states (issue 26).
 VALIDATION_LAYERS = ("shared", "analysis", "stress", "branches", "layering", "accepted", "scans",
                      "paper", "bench")
-#: known upward imports, each with its owner: the branch study plans its scenes from the paper's
-#: plan (issue 25 moves the study into validation/branches/ and resolves it there)
-UPWARD_KNOWN = {("validation.branch_study", "validation.paper.plan")}
+#: known upward imports, each with its owner (none left: issue 25 moved the branch study into
+#: validation/paper/, above the branches it computes)
+UPWARD_KNOWN = set()
 
 
 def _module(path):
@@ -186,10 +186,9 @@ def test_theory_layer_names_the_subpackage():
 
 # --- no import cycle, no import inside a function -----------------------------------------------
 
-#: modules of issue 25's continuation work, which restructures them (sim/continuation/,
-#: validation/branches/): their cycle (continuation <-> singular) and in-function imports go there
-ISSUE_25 = {"sim.continuation", "sim.singular", "validation.branches", "validation.branch_study",
-            "validation.branch_claims", "validation.branch_records", "validation.bench.fold"}
+#: modules exempt from the two rules below (none left: issue 25's sim/continuation/ has no
+#: continuation <-> singular cycle and its modules no in-function imports)
+ISSUE_25 = set()
 
 
 def _modules():
