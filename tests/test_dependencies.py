@@ -289,10 +289,10 @@ def test_no_import_of_our_modules_inside_functions():
 #: the most lines a module of ours holds (a longer one is split by job)
 MAX_MODULE_LINES = 400
 #: the most modules (``__init__`` aside) a folder of ours holds, with the folders still above it:
-#: sim/ and report/cli/ (13 each: sim's continuation and singular modules leave for
-#: sim/continuation/ with issue 25; report/cli has one module per command)
+#: report/cli/ (13: one module per command); sim/ holds 12 since issue 25's continuation and
+#: singular modules moved into sim/continuation/ (sim/symmetry.py came in); theory/ is in subpackages
 MAX_FOLDER_MODULES = 12
-OVER_FOLDERS = {"sim": 13, "report/cli": 13}
+OVER_FOLDERS = {"report/cli": 13}
 
 
 def test_no_module_over_400_lines():

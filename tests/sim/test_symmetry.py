@@ -8,7 +8,7 @@ from sim.continuation import newton_fixed
 from sim.continuation.symmetry import Symmetric
 from sim.equilibria import Packing
 from sim.lattice import lattice_positions
-from sim.minimize import relax
+from sim.minimizers.minimize import relax
 from sim.scene import named_scene
 from sim.symmetry import mirror_partner, scene_group
 

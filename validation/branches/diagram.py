@@ -34,7 +34,7 @@ from sim.continuation.stepper import continue_branch
 from sim.continuation.switching import predicted_ratio, tine_start
 from sim.continuation.symmetry import Group, Symmetric
 from sim.lattice import lattice_positions
-from sim.minimize import relax
+from sim.minimizers.minimize import relax
 
 #: the symmetric branch and the tines are followed through up to this many folds, each a window of
 #: points apart at most (a contact switching makes a pair of folds 1e-5 apart in strain: a tiny
