@@ -3,6 +3,7 @@ AnalysisError result naming the exception, the others finish), the progress even
 in order; validation.cache.cached: computed once, read back after, recomputed when forced or
 when the entry is damaged."""
 import time
+from concurrent.futures.process import EXTRA_QUEUED_CALLS
 
 import pytest
 
@@ -34,7 +35,7 @@ def test_an_interrupt_cancels_the_pending_tasks_and_ends_the_workers():
     the pool does not wait for its tasks as a plain ``with ProcessPoolExecutor`` does."""
     with pytest.raises(KeyboardInterrupt):
         with forked_pool(2) as pool:
-            futs = [pool.submit(_sleep, 600) for _ in range(6)]
+            futs = [pool.submit(_sleep, 600) for _ in range(12)]
             while sum(f.running() for f in futs) < 2:
                 time.sleep(0.01)
             procs = list(pool._processes.values())
@@ -42,8 +43,13 @@ def test_an_interrupt_cancels_the_pending_tasks_and_ends_the_workers():
     for proc in procs:
         proc.join(timeout=30)
         assert not proc.is_alive()
-    # all but those running and the one the pool queues ahead for its workers
-    assert sum(f.cancelled() for f in futs) >= len(futs) - len(procs) - 1
+    # no task ran to its end: each was cancelled or broke with its terminated worker
+    assert all(f.done() and (f.cancelled() or f.exception() is not None) for f in futs)
+    # the pool hands a task to its call queue (up to workers + EXTRA_QUEUED_CALLS of them) and
+    # marks it running before a worker takes it: those and the ones in the workers are past
+    # cancelling; every other one is cancelled
+    past = len(procs) + (len(procs) + EXTRA_QUEUED_CALLS)
+    assert sum(f.cancelled() for f in futs) >= len(futs) - past
 
 
 @pytest.mark.parametrize("jobs", [1, 2])
