@@ -99,7 +99,7 @@ def check_tolerances(tol_abs, tol_rel, max_iter):
 def relax(pos_n2, W, H, law: Law, *, method="newton", tol_abs=1e-9, tol_rel=None,
           max_iter=200000, step_size=1e-3, skin=0.3, fire=None, chord=None,
           reuse=True, sigma0=None, patterns: PatternCache | None = None,
-          fire_through=None) -> Relaxation:
+          fire_through=None, sd_order="index", sd_seed=0) -> Relaxation:
     """Relax ``pos_n2`` (N, 2; not modified) in the box (W, H) to the nearest minimum.
 
     method: "newton" (default), "fire" or "sd" (the paper's steepest descent with step
@@ -120,12 +120,20 @@ def relax(pos_n2, W, H, law: Law, *, method="newton", tol_abs=1e-9, tol_rel=None
     ``fire_through``: for Newton, None (default) or a max force (units E R, > 0): FIRE slides
     through the first indefinite Hessian of the relaxation down to it, then Newton finishes
     (:func:`sim.minimizers.newton.newton`).
+    ``sd_order``: for sd, the order of its individual sweep, one of ``descent.ORDER_CODES``
+    ("index", "reversed", "random", "collective"); ``sd_seed`` (an integer in [0, 2^64)) seeds
+    the permutations of "random".
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     check_tolerances(tol_abs, tol_rel, max_iter)
     if sigma0 is not None and not (math.isfinite(sigma0) and sigma0 >= 0.0):
         raise ValueError(f"sigma0 must be None or a finite shift >= 0, got {sigma0!r}")
+    if sd_order not in descent.ORDER_CODES:
+        raise ValueError(f"sd_order must be one of {tuple(descent.ORDER_CODES)}, got {sd_order!r}")
+    if isinstance(sd_seed, bool) or not isinstance(sd_seed, (int, np.integer)) or not (
+            0 <= int(sd_seed) < 2 ** 64):
+        raise ValueError(f"sd_seed must be an integer in [0, 2^64), got {sd_seed!r}")
     if fire_through is not None and not (math.isfinite(fire_through) and fire_through > 0.0):
         raise ValueError(f"fire_through must be None or a finite max force > 0, got "
                          f"{fire_through!r}")
@@ -161,8 +169,9 @@ def relax(pos_n2, W, H, law: Law, *, method="newton", tol_abs=1e-9, tol_rel=None
         e, fm, it, nev, code = descent.fire2(pos, W, H, *law.args(), skin, tol, int(max_iter),
                                              *_fire_args(fp))
     else:
-        e, fm, it, nev, code = descent.steepest_descent(pos, W, H, *law.args(), skin, tol,
-                                                        int(max_iter), float(step_size))
+        e, fm, it, nev, code = descent.steepest_descent(
+            pos, W, H, *law.args(), skin, tol, int(max_iter), float(step_size),
+            descent.ORDER_CODES[sd_order], np.uint64(sd_seed))
     return Relaxation(pos, float(e), float(fm), fmax0, int(it), int(nev) + 1,
                       code == descent.CONVERGED, _reason(fm, tol_abs, tol_rel, fmax0, code), method)
 
