@@ -13,6 +13,14 @@ the affine start where no factor is kept or the tangent step is far longer than 
 (near a fold, where H is nearly singular). Only the start of each relaxation depends on it; the
 minimum reached is the one of the basin it lands in.
 
+Push (``Scene.push``): "affine" (the default) is the affine start above; "piston" moves only the
+piston and leaves every particle where the last relaxation left it, as the paper words it ("the
+piston is pushed downward by a small displacement at each time, and the system is then
+relaxed"). Then the top row alone overlaps the piston by the push, the largest force at the start
+of a relaxation sits there, far above the affine one, and a relative stopping rule (tol_rel, the
+paper's tau) stops at that much larger force: a relaxed state's residual grows with the push and
+with tau.
+
 Stop rules: ``strain_max``; or ``after_drop``: ``stop_after`` steps after the last energy drop
 (:func:`energy_drops`: energy falling while the piston goes down only happens at a
 rearrangement, the vacancy's vanishing), or at strain_max. A caller may add its own rule (``should_stop``).
@@ -106,6 +114,8 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chor
     kw = dict(method=scene.minimizer, tol_abs=scene.force_tol_abs, tol_rel=scene.tol_rel,
               max_iter=scene.max_iter, step_size=scene.step_length, skin=scene.skin_length,
               patterns=patterns)
+    if scene.minimizer == "sd":
+        kw.update(sd_order=scene.sd_order, sd_seed=sd_seed(scene, step))
     if scene.fire_through is not None:
         kw["fire_through"] = scene.fire_through * scene.force_unit
     rel = relax(pos_n2, scene.W, H, law, chord=chord, **kw)
@@ -171,6 +181,13 @@ def relax_verified(scene, pos_n2, H, law, step, mode_v=None, max_escapes=8, chor
                              chord_shift)
 
 
+def sd_seed(scene, step) -> int:
+    """The seed of the steepest descent's random sweep orders at ``step`` (Scene.sd_order =
+    "random"): a 64-bit integer fixed by the scene's seed and the step, so a run, a resumed run and
+    a bisection trial at the same step draw the same permutations."""
+    return int(np.random.SeedSequence([scene.seed, step, 13]).generate_state(1, np.uint64)[0])
+
+
 def _pairs(rel, scene, H):
     """A pair list valid at rel.pos_n2: the minimizer's own (Newton keeps it) or a new one. Pairs
     out of contact add nothing to any sum, so either gives the same numbers bit for bit."""
@@ -232,8 +249,11 @@ TANGENT_MAX_RATIO = 10.0
 def predict(scene, pos_n2, H_old, H, law, factor=None):
     """The start of the relaxation at height H from the minimum ``pos_n2`` at H_old (see the
     module docstring; ``factor``: the positive-definite factor of the Hessian at pos_n2, None
-    gives the affine start). Returns new positions (N, 2)."""
+    gives the affine start). With ``Scene.push = "piston"`` only the piston has moved: the
+    positions are returned unchanged. Returns new positions (N, 2)."""
     pos = pos_n2.copy()
+    if scene.push == "piston":
+        return pos
     if scene.predictor == "tangent" and factor is not None and factor.positive_definite:
         deps = (H_old - H) / scene.H0
         g = piston_strain_derivative(pos_n2, H_old, scene.H0, law.R, law.alpha, law.c_pw)

@@ -86,12 +86,13 @@ def _bisect(scene, event, pos_lo, eps_lo, eps_hi, rows0, resolution, split_dista
     lo, hi = float(eps_lo), float(eps_hi)
     pos = np.array(pos_lo, float)
     trials = 0
-    while hi - lo > resolution:
+    while hi - lo > resolution * (1.0 + 1e-9):  # a bracket of one push at resolution = push: done
         mid = 0.5 * (lo + hi)
         H_lo, H_mid = scene.height(lo), scene.height(mid)
         start = pos.copy()
-        start[:, 1] *= H_mid / H_lo
-        rel, _ = relax_verified(scene, start, H_mid, law, step=10_000 + trials)
+        start[:, 1] *= H_mid / H_lo  # the affine map: the reference of a jump
+        rel, _ = relax_verified(scene, pos if scene.push == "piston" else start, H_mid, law,
+                                step=10_000 + trials)
         trials += 1
         if _predicate(event, scene, H_mid, rel.pos_n2, start, sigma, rows0, split_distance):
             hi = mid
