@@ -48,7 +48,8 @@ def _check_1dof(x, a):
     _, f, k = _fold_energy(x, a)
     floor = -abs(f)  # the zero-mode floor at the residual force (R = 1)
     x_n = _newton(x, a)
-    return verdict(morse_count([k], floor), abs(x_n - x)), x_n
+    step = abs(f / (k - floor)) if k != floor else math.inf  # (H - floor I)^-1 F, as the particles'
+    return verdict(morse_count([k], floor), step, abs(x_n - x)), x_n
 
 
 def test_a_relative_stop_accepts_the_ghost_past_a_fold_and_the_check_flags_it():
@@ -64,7 +65,7 @@ def test_a_relative_stop_accepts_the_ghost_past_a_fold_and_the_check_flags_it():
     assert x < 0 and abs(f) >= a - a_c
     label, x_n = _check_1dof(x, a)
     assert label == "not an equilibrium" and x_n > 1.0  # Newton runs to the right well
-    assert verdict(morse_count([-0.5], -1e-9), 1e-9) == "saddle"
+    assert verdict(morse_count([-0.5], -1e-9), 1e-9, 2.0) == "saddle"
 
 
 def test_morse_index_from_the_inertia_equals_the_eigenvalue_count():
@@ -90,7 +91,7 @@ def test_check_sweep_of_an_unchecked_run():
     assert len(rows) == 2 and all(isinstance(r, AcceptedState) for r in rows)
     for r in rows:
         assert r.verdict == "minimum" and r.morse_index == 0 and r.rows == r.newton_rows
-        assert r.newton_distance < 1e-2 and r.energy >= r.newton_energy - 1e-12
+        assert r.newton_distance < 1e-2 and r.newton_step < 1e-2 and r.energy >= r.newton_energy - 1e-12
         assert r.newton_is_minimum and r.lowest_eigenvalue > 0 and r.antisymmetry > 0
     with pytest.raises(ValueError, match="positions"):
         check_sweep(sc, run(sc.replace(observables=())))

@@ -19,6 +19,8 @@ there accepts a state that is still moving. For every accepted state this module
 - the minimum Newton reaches from it (:func:`sim.protocol.relax_verified` with Newton, the minimum
   check and the saddle escape, tol_abs 1e-9): its energy, how far it lies (the largest particle
   displacement) and its rows;
+- the Newton step from it, d = (H - floor I)^-1 F (its largest particle length): how far the
+  nearest stationary point lies to first order;
 - a verdict (:func:`verdict`): "minimum", "saddle" or "not an equilibrium".
 
 Only computed when asked: :func:`check_sweep` of a finished sweep that recorded positions, or
@@ -51,15 +53,19 @@ GHOST_DISTANCE = JUMP_DISTANCE
 VERDICTS = ("minimum", "saddle", "not an equilibrium")
 
 
-def verdict(morse_index: int, newton_distance: float, ghost_distance: float = GHOST_DISTANCE) -> str:
-    """What an accepted state is: "saddle" if its Hessian has ``morse_index`` >= 1 unstable
-    directions; else "not an equilibrium" if the minimum Newton reaches from it lies farther than
-    ``ghost_distance`` (a descent that slowed down without an equilibrium nearby: the ghost of a
-    fold); else "minimum".
+def verdict(morse_index: int, newton_step: float, newton_distance: float,
+            ghost_distance: float = GHOST_DISTANCE) -> str:
+    """What an accepted state is. "not an equilibrium" when no stationary point lies within
+    ``ghost_distance`` of it: its Newton step (the distance to the nearest stationary point, to
+    first order) is longer, or, with no unstable direction, the minimum Newton reaches from it
+    lies farther (a descent that slowed down without an equilibrium nearby: the ghost of a
+    fold). Else "saddle" with ``morse_index`` >= 1 unstable directions, and "minimum" without.
 
-    >>> verdict(0, 1e-6), verdict(1, 1e-6), verdict(0, 1.5)
-    ('minimum', 'saddle', 'not an equilibrium')
+    >>> verdict(0, 1e-6, 1e-6), verdict(1, 1e-6, 1.5), verdict(0, 1e-6, 1.5), verdict(2, 3.0, 1.5)
+    ('minimum', 'saddle', 'not an equilibrium', 'not an equilibrium')
     """
+    if not newton_step <= ghost_distance:
+        return "not an equilibrium"
     if morse_index >= 1:
         return "saddle"
     if not newton_distance <= ghost_distance:
@@ -95,6 +101,16 @@ def morse_index(hess, floor: float) -> int:
     return int(hess.factor(shift=-floor, inertia=True).n_negative)
 
 
+def newton_step(hess, forces, floor: float) -> float:
+    """The largest particle length of the Newton step (H - floor I)^-1 F from a state with forces
+    ``forces`` (N, 2) (floor <= 0: the zero modes' shift); inf if that matrix is singular."""
+    try:
+        d = hess.factor(shift=-floor, inertia=True).solve(np.ravel(forces)).reshape(-1, 2)
+    except RuntimeError:
+        return math.inf
+    return float(np.max(np.hypot(d[:, 0], d[:, 1])))
+
+
 def lowest_eigenvalue(hess) -> float:
     """The lowest eigenvalue of ``hess`` (a :class:`sim.factor.Hessian`), by inverse iteration
     on the smallest Levenberg shift that makes it positive definite; nan if none does."""
@@ -108,9 +124,10 @@ def lowest_eigenvalue(hess) -> float:
 class AcceptedState:
     """The checks of one accepted state (units R = E = 1): step, strain, energy, fmax (its residual
     max force), antisymmetry and antisymmetry_max (R), lowest_eigenvalue, morse_index,
-    zero_mode_floor (the eigenvalue below which a direction counts as unstable), rows; Newton's
-    minimum from it: newton_energy, newton_distance (largest particle displacement, R),
-    newton_rows, newton_is_minimum (certified); and the :func:`verdict`."""
+    zero_mode_floor (the eigenvalue below which a direction counts as unstable), newton_step (R,
+    to the nearest stationary point to first order), rows; Newton's minimum from it:
+    newton_energy, newton_distance (largest particle displacement, R), newton_rows,
+    newton_is_minimum (certified); and the :func:`verdict`."""
 
     step: int
     strain: float
@@ -121,6 +138,7 @@ class AcceptedState:
     lowest_eigenvalue: float
     morse_index: int
     zero_mode_floor: float
+    newton_step: float
     rows: int
     newton_energy: float
     newton_distance: float
@@ -156,13 +174,14 @@ def check_state(scene, pos_n2, H, step=0, strain=None, law=None, sigma=None) -> 
     rel, chk = relax_verified(newton_scene(scene), pos_n2, H, law, step)
     dist = float(np.max(np.hypot(*(rel.pos_n2 - pos_n2).T)))
     mi = morse_index(hess, floor)
+    step_len = newton_step(hess, f, floor)
     return AcceptedState(
         step=int(step), strain=float(strain), energy=float(e), fmax=fm, antisymmetry=a2,
         antisymmetry_max=amax, lowest_eigenvalue=lowest_eigenvalue(hess), morse_index=mi,
-        zero_mode_floor=float(floor), rows=count_rows(pos_n2, scene.R),
+        zero_mode_floor=float(floor), newton_step=step_len, rows=count_rows(pos_n2, scene.R),
         newton_energy=float(rel.energy), newton_distance=dist,
         newton_rows=count_rows(rel.pos_n2, scene.R), newton_is_minimum=chk.is_minimum,
-        verdict=verdict(mi, dist))
+        verdict=verdict(mi, step_len, dist))
 
 
 def check_sweep(scene, state) -> tuple[AcceptedState, ...]:
@@ -180,11 +199,11 @@ def check_sweep(scene, state) -> tuple[AcceptedState, ...]:
 
 def _table(rows) -> str:
     head = (f"{'strain %':>8s} {'fmax':>9s} {'|u_odd|':>9s} {'lambda_min':>11s} {'Morse':>5s} "
-            f"{'rows':>4s} {'Newton dU':>10s} {'moved R':>8s} {'rows':>4s}  verdict")
+            f"{'step R':>8s} {'rows':>4s} {'Newton dU':>10s} {'moved R':>8s} {'rows':>4s}  verdict")
     out = [head]
     for r in rows:
         out.append(f"{100 * r.strain:8.3f} {r.fmax:9.2e} {r.antisymmetry:9.2e} "
-                   f"{r.lowest_eigenvalue:11.3e} {r.morse_index:5d} {r.rows:4d} "
+                   f"{r.lowest_eigenvalue:11.3e} {r.morse_index:5d} {r.newton_step:8.3g} {r.rows:4d} "
                    f"{r.energy - r.newton_energy:10.3e} {r.newton_distance:8.3g} "
                    f"{r.newton_rows:4d}  {r.verdict}")
     return "\n".join(out)
