@@ -267,7 +267,12 @@ def predict(scene, pos_n2, H_old, H, law, factor=None):
 
 def advance(scene, state: SweepState, law: Law | None = None,
             cache: SweepCache | None = None) -> SweepState:
-    """Do one push and relaxation from ``state``; returns the new state (the input is unchanged).
+    """Do one push and relaxation from ``state``; returns the new state.
+
+    The new state holds ``state``'s own record lists, ``steps`` and ``frames``, with this push's
+    records appended (copying them at every push made a sweep quadratic in its pushes: ~25 min of
+    copies at 1e6 pushes); ``state``'s other fields are unchanged. A caller that keeps ``state``
+    and wants its records as they were copies them first.
     ``cache``: kept between calls by :func:`run` (the last minimum's Hessian factor; updated)."""
     law = law or Law.from_scene(scene)
     if cache is None:
@@ -317,12 +322,13 @@ def advance(scene, state: SweepState, law: Law | None = None,
                check.n_force_evals, bool(rel.converged), rel.reason, check.is_minimum,
                check.lowest_eigenvalue, check.saddle_escapes, check.n_zero_modes,
                time.perf_counter() - t0)
-    frames = list(state.frames)
+    frames = state.frames
     if want_e or want_v or scene.wants("positions"):
         frames.append(Frame(k, rel.pos_n2.copy() if scene.wants("positions") else None,
                             np.array(ev.e_n) if want_e else None,
                             np.array(ev.virial_n22) if want_v else None))
-    steps = state.steps + [rec]
+    steps = state.steps
+    steps.append(rec)
     last_drop = state.last_drop
     if len(steps) >= 2 and energy_drops((steps[-2].strain, rec.strain),
                                         (steps[-2].energy, rec.energy)):

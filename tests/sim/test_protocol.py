@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from sim.protocol import ConvergenceError, run
+from sim.protocol import ConvergenceError, advance, initial_state, run
 from sim.scene import Scene, named_scene
 from sim.scene_file import load_scene_toml, scene_from_dict
 from sim.store.checkpoint import Checkpoint
@@ -125,6 +125,24 @@ def test_resume_after_a_minimum_with_zero_modes_is_bit_identical(tmp_path):
     e1, p1 = _arrays(st)
     e2, p2 = _arrays(resumed)
     assert np.array_equal(e1, e2) and np.array_equal(p1, p2)
+
+
+def test_advance_appends_the_records_it_does_not_copy_them():
+    """A sweep's cost is linear in its pushes: each push appends its Step (and Frame) to the one
+    pair of record lists the sweep carries; copying them at every push made 1e6 pushes cost
+    ~25 min of copies. The lists and every earlier record are the same objects after each push."""
+    sc = named_scene("one-point", m=4, n=3, strain_step=1e-3, strain_max=0.01,
+                     observables=("positions",))
+    state = initial_state(sc)
+    steps, frames = state.steps, state.frames
+    seen = []
+    for k in range(1, 5):
+        state = advance(sc, state)
+        assert state.step == k and state.steps is steps and state.frames is frames
+        assert len(steps) == len(frames) == k
+        assert all(a is b for a, b in zip(steps, seen)), "an earlier record was copied"
+        seen = list(steps)
+    assert [s.step for s in steps] == [1, 2, 3, 4] and [f.step for f in frames] == [1, 2, 3, 4]
 
 
 def test_only_requested_observables_are_recorded(small_run):

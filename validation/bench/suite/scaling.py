@@ -205,16 +205,17 @@ def quasi_static_push_record(m=317, strain=0.02, step=1e-3, *, cache_dir=None,
         chord = chord_factor(sc, state, law, cache)
         chord_s = time.perf_counter() - t0
         cache.step, cache.factor = state.step, chord
+        prep_steps = list(state.steps)  # advance appends the new step to state's lists
         t0 = time.perf_counter()
         new = advance(sc, state, law, cache)
         wall = time.perf_counter() - t0
     s = new.steps[-1]
-    walls = [st.wall_s for st in state.steps]
+    walls = [st.wall_s for st in prep_steps]
     moved = np.hypot(*(new.pos_n2 - state.pos_n2).T)  # from the previous minimum, not the push
     rearrangement = dict(rows_before=int(count_rows(state.pos_n2, prep.R)),
                          rows_after=int(count_rows(new.pos_n2, prep.R)),
                          rows_at_start=int(prep.n),
-                         energy_before_push=float(state.steps[-1].energy),
+                         energy_before_push=float(prep_steps[-1].energy),
                          moved_over_half_R=int(np.sum(moved > 0.5 * prep.R)),
                          moved_over_tenth_R=int(np.sum(moved > 0.1 * prep.R)),
                          max_move_R=float(np.max(moved) / prep.R))
@@ -233,11 +234,11 @@ def quasi_static_push_record(m=317, strain=0.02, step=1e-3, *, cache_dir=None,
                                  wall_s_this_run=float(prep_wall), wall_s_sum=float(sum(walls)),
                                  wall_s_median=float(statistics.median(walls)),
                                  wall_s_max=float(max(walls)),
-                                 strain=[float(st.strain) for st in state.steps],
+                                 strain=[float(st.strain) for st in prep_steps],
                                  wall_s=[float(w) for w in walls],
-                                 n_iter=[int(st.n_iter) for st in state.steps],
-                                 saddle_escapes=int(sum(st.saddle_escapes for st in state.steps)),
-                                 all_minima=bool(all(st.is_minimum for st in state.steps))))
+                                 n_iter=[int(st.n_iter) for st in prep_steps],
+                                 saddle_escapes=int(sum(st.saddle_escapes for st in prep_steps)),
+                                 all_minima=bool(all(st.is_minimum for st in prep_steps))))
 
 
 def scaling_benchmark(ms=SCALING_MS, *, strain=0.02, minimizers=("fire", "newton"),
