@@ -79,9 +79,15 @@ class PaperNumber:
     n: int = 19
     tau: float | None = None
     s: float | None = None
+    stated_words: str = ""
 
     def resolution(self) -> tuple[float, str]:
-        return uncertainty(self.value, self.decimals, self.stated)
+        """(u, why): :func:`validation.paper_readings.uncertainty`, ``why`` naming the paper's
+        own values (``stated_words``) when their spread is the larger."""
+        u, why = uncertainty(self.value, self.decimals, self.stated)
+        if self.stated_words and why != "half its last digit":
+            why = f"the paper's own spread: {self.stated_words}"
+        return u, why
 
     def is_case(self, scene: dict) -> bool:
         if (scene["m"], scene["n"]) != (self.m, self.n) or abs(scene["alpha"] - self.alpha) > 1e-12:
@@ -97,20 +103,22 @@ class PaperNumber:
 #: the one-point box's eps_c in the paper's own words and table, all at tau = s = 0.001, m = 20:
 #: "about 6 %" (text, Fig. 2), 7 % and 9 % (Table 1)
 ONE_POINT_STATED = (0.06, 0.07, 0.09)
+ONE_POINT_WORDS = "6 % (text), 7 and 9 % (Table 1 at tau = s = 0.001) for this box"
 #: Table 1's own repeat: 7 % and 9 % at one setting (tau = s = 0.001), the reproducibility of
 #: the table's method, so the spread of every one of its values (validation.paper_readings)
 TABLE1_STATED = (0.07, 0.09)
+TABLE1_WORDS = "the table gives 7 and 9 % at one setting (tau = s = 0.001)"
 
 PAPER_NUMBERS = (
     PaperNumber("eps_c, one-point vacancy (alpha = 5/2)", 0.06, 2, ONE_POINT_STATED,
-                ("one-point",)),
+                ("one-point",), stated_words=ONE_POINT_WORDS),
     PaperNumber("eps_c, two-point vacancy", 0.048, 3, (), ("two-point",)),
     PaperNumber("eps_c, three-point vacancy", 0.048, 3, (), ("three-point",)),
     PaperNumber("eps_c, two one-point vacancies", 0.04, 2, (), ("two-vacancies",)),
     PaperNumber("eps_c, stiffer contact alpha = 7/2", 0.10, 2, (), ("one-point",), alpha=3.5),
 ) + tuple(
     PaperNumber(f"Table 1 row {i + 1}: eps_c at tau = {tau:g}, s = {s:g}", v, 2,
-                TABLE1_STATED, ("one-point",), tau=tau, s=s)
+                TABLE1_STATED, ("one-point",), tau=tau, s=s, stated_words=TABLE1_WORDS)
     for i, (tau, s, v) in enumerate(PAPER_TABLE1))
 
 
