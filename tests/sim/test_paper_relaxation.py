@@ -12,8 +12,8 @@ from sim.minimize import relax
 from sim.neighbours import cell_list_pairs
 from sim.protocol import initial_state, predict, run
 from sim.scene import PUSHES, SD_ORDERS, named_scene
-from validation.accepted import antisymmetry
-from validation.sweep import mirror_permutation
+from validation.analysis.topology import mirror_permutation
+from validation.paper.accepted import antisymmetry
 
 from tests.tolerances import FF_SUM_ORDER_RTOL
 

@@ -7,12 +7,12 @@ box (m, n), the contact exponent and the vacancy set's shape (one site at the ce
 three adjacent sites in any orientation and morphology, two sites apart), and for Table 1 the
 steepest descent's tau and s. Every run of that case counts: the rows of the committed scans
 (``COMMITTED_SCANS``, ``scans/results/NAME.json``) and the report's own runs, gathered by
-reading (:class:`validation.paper_readings.Reading`: minimizer, push, push size, order, jitter,
+reading (:class:`validation.paper.readings.Reading`: minimizer, push, push size, order, jitter,
 tau, s) with the jitter seeds as the error bar. The event is the fission (``eps_split``: a
 dislocation has left the vacancy), the paper's "fractionalization"; a row's strain is the first
 push it was seen at (the upper end of its bracket; bisected runs have brackets of 1e-4).
 
-A value's resolution is :func:`validation.paper_readings.uncertainty`: the half-width of the
+A value's resolution is :func:`validation.paper.readings.uncertainty`: the half-width of the
 paper's own values for the same measurement (``stated``), or half its last digit, whichever is
 larger. A reading reproduces a value when every one of its seeds lies within it.
 """
@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 from sim import lattice
 
-from .paper_readings import (PAPER_TABLE1, Match, Reading, load_scan, match, reading_of,
+from .readings import (PAPER_TABLE1, Match, Reading, load_scan, match, reading_of,
                              uncertainty)
 
 #: the committed scans whose rows are runs of the paper's cases (scans/NAME.toml, results/NAME.json)
@@ -82,7 +82,7 @@ class PaperNumber:
     stated_words: str = ""
 
     def resolution(self) -> tuple[float, str]:
-        """(u, why): :func:`validation.paper_readings.uncertainty`, ``why`` naming the paper's
+        """(u, why): :func:`validation.paper.readings.uncertainty`, ``why`` naming the paper's
         own values (``stated_words``) when their spread is the larger."""
         u, why = uncertainty(self.value, self.decimals, self.stated)
         if self.stated_words and why != "half its last digit":
@@ -105,7 +105,7 @@ class PaperNumber:
 ONE_POINT_STATED = (0.06, 0.07, 0.09)
 ONE_POINT_WORDS = "6 % (text), 7 and 9 % (Table 1 at tau = s = 0.001) for this box"
 #: Table 1's own repeat: 7 % and 9 % at one setting (tau = s = 0.001), the reproducibility of
-#: the table's method, so the spread of every one of its values (validation.paper_readings)
+#: the table's method, so the spread of every one of its values (validation.paper.readings)
 TABLE1_STATED = (0.07, 0.09)
 TABLE1_WORDS = "the table gives 7 and 9 % at one setting (tau = s = 0.001)"
 
@@ -147,7 +147,7 @@ def runs_of_record(source: str, record: dict, scenes: list) -> list[Run]:
 
 
 def runs_of_results(results: dict, source: str = "this report") -> list[Run]:
-    """The :class:`Run` of every analysis result (validation.scene_analysis.SceneAnalysis, any
+    """The :class:`Run` of every analysis result (validation.analysis.records.SceneAnalysis, any
     keys) that finished."""
     out = []
     for r in results.values():
@@ -176,7 +176,7 @@ def committed_runs(scans_dir, names=COMMITTED_SCANS) -> tuple[list, list]:
 @dataclass(frozen=True)
 class ReadingEvidence:
     """One reading's runs of one case against one paper number: the reading, the case (scene
-    name), the sources, and the :class:`validation.paper_readings.Match` over its seeds."""
+    name), the sources, and the :class:`validation.paper.readings.Match` over its seeds."""
 
     reading: Reading
     case: str

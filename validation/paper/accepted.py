@@ -24,7 +24,7 @@ there accepts a state that is still moving. For every accepted state this module
 - a verdict (:func:`verdict`): "minimum", "saddle" or "not an equilibrium".
 
 Only computed when asked: :func:`check_sweep` of a finished sweep that recorded positions, or
-``python -m validation.accepted SCENE.toml`` (runs the scene with positions, checks every state,
+``python -m validation.paper.accepted SCENE.toml`` (runs the scene with positions, checks every state,
 prints a table or writes JSON with ``--out``).
 """
 from __future__ import annotations
@@ -42,12 +42,12 @@ from sim.factor import hessian, lowest_mode
 from sim.neighbours import cell_list_pairs
 from sim.forcefield import energy_forces, fmax
 
-from .critical import JUMP_DISTANCE
-from .order import count_rows
-from .sweep import mirror_permutation
+from ..analysis.critical import JUMP_DISTANCE
+from ..analysis.order import count_rows
+from ..analysis.topology import mirror_permutation
 
 #: Newton's minimum farther than this from the accepted state (largest particle displacement,
-#: units of R) means the state was on no branch of minima: the jump of validation.critical's
+#: units of R) means the state was on no branch of minima: the jump of validation.analysis.critical's
 #: instability (a push that lands this far from the affine map has left its branch).
 GHOST_DISTANCE = JUMP_DISTANCE
 VERDICTS = ("minimum", "saddle", "not an equilibrium")
@@ -210,12 +210,12 @@ def _table(rows) -> str:
 
 
 def main(argv=None) -> int:
-    """``python -m validation.accepted SCENE.toml [--out FILE.json]``: run the scene (positions
+    """``python -m validation.paper.accepted SCENE.toml [--out FILE.json]``: run the scene (positions
     recorded), check every accepted state, print the table (and write the JSON)."""
     from sim.protocol import run
     from sim.scene import load_scene_toml
     from sim.store import atomic_write_text, json_safe
-    p = argparse.ArgumentParser(prog="python -m validation.accepted",
+    p = argparse.ArgumentParser(prog="python -m validation.paper.accepted",
                                 description="check every state an unchecked run accepts")
     p.add_argument("scene_file", metavar="SCENE.toml")
     p.add_argument("--out", default=None, help="write the checks as JSON here")

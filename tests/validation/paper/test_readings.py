@@ -1,8 +1,8 @@
-"""validation.paper_readings: a paper value's resolution, and which reading's seeds reproduce it."""
+"""validation.paper.readings: a paper value's resolution, and which reading's seeds reproduce it."""
 import pytest
 
 from sim.scene import named_scene
-from validation.paper_readings import (PAPER_TABLE1, Reading, first_push, match, reading_of,
+from validation.paper.readings import (PAPER_TABLE1, Reading, first_push, match, reading_of,
                                        scenes_of, table1_matches, table1_uncertainty, uncertainty)
 
 

@@ -1,4 +1,4 @@
-"""The checks of a state an unchecked relaxation accepted (validation.accepted): a relative stop
+"""The checks of a state an unchecked relaxation accepted (validation.paper.accepted): a relative stop
 past a fold accepts a state that is no equilibrium, and the check says so; the Morse index from
 the inertia; the checks of the paper's descent at small strains."""
 import math
@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 
 from sim.factor import hessian
-from sim.forcefield import hessian_csr
+from sim.evaluation import hessian_csr
 from sim.minimize import force_tolerance
 from sim.neighbours import cell_list_pairs
 from sim.protocol import run
-from tests.test_paper_readings import _sd, _state
-from validation.accepted import (AcceptedState, check_state, check_sweep, morse_count, morse_index,
+from tests.sim.test_paper_relaxation import _sd, _state
+from validation.paper.accepted import (AcceptedState, check_state, check_sweep, morse_count, morse_index,
                                  verdict)
 
 

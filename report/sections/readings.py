@@ -1,16 +1,16 @@
 """The paper's numbers under every reading of its relaxation that was run, rendered from
-:class:`validation.paper_evidence.Evidence`: Table 1 by reading (one row per reading, one column
+:class:`validation.paper.evidence.Evidence`: Table 1 by reading (one row per reading, one column
 per printed value) and each paper case by reading, the jitter seeds as the error bar."""
 from __future__ import annotations
 
-from validation.paper_evidence import table1_by_reading
-from validation.paper_readings import PAPER_TABLE1
+from validation.paper.evidence import table1_by_reading
+from validation.paper.readings import PAPER_TABLE1
 
-from .format import table
+from ..format import table
 
 
 def strains_cell(m) -> str:
-    """A reading's events over its seeds (validation.paper_readings.Match): "7 %" when every
+    """A reading's events over its seeds (validation.paper.readings.Match): "7 %" when every
     seed gives one strain, "7-8 %" for a spread, "not seen" / "k not seen" for seeds without the
     event, and the count of seeds within the paper's value, e.g. "7 % (8/8)"."""
     seen = [e for e in m.events if e is not None]

@@ -1,10 +1,10 @@
-"""validation.paper_evidence: each paper number against every reading of its case."""
+"""validation.paper.evidence: each paper number against every reading of its case."""
 import pytest
 
 from sim.scene import named_scene
-from validation.paper_evidence import (PAPER_NUMBERS, Run, evidence, paper_evidence,
+from validation.paper.evidence import (PAPER_NUMBERS, Run, evidence, paper_evidence,
                                        table1_by_reading, vacancy_shape)
-from validation.paper_readings import reading_of
+from validation.paper.readings import reading_of
 
 
 def test_the_case_is_the_vacancy_shape_not_the_scene_label():

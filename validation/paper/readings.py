@@ -22,6 +22,8 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..scans.files import load_scan as load_sweep_file
+
 #: Table 1 as printed (m = 20, n = 19): (tau, s, eps_c) in the order of its rows; tau varied at
 #: s = 0.001 (left column), s varied at tau = 0.001 (right column, five rows for three values).
 PAPER_TABLE1 = (
@@ -178,8 +180,7 @@ def table1_matches(record: dict, scenes: list, event: str = "eps_vanish") -> dic
 def scenes_of(record: dict, sweep_file) -> list:
     """The scene dicts of a scan record's rows, rebuilt from the SWEEP.toml that made it (the
     rows follow its points' order); ValueError if a row's scene key is not its point's."""
-    from .scan import load_sweep
-    points = load_sweep(sweep_file).points
+    points = load_sweep_file(sweep_file).points
     rows = record["rows"]
     if len(points) != len(rows):
         raise ValueError(f"{sweep_file}: {len(points)} points, the record has {len(rows)} rows")

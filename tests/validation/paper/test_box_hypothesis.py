@@ -1,7 +1,7 @@
-"""validation.box_hypothesis: the box at which an event that falls as 1/m equals a given value."""
+"""validation.paper.box_hypothesis: the box at which an event that falls as 1/m equals a given value."""
 import pytest
 
-from validation.box_hypothesis import box_hypothesis, crossings, series
+from validation.paper.box_hypothesis import box_hypothesis, crossings, series
 
 
 def _rows(case, law, seeds=(0,), sizes=(10, 14, 20, 28, 40)):
