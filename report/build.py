@@ -22,6 +22,7 @@ from validation.bench.records import OtherBench, read_bench
 from validation.paper.branch_claims import branch_findings
 from validation.paper.branch_study import branch_tasks, compute_branch_study
 from validation.claim import claims_csv, claims_json
+from validation.paper.evidence import committed_runs
 from validation.paper.findings import findings
 from validation.scans.size_law import size_law_of
 from validation.paper.plan import report_plan
@@ -131,8 +132,9 @@ def build_report(out_dir=None, *, quick=False, force=False, jobs=None, cache_dir
 
 def _render(out, plan, results, computed, stress, study, t0, t_study, quick, show) -> dict:
     """Findings, figures and the report's files (the figures and writing phases of a build)."""
+    scan_runs, missing = committed_runs(paths.SCAN_RESULTS.parent)
     found = findings(plan, results, stress, branch_findings(plan, results, study),
-                     size_law_of(paths.SCAN_RESULTS))
+                     size_law_of(paths.SCAN_RESULTS), scan_runs, missing)
     found = with_studies(found, read_evidence(paths.SCAN_RESULTS))
     bench = bench_data()
     mach = machine()

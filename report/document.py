@@ -19,6 +19,7 @@ from .format import demote_headings, event_cell, image, pct
 from .figures.size_law import size_law_table
 from .sections.layering import layering_markdown, picture_markdown
 from .sections.table1 import table1_explanation, table1_markdown
+from .sections.readings import cases_readings_markdown, table1_readings_markdown
 
 
 @lru_cache(maxsize=1)
@@ -85,6 +86,8 @@ def compose(f, figs: dict, theory_md: str, stress_md: str, bench: dict, machine:
         push=next((r.push for r in f.table1_grid if r.ok), None),
         table1=_md(table1_markdown(f.table1_grid, f.table1_refs)),
         table1_explanation=_md(table1_explanation(f.table1)),
+        table1_readings=_md(table1_readings_markdown(f.paper_evidence)),
+        cases_readings=_md(cases_readings_markdown(f.paper_evidence)),
         stress=_stress_block(f, stress_md), stress_figures=[k for k in figs if k.startswith("stress_")],
         theory=demote_headings(theory_md).strip(),
         eigen=_md(T.table(("case", "instability (bisected)", "vanish (bisected)",

@@ -11,11 +11,13 @@ from .record import json_text
 from .vocabulary import CLAIM_COLUMNS
 
 
-def claim_row(claim, paper, theory, suite, err, verdict, reason, mechanism=None) -> dict:
+def claim_row(claim, paper, theory, suite, err, verdict, reason, reproduced_by=None) -> dict:
     """One row: the claim, the paper's value, the theory's, the suite's, its bracket or error,
-    the verdict (agrees, differs, partly, new, not computed), its reason and the mechanism."""
+    the verdict (agrees, differs, partly, new, not computed), its reason and the runs: the one
+    that reproduced the paper's value ("reproduced by: ...") or every one that did not ("not
+    reproduced by any of: ...")."""
     return dict(claim=claim, paper=paper, theory=theory, suite=suite, bracket_or_error=err,
-                verdict=verdict, reason=reason, mechanism=mechanism)
+                verdict=verdict, reason=reason, reproduced_by=reproduced_by)
 
 
 def complete(row: dict) -> dict:

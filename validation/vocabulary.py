@@ -22,7 +22,7 @@ PAPER_PUSH = 0.01
 ABOUT_RTOL = 0.10
 #: the columns of the claims table (validation.paper.claims; also the scans' and the size law's)
 CLAIM_COLUMNS = ("claim", "paper", "theory", "suite", "bracket_or_error", "verdict", "reason",
-                 "mechanism")
+                 "reproduced_by")
 #: default bisection resolution, in strain
 DEFAULT_RESOLUTION = 1e-4
 #: Bisection resolution of the critical strains: at least 1e-9 (the strain of a push is exact to

@@ -18,7 +18,7 @@ from ..format import event_cell, pct, table, value_err
 def headline_markdown(rows, note: str | None = None) -> list[str]:
     """The headline table from claim rows (dicts with the keys of ``CLAIM_COLUMNS``); generic over rows."""
     header = ("claim", "paper", "theory", "this suite", "bracket or error", "verdict", "reason",
-              "mechanism (branches)")
+              "reproduced by")
     body = [[r.get(k) for k in CLAIM_COLUMNS] for r in rows]
     out = table(header, body)
     counts = {}

@@ -33,7 +33,7 @@ import argparse
 import json
 import math
 import sys
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -41,10 +41,14 @@ from sim.contact import Law
 from sim.factor import hessian, lowest_mode
 from sim.neighbours import cell_list_pairs
 from sim.forcefield import energy_forces, fmax
+from sim.protocol import relax_verified, run, zero_mode_floor
+from sim.scene import load_scene_toml
+from sim.store.files import atomic_write_text, json_safe
 
 from ..analysis.critical import JUMP_DISTANCE
 from ..analysis.order import count_rows
 from ..analysis.topology import mirror_permutation
+from ..record import Record
 
 #: Newton's minimum farther than this from the accepted state (largest particle displacement,
 #: units of R) means the state was on no branch of minima: the jump of validation.analysis.critical's
@@ -121,7 +125,7 @@ def lowest_eigenvalue(hess) -> float:
 
 
 @dataclass(frozen=True)
-class AcceptedState:
+class AcceptedState(Record):
     """The checks of one accepted state (units R = E = 1): step, strain, energy, fmax (its residual
     max force), antisymmetry and antisymmetry_max (R), lowest_eigenvalue, morse_index,
     zero_mode_floor (the eigenvalue below which a direction counts as unstable), newton_step (R,
@@ -146,9 +150,6 @@ class AcceptedState:
     newton_is_minimum: bool | None
     verdict: str
 
-    def to_json(self) -> dict:
-        return asdict(self)
-
 
 def newton_scene(scene):
     """The scene whose relaxation finds the minimum an accepted state belongs to: Newton to
@@ -160,7 +161,6 @@ def newton_scene(scene):
 
 def check_state(scene, pos_n2, H, step=0, strain=None, law=None, sigma=None) -> AcceptedState:
     """The :class:`AcceptedState` of the state ``pos_n2`` (N, 2) at piston height H."""
-    from sim.protocol import relax_verified, zero_mode_floor
     law = law or Law.from_scene(scene)
     strain = (scene.H0 - H) / scene.H0 if strain is None else strain
     i_p, j_p = cell_list_pairs(pos_n2, scene.W, H, 2.0 * scene.R + scene.skin_length)
@@ -212,9 +212,6 @@ def _table(rows) -> str:
 def main(argv=None) -> int:
     """``python -m validation.paper.accepted SCENE.toml [--out FILE.json]``: run the scene (positions
     recorded), check every accepted state, print the table (and write the JSON)."""
-    from sim.protocol import run
-    from sim.scene import load_scene_toml
-    from sim.store import atomic_write_text, json_safe
     p = argparse.ArgumentParser(prog="python -m validation.paper.accepted",
                                 description="check every state an unchecked run accepts")
     p.add_argument("scene_file", metavar="SCENE.toml")

@@ -183,8 +183,8 @@ def unchecked_row(records: dict, main: Branches | None) -> dict | None:
                 paper="not discussed", theory=None, suite="; ".join(parts),
                 bracket_or_error=f"pitchfork {100 * pf:.4f} %" + (
                     "" if fs is None else f", fold_symmetric {100 * fs:.4f} %"),
-                verdict="new", reason=f"{exp}; {found}",
-                mechanism="the mirror-symmetric saddle branch from the pitchfork")
+                verdict="new", reason=f"{exp}; {found}; the branch: the mirror-symmetric saddle "
+                                      "branch from the pitchfork")
 
 
 @dataclass(frozen=True)

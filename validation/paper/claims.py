@@ -5,7 +5,11 @@ Input: a mapping of analysis results (validation.analysis.records.SceneAnalysis 
 each result is recognised by its scene (name, size, contact exponent, minimizer), so callers may
 name them as they like. Rows are plain dicts (CSV/JSON-ready) with the keys of ``validation.vocabulary.CLAIM_COLUMNS``.
 Nothing is tuned to agree: a verdict is computed from the numbers by the rule stated in
-``reason``.
+``reason``. The paper's strains (the five cases and Table 1's ten values) are judged with the
+paper's own resolution against every reading of their case that was run
+(:mod:`validation.paper.evidence`: the committed scans and this report's runs): "agrees" when
+some reading reproduces the value at every seed, and the last column says which ("reproduced
+by: ...") or lists every reading run ("not reproduced by any of: ...").
 
 Which simulated event is the paper's "critical strain"? The paper says the vacancy "fissions"
 at eps_c (Fig. 2b, "fractionalization ... occurs when eps_y reaches about 6 %") and the
@@ -25,8 +29,9 @@ from ..vocabulary import ABOUT_RTOL, about
 from ..analysis.consistency import critical_event, order_flags
 from ..analysis.glide import glide_summary, tracks_before_vanishing
 from ..failure import ok
+from .evidence import paper_evidence, paper_numbers, runs_of_results
 from .stories import belt
-from .table1 import PAPER_TABLE1_S, PAPER_TABLE1_TAU, table1_rows
+from .table1 import table1_rows
 
 
 
@@ -94,13 +99,12 @@ def seed_values(results, key="eps_split", **kw):
     return sorted(out.items())
 
 
-def _seed_spread(paper, values):
-    """(text for the bracket column, text for the reason, verdict over the seeds or None): the
-    distinct values over the seeds (to 0.01 %), how many seeds gave each, and whether all, some
-    or none of them agree with the paper."""
+def _seed_spread(values):
+    """(text for the bracket column, text for the reason): the distinct values over the seeds
+    (to 0.01 %) and how many seeds gave each."""
     vals = [v for _, v in values]
     if len(vals) < 2:
-        return "", "", None
+        return "", ""
     seen = [v for v in vals if v is not None]
     groups = {}
     for v in seen:
@@ -111,65 +115,61 @@ def _seed_spread(paper, values):
     parts = [f"{c} at {g:.2f} %" for g, c in sorted(groups.items())]
     if n_none:
         parts.append(f"{n_none} without the event")
-    ok = [about(paper, v) for v in vals]
-    verdict = "agrees" if all(ok) else ("differs" if not any(ok) else "partly")
     reason = (f"; over {len(vals)} jitter seeds (the symmetry-breaking noise): " + ", ".join(parts)
               + ("" if len(groups) + (n_none > 0) == 1 else
                  " - the state selects a branch at the first pushes, so the event strain "
-                 "depends on the seed")
-              + (f"; {sum(ok)} of {len(vals)} seeds agree" if verdict == "partly" else ""))
-    return span, reason, verdict
+                 "depends on the seed"))
+    return span, reason
 
 
-def _strain_claim(claim, paper, r, key="eps_split", theory=None, also="eps_vanish", seeds=()):
-    if r is None:
+def _strain_claim(evidence, r, key="eps_split", theory=None, also="eps_vanish", seeds=()):
+    """The row of a paper strain: this report's run ``r`` (seed 0, the other ``seeds`` as the
+    spread) in the suite columns; the verdict and the last column from ``evidence``
+    (validation.paper.evidence.Evidence: every reading of the case run, with the value's
+    resolution)."""
+    claim, paper = evidence.number.label, evidence.number.value
+    rule = (f"the paper's value read as {evidence.resolution_text()}; agrees when a reading "
+            "reproduces it at every seed")
+    if r is None and not evidence.readings:
         return claim_row(claim, f"~{100 * paper:g} %", theory, None, None, "not computed",
-                    "scene not in this report")
-    flags = order_flags(r)
-    key, ev = critical_event(r, key)
+                         "no run of this case", evidence.text())
+    flags = [] if r is None else order_flags(r)
+    key, ev = (key, None) if r is None else critical_event(r, key)
     val = None if ev is None else ev.value
-    verdict = "agrees" if about(paper, val) else "differs"
     other = None if also == key else _ev(r, also)
     extra = (f"; {also} = {100 * other.value:.3f} % {_bracket_text(other)}" if other else "")
     extra += "".join(f"; {f}" for f in flags)
-    reason = (f"{key} within {int(ABOUT_RTOL * 100)} % of the paper's value" if verdict == "agrees"
-              else f"{key} outside {int(ABOUT_RTOL * 100)} % of the paper's value") + extra
-    span, seed_reason, seed_verdict = _seed_spread(paper, seeds)
-    if seed_verdict is not None:  # the verdict over all seeds; the reason says seed 0's first
-        verdict = seed_verdict
-        reason = f"seed 0: {reason}{seed_reason}"
+    span, seed_reason = _seed_spread(seeds)
+    here = "" if r is None else f"; this report's run (seed 0): {key}{extra}{seed_reason}"
     return claim_row(claim, f"~{100 * paper:g} %", theory,
-                None if val is None else f"{100 * val:.3f} %", _bracket_text(ev) + span, verdict,
-                reason)
+                     None if val is None else f"{100 * val:.3f} %",
+                     (_bracket_text(ev) + span) if r is not None else None, evidence.verdict,
+                     rule + here, evidence.text())
 
 
 def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0,
-                 mechanisms=None) -> list[dict]:
-    """Rows of the comparison table (see the module docstring). ``mechanisms``
-    (validation.paper.branch_claims.Mechanisms): ``mechanisms(scene, paper_strain, push=None)`` gives
-    each strain row its mechanism column, ``mechanisms.size_text()`` the size rows'; without it
-    the column stays empty."""
+                 evidence=None) -> list[dict]:
+    """Rows of the comparison table (see the module docstring). ``evidence``: the
+    validation.paper.evidence.Evidence of the paper's numbers (validation.paper.findings reads
+    the committed scans and these results); None: from these results alone."""
     th = theory_numbers(nu)
     rows = []
-    def mech(scene, paper, push=None, row=None):
-        if mechanisms is None or (row is not None and row["verdict"] == "not computed"):
-            return None
-        return mechanisms(scene, paper) if push is None else mechanisms(scene, paper, push)
+    if evidence is None:
+        evidence = paper_evidence(runs_of_results(results), paper_numbers(main_m))
+    by_label = {e.number.label: e for e in evidence}
     main = _find(results, name="one-point", m=main_m, alpha=2.5)
     tp = f"{100 * th['passing_strain']:.2f} % (passing strain)"
-    r = _strain_claim("eps_c, one-point vacancy (alpha = 5/2)", 0.06, main, theory=tp,
+    r = _strain_claim(by_label["eps_c, one-point vacancy (alpha = 5/2)"], main, theory=tp,
                       seeds=seed_values(results, name="one-point", m=main_m, alpha=2.5))
-    r["mechanism"] = mech("one-point", 0.06, row=r)
     if main is not None and main.eps_split:
         d = main.eps_split.value - th["passing_strain"]
         r["reason"] += f"; suite - theory = {100 * d:+.2f} % (theory is an order-of-magnitude estimate)"
     rows.append(r)
-    for name, paper, label in (("two-point", 0.048, "eps_c, two-point vacancy"),
-                               ("three-point", 0.048, "eps_c, three-point vacancy"),
-                               ("two-vacancies", 0.04, "eps_c, two one-point vacancies")):
-        rows.append(_strain_claim(label, paper, _find(results, name=name, m=main_m),
+    for name, label in (("two-point", "eps_c, two-point vacancy"),
+                        ("three-point", "eps_c, three-point vacancy"),
+                        ("two-vacancies", "eps_c, two one-point vacancies")):
+        rows.append(_strain_claim(by_label[label], _find(results, name=name, m=main_m),
                                   seeds=seed_values(results, name=name, m=main_m)))
-        rows[-1]["mechanism"] = mech(name, paper, row=rows[-1])
     tv = _find(results, name="two-vacancies", m=main_m)
     if tv is not None:
         d = tv.energy_drops
@@ -183,11 +183,9 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0,
                          "agrees" if both else "differs",
                          "both gone = no dislocation proper (b != 0) left at the last step; an energy "
                          "drop alone can be the square belt healing"))
-    rows.append(_strain_claim("eps_c, stiffer contact alpha = 7/2", 0.10,
+    rows.append(_strain_claim(by_label["eps_c, stiffer contact alpha = 7/2"],
                               _find(results, name="stiff-one-point", m=main_m),
                               seeds=seed_values(results, name="stiff-one-point", m=main_m)))
-    rows[-1]["mechanism"] = mech("stiff-one-point", 0.10, row=rows[-1])
-    size_mech = None if mechanisms is None else mechanisms.size_text()
     # size dependence
     by_m = {}
     for r in results.values():  # the size series: default protocol (0.1 % pushes), one per m
@@ -203,7 +201,7 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0,
         rows.append(claim_row("eps_c depends weakly on size (n = m - 1)", "weakly dependent", None,
                          f"{100 * min(v):.2f} .. {100 * max(v):.2f} % over m = {vals[0][0]}..{vals[-1][0]}",
                          f"spread {100 * spread:.2f} %", verdict,
-                         "weak = spread below 20 % of the mean", size_mech))
+                         "weak = spread below 20 % of the mean"))
     # the same series relaxed by the paper's protocol (validation.paper.table1.paper_protocol_scene)
     sd_by_m = {}
     for r in results.values():
@@ -222,7 +220,7 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0,
                          f"{100 * max(r.eps_vanish.bracket[1] - r.eps_vanish.bracket[0] for r in sd_by_m.values()):.2f} %",
                          verdict,
                          "vanishing strain (the paper's eps_c); the strong size dependence does not come "
-                         "from the minimizer or from verifying minima", size_mech))
+                         "from the minimizer or from verifying minima"))
     gaps = [(m, r.fits["gap"], r.fits["gap_err"]) for m, r in sizes if r.fits]
     if len(gaps) >= 2:
         g = [x[1] for x in gaps]
@@ -264,27 +262,23 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0,
                          None if sb is None else f"lost at {100 * sb.value:.3f} %",
                          _bracket_text(sb), "new", "the symmetric state turns into a saddle "
                          "(pitchfork): a precise minimizer must leave it"))
-    # Table 1: the paper's observable is the first 1 % push after which the vacancy is gone
+    # Table 1: each printed value against every reading run at its (tau, s); the suite column
+    # is this report's rerun (sd with the minimum check, 1 % pushes): its first push without
+    # the vacancy
     t1 = {(r["tau"], r["s"]): r for r in table1_rows(results) if r["minimizer"] == "sd"}
-    for par, table in (("tau", PAPER_TABLE1_TAU), ("s", PAPER_TABLE1_S)):
-        for v, paper in table.items():
-            key = (v, 0.001) if par == "tau" else (0.001, v)
-            r = t1.get(key)
-            label = f"Table 1: eps_c at {par} = {v:g} (the paper's steepest descent, 1 % pushes)"
-            if r is None:
-                rows.append(claim_row(label, f"{100 * paper:g} %", None, None, None, "not computed",
-                                 "scene not in this report"))
-                continue
-            fp = r["first_push_gone"]
-            ok = fp is not None and abs(fp - paper) <= 0.5 * r["push"] + 1e-12
-            br = r["vanish_bracket"]
-            rows.append(claim_row(label, f"{100 * paper:g} %", None,
-                             None if fp is None else f"{100 * fp:g} % (first push without vacancy)",
-                             None if br is None else f"bisected [{100 * br[0]:.2f}, {100 * br[1]:.2f}] %",
-                             "agrees" if ok else "differs",
-                             f"same push as the paper" if ok else
-                             f"first push differs from the paper's; {r['capped']} relaxations hit the iteration cap",
-                             mech("one-point", paper, r["push"])))
+    for e in evidence:
+        if e.number.tau is None:
+            continue
+        r = t1.get((e.number.tau, e.number.s))
+        fp = None if r is None else r["first_push_gone"]
+        br = None if r is None else r["vanish_bracket"]
+        rows.append(claim_row(
+            e.number.label, f"{100 * e.number.value:g} %", None,
+            None if fp is None else f"{100 * fp:g} % (this report's rerun with the minimum check: "
+                                    "first push without the vacancy)",
+            None if br is None else f"bisected [{100 * br[0]:.2f}, {100 * br[1]:.2f}] %",
+            e.verdict, f"the paper's value read as {e.resolution_text()}; agrees when a "
+                       "reading reproduces it at every seed", e.text()))
     return rows
 
 
@@ -319,12 +313,14 @@ def passing_claim(passing, main) -> dict | None:
                 f"(m = {passing.m}, symmetric part of the tangent)", suite, "estimates, no error bar",
                 "agrees" if about(iso, paper) else "differs",
                 f"the paper's value against the isotropic one with the 2D energy factor (within "
-                f"{int(ABOUT_RTOL * 100)} %): paper / isotropic = {paper / iso:.4f}" + dist,
-                "the edge energy factor of a 2D isotropic solid is K = mu (1 + nu) with the 2D Poisson "
+                f"{int(ABOUT_RTOL * 100)} %): paper / isotropic = {paper / iso:.4f}" + dist
+                + "; the edge energy factor of a 2D isotropic solid is K = mu (1 + nu) with the 2D Poisson "
                 "ratio nu, i.e. mu / (1 - nu') with the plane-strain ratio nu'; the paper puts the 2D "
                 "nu = 1/3 into mu / (1 - nu) and so "
                 f"overstates K by 9/8 = {paper / iso:.4f}: with the right K the isotropic passing strain "
-                f"is {100 * iso:.2f} %, not {100 * paper:.2f} %")
+                f"is {100 * iso:.2f} %, not {100 * paper:.2f} %",
+                _run_text("agrees" if about(iso, paper) else "differs",
+                          "the theory's isotropic and anisotropic estimates (this report)"))
 
 
 GLIDE_CLAIM = "dislocations glide along ±60° (one-point)"
@@ -346,19 +342,31 @@ def glide_claim(main) -> dict:
                 "vector; agrees within max(2 std, 10°)")
 
 
-def headline_rows(results: dict, main_m: int, exclude=(), mechanisms=None, extra=()) -> list[dict]:
+def _run_text(verdict, runs) -> str | None:
+    """The last column of a row judged on one set of runs (``runs``, words): "reproduced by:
+    runs" (agrees), "not reproduced by any of: runs" (differs, partly), None (new, not computed)."""
+    if verdict == "agrees":
+        return f"reproduced by: {runs}"
+    if verdict in ("differs", "partly"):
+        return f"not reproduced by any of: {runs}"
+    return None
+
+
+def headline_rows(results: dict, main_m: int, exclude=(), evidence=None, extra=()) -> list[dict]:
     """The report's headline table: :func:`claims_table` of the results (those that did not fail,
     less the labels ``exclude``: the newton runs at the paper's 1 % pushes, which it would read as
-    size-series points), the glide row of the main one-point result, then the rows ``extra``
-    (the branch study's and the passing strain's, decided elsewhere in validation)."""
+    size-series points) with ``evidence`` (its argument), the glide row of the main one-point
+    result, then the rows ``extra`` (the branch study's and the passing strain's, decided
+    elsewhere in validation). A row judged on this report's runs alone names them in its last
+    column: the runs of its "this suite" column."""
     done = {k: v for k, v in results.items() if ok(v) and k not in exclude}
-    rows = claims_table(done, main_m=main_m, mechanisms=mechanisms)
+    rows = claims_table(done, main_m=main_m, evidence=evidence)
     main = results.get("one-point")
     if ok(main) and GLIDE_CLAIM not in {r["claim"] for r in rows}:
         rows.append(glide_claim(main))
     rows += [complete(r) for r in extra if r is not None]
-    if mechanisms is not None:
-        for r in rows:
-            if r["verdict"] == "differs" and not r.get("mechanism"):
-                r["mechanism"] = "not a critical strain: no branch to trace"
+    for r in rows:
+        if not r.get("reproduced_by"):
+            r["reproduced_by"] = _run_text(r["verdict"], "this report's runs of its suite column "
+                                                         "(the scenes' default protocol)")
     return rows

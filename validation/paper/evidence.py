@@ -23,8 +23,8 @@ from dataclasses import dataclass
 
 from sim import lattice
 
-from .readings import (PAPER_TABLE1, Match, Reading, load_scan, match, reading_of,
-                             uncertainty)
+from .readings import (PAPER_TABLE1, Match, Reading, full_scene, load_scan, match,
+                       reading_of, uncertainty)
 
 #: the committed scans whose rows are runs of the paper's cases (scans/NAME.toml, results/NAME.json)
 COMMITTED_SCANS = ("table1-seeds", "table1-readings", "table1-orders", "cases-newton",
@@ -109,17 +109,28 @@ ONE_POINT_WORDS = "6 % (text), 7 and 9 % (Table 1 at tau = s = 0.001) for this b
 TABLE1_STATED = (0.07, 0.09)
 TABLE1_WORDS = "the table gives 7 and 9 % at one setting (tau = s = 0.001)"
 
-PAPER_NUMBERS = (
-    PaperNumber("eps_c, one-point vacancy (alpha = 5/2)", 0.06, 2, ONE_POINT_STATED,
-                ("one-point",), stated_words=ONE_POINT_WORDS),
-    PaperNumber("eps_c, two-point vacancy", 0.048, 3, (), ("two-point",)),
-    PaperNumber("eps_c, three-point vacancy", 0.048, 3, (), ("three-point",)),
-    PaperNumber("eps_c, two one-point vacancies", 0.04, 2, (), ("two-vacancies",)),
-    PaperNumber("eps_c, stiffer contact alpha = 7/2", 0.10, 2, (), ("one-point",), alpha=3.5),
-) + tuple(
-    PaperNumber(f"Table 1 row {i + 1}: eps_c at tau = {tau:g}, s = {s:g}", v, 2,
-                TABLE1_STATED, ("one-point",), tau=tau, s=s, stated_words=TABLE1_WORDS)
-    for i, (tau, s, v) in enumerate(PAPER_TABLE1))
+def paper_numbers(m: int = 20, n: int | None = None) -> tuple:
+    """The paper's numbers (:class:`PaperNumber`) with their case in the box (m, n; n = m - 1
+    unless given): the paper's own box is m = 20, n = 19 (its Fig. 2 and Table 1; the other
+    cases follow SCENE.md); another m reads a smaller report (the quick one) the same way."""
+    n = m - 1 if n is None else n
+    box = dict(m=m, n=n)
+    return (
+        PaperNumber("eps_c, one-point vacancy (alpha = 5/2)", 0.06, 2, ONE_POINT_STATED,
+                    ("one-point",), stated_words=ONE_POINT_WORDS, **box),
+        PaperNumber("eps_c, two-point vacancy", 0.048, 3, (), ("two-point",), **box),
+        PaperNumber("eps_c, three-point vacancy", 0.048, 3, (), ("three-point",), **box),
+        PaperNumber("eps_c, two one-point vacancies", 0.04, 2, (), ("two-vacancies",), **box),
+        PaperNumber("eps_c, stiffer contact alpha = 7/2", 0.10, 2, (), ("one-point",), alpha=3.5,
+                    **box),
+    ) + tuple(
+        PaperNumber(f"Table 1 row {i + 1}: eps_c at tau = {tau:g}, s = {s:g}", v, 2,
+                    TABLE1_STATED, ("one-point",), tau=tau, s=s, stated_words=TABLE1_WORDS, **box)
+        for i, (tau, s, v) in enumerate(PAPER_TABLE1))
+
+
+#: the paper's numbers in its own box
+PAPER_NUMBERS = paper_numbers()
 
 
 @dataclass(frozen=True)
@@ -154,20 +165,25 @@ def runs_of_results(results: dict, source: str = "this report") -> list[Run]:
         if getattr(r, "error", None) is not None or r.scene is None:
             continue
         ev = getattr(r, EVENT)
-        out.append(Run(source, r.scene_key, r.scene, reading_of({}, r.scene), r.scene["name"],
+        sc = full_scene(r.scene)
+        out.append(Run(source, r.scene_key, sc, reading_of({}, sc), sc["name"],
                        None if ev is None else float(ev.bracket[1])))
     return out
 
 
 def committed_runs(scans_dir, names=COMMITTED_SCANS) -> tuple[list, list]:
     """(runs, missing): the runs of the committed scans in ``scans_dir`` and the names of those
-    not there (no results file yet)."""
+    not there (no results file yet) or not readable (the reason in brackets: e.g. a record that
+    is not its SWEEP.toml's)."""
     runs, missing = [], []
     for name in names:
         try:
             record, scenes = load_scan(name, scans_dir)
         except FileNotFoundError:
             missing.append(name)
+            continue
+        except ValueError as exc:
+            missing.append(f"{name} ({exc})")
             continue
         runs += runs_of_record(f"scans/{name}", record, scenes)
     return runs, missing
@@ -227,12 +243,6 @@ class Evidence:
                     + f" ({len(best)} of {len(self.readings)} readings run reproduce it)")
         return "not reproduced by any of: " + "; ".join(e.text() for e in self.readings)
 
-    def to_json(self) -> dict:
-        return dict(label=self.number.label, paper=self.number.value, uncertainty=self.u,
-                    resolution=self.why, verdict=self.verdict,
-                    readings=[dict(reading=e.reading.label(), case=e.case, sources=list(e.sources),
-                                   strains=list(e.match.events), n_within=e.match.n_within,
-                                   verdict=e.match.verdict) for e in self.readings])
 
 
 def evidence(number: PaperNumber, runs) -> Evidence:
@@ -253,9 +263,10 @@ def evidence(number: PaperNumber, runs) -> Evidence:
     return Evidence(number, u, why, tuple(sorted(out, key=lambda e: e.text())))
 
 
-def paper_evidence(runs) -> tuple:
-    """The :class:`Evidence` of every number of PAPER_NUMBERS from ``runs``."""
-    return tuple(evidence(n, runs) for n in PAPER_NUMBERS)
+def paper_evidence(runs, numbers=PAPER_NUMBERS) -> tuple:
+    """The :class:`Evidence` of every number of ``numbers`` (:func:`paper_numbers`) from
+    ``runs``."""
+    return tuple(evidence(n, runs) for n in numbers)
 
 
 def table1_by_reading(items) -> list[tuple[Reading, dict]]:

@@ -11,6 +11,7 @@ from theory.summary import theory_numbers
 
 from .branch_claims import BranchFindings, unchecked_row
 from .claims import headline_rows, passing_claim
+from .evidence import paper_evidence, paper_numbers, runs_of_results
 from ..analysis.glide import GlideSummary, glide_summary, tracks_before_vanishing
 from ..layering.geometry import layering
 from .plan import Plan
@@ -34,7 +35,10 @@ class Findings:
     size label -> Layering of the size series; ``table1_grid`` / ``table1_refs``: the Table-1 runs and
     the newton references, ``table1`` their comparison; ``stress``: the stress analysis (or None
     when it failed, with ``stress_error``); ``passing_strain``: the theory's at nu = 1/3, h = b;
-    ``branches``: the branch study (validation.paper.branch_claims), None when not computed."""
+    ``branches``: the branch study (validation.paper.branch_claims), None when not computed;
+    ``paper_evidence``: each paper number against every reading of its case run (the committed
+    scans' and these results'; validation.paper.evidence.Evidence); ``missing_scans``: the
+    committed scans not there."""
 
     plan: Plan
     layout: Layout
@@ -57,6 +61,8 @@ class Findings:
     #: (validation.layering.picture.Picture), None when not read
     evidence: object = None
     picture: object = None
+    paper_evidence: tuple = ()
+    missing_scans: tuple = ()
 
     @property
     def main(self):
@@ -73,10 +79,12 @@ def _reference_label(label, result):
 
 
 def findings(plan: Plan, results: dict, stress, branches: BranchFindings | None = None,
-             law: SizeLaw | None = None) -> Findings:
+             law: SizeLaw | None = None, scan_runs=(), missing_scans=()) -> Findings:
     """The :class:`Findings` of a plan's results, its stress analysis (an AnalysisError when
-    that failed), its branch study (validation.paper.branch_claims.branch_findings, or None) and the
-    size law of the size scans (validation.scans.size_law.size_law_of, or None)."""
+    that failed), its branch study (validation.paper.branch_claims.branch_findings, or None), the
+    size law of the size scans (validation.scans.size_law.size_law_of, or None) and the runs of
+    the committed scans of the paper's cases (validation.paper.evidence.committed_runs: runs
+    and the names of the scans missing)."""
     main = results.get("one-point")
     grid = tuple(table1_run(lab, results.get(lab), tau=t, s=s) for t, s, lab in plan.grid)
     refs = tuple(table1_run(_reference_label(lab, results.get(lab)), results.get(lab))
@@ -84,11 +92,13 @@ def findings(plan: Plan, results: dict, stress, branches: BranchFindings | None 
     sizes = {plan.size_label(m): results.get(plan.size_label(m)) for m in plan.sizes}
     code = next((r.code_version for r in results.values() if ok(r)), "unknown")
     stress_error = stress.error if isinstance(stress, AnalysisError) else None
+    done = {k: v for k, v in results.items() if ok(v)}
+    evidence = paper_evidence(list(scan_runs) + runs_of_results(done), paper_numbers(plan.main_m))
     return Findings(
         plan=plan, layout=scene_layout(plan.scenes["one-point"]), results=results,
         claims=tuple(headline_rows(
             results, plan.main_m, exclude=[lab for lab in plan.table1_refs if lab != "one-point"],
-            mechanisms=None if branches is None else branches.mechanisms,
+            evidence=evidence,
             extra=(None if branches is None else
                    unchecked_row(branches.unchecked, branches.records.get("one-point")),
                    passing_claim(None if stress_error or stress is None else stress.passing,
@@ -101,4 +111,5 @@ def findings(plan: Plan, results: dict, stress, branches: BranchFindings | None 
         table1_grid=grid, table1_refs=refs, table1=compare_table1(grid, refs),
         stress=None if stress_error else stress, stress_error=stress_error,
         passing_strain=theory_numbers(1.0 / 3.0)["passing_strain"], code_version=code,
-        branches=branches, size_law=law)
+        branches=branches, size_law=law, paper_evidence=evidence,
+        missing_scans=tuple(missing_scans))

@@ -22,6 +22,8 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from sim.scene import Scene
+
 from ..scans.files import load_scan as load_sweep_file
 
 #: Table 1 as printed (m = 20, n = 19): (tau, s, eps_c) in the order of its rows; tau varied at
@@ -92,9 +94,19 @@ class Reading:
                 f"{ts}{', minimum checked' if self.verify else ''}")
 
 
+#: every Scene field's default (a scene dict may leave out what it does not set)
+SCENE_DEFAULTS = {f.name: f.default for f in dataclasses.fields(Scene)}
+
+
+def full_scene(scene: dict) -> dict:
+    """``scene`` with every Scene field, the defaults where it has none."""
+    return {**SCENE_DEFAULTS, **scene}
+
+
 def reading_of(row: dict, scene: dict) -> Reading:
-    """The :class:`Reading` of a scan row whose scene (``Scene.to_dict()`` of the point) is
-    ``scene``."""
+    """The :class:`Reading` of a scan row whose scene (``Scene.to_dict()`` of the point, or
+    part of one: the defaults fill the rest) is ``scene``."""
+    scene = full_scene(scene)
     return Reading(minimizer=scene["minimizer"], verify=bool(scene["verify"]),
                    push=scene.get("push", "affine"), step=float(scene["strain_step"]),
                    sd_order=scene.get("sd_order", "index"), jitter=float(scene["jitter"]),

@@ -1,14 +1,15 @@
 """validation.paper.branch_claims on synthetic branch records: a located point inside, above and below
 its bisected bracket; the mechanism of a paper's strain (a special point, the first push after
-one, or none within 10 %); the claims table's mechanism column; the unchecked-minimizer row;
+one, or none within 10 %); the headline's last column; the unchecked-minimizer row;
 the passing-strain row with the 2D energy factor; the report lists the bifurcation figures."""
 import math
 
 import pytest
 
-from validation.paper.branch_claims import (Mechanisms, bracket_check, diagram_marks,
-                                       mechanism_text, unchecked_row)
+from sim.scene import named_scene
 from validation.branches.records import Branches, UncheckedRun
+from validation.paper.branch_claims import (Mechanisms, bracket_check, diagram_marks,
+                                            mechanism_text, unchecked_row)
 from validation.failure import AnalysisError
 from validation.paper.claims import claims_table, headline_rows, passing_claim
 
@@ -82,34 +83,22 @@ def test_no_branch_explains_a_value_far_from_every_point():
 
 def _result(name, split, vanish, m=20, alpha=2.5):
     return synthetic_analysis(dict(name=name, m=m, n=m - 1, alpha=alpha, minimizer="newton", seed=0,
-                                   strain_step=1e-3, tol_rel=None, step_size=1e-3),
+                                   strain_step=1e-3, tol_rel=None, step_size=1e-3,
+                                   vacancies=named_scene(name, m=m).vacancies),
                               eps_split=_event(split - 1e-5, split + 1e-5),
                               eps_vanish=_event(vanish - 1e-5, vanish + 1e-5))
 
 
-def test_claims_rows_carry_the_mechanism_of_their_scene():
-    res = {"a": _result("two-point", 0.05903, 0.06297), "b": _result("one-point", 0.06366, 0.0656),
-           "c": _result("one-point", 0.11, 0.112, m=10)}
-    mech = Mechanisms({"two-point": _record(fold_stable=0.0629873, pitchfork=None,
-                                            fold_symmetric=None),
-                       "one-point": _record()},
-                      {10: _record(fold_stable=0.112, m=10), 20: _record()})
-    rows = {r["claim"]: r for r in claims_table(res, mechanisms=mech)}
-    two = rows["eps_c, two-point vacancy"]
-    assert two["verdict"] == "differs" and two["mechanism"].startswith("no branch explains it")
-    assert "6.299 %" in two["mechanism"]
-    assert rows["eps_c, one-point vacancy (alpha = 5/2)"]["mechanism"].startswith("fold_stable")
-    size = rows["eps_c depends weakly on size (n = m - 1)"]
-    assert "6.56 .. 11.20 % over m = 10..20" in size["mechanism"]
-    assert all(r["mechanism"] is None for r in claims_table(res))  # without branches: empty
-
-
-def test_headline_names_non_strain_rows_that_differ_and_appends_extra_rows():
+def test_headline_names_the_runs_of_every_judged_row_and_appends_extra_rows():
+    """No mechanism column (issue 26): a row that differs names the runs that did not reproduce
+    the paper's value; a "new" row names none."""
     res = {"b": _result("one-point", 0.06366, 0.0656)}
     extra = dict(claim="x", verdict="new", reason="r")
-    rows = headline_rows(res, 20, mechanisms=Mechanisms({"one-point": _record()}), extra=(extra, None))
-    assert rows[-1]["claim"] == "x" and rows[-1]["mechanism"] is None and len(rows[-1]) == 8
-    assert all(r["mechanism"] for r in rows if r["verdict"] == "differs")
+    rows = headline_rows(res, 20, extra=(extra, None))
+    assert rows[-1]["claim"] == "x" and rows[-1]["reproduced_by"] is None and len(rows[-1]) == 8
+    assert all(r["reproduced_by"].startswith("not reproduced by any of")
+               for r in rows if r["verdict"] == "differs")
+    assert all(r["reproduced_by"].startswith("reproduced by") for r in rows if r["verdict"] == "agrees")
 
 
 def _run(left, drop, minimizer="newton"):
@@ -144,7 +133,8 @@ def test_passing_row_has_the_anisotropic_estimate_and_the_energy_factor():
     assert paper / iso == pytest.approx(9 / 8, rel=1e-12)
     assert row["paper"] == "sqrt(3)/(8 pi) = 6.89 %" and "6.13 %" in row["theory"]
     assert "energy factor K(60°) 7.40 %" in row["theory"] and "exact pair field 7.50 %" in row["theory"]
-    assert row["verdict"] == "differs" and "9/8" in row["mechanism"]  # 12.5 % > 10 %
+    assert row["verdict"] == "differs" and "9/8" in row["reason"]  # 12.5 % > 10 %
+    assert row["reproduced_by"].startswith("not reproduced by any of")
     assert "eps_split 6.366 %" in row["suite"] and passing_claim(None, None) is None
 
 
