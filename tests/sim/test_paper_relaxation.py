@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from report.cli import main
-from sim import descent
+from sim import descent, kept_pairs
 from sim.contact import Law
 from sim.forcefield import energy_forces, fmax
 from sim.minimize import relax
@@ -171,10 +171,10 @@ def _state(m=8, eps=0.03):
 def test_kept_terms_sum_to_the_force_field():
     sc, law, pos, H = _state()
     i_p, j_p = cell_list_pairs(pos, sc.W, H, 2.3)
-    adj = descent._adjacency(i_p, j_p, len(pos))
-    kept = descent._contacts(len(i_p))
+    adj = kept_pairs.adjacency(i_p, j_p, len(pos))
+    kept = kept_pairs.contacts(len(i_p))
     f, g = np.zeros_like(pos), np.zeros_like(pos)
-    e = descent._evaluate_kept(pos, adj, sc.W, H, *law.args(), f, kept)
+    e = kept_pairs.evaluate_kept(pos, adj, sc.W, H, *law.args(), f, kept)
     e_ref = energy_forces(pos, i_p, j_p, sc.W, H, *law.args(), g)
     assert e == pytest.approx(e_ref, rel=FF_SUM_ORDER_RTOL)
     assert np.max(np.abs(f - g)) <= FF_SUM_ORDER_RTOL * np.max(np.abs(g))
@@ -188,30 +188,30 @@ def test_kept_terms_follow_the_sweep(order):
     sc, law, pos, H = _state()
     i_p, j_p = cell_list_pairs(pos, sc.W, H, 2.3)
     n = len(pos)
-    adj = descent._adjacency(i_p, j_p, n)
-    kept = descent._contacts(len(i_p))
+    adj = kept_pairs.adjacency(i_p, j_p, n)
+    kept = kept_pairs.contacts(len(i_p))
     f = np.zeros_like(pos)
-    descent._evaluate_kept(pos, adj, sc.W, H, *law.args(), f, kept)
+    kept_pairs.evaluate_kept(pos, adj, sc.W, H, *law.args(), f, kept)
     perm = np.arange(n)
     if order == "random":
-        descent._shuffle(perm, np.uint64(7))
-    room = descent._contacts(descent._max_degree(adj[0]))
+        kept_pairs.shuffle(perm, np.uint64(7))
+    room = kept_pairs.contacts(kept_pairs.max_degree(adj[0]))
     moved = pos.copy()
-    descent._sweep(perm, moved, adj, kept, room, 1e-2 / fmax(f), sc.W, H, *law.args())
+    kept_pairs.sweep(perm, moved, adj, kept, room, 1e-2 / fmax(f), sc.W, H, *law.args())
     assert np.max(np.abs(moved - pos)) > 1e-3 and np.sum(np.any(moved != pos, axis=1)) > len(pos) / 2
-    fresh = descent._contacts(len(i_p))
+    fresh = kept_pairs.contacts(len(i_p))
     f2, f3 = np.zeros_like(pos), np.zeros_like(pos)
-    e_fresh = descent._evaluate_kept(moved, adj, sc.W, H, *law.args(), f2, fresh)
+    e_fresh = kept_pairs.evaluate_kept(moved, adj, sc.W, H, *law.args(), f2, fresh)
     assert np.array_equal(kept, fresh)
-    e_kept = descent._sum_kept(moved, adj, sc.W, H, law.R, law.alpha, law.c_pw, f3, kept)
+    e_kept = kept_pairs.sum_kept(moved, adj, sc.W, H, law.R, law.alpha, law.c_pw, f3, kept)
     assert e_kept == e_fresh and np.array_equal(f3, f2)
 
 
 def test_shuffle_is_a_seeded_permutation():
     a, b = np.arange(50), np.arange(50)
-    sa = descent._shuffle(a, np.uint64(11))
-    descent._shuffle(b, np.uint64(11))
+    sa = kept_pairs.shuffle(a, np.uint64(11))
+    kept_pairs.shuffle(b, np.uint64(11))
     assert np.array_equal(a, b) and sorted(a) == list(range(50)) and not np.array_equal(a, np.arange(50))
     c = a.copy()
-    descent._shuffle(c, sa)  # the stream goes on: the next sweep's permutation differs
+    kept_pairs.shuffle(c, sa)  # the stream goes on: the next sweep's permutation differs
     assert not np.array_equal(c, a)
