@@ -42,7 +42,7 @@ from sim.factor import hessian, lowest_mode
 from sim.neighbours import cell_list_pairs
 from sim.forcefield import energy_forces, fmax
 from sim.protocol import relax_verified, run, zero_mode_floor
-from sim.scene import load_scene_toml
+from sim.scene_file import load_scene_toml
 from sim.store.files import atomic_write_text, json_safe
 
 from ..analysis.critical import JUMP_DISTANCE
