@@ -29,7 +29,7 @@ from ..vocabulary import ABOUT_RTOL, about
 from ..analysis.consistency import critical_event, order_flags
 from ..analysis.glide import glide_summary, tracks_before_vanishing
 from ..failure import ok
-from .evidence import paper_evidence, paper_numbers, runs_of_results
+from .evidence import paper_evidence, paper_numbers, runs_of_results, table1_whole_claim
 from .stories import belt
 from .table1 import table1_rows
 
@@ -279,6 +279,9 @@ def claims_table(results: dict, main_m: int = 20, nu: float = 1.0 / 3.0,
             None if br is None else f"bisected [{100 * br[0]:.2f}, {100 * br[1]:.2f}] %",
             e.verdict, f"the paper's value read as {e.resolution_text()}; agrees when a "
                        "reading reproduces it at every seed", e.text()))
+    whole = table1_whole_claim(evidence)
+    if whole is not None:
+        rows.append(whole)
     return rows
 
 

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 from sim import lattice
 
+from ..claim import claim_row
 from .readings import (PAPER_TABLE1, Match, Reading, full_scene, load_scan, match,
                        reading_of, uncertainty)
 
@@ -282,3 +283,30 @@ def table1_by_reading(items) -> list[tuple[Reading, dict]]:
             by.setdefault(key, {}).setdefault(i, re_)
     score = {k: sum(1 for r in v.values() if r.match.verdict == "reproduced") for k, v in by.items()}
     return sorted(by.items(), key=lambda kv: (-score[kv[0]], kv[0].label()))
+
+
+TABLE1_WHOLE = "Table 1 as a whole: all ten values by one reading of the relaxation"
+
+
+def table1_whole_claim(items) -> dict | None:
+    """The claims row of Table 1 as one measurement: a single reading of the paper's relaxation
+    must give all ten printed values (and so the trend with tau and s); each value's own row may
+    be reproduced by a different reading. Agrees when one reading reproduces every value at
+    every seed; else the readings run, the most values first (None without a Table 1 run)."""
+    by = table1_by_reading(items)
+    if not by:
+        return None
+    n_rows = len(PAPER_TABLE1)
+
+    def count(cells):
+        return [i + 1 for i, c in sorted(cells.items()) if c.match.verdict == "reproduced"]
+    full = [(rd, cells) for rd, cells in by if len(count(cells)) == n_rows]
+    best_rd, best = by[0]
+    words = "; ".join(f"{rd.label()}: {len(count(c))} of {len(c)} run (rows "
+                      f"{', '.join(map(str, count(c))) or 'none'})" for rd, c in by)
+    return claim_row(
+        TABLE1_WHOLE, "7, 8, 9, 9, 10 % (tau); 8, 9, 8, 9, 9 % (s)", None,
+        f"best: {best_rd.label()}, {len(count(best))} of {n_rows} values", "seeds as error bar",
+        "agrees" if full else "differs",
+        "one reading must reproduce every printed value (each +- its resolution) at every seed",
+        ("reproduced by: " + full[0][0].label()) if full else f"not reproduced by any of: {words}")

@@ -3,7 +3,7 @@ import pytest
 
 from sim.scene import named_scene
 from validation.paper.evidence import (PAPER_NUMBERS, Run, evidence, paper_evidence,
-                                       table1_by_reading, vacancy_shape)
+                                       table1_by_reading, table1_whole_claim, vacancy_shape)
 from validation.paper.readings import reading_of
 
 
@@ -61,3 +61,20 @@ def test_table1_rows_carry_the_tables_own_spread_and_gather_by_reading():
     assert sorted(affine) == [0, 4, 6, 8]
     assert [affine[i].match.verdict for i in (0, 4, 6, 8)] == ["reproduced"] * 4
     assert by[1][1][4].match.verdict == "not reproduced"
+
+
+def test_table1_as_a_whole_needs_one_reading_for_all_ten_values():
+    """8 % at tau = s = 0.001 lies within both 7 +- 1 and 9 +- 1, 8.5 % at s = 0.005 within 8 and
+    9 +- 1: a reading giving these reproduces all ten printed values; another reading that
+    misses one value does not, and the row names how many each gave."""
+    sd = dict(minimizer="sd", strain_step=0.01, verify=False)
+    got = {(0.001, 0.001): 0.08, (0.005, 0.001): 0.08, (0.01, 0.001): 0.09, (0.05, 0.001): 0.09,
+           (0.1, 0.001): 0.10, (0.001, 0.0005): 0.08, (0.001, 0.005): 0.085}
+    runs = [_run(v, tol_rel=t, step_size=s, **sd) for (t, s), v in got.items()]
+    row = table1_whole_claim(paper_evidence(runs))
+    assert row["verdict"] == "agrees" and row["reproduced_by"].startswith("reproduced by: sd, affine")
+    got[(0.1, 0.001)] = 0.12
+    runs = [_run(v, tol_rel=t, step_size=s, push="piston", **sd) for (t, s), v in got.items()]
+    row = table1_whole_claim(paper_evidence(runs))
+    assert row["verdict"] == "differs" and "9 of 10 run" in row["reproduced_by"]
+    assert table1_whole_claim(paper_evidence([])) is None
