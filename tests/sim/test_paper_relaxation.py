@@ -12,6 +12,7 @@ from sim.minimize import relax
 from sim.neighbours import cell_list_pairs
 from sim.protocol import initial_state, predict, run
 from sim.scene import PUSHES, SD_ORDERS, named_scene
+from sim.scene_file import load_scene_toml
 from validation.analysis.topology import mirror_permutation
 from validation.paper.accepted import antisymmetry
 
@@ -70,7 +71,6 @@ def test_cli_refuses_bad_readings_with_exit_2(capsys, tmp_path, command, text, w
 
 
 def test_readings_load_from_toml(tmp_path):
-    from sim.scene import load_scene_toml
     p = tmp_path / "s.toml"
     p.write_text('base = "one-point"\nminimizer = "sd"\npush = "piston"\nsd_order = "reversed"\n')
     sc = load_scene_toml(p)
