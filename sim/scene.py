@@ -32,7 +32,7 @@ PREDICTORS = ("affine", "tangent")
 #: left them ("piston", the paper's words: "the piston is pushed downward by a small displacement
 #: at each time, and the system is then relaxed")
 PUSHES = ("affine", "piston")
-#: the order of the steepest descent's individual (Gauss-Seidel) sweep (sim.descent): particle
+#: the order of the steepest descent's individual (Gauss-Seidel) sweep (sim.minimizers.descent): particle
 #: index order (rows from the floor up, left to right: mirror-asymmetric), its reverse, a seeded
 #: random permutation drawn anew for every sweep, or no individual sweep ("collective": every
 #: particle moves at once, which keeps an exact mirror symmetry to round-off)

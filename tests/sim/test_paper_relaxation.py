@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from report.cli import main
-from sim import descent, kept_pairs
+from sim.minimizers import descent, kept_pairs
 from sim.contact import Law
 from sim.forcefield import energy_forces, fmax
-from sim.minimize import relax
+from sim.minimizers.minimize import relax
 from sim.neighbours import cell_list_pairs
 from sim.protocol import initial_state, predict, run
 from sim.scene import PUSHES, SD_ORDERS, named_scene

@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.contact import Law
-from sim.factor import hessian, lowest_mode
+from sim.linalg.factor import hessian, lowest_mode
 from sim.neighbours import cell_list_pairs
 from sim.forcefield import energy_forces, fmax
 from sim.protocol import relax_verified, run, zero_mode_floor
@@ -99,7 +99,7 @@ def antisymmetry(pos_n2, W, sigma) -> tuple[float, float]:
 
 
 def morse_index(hess, floor: float) -> int:
-    """The number of eigenvalues of ``hess`` (a :class:`sim.factor.Hessian`) below ``floor`` < 0:
+    """The number of eigenvalues of ``hess`` (a :class:`sim.linalg.factor.Hessian`) below ``floor`` < 0:
     the negative pivots of the LDL^T factorization of H - floor I (Sylvester's law of inertia);
     -1 if that matrix is exactly singular."""
     return int(hess.factor(shift=-floor, inertia=True).n_negative)
@@ -116,7 +116,7 @@ def newton_step(hess, forces, floor: float) -> float:
 
 
 def lowest_eigenvalue(hess) -> float:
-    """The lowest eigenvalue of ``hess`` (a :class:`sim.factor.Hessian`), by inverse iteration
+    """The lowest eigenvalue of ``hess`` (a :class:`sim.linalg.factor.Hessian`), by inverse iteration
     on the smallest Levenberg shift that makes it positive definite; nan if none does."""
     fac, shift = hess.factor_shifted()
     if fac is None:

@@ -6,9 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from sim.factor import hessian
+from sim.linalg.factor import hessian
 from sim.evaluation import hessian_csr
-from sim.minimize import force_tolerance
+from sim.minimizers.minimize import force_tolerance
 from sim.neighbours import cell_list_pairs
 from sim.protocol import run
 from tests.sim.test_paper_relaxation import _sd, _state
@@ -25,7 +25,7 @@ def _fold_energy(x, a):
 
 def _descend(x, a, tau, s=1e-3):
     """The suite's reading of the paper's descent in one dof: x += mu F, mu = s / |F_0| fixed,
-    stopped by the relative rule of sim.minimize.force_tolerance."""
+    stopped by the relative rule of sim.minimizers.minimize.force_tolerance."""
     _, f, _ = _fold_energy(x, a)
     tol = force_tolerance(abs(f), None, tau)
     mu = s / abs(f)
