@@ -20,6 +20,7 @@ import re
 from dataclasses import dataclass
 
 from . import lattice
+from .minimizers.relax_readings import PUSHES, SD_ORDERS, check_readings  # noqa: F401 (the API)
 
 MINIMIZERS = ("newton", "fire", "sd")
 OBSERVABLES = ("energy_per_particle", "virial", "positions", "eigenvalues", "piston_force")
@@ -27,16 +28,6 @@ STOP_RULES = ("strain_max", "after_drop")
 #: where each push starts: every y scaled by H_new / H_old ("affine"), or the previous minimum
 #: moved along the branch's tangent dx/deps = -H^-1 dG/deps ("tangent", sim.protocol)
 PREDICTORS = ("affine", "tangent")
-#: how the piston is pushed: every y rescaled by H_new / H_old, the particles with it ("affine",
-#: today's default), or only the piston moves and the particles stay where the last relaxation
-#: left them ("piston", the paper's words: "the piston is pushed downward by a small displacement
-#: at each time, and the system is then relaxed")
-PUSHES = ("affine", "piston")
-#: the order of the steepest descent's individual (Gauss-Seidel) sweep (sim.minimizers.descent): particle
-#: index order (rows from the floor up, left to right: mirror-asymmetric), its reverse, a seeded
-#: random permutation drawn anew for every sweep, or no individual sweep ("collective": every
-#: particle moves at once, which keeps an exact mirror symmetry to round-off)
-SD_ORDERS = ("index", "reversed", "random", "collective")
 NAMED = ("one-point", "two-point", "three-point", "two-vacancies", "stiff-one-point", "perfect")
 
 #: Ranges of the fields that are not plain "> 0" (each with its reason).
@@ -246,17 +237,7 @@ class Scene:
         s(self, "skin", _finite("skin", self.skin, 0.0, 2.0, lo_open=True))
         if self.predictor not in PREDICTORS:
             raise ValueError(f"predictor must be one of {PREDICTORS}, got {self.predictor!r}")
-        if self.push not in PUSHES:
-            raise ValueError(f"push must be one of {PUSHES}, got {self.push!r}")
-        if self.push == "piston" and self.predictor != "affine":
-            raise ValueError(f"push: \"piston\" starts each relaxation where the last one ended, so "
-                             f"it takes no predictor; set predictor = \"affine\" (the default), got "
-                             f"predictor {self.predictor!r}")
-        if self.sd_order not in SD_ORDERS:
-            raise ValueError(f"sd_order must be one of {SD_ORDERS}, got {self.sd_order!r}")
-        if self.sd_order != "index" and self.minimizer != "sd":
-            raise ValueError(f"sd_order: set only with minimizer = \"sd\" (the order of its "
-                             f"individual sweep), got minimizer {self.minimizer!r}")
+        check_readings(self.push, self.sd_order, self.predictor, self.minimizer)
         if self.fire_through is not None:
             s(self, "fire_through", _finite("fire_through (units of E R^(alpha - 1/2))",
                                             self.fire_through, *FIRE_THROUGH_RANGE))

@@ -17,7 +17,7 @@ def test_a_split_after_the_vanishing_is_flagged_and_the_vanishing_used():
     rows = {row["claim"]: row for row in claims_table({"a": r}, main_m=12)}
     row = rows["eps_c, one-point vacancy (alpha = 5/2)"]
     assert row["suite"] == "9.866 %" and "out of order" in row["reason"]
-    assert row["reason"].startswith("eps_vanish ")
+    assert "this report's run (seed 0): eps_vanish" in row["reason"]
 
 
 def test_events_in_order_or_overlapping_are_left_alone():
