@@ -14,7 +14,7 @@ PEERS_VENV  := .venv-peers
 PEERS_STAMP := $(PEERS_VENV)/.installed-stamp
 PYTEST := $(BIN)/python -m pytest theory sim validation report tests
 
-.PHONY: test report bench bench-sizes venv peers clean sizes studies
+.PHONY: test report bench bench-sizes venv peers clean sizes studies screenshots
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -37,6 +37,12 @@ test: $(STAMP)
 
 report: $(STAMP)
 	$(BIN)/vacfrac report
+
+# Each HTML page of report/out rendered to runs/screenshots/<page>.png by headless Chromium, as a
+# reader without network sees it (Debian: apt-get install chromium-headless-shell). Without a
+# Chromium on PATH it says so and exits 2; not part of `make test`.
+screenshots: $(STAMP)
+	$(BIN)/python -m report.screenshots report/out runs/screenshots
 
 bench: $(STAMP) $(PEERS_STAMP)
 	$(PYTEST) -q -m slow

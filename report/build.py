@@ -1,7 +1,8 @@
 """Build the report: compute (or read from the cache) the scenes of :func:`validation.paper.plan.report_plan`
 and the branch study (:func:`validation.paper.branch_study.compute_branch_study`), read the findings off them (:func:`validation.paper.findings.findings`), draw the figures and write
-REPORT.md, index.html, figures/*.png, claims.csv/json and the run-time note TIMING.md /
-timing.json into the output folder (default :data:`report.paths.OUT_DIR`, report/out).
+REPORT.md, figures/*.png, claims.csv/json and the run-time note TIMING.md / timing.json, and one
+HTML page for each Markdown page (:data:`PAGES`: index.html is REPORT.md's), into the output folder
+(default :data:`report.paths.OUT_DIR`, report/out).
 
 REPORT.md holds no time stamp and no run time, so rebuilding with an unchanged code version gives
 the same file; run times and the machine go to TIMING.md / timing.json (:data:`TIMING_FILES`),
@@ -36,12 +37,30 @@ from . import paths
 from .figures import paper as F
 from .document import compose
 from .figures.catalogue import make_figures
-from .html import markdown_to_html
+from .html import Page, render_pages
 from .progress import BuildProgress
 from .sections.stress import stress_markdown
 from .sections.study_claims import study_rows, supersede
 from .sections.tables import timing_markdown
 from .sections.theory import theory_markdown
+
+
+#: the report's pages, in the order of the navigation bar
+PAGES = (Page("REPORT.md", "index.html", "Report"),)
+
+
+def write_html(out) -> list[str]:
+    """Write the HTML page of every :data:`PAGES` Markdown file present in ``out`` (and remove the
+    HTML page of one absent); their names."""
+    out = Path(out)
+    texts = {p.md: (out / p.md).read_text() for p in PAGES if (out / p.md).is_file()}
+    docs = render_pages(texts, PAGES)
+    for p in PAGES:
+        if p.html in docs:
+            (out / p.html).write_text(docs[p.html])
+        else:
+            (out / p.html).unlink(missing_ok=True)
+    return sorted(docs)
 
 
 def bench_data(bench_dir=None) -> dict:
@@ -150,17 +169,17 @@ def _render(out, plan, results, computed, stress, study, t0, t_study, quick, sho
     md = compose(found, {k: c for k, (_, c) in figs.items()}, theory_markdown(),
                  "" if found.stress is None else stress_markdown(found.stress), bench, mach)
     (out / "REPORT.md").write_text(md)
-    (out / "index.html").write_text(markdown_to_html(md, title="vacfrac report"))
     (out / "claims.csv").write_text(claims_csv(list(found.claims)))
     (out / "claims.json").write_text(claims_json(list(found.claims)))
     wall = time.perf_counter() - t0
     n_comp = sum(computed.values())
     items = [(lab, results.get(lab)) for lab in plan.scenes]
     (out / "TIMING.md").write_text(timing_markdown(items, mach, wall, n_comp))
+    pages = write_html(out)
     info = dict(out=str(out), quick=quick, n_scenes=len(plan.scenes),
                 computed=sorted(k for k, v in computed.items() if v),
                 failed={k: v.error for k, v in results.items() if isinstance(v, AnalysisError)},
-                figures=sorted(figs), wall_s=wall, machine=mach, branch_study_s=t_study,
+                figures=sorted(figs), pages=pages, wall_s=wall, machine=mach, branch_study_s=t_study,
                 scene_s={lab: r.timing.total_s if ok(r) and r.timing else None for lab, r in items})
     (out / "timing.json").write_text(json.dumps(info, indent=1, sort_keys=True))
     return info

@@ -1,31 +1,57 @@
-"""index.html from REPORT.md: a small converter for the Markdown this report writes (pure text).
+"""The report's HTML pages from its Markdown pages (pure text in, text out).
 
-Handled: ATX headings (``#`` .. ``######``, with ids for the table of contents), pipe tables,
-images on their own line (``![alt](src)``), bullet lists (``- ``), display maths on one line
-(``$$ ... $$``), paragraphs, and inline ``code``, **bold**, *italic*, [links](href) and $maths$
-(maths is kept verbatim for MathJax, loaded from a CDN; without it the TeX source shows). Every text
-is HTML-escaped, so the output is well-formed whatever the cells contain.
+Markdown is parsed by markdown-it-py (CommonMark) with its plugins for pipe tables, footnotes,
+heading anchors and dollar maths; every ``$...$`` and ``$$...$$`` is converted to MathML at build
+time by latex2mathml, which browsers draw natively: the pages need no network and no script. A TeX
+command the converter does not know raises :class:`MathError` (it would otherwise show as raw TeX).
+Wide tables scroll inside their own box; a navigation bar across the pages and the page's contents
+stand at the top. Links to a Markdown page of the set (``BENCHMARKS.md#x``) point to its HTML page.
 """
 from __future__ import annotations
 
 import html
 import re
+from dataclasses import dataclass
+from functools import lru_cache
 
-_INLINE = re.compile(r"(`[^`]+`|\$[^$]+\$|\*\*[^*]+\*\*|\*[^*\s][^*]*\*|!?\[[^\]]*\]\([^)\s]+\))")
-_IMAGE = re.compile(r"^!\[([^\]]*)\]\(([^)\s]+)\)\s*$")
+from latex2mathml.converter import convert
+from markdown_it import MarkdownIt
+from mdit_py_plugins.anchors import anchors_plugin
+from mdit_py_plugins.dollarmath import dollarmath_plugin
+from mdit_py_plugins.footnote import footnote_plugin
+
+#: a TeX command left in the MathML: latex2mathml did not know it
+_RAW_TEX = re.compile(r">[^<]*\\[A-Za-z]+[^<]*<")
 _CSS = """
-body { font-family: system-ui, sans-serif; max-width: 1200px; margin: 2em auto; padding: 0 1em;
+body { font-family: system-ui, sans-serif; max-width: 1100px; margin: 0 auto 3em; padding: 0 1em;
        line-height: 1.45; color: #222; }
-table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.86em; }
+nav.pages { position: sticky; top: 0; background: #1f3b5a; margin: 0 -1em 1em; padding: 0.5em 1em;
+            z-index: 1; }
+nav.pages a { color: #fff; margin-right: 1.4em; text-decoration: none; font-weight: 600; }
+nav.pages a[aria-current] { text-decoration: underline; }
+nav.contents { font-size: 0.9em; }
+.table-wrap { overflow-x: auto; max-width: 100%; margin: 0.8em 0; }
+table { border-collapse: collapse; font-size: 0.86em; }
 th, td { border: 1px solid #bbb; padding: 0.25em 0.5em; vertical-align: top; }
 th { background: #eef2f7; }
 tr:nth-child(even) td { background: #fafafa; }
 img { max-width: 100%; border: 1px solid #ddd; }
-figure { margin: 1em 0; }
 code { background: #f3f3f3; padding: 0 0.2em; }
-.math { overflow-x: auto; }
-nav { font-size: 0.9em; }
+math[display="block"] { overflow-x: auto; max-width: 100%; margin: 0.6em 0; }
+.box { border: 1px solid #9ab; background: #f5f8fb; padding: 0.2em 1em; }
 """
+
+
+class MathError(ValueError):
+    """A formula latex2mathml cannot convert (it would show as raw TeX)."""
+
+
+@dataclass(frozen=True)
+class Page:
+    """One page of the report: its Markdown file, its HTML file and its name in the navigation bar."""
+    md: str
+    html: str
+    title: str
 
 
 def slug(text: str) -> str:
@@ -38,124 +64,96 @@ def slug(text: str) -> str:
     return s or "section"
 
 
-def inline(text: str) -> str:
-    """Inline Markdown of one line to HTML (escaped).
+def tex_to_mathml(tex: str, display: bool = False) -> str:
+    """MathML of one formula (``display``: a block of its own).
 
-    >>> inline("a *b* `c<d` $x_1$ [t](u.md)")
-    'a <em>b</em> <code>c&lt;d</code> $x_1$ <a href="u.md">t</a>'
+    >>> "<msub><mi>&#x003B5;</mi><mi>y</mi></msub>" in tex_to_mathml(r"\\varepsilon_y")
+    True
+    >>> tex_to_mathml(r"\\notacommand x")
+    Traceback (most recent call last):
+    ...
+    report.html.MathError: TeX not converted to MathML: '\\\\notacommand x'
     """
-    out = []
-    pos = 0
-    for m in _INLINE.finditer(text):
-        out.append(html.escape(text[pos:m.start()], quote=False))
-        tok = m.group(0)
-        if tok.startswith("`"):
-            out.append(f"<code>{html.escape(tok[1:-1], quote=False)}</code>")
-        elif tok.startswith("$"):
-            out.append(html.escape(tok, quote=False))
-        elif tok.startswith("**"):
-            out.append(f"<strong>{inline(tok[2:-2])}</strong>")
-        elif tok.startswith("*"):
-            out.append(f"<em>{inline(tok[1:-1])}</em>")
-        else:
-            is_img = tok.startswith("!")
-            label, href = re.match(r"!?\[([^\]]*)\]\(([^)\s]+)\)", tok).groups()
-            if is_img:
-                out.append(f'<img src="{html.escape(href)}" alt="{html.escape(label)}">')
-            else:
-                out.append(f'<a href="{html.escape(href)}">{inline(label)}</a>')
-        pos = m.end()
-    out.append(html.escape(text[pos:], quote=False))
-    return "".join(out)
+    try:
+        out = convert(tex.strip(), display="block" if display else "inline")
+    except Exception as exc:  # latex2mathml raises its own exception classes for bad TeX
+        raise MathError(f"TeX not converted to MathML: {tex!r} ({exc})") from exc
+    if _RAW_TEX.search(out):
+        raise MathError(f"TeX not converted to MathML: {tex!r}")
+    return out
 
 
-def _cells(line: str) -> list[str]:
-    body = line.strip()
-    if body.startswith("|"):
-        body = body[1:]
-    if body.endswith("|") and not body.endswith("\\|"):
-        body = body[:-1]
-    parts = re.split(r"(?<!\\)\|", body)
-    return [p.strip().replace("\\|", "|") for p in parts]
+def _math(content: str, opts: dict) -> str:
+    return tex_to_mathml(content, bool(opts.get("display_mode")))
 
 
-def markdown_to_html(md: str, title: str = "Report") -> str:
-    """A complete HTML5 document from the report's Markdown (see the module docstring)."""
-    lines = md.splitlines()
-    body: list[str] = []
-    toc: list[tuple[int, str, str]] = []
-    para: list[str] = []
-    i = 0
+@lru_cache(maxsize=1)
+def _parser() -> MarkdownIt:
+    md = (MarkdownIt("commonmark", {"html": False, "typographer": False})
+          .enable("table")
+          .use(footnote_plugin)
+          .use(anchors_plugin, min_level=1, max_level=4, slug_func=slug)
+          .use(dollarmath_plugin, allow_labels=False, double_inline=True, renderer=_math))
+    # $$...$$ inside a paragraph: the MathML block alone (a <div> may not stand in a <p>)
+    md.add_render_rule("math_inline_double",
+                       lambda self, tokens, idx, options, env: tex_to_mathml(tokens[idx].content, True))
+    md.add_render_rule("table_open", lambda *a: '<div class="table-wrap"><table>\n')
+    md.add_render_rule("table_close", lambda *a: "</table></div>\n")
+    return md
 
-    def flush():
-        if para:
-            body.append("<p>" + " ".join(inline(p) for p in para) + "</p>")
-            para.clear()
 
-    used = set()
-    while i < len(lines):
-        line = lines[i]
-        s = line.strip()
-        if not s:
-            flush()
-            i += 1
-            continue
-        h = re.match(r"^(#{1,6})\s+(.*)$", s)
-        if h:
-            flush()
-            level, text = len(h.group(1)), h.group(2).strip()
-            sid = slug(text)
-            while sid in used:
-                sid += "-x"
-            used.add(sid)
-            toc.append((level, sid, text))
-            body.append(f'<h{level} id="{sid}">{inline(text)}</h{level}>')
-            i += 1
-            continue
-        img = _IMAGE.match(s)
-        if img:
-            flush()
-            alt, src = img.groups()
-            body.append(f'<figure><img src="{html.escape(src)}" alt="{html.escape(alt)}"></figure>')
-            i += 1
-            continue
-        if s.startswith("$$") and s.endswith("$$") and len(s) > 4:
-            flush()
-            body.append(f'<div class="math">{html.escape(s, quote=False)}</div>')
-            i += 1
-            continue
-        if s.startswith("|"):
-            flush()
-            rows = []
-            while i < len(lines) and lines[i].strip().startswith("|"):
-                rows.append(_cells(lines[i]))
-                i += 1
-            head, rest = rows[0], rows[1:]
-            if rest and all(re.fullmatch(r":?-{3,}:?", c) for c in rest[0]):
-                rest = rest[1:]
-            t = ["<table>", "<thead><tr>" + "".join(f"<th>{inline(c)}</th>" for c in head) + "</tr></thead>",
-                 "<tbody>"]
-            t += ["<tr>" + "".join(f"<td>{inline(c)}</td>" for c in r) + "</tr>" for r in rest]
-            t += ["</tbody>", "</table>"]
-            body.append("\n".join(t))
-            continue
-        if s.startswith("- "):
-            flush()
-            items = []
-            while i < len(lines) and lines[i].strip().startswith("- "):
-                items.append(lines[i].strip()[2:])
-                i += 1
-            body.append("<ul>" + "".join(f"<li>{inline(x)}</li>" for x in items) + "</ul>")
-            continue
-        para.append(s)
-        i += 1
-    flush()
-    nav = ["<nav><strong>Contents</strong><ul>"]
-    nav += [f'<li><a href="#{sid}">{inline(text)}</a></li>' for level, sid, text in toc if level == 2]
-    nav += ["</ul></nav>"]
+def _page_links(body: str, pages) -> str:
+    """``href="X.md"`` / ``"X.md#y"`` of a page of the set -> its HTML page."""
+    names = {p.md: p.html for p in pages}
+
+    def sub(m):
+        target = names.get(m.group(1))
+        return m.group(0) if target is None else f'href="{target}{m.group(2) or ""}"'
+    return re.sub(r'href="([^"#]+\.md)(#[^"]*)?"', sub, body)
+
+
+def _contents(parser, tokens, env) -> list[tuple[str, str]]:
+    """(id, HTML of the text) of the page's level-2 headings."""
+    render = parser.renderer.render
+    return [(t.attrs.get("id", ""), render(tokens[k + 1].children, parser.options, env))
+            for k, t in enumerate(tokens) if t.type == "heading_open" and t.tag == "h2"]
+
+
+def _after_title(body: str, contents: str) -> list[str]:
+    """The body with the contents after its first <h1> (or before the body without one)."""
+    head, sep, rest = body.partition("</h1>")
+    return [head + sep, contents, rest] if sep else [contents, body]
+
+
+def markdown_to_html(md: str, title: str = "Report", pages=(), current: str | None = None) -> str:
+    """A complete HTML5 document of one Markdown page. ``pages``: the :class:`Page` s of the
+    navigation bar (``current``: this page's HTML name); links to their Markdown files are
+    rewritten to their HTML files."""
+    parser = _parser()
+    env: dict = {}
+    tokens = parser.parse(md, env)
+    body = _page_links(parser.renderer.render(tokens, parser.options, env), pages)
+    bar = ""
+    if pages:
+        here = ' aria-current="page"'
+        links = [f'<a href="{p.html}"{here if p.html == current else ""}>{html.escape(p.title)}</a>'
+                 for p in pages]
+        bar = '<nav class="pages">' + "".join(links) + "</nav>"
+    toc = _contents(parser, tokens, env)
+    contents = ""
+    if len(toc) > 1:
+        items = "".join(f'<li><a href="#{sid}">{text}</a></li>' for sid, text in toc)
+        contents = f'<nav class="contents"><strong>Contents</strong><ul>{items}</ul></nav>'
     return "\n".join([
         "<!DOCTYPE html>", '<html lang="en">', "<head>", '<meta charset="utf-8">',
-        f"<title>{html.escape(title)}</title>", f"<style>{_CSS}</style>",
-        "<script>window.MathJax = {tex: {inlineMath: [['$', '$']], displayMath: [['$$', '$$']]}};</script>",
-        '<script async src="https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-chtml.js"></script>',
-        "</head>", "<body>", *nav, *body, "</body>", "</html>", ""])
+        '<meta name="viewport" content="width=device-width, initial-scale=1">',
+        f"<title>{html.escape(title)}</title>", f"<style>{_CSS}</style>", "</head>", "<body>",
+        bar, *_after_title(body, contents), "</body>", "</html>", ""])
+
+
+def render_pages(texts: dict[str, str], pages) -> dict[str, str]:
+    """{HTML name: document} of every :class:`Page` whose Markdown name is in ``texts``
+    ({Markdown name: text}); the navigation bar lists those pages."""
+    present = tuple(p for p in pages if p.md in texts)
+    return {p.html: markdown_to_html(texts[p.md], title=f"vacfrac: {p.title}", pages=present,
+                                     current=p.html) for p in present}

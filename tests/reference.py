@@ -193,3 +193,13 @@ def committed_bench(stem: str):
     from validation.bench.records import read_bench
     from report.paths import BENCH_DIR
     return read_bench(json.loads((BENCH_DIR / f"{stem}.json").read_text()))
+
+
+def file_hashes(folder) -> dict:
+    """{path relative to ``folder``: sha256} of every file under it (a build's output, compared
+    with a rebuild's)."""
+    import hashlib
+    from pathlib import Path
+    folder = Path(folder)
+    return {p.relative_to(folder).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted(folder.rglob("*")) if p.is_file()}

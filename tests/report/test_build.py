@@ -1,12 +1,12 @@
 """The report: `vacfrac report --quick` builds REPORT.md, index.html and figures/*.png from the
 analysed scenes; what it prints is what the data say (events, brackets, fits), every figure is a
 real PNG referenced from both documents, a warm rebuild recomputes nothing and changes nothing,
-and the HTML is well-formed. The quick report is built once per module (two builds: cold, warm)."""
+and the HTML pages are checked in tests/report/test_pages.py. The quick report is built once per
+test session (tests/report/conftest.py: two builds, cold and warm)."""
 import json
 import math
 import re
 import struct
-from html.parser import HTMLParser
 from pathlib import Path
 
 import pytest
@@ -15,12 +15,10 @@ from validation.vocabulary import EVENTS
 
 from report.sections import bench as bench_text, tables
 from report import format as M
-from report.cli import main
-from report.html import inline, markdown_to_html
 from sim.store.entry import read_json_entry
 from sim.protocol import energy_drops
 from tests import tolerances as T
-from tests.reference import synthetic_analysis
+from tests.reference import file_hashes, synthetic_analysis
 from validation.analysis.glide import glide_summary, glide_tracks
 from validation.layering.geometry import layering
 from validation.analysis.records import EventValue, SceneAnalysis
@@ -28,28 +26,6 @@ from validation.analysis.records import EventValue, SceneAnalysis
 SECTIONS = ("## 1. Headline", "## 2. The scene", "## 3. Fractionalization", "## 4. Energy against strain",
             "## 5. Other vacancies", "## 6. The paper's Table 1", "## 7. Theory against simulation",
             "## 8. Lowest Hessian eigenvalue", "## 9. Run time against error", "## 10. How it was computed")
-
-
-@pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    """Two quick builds into the same folder with one cache: (out dir, info of build 1, info of
-    build 2, REPORT.md after build 1, index.html after build 1)."""
-    root = tmp_path_factory.mktemp("report")
-    out, cache = root / "out", root / "cache"
-    args = ["report", "--quick", "--out", str(out), "--cache-dir", str(cache), "--jobs", "2"]
-    assert main(args) == 0
-    info1 = json.loads((out / "timing.json").read_text())
-    md1, html1 = (out / "REPORT.md").read_text(), (out / "index.html").read_text()
-    info1["files"] = _sha256s(out)  # every file of the first build, for the warm build to match
-    assert main(args) == 0
-    info2 = json.loads((out / "timing.json").read_text())
-    return out, info1, info2, md1, html1, cache
-
-
-def _sha256s(folder: Path) -> dict:
-    import hashlib
-    return {p.relative_to(folder).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
-            for p in sorted(folder.rglob("*")) if p.is_file()}
 
 
 def _png_size(path: Path):
@@ -160,54 +136,10 @@ def test_warm_build_recomputes_nothing_and_changes_nothing(built):
     # every file byte for byte but the run-time files (git ignores them: report.build.TIMING_FILES),
     # so that `make report` with unchanged results leaves the committed tree clean
     from report.build import TIMING_FILES
-    before, after = info1["files"], _sha256s(out)
+    before, after = info1["files"], file_hashes(out)
     assert set(before) == set(after) and set(TIMING_FILES) <= set(after)
     changed = sorted(k for k in after if before[k] != after[k])
     assert set(changed) <= set(TIMING_FILES), changed
-
-
-class _Checker(HTMLParser):
-    VOID = {"meta", "img", "br", "hr", "link", "input"}
-
-    def __init__(self):
-        super().__init__()
-        self.stack, self.imgs, self.errors = [], [], []
-
-    def handle_starttag(self, tag, attrs):
-        if tag == "img":
-            self.imgs.append(dict(attrs).get("src"))
-        if tag not in self.VOID:
-            self.stack.append(tag)
-
-    def handle_endtag(self, tag):
-        if tag in self.VOID:
-            return
-        if not self.stack or self.stack[-1] != tag:
-            self.errors.append(f"</{tag}> closes {self.stack[-1:]} ")
-        else:
-            self.stack.pop()
-
-
-def test_index_html_well_formed(built):
-    out = built[0]
-    c = _Checker()
-    c.feed((out / "index.html").read_text())
-    c.close()
-    assert c.errors == [] and c.stack == []
-    assert len(c.imgs) >= 7
-    for src in c.imgs:
-        assert (out / src).is_file(), src
-
-
-def test_html_escapes_and_nests():
-    """Cells with markup characters come out escaped; tables and lists nest properly."""
-    md = "# T\n\n| a | b |\n|---|---|\n| x < y & z | `i<j` |\n\n- one *two*\n- three\n\ntext $a<b$\n"
-    c = _Checker()
-    c.feed(markdown_to_html(md))
-    assert c.errors == [] and c.stack == []
-    h = markdown_to_html(md)
-    assert "x &lt; y &amp; z" in h and "<code>i&lt;j</code>" in h and "$a&lt;b$" in h
-    assert inline("**b** and *i*") == "<strong>b</strong> and <em>i</em>"
 
 
 def _disl(x, y, bx=1.0, by=math.sqrt(3.0)):
