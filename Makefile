@@ -1,6 +1,6 @@
 # Two commands do all the set-up on a fresh machine with only python3:
 #   make test    create .venv if missing, install, run the test suite (slow checks excluded)
-#   make report  create .venv if missing, install, regenerate report/out/
+#   make report  create .venv if missing, install, regenerate report/out/ and the README's numbers
 # and one more for the long checks and the benchmarks (it makes the peers' venv first and replaces
 # the committed results in report/out/bench: `vacfrac bench ... --force`):
 #   make bench
@@ -14,7 +14,7 @@ PEERS_VENV  := .venv-peers
 PEERS_STAMP := $(PEERS_VENV)/.installed-stamp
 PYTEST := $(BIN)/python -m pytest theory sim validation report tests
 
-.PHONY: test report bench bench-sizes venv peers clean sizes studies screenshots
+.PHONY: test report bench bench-sizes venv peers clean sizes studies screenshots readme
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -37,6 +37,11 @@ test: $(STAMP)
 
 report: $(STAMP)
 	$(BIN)/vacfrac report
+	$(BIN)/python -m report.readme
+
+# The README's generated blocks (its speed table) from report/out/bench/*.json
+readme: $(STAMP)
+	$(BIN)/python -m report.readme
 
 # Each HTML page of report/out rendered to runs/screenshots/<page>.png by headless Chromium, as a
 # reader without network sees it (Debian: apt-get install chromium-headless-shell). Without a
