@@ -1,6 +1,7 @@
 """Build the report: compute (or read from the cache) the scenes of :func:`validation.paper.plan.report_plan`
 and the branch study (:func:`validation.paper.branch_study.compute_branch_study`), read the findings off them (:func:`validation.paper.findings.findings`), draw the figures and write
-REPORT.md, figures/*.png, claims.csv/json and the run-time note TIMING.md / timing.json, and one
+REPORT.md, BENCHMARKS.md, APPENDIX.md (report.document.compose), figures/*.png, claims.csv/json
+and the run-time note TIMING.md / timing.json, and one
 HTML page for each Markdown page (:data:`PAGES`: index.html is REPORT.md's), into the output folder
 (default :data:`report.paths.OUT_DIR`, report/out).
 
@@ -46,7 +47,8 @@ from .sections.theory import theory_markdown
 
 
 #: the report's pages, in the order of the navigation bar
-PAGES = (Page("REPORT.md", "index.html", "Report"),)
+PAGES = (Page("REPORT.md", "index.html", "Report"), Page("BENCHMARKS.md", "benchmarks.html", "Benchmarks"),
+         Page("APPENDIX.md", "appendix.html", "Appendices"))
 
 
 def write_html(out) -> list[str]:
@@ -165,10 +167,11 @@ def _render(out, plan, results, computed, stress, study, t0, t_study, quick, sho
             p.unlink()
     for name, (fig, _) in figs.items():
         F.save(fig, fdir / f"{name}.png")
-    show.step("writing", f"REPORT.md, index.html, claims and timings in {out}")
-    md = compose(found, {k: c for k, (_, c) in figs.items()}, theory_markdown(),
-                 "" if found.stress is None else stress_markdown(found.stress), bench, mach)
-    (out / "REPORT.md").write_text(md)
+    show.step("writing", f"the report's pages, claims and timings in {out}")
+    docs = compose(found, {k: c for k, (_, c) in figs.items()}, theory_markdown(),
+                   "" if found.stress is None else stress_markdown(found.stress), bench, mach)
+    for name, text in docs.items():
+        (out / name).write_text(text)
     (out / "claims.csv").write_text(claims_csv(list(found.claims)))
     (out / "claims.json").write_text(claims_json(list(found.claims)))
     wall = time.perf_counter() - t0

@@ -1,6 +1,8 @@
-"""REPORT.md from the :class:`validation.paper.findings.Findings` (pure: every input passed in). The
-prose is the template ``templates/REPORT.md.j2``; tables come from :mod:`report.sections.tables`,
-:mod:`report.sections.table1` and :mod:`report.sections.bench`; every number from the findings."""
+"""The report's Markdown pages from the :class:`validation.paper.findings.Findings` (pure: every
+input passed in): REPORT.md (the physics), BENCHMARKS.md (run time against error, the peers) and
+APPENDIX.md (the scenes' parameters and keys, the theory's derivations). The prose is the templates
+``templates/<page>.j2``; tables come from :mod:`report.sections.tables`, :mod:`report.sections.table1`
+and :mod:`report.sections.bench`; every number from the findings or the benchmark files."""
 from __future__ import annotations
 
 import re
@@ -11,10 +13,12 @@ import jinja2
 
 from validation.failure import ok
 from validation.paper.plan import CASES
+from validation.scans.size_law import limit_of
 
 from .sections import branches as B
 from .sections import tables as T
 from .sections.bench import bench_markdown
+from .sections.headline import headline_markdown, summary_facts
 from .format import demote_headings, event_cell, image, pct
 from .figures.size_law import size_law_table
 from .sections.layering import layering_markdown, picture_markdown
@@ -22,12 +26,29 @@ from .sections.table1 import table1_explanation, table1_markdown
 from .sections.readings import cases_readings_markdown, table1_readings_markdown
 
 
-@lru_cache(maxsize=1)
-def _template() -> jinja2.Template:
+#: the Markdown pages :func:`compose` writes, each from ``templates/<page>.j2``
+PAGE_NAMES = ("REPORT.md", "BENCHMARKS.md", "APPENDIX.md")
+
+
+@lru_cache(maxsize=None)
+def _template(name: str = "REPORT.md") -> jinja2.Template:
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(Path(__file__).parent / "templates"),
                              trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True,
                              undefined=jinja2.StrictUndefined, autoescape=False)
-    return env.get_template("REPORT.md.j2")
+    return env.get_template(f"{name}.j2")
+
+
+def _tidy(text: str) -> str:
+    return re.sub(r"\n{3,}", "\n\n", text).rstrip() + "\n"
+
+
+def promote_headings(text: str) -> str:
+    """Every Markdown heading of ``text`` one level up (a section made a page of its own).
+
+    >>> promote_headings("### Peers\\ntext\\n#### a")
+    '## Peers\\ntext\\n### a'
+    """
+    return re.sub(r"^#(#+ )", r"\1", text, flags=re.M)
 
 
 def _md(lines) -> str:
@@ -46,10 +67,30 @@ def _stress_block(f, stress_md) -> str:
     return demote_headings(text)
 
 
-def compose(f, figs: dict, theory_md: str, stress_md: str, bench: dict, machine: dict) -> str:
-    """REPORT.md. ``figs``: figure name -> caption of the figures that were written;
-    ``stress_md``, ``theory_md``: sections 7's texts; ``bench``: {file stem: record}
-    (report.build.bench_data)."""
+def _law(law) -> str:
+    """The vanishing's layering limit k = lim ε_vanish/ε_rows with its error, or "" without it."""
+    fit = None if law is None else law.vanish.fit()
+    if fit is None or fit.form != "layering":
+        return ""
+    name, value, error = limit_of(fit)
+    return f"{value:.2f} ± {error:.2f}"
+
+
+def _law_sizes(law) -> str:
+    ms = [] if law is None else [p.m for p in law.vanish.points]
+    return f"{min(ms)}-{max(ms)}" if ms else ""
+
+
+def _without_title(text: str) -> str:
+    """A section's text without its first heading line (the page gives it its own)."""
+    lines = text.strip().splitlines()
+    return "\n".join(lines[1:] if lines and lines[0].startswith("#") else lines).strip()
+
+
+def compose(f, figs: dict, theory_md: str, stress_md: str, bench: dict, machine: dict) -> dict[str, str]:
+    """{page name: Markdown} of :data:`PAGE_NAMES`. ``figs``: figure name -> caption of the
+    figures that were written; ``stress_md``: section 7's text; ``theory_md``: the theory's
+    derivations (the appendix); ``bench``: {file stem: record} (report.build.bench_data)."""
     plan, results, main = f.plan, f.results, f.main
 
     def img(name):
@@ -68,11 +109,12 @@ def compose(f, figs: dict, theory_md: str, stress_md: str, bench: dict, machine:
                              "—" if fs is None else pct(fs.value, 7),
                              B.scaling_cell(sc)])
     sizes = [(f"m = {m}", results.get(plan.size_label(m))) for m in plan.sizes]
-    text = _template().render(
+    ctx = dict(
         f=f, plan=plan, main=main, s=s, g=f.glide, belt=f.belt, story=story, pct=pct, img=img,
         vacancies=", ".join(map(str, map(tuple, s["vacancies"]))) if s else "",
         story_steps=", ".join(f"{lab} (ε = {pct(strain, 1)})" for lab, _, strain in story.entries) if story else "",
-        headline=_md(T.headline_markdown(f.claims)),
+        headline=_md(headline_markdown(list(f.claims))), **summary_facts(list(f.claims)),
+        law=_law(f.size_law), law_sizes=_law_sizes(f.size_law),
         fits=_md(T.fits_table(main)) if main else "",
         events_cases=_md(T.events_table([(n, results.get(n)) for n in CASES])),
         seeds=_md(T.seed_table([(n, {0: results.get(n)} | {sd: results.get(f"{n}-seed{sd}") for sd in plan.seeds})
@@ -88,8 +130,9 @@ def compose(f, figs: dict, theory_md: str, stress_md: str, bench: dict, machine:
         table1_explanation=_md(table1_explanation(f.table1)),
         table1_readings=_md(table1_readings_markdown(f.paper_evidence)),
         cases_readings=_md(cases_readings_markdown(f.paper_evidence)),
-        stress=_stress_block(f, stress_md), stress_figures=[k for k in figs if k.startswith("stress_")],
-        theory=demote_headings(theory_md).strip(),
+        stress=re.sub(r"^### 7\.(\d)", r"### D.\1", _stress_block(f, stress_md), flags=re.M),
+        stress_figures=[k for k in figs if k.startswith("stress_")],
+        theory=_without_title(theory_md),
         eigen=_md(T.table(("case", "instability (bisected)", "vanish (bisected)",
                            "fold_stable (continuation)", "slope of log λ_min against log(ε_c − ε)"),
                           lam_rows)),
@@ -100,7 +143,7 @@ def compose(f, figs: dict, theory_md: str, stress_md: str, bench: dict, machine:
         branch_closure=[B.closure_line(n, r) for n, r in br.records.items()] if br else [],
         branch_sizes=_md(B.size_branches_table(br.sizes)) if br and br.sizes else "",
         branch_errors=br.errors if br else {},
-        bench=_md(bench_markdown(bench)) if bench else "",
+        bench=promote_headings(_md(bench_markdown(bench))) if bench else "",
         parameters=_md(T.parameters_table([(lab, results.get(lab)) for lab in plan.scenes])),
         libraries=", ".join(f"{k} {machine[k]}" for k in ("python", "numpy", "scipy", "numba", "matplotlib")))
-    return re.sub(r"\n{3,}", "\n\n", text).rstrip() + "\n"
+    return {name: _tidy(_template(name).render(**ctx)) for name in PAGE_NAMES}

@@ -18,6 +18,7 @@ from . import paper as F
 from ..sections import stress as S
 from .bench import fig_bench, fig_costs, fig_slide
 from .branches import fig_bifurcation, fig_null_modes
+from .picture import fig_picture
 from .size_law import fig_size_law
 from .table1 import fig_table1
 from .box_scale import fig_box_scale
@@ -101,6 +102,13 @@ def _modes(name):
     return draw
 
 
+def _picture(f, bench):
+    b = f.branches
+    if b is None or "one-point" not in b.records or "one-point" not in f.stories:
+        return None
+    return fig_picture(b.records["one-point"], f.stories["one-point"])
+
+
 def _bench(f, bench):
     acc = bench.get("accuracy")
     return fig_bench(acc) if isinstance(acc, AccuracyResult) and acc.entries else None
@@ -128,6 +136,12 @@ def _doc_caption(fn) -> str:
 
 
 FIGURES = (
+    FigureSpec("fig0_picture", "The physical picture. (a) Branches of equilibria of the one-point vacancy "
+               "(piston force against strain; minima solid, saddles dashed; blue the stable path, red "
+               "the mirror-symmetric state): the symmetric vacancy turns into a saddle at the pitchfork, "
+               "the stable path ends at its fold, where the vacancy vanishes. (b)-(f) The packing at "
+               "the marked strains: 5-7 pairs of the Delaunay triangulation are the dislocations, "
+               "arrows their glide paths.", _picture),
     FigureSpec("fig1_scene", "Fig. 1. The scene: box, piston, the lattice as circles of radius R, the vacancy dashed.",
                lambda f, bench: F.fig_scene(f.layout)),
     FigureSpec("fig2_one_point", "Fig. 2. One-point vacancy: Delaunay triangulation (5-fold red, 7-fold blue, "

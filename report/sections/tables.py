@@ -1,6 +1,6 @@
-"""The report's tables (pure: analysis results and records in, Markdown lines out): the headline
-claims, the events of each scene, the jitter seeds, the size series, the energy fits, the
-parameters of every scene and the run times.
+"""The report's tables (pure: analysis results and records in, Markdown lines out): the events
+of each scene, the jitter seeds, the size series, the energy fits, the parameters of every scene
+and the run times (the headline is report.sections.headline).
 
 Results are validation.analysis.records.SceneAnalysis records keyed by a report label; a result that
 failed is an AnalysisError and shows as such where its numbers would be.
@@ -9,26 +9,9 @@ from __future__ import annotations
 
 from validation.failure import ok
 
-from validation.vocabulary import CLAIM_COLUMNS, EVENTS
+from validation.vocabulary import EVENTS
 
 from ..format import event_cell, pct, table, value_err
-
-
-
-def headline_markdown(rows, note: str | None = None) -> list[str]:
-    """The headline table from claim rows (dicts with the keys of ``CLAIM_COLUMNS``); generic over rows."""
-    header = ("claim", "paper", "theory", "this suite", "bracket or error", "verdict", "reason",
-              "reproduced by")
-    body = [[r.get(k) for k in CLAIM_COLUMNS] for r in rows]
-    out = table(header, body)
-    counts = {}
-    for r in rows:
-        counts[r.get("verdict")] = counts.get(r.get("verdict"), 0) + 1
-    summary = ", ".join(f"{v}: {n}" for v, n in sorted(counts.items(), key=lambda t: str(t[0])))
-    out += ["", f"Verdicts ({len(rows)} rows) — {summary}."]
-    if note:
-        out += ["", note]
-    return out
 
 
 # -- tables of events -----------------------------------------------------------------------------

@@ -14,6 +14,7 @@ import pytest
 from validation.vocabulary import EVENTS
 
 from report.sections import bench as bench_text, tables
+from report.sections import headline as H
 from report import format as M
 from sim.store.entry import read_json_entry
 from sim.protocol import energy_drops
@@ -25,7 +26,12 @@ from validation.analysis.records import EventValue, SceneAnalysis
 
 SECTIONS = ("## 1. Headline", "## 2. The scene", "## 3. Fractionalization", "## 4. Energy against strain",
             "## 5. Other vacancies", "## 6. The paper's Table 1", "## 7. Theory against simulation",
-            "## 8. Lowest Hessian eigenvalue", "## 9. Run time against error", "## 10. How it was computed")
+            "## 8. Lowest Hessian eigenvalue", "## 9. How it was computed")
+#: what moved to pages of their own: the benchmarks (section 9 before) and the appendices
+BENCH_SECTIONS = ("## Accuracy against run time", "## One full sweep", "## Scaling with the number of particles",
+                  "## Peers on the identical scene")
+APPENDIX_SECTIONS = ("## A. The scenes' parameters and keys", "## B. The theory, derived in sympy",
+                     "### Uniform compression of the box", "### Hole of radius")
 
 
 def _png_size(path: Path):
@@ -37,7 +43,8 @@ def _png_size(path: Path):
 
 def _headline_rows(md: str):
     sec = md.split("## 1. Headline", 1)[1].split("\n## ", 1)[0]
-    lines = [ln for ln in sec.splitlines() if ln.startswith("|")]
+    first = next(b for b in sec.split("\n\n") if b.startswith("|"))  # the paper's claims
+    lines = first.splitlines()
     head = [c.strip() for c in lines[0].strip("|").split("|")]
     rows = [[c.strip() for c in re.split(r"(?<!\\)\|", ln.strip()[1:-1])] for ln in lines[2:]]
     return head, rows
@@ -67,10 +74,24 @@ def test_every_section_present(built):
     assert pos == sorted(pos), "sections out of order"
 
 
+def test_benchmarks_and_appendices_are_pages_of_their_own(built):
+    """The benchmark tables and the appendices are on their own pages, linked from the report,
+    and no longer in it."""
+    out = built[0]
+    report, bench, appendix = ((out / n).read_text() for n in ("REPORT.md", "BENCHMARKS.md", "APPENDIX.md"))
+    for s in BENCH_SECTIONS:
+        assert s in bench and s.lstrip("#") not in report, s
+    for s in APPENDIX_SECTIONS:
+        assert s in appendix and s.lstrip("#").strip() not in report, s
+    assert "(BENCHMARKS.md)" in report and "(APPENDIX.md#a-the-scenes-parameters-and-keys)" in report
+    assert "| scene key |" in appendix.split("## B.")[0]
+
+
 def test_figures_are_real_pngs_referenced_twice(built):
+    """Every figure is a real PNG, shown on one of the Markdown pages and on its HTML page."""
     out, info, _, _, _, _ = built
-    md = (out / "REPORT.md").read_text()
-    html = (out / "index.html").read_text()
+    md = "".join((out / n).read_text() for n in ("REPORT.md", "BENCHMARKS.md", "APPENDIX.md"))
+    html = "".join((out / n).read_text() for n in ("index.html", "benchmarks.html", "appendix.html"))
     pngs = sorted((out / "figures").glob("*.png"))
     assert {p.stem for p in pngs} == set(info["figures"])
     for name in ("fig1_scene", "fig2_one_point", "fig3a_energy", "fig3b_gap_vs_size",
@@ -85,26 +106,34 @@ def test_figures_are_real_pngs_referenced_twice(built):
 
 
 def test_headline_numbers_carry_brackets(built):
-    """Every row whose suite value holds a number names its bracket or error; bracketed strains
-    are ordered intervals that contain the value."""
-    _, _, _, md, _, _ = built
+    """The headline's cells are short (at most CELL_MAX characters); every bracketed strain is an
+    ordered interval that holds its value, and it is the claims file's number rounded to what its
+    bracket supports (the value to its last printed digit, the bracket rounded outwards); every
+    note a row points to is there."""
+    out, _, _, md, _, _ = built
     head, rows = _headline_rows(md)
-    assert head[:6] == ["claim", "paper", "theory", "this suite", "bracket or error", "verdict"]
+    assert head == ["claim", "paper", "this suite [bracket]", "verdict", "note"]
     assert len(rows) >= 10
+    for r in rows:
+        assert r[3] in ("agrees", "differs", "not computed", "partly"), r
+        assert all(len(c) <= H.CELL_MAX for c in r), [c for c in r if len(c) > H.CELL_MAX]
+        if r[4].startswith("["):
+            assert f"\n{r[4].strip('[]')}. " in md, r[4]
+    claims = {H.claim_cell(c["claim"])[0]: c for c in json.loads((out / "claims.json").read_text())}
     n_brackets = 0
     for r in rows:
-        suite, err, verdict = r[3], r[4], r[5]
-        assert verdict in ("agrees", "differs", "not computed", "new", "partly"), r
-        nums = M.numbers_in(suite)
-        if nums:
-            assert all(math.isfinite(v) for v in nums), r
-            assert err not in ("", "—"), f"number without bracket or error: {r}"
-        m = re.match(r"\[([-\d.]+), ([-\d.]+)\] %(?:$|; seeds \d+-\d+: ([-\d.]+)-([-\d.]+) %$)",
-                         err)
-        if m and suite.endswith("%") and len(nums) == 1:
-            lo, hi = float(m.group(1)), float(m.group(2))
-            assert lo <= nums[0] <= hi, r
-            n_brackets += 1
+        m = re.search(r"([-\d.]+) % \[([-\d.]+), ([-\d.]+)\]$", r[2])
+        if not m:
+            continue
+        v, lo, hi = map(float, m.groups())
+        assert lo <= v <= hi, r
+        c = claims[r[0]]
+        fv = float(re.search(r"([-\d.]+) %$", c["suite"]).group(1))
+        flo, fhi = map(float, re.search(r"\[([-\d.]+), ([-\d.]+)\] %", c["bracket_or_error"]).groups())
+        digits = len(m.group(1).partition(".")[2])
+        assert abs(v - fv) <= 0.5 * 10.0 ** -digits + 1e-9, (r, c["suite"])
+        assert lo <= flo + 1e-9 and fhi <= hi + 1e-9, (r, c["bracket_or_error"])
+        n_brackets += 1
     assert n_brackets >= 3
 
 
@@ -204,7 +233,7 @@ def test_claims_table_written_as_csv_and_json(built):
     assert [r["claim"] for r in rd] == [r["claim"] for r in rows]
     md = (out / "REPORT.md").read_text()
     for r in rows:
-        assert r["claim"] in md
+        assert H.claim_cell(r["claim"])[0] in md or r["claim"].startswith("Table 1"), r["claim"]
 
 
 def test_default_setting_paragraph_quotes_the_measured_rows():
@@ -231,13 +260,15 @@ def test_default_setting_paragraph_quotes_the_measured_rows():
 
 def test_size_series_with_the_papers_own_relaxation(built):
     """The claims table has the size series relaxed by the paper's steepest descent (no minimum
-    check) beside the default one, with a value per size and a bracket width."""
+    check) beside the default one, with a value per size; its note carries the spread and the
+    bisection resolution."""
     _, _, _, md, _, _ = built
     head, rows = _headline_rows(md)
-    row = next(r for r in rows if r[0].startswith("eps_c depends weakly on size, with the paper's own"))
-    assert "m=6:" in row[3] and "m=8:" in row[3]
-    assert row[4].startswith("spread") and "bisected to" in row[4]
-    assert row[5] in ("agrees", "differs")
+    row = next(r for r in rows if r[0].startswith("ε_c depends weakly on size, with the paper's own"))
+    assert "m=6:" in row[2] and "m=8:" in row[2]
+    note = md.split(f"\n{row[4].strip('[]')}. ", 1)[1].splitlines()[0]
+    assert "spread" in note and "bisected to" in note and "steepest descent" in note
+    assert row[3] in ("agrees", "differs")
 
 
 def test_progress_hears_every_scene_from_its_start(tmp_path):
