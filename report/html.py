@@ -38,7 +38,7 @@ tr:nth-child(even) td { background: #fafafa; }
 img { max-width: 100%; border: 1px solid #ddd; }
 code { background: #f3f3f3; padding: 0 0.2em; }
 math[display="block"] { overflow-x: auto; max-width: 100%; margin: 0.6em 0; }
-.box { border: 1px solid #9ab; background: #f5f8fb; padding: 0.2em 1em; }
+blockquote { border: 1px solid #9ab; background: #f5f8fb; margin: 1em 0; padding: 0.1em 1em; }
 """
 
 

@@ -10,6 +10,7 @@ import pytest
 
 from report.build import PAGES
 from report.html import MathError, Page, markdown_to_html, render_pages, tex_to_mathml
+from report.paths import OUT_DIR
 from report.screenshots import BROWSERS
 from report.screenshots import main as screenshots_main
 
@@ -101,10 +102,9 @@ def test_markdown_page_tables_footnotes_maths_and_escapes():
     assert list(docs) == ["index.html"] and 'href="benchmarks.html"' not in docs["index.html"]
 
 
-def test_built_pages_have_no_raw_tex(built):
-    """No page of the built report has a dollar sign or a TeX command in its text (outside code):
-    every formula became MathML."""
-    out = built[0]
+def _no_raw_tex(out: Path) -> int:
+    """Assert no page of ``out`` has a dollar sign or a TeX command in its text (outside code);
+    the number of MathML formulas."""
     pages = _pages(out)
     assert {p.html for p in PAGES if (out / p.md).is_file()} == set(pages)
     assert "index.html" in pages
@@ -114,13 +114,12 @@ def test_built_pages_have_no_raw_tex(built):
         assert "$" not in text, (name, text[max(0, text.find("$") - 60):text.find("$") + 60])
         assert not re.search(r"\\[A-Za-z]+", text), (name, re.search(r".{0,40}\\[A-Za-z]+.{0,40}", text))
         n_math += (out / name).read_text().count("<math")
-    assert n_math >= 20
+    return n_math
 
 
-def test_built_pages_well_formed_and_every_link_resolves(built):
-    """Every page nests its tags, carries the navigation bar to every other page, and every image
-    and every link resolves: a file in the report folder, an id on its page, no network."""
-    out = built[0]
+def _links_resolve(out: Path) -> dict:
+    """Assert every page of ``out`` nests its tags, links every other page, and every image and
+    link resolves (a file in ``out``, an id on its page, no network); the pages."""
     pages = _pages(out)
     for name, p in pages.items():
         assert p.errors == [] and p.stack == [], name
@@ -136,7 +135,26 @@ def test_built_pages_well_formed_and_every_link_resolves(built):
                 assert (out / target).is_file(), (name, href)
             if frag and doc is not None:
                 assert frag in doc.ids, (name, href)
+    return pages
+
+
+def test_built_pages_have_no_raw_tex(built):
+    """No page of the built report has a dollar sign or a TeX command in its text (outside code):
+    every formula became MathML."""
+    assert _no_raw_tex(built[0]) >= 20
+
+
+def test_built_pages_well_formed_and_every_link_resolves(built):
+    """Every page nests its tags, carries the navigation bar to every other page, and every image
+    and every link resolves: a file in the report folder, an id on its page, no network."""
+    pages = _links_resolve(built[0])
     assert len(pages["index.html"].srcs) >= 7
+
+
+def test_committed_pages_too():
+    """The same checks on the committed report (report/out), as a reader of the repository sees it."""
+    assert _no_raw_tex(OUT_DIR) >= 20
+    assert len(_links_resolve(OUT_DIR)["index.html"].srcs) >= 7
 
 
 def test_screenshots_say_when_chromium_is_missing(built, tmp_path, monkeypatch, capsys):

@@ -57,3 +57,19 @@ def test_readme_is_short_and_has_what_a_new_user_needs():
         assert word not in TEXT.lower(), word
     findings = TEXT.split("## What the report finds", 1)[1].split("\n## ", 1)[0]
     assert findings.count("\n- ") == 5
+
+
+def test_readme_links_resolve():
+    """Every relative link of the README names a file of the checkout (the report's pages too)."""
+    links = re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", TEXT)
+    assert links
+    for href in links:
+        assert not re.match(r"[a-z]+:", href), href
+        assert (README.parent / href).is_file(), href
+
+
+def test_measurement_history_is_dated_newest_first():
+    """docs/MEASUREMENTS.md: one section per day, ISO dates, newest first."""
+    text = (README.parent / "docs" / "MEASUREMENTS.md").read_text()
+    days = re.findall(r"^## (\d{4}-\d{2}-\d{2})", text, re.M)
+    assert len(days) >= 2 and days == sorted(days, reverse=True)
