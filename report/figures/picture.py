@@ -41,11 +41,11 @@ def fig_picture(record, story) -> Figure:
     """(a) the bifurcation diagram of ``record`` with the strains of ``story``'s panels; (b), (c),
     ... the packing at those strains (5-fold red, 7-fold blue, glide paths as arrows)."""
     panels = story.panels
-    ncol = max(len(panels), 1)
+    ncol = max((len(panels) + 1) // 2, 1)  # the packings in two rows beside the diagram
     aspect = (panels[0].H if panels else story.W) / story.W
-    fig = Figure(figsize=(3.6 + 2.2 * ncol, max(2.9, 2.2 * aspect + 0.9)), layout="constrained")
-    grid = fig.add_gridspec(1, ncol + 2)
-    ax = fig.add_subplot(grid[0, :2])
+    fig = Figure(figsize=(5.0 + 2.6 * ncol, max(4.2, 2 * 2.6 * aspect + 0.8)), layout="constrained")
+    grid = fig.add_gridspec(2, ncol + 2)
+    ax = fig.add_subplot(grid[:, :2])
     key_strains = [100 * p.strain for p in panels] + [100 * sp.value for k in POINTS
                                                       if (sp := record.point(k)) is not None
                                                       and k != "fold_symmetric"]
@@ -81,7 +81,7 @@ def fig_picture(record, story) -> Figure:
     ax.set_ylabel("piston force (E R)")
     ax.set_title("(a) branches of equilibria", pad=12)
     for k, panel in enumerate(panels):
-        pax = fig.add_subplot(grid[0, k + 2])
+        pax = fig.add_subplot(grid[k // ncol, 2 + k % ncol])
         _delaunay_panel(pax, story, panel, story.tracks)
         pax.set_title(f"({chr(98 + k)}) {panel.label}, ε_y = {100 * panel.strain:.1f} %", fontsize=7)
         pax.set_xticks([])
