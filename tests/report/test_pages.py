@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from report.build import PAGES
+from report.build import PAGES, TIMING_FILES
 from report.html import MathError, Page, markdown_to_html, render_pages, tex_to_mathml
 from report.paths import OUT_DIR
 from report.screenshots import BROWSERS
@@ -117,9 +117,10 @@ def _no_raw_tex(out: Path) -> int:
     return n_math
 
 
-def _links_resolve(out: Path) -> dict:
+def _links_resolve(out: Path, unwritten=()) -> dict:
     """Assert every page of ``out`` nests its tags, links every other page, and every image and
-    link resolves (a file in ``out``, an id on its page, no network); the pages."""
+    link resolves (a file in ``out``, an id on its page, no network; ``unwritten``: files a build
+    writes that ``out`` may lack); the pages."""
     pages = _pages(out)
     for name, p in pages.items():
         assert p.errors == [] and p.stack == [], name
@@ -131,7 +132,7 @@ def _links_resolve(out: Path) -> dict:
             assert not re.match(r"[a-z]+:", href), (name, href)
             target, _, frag = href.partition("#")
             doc = p if not target else pages.get(target)
-            if target:
+            if target and target not in unwritten:
                 assert (out / target).is_file(), (name, href)
             if frag and doc is not None:
                 assert frag in doc.ids, (name, href)
@@ -152,9 +153,10 @@ def test_built_pages_well_formed_and_every_link_resolves(built):
 
 
 def test_committed_pages_too():
-    """The same checks on the committed report (report/out), as a reader of the repository sees it."""
+    """The same checks on the committed report (report/out), as a reader of the repository sees it
+    (the run-time files, TIMING.md and timing.json, are written by a build, not committed)."""
     assert _no_raw_tex(OUT_DIR) >= 20
-    assert len(_links_resolve(OUT_DIR)["index.html"].srcs) >= 7
+    assert len(_links_resolve(OUT_DIR, unwritten=TIMING_FILES)["index.html"].srcs) >= 7
 
 
 def test_screenshots_say_when_chromium_is_missing(built, tmp_path, monkeypatch, capsys):
