@@ -134,7 +134,9 @@ def table1_row(rows: list[dict], section: str) -> list[str]:
     paper = f"{min(papers):g}-{max(papers):g} %" if papers else "—"
     if whole:  # the trend needs one reading for all values: the whole row's verdict decides
         verdict = whole[0].get("verdict")
-        suite = f"{agree} of {len(values)} each by some reading; {whole[0].get('suite') or '—'}"
+        best = re.search(r"(\d+) of (\d+) values", whole[0].get("suite") or "")
+        suite = (f"{agree} of {len(values)} singly; one reading: "
+                 f"{best[1] if best else '?'} of {len(values)}")
     else:
         verdict = "agrees" if agree == len(values) else ("differs" if agree == 0 else "partly")
         suite = f"{agree} of {len(values)} at the paper's push"

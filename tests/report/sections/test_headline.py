@@ -1,6 +1,6 @@
 """report.sections.headline on made-up claim rows: the paper's claims in one table with short
 cells, Table 1's rows as one, the new findings in their own table, every row's reason and
-mechanism in its numbered note, bracketed strains rounded outwards so they still hold the event."""
+runs that reproduce it in its numbered note, bracketed strains rounded outwards so they still hold the event."""
 import re
 
 import pytest
@@ -10,16 +10,18 @@ from hypothesis import strategies as st
 from report.sections import headline as H
 
 
-def _row(claim, paper, suite, bracket, verdict, reason="why", mechanism="—"):
+def _row(claim, paper, suite, bracket, verdict, reason="why", runs="—"):
     return dict(claim=claim, paper=paper, theory="—", suite=suite, bracket_or_error=bracket,
-                verdict=verdict, reason=reason, mechanism=mechanism)
+                verdict=verdict, reason=reason, reproduced_by=runs)
 
 
 ROWS = [
     _row("eps_c, one-point vacancy (alpha = 5/2)", "~6 %", "6.366 %", "[6.362, 6.369] %; seeds 0-7: 6.366-6.366 %",
-         "agrees", "seed 0: eps_split within 10 %", "fold_stable = 6.560 %"),
+         "agrees", "seed 0: eps_split within 10 %", "reproduced by: sd, affine pushes of 1 %, 8 of 8 seeds"),
     _row("Table 1: eps_c at tau = 0.001 (the paper's steepest descent, 1 % pushes)", "7 %", "7 %", "", "agrees"),
     _row("Table 1: eps_c at tau = 0.1 (the paper's steepest descent, 1 % pushes)", "10 %", "8 %", "", "differs"),
+    _row("Table 1 as a whole: all ten values by one reading of the relaxation", "7, 8, 9, 9, 10 % (tau)",
+         "best: sd, affine pushes of 1 %, 1 of 2 values", "seeds as error bar", "differs"),
     _row("mirror symmetry of the compressed vacancy", "not discussed", "lost at 2.247 %", "[2.244, 2.250] %", "new",
          "the symmetric state turns into a saddle"),
     _row("energy gap grows with size", "grows", "m=10: 0.06939, m=12: 0.08757, m=14: 0.09271, m=16: 0.1032, "
@@ -35,21 +37,21 @@ def test_shape_of_the_headline():
     assert [r[0].strip() for r in paper] == ["ε_c, one-point vacancy (α = 5/2)",
                                              "Table 1: ε_c against the relaxation's τ and s (2 settings)",
                                              "energy gap grows with size"]
-    assert paper[0][2] == "6.37 % [6.36, 6.37]" and paper[1][1:4] == ["7-10 %", "1 of 2 at the paper's push", "partly"]
+    assert paper[0][2] == "6.37 % [6.36, 6.37]" and paper[1][1:4] == ["7-10 %", "1 of 2 singly; one reading: 1 of 2", "differs"]
     assert new[0][1] == "lost at 2.25 % [2.24, 2.25]"
     for t in tables:
         for ln in t.splitlines()[2:]:
             assert all(len(c.strip()) <= H.CELL_MAX for c in ln.strip("|").split("|")), ln
     # notes numbered in reading order: the paper's claims, then the new findings
-    assert "1. seeds 0-7: 6.366-6.366 %; seed 0: ε_split within 10 %; Branches: stable fold = 6.560 %." in md
+    assert "1. seeds 0-7: 6.366-6.366 %; seed 0: ε_split within 10 %; reproduced by: sd, affine pushes of 1 %, 8 of 8 seeds." in md
     assert "2. this suite: m=10: 0.06939" in md and "3. the symmetric state turns into a saddle." in md
-    assert "3 claims of the paper: agrees 2, partly 1." in md
+    assert "3 claims of the paper: agrees 2, differs 1." in md
 
 
 def test_summary_counts_table1_once():
     facts = H.summary_facts(ROWS)
     assert facts["counts"]["total"] == 3 and facts["counts"]["new"] == 1
-    assert facts["counts"]["partly"] == 1 and "Table 1" in facts["differ_names"]
+    assert facts["counts"]["differs"] == 1 and "Table 1" in facts["differ_names"]
     assert facts["new_names"] == "mirror symmetry of the compressed vacancy"
 
 
