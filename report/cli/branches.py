@@ -2,6 +2,8 @@
 special point, located and classified."""
 from __future__ import annotations
 
+import math
+import re
 import sys
 
 from report.cli.inputs import add_scene_args, real, scene_from_args
@@ -69,6 +71,39 @@ def point_line(k, p) -> str:
             f"{contact}{where}")
 
 
+#: the continuation's stop reasons (sim.continuation.stepper.march), read with p the strain
+_STOPS = (
+    (re.compile(r"branch point \(index (\d+) -> (\d+)\) at p = (\S+)"),
+     lambda m: f"a branch point at {_pct(m[3])}: the Morse index goes from {m[1]} to {m[2]}"),
+    (re.compile(r"p left \[(\S+), (\S+)\]"),
+     lambda m: f"the strain left the range it was continued over, [{_pct(m[1])}, {_pct(m[2])}]"),
+    (re.compile(r"step below ds_min \((\S+)\) at p = (\S+)"),
+     lambda m: f"the arclength step fell below its smallest, {m[1]}, at {_pct(m[2])} "
+               f"(the corrector no longer converges there)"),
+    (re.compile(r"monitor (\S+) changed sign at p = (\S+)"),
+     lambda m: f"the monitored quantity {m[1]} changed sign at {_pct(m[2])}"),
+    (re.compile(r"max_steps \((\d+)\)"),
+     lambda m: f"at its cap of {m[1]} points, before a fold"),
+    (re.compile(r"(\d+) fold\(s\) passed"),
+     lambda m: f"after {m[1]} fold{'s' if m[1] != '1' else ''}, as asked"),
+)
+
+
+def _pct(p: str) -> str:
+    v = float(p)
+    return f"{v}" if math.isinf(v) else f"{100 * v:.4f} %"
+
+
+def stop_in_words(reason: str) -> str:
+    """A continued branch's stop reason (sim.continuation.stepper's, p the strain) in words,
+    strains in percent; a reason it does not know is returned as it is."""
+    for pattern, words in _STOPS:
+        m = pattern.fullmatch(reason)
+        if m:
+            return words(m)
+    return reason
+
+
 def capped_branches(res) -> list[str]:
     """One warning per branch that stopped at the continuation's cap of points (not at a fold
     or a branch point), with the strain it reached."""
@@ -115,7 +150,7 @@ def run(args) -> int:
         keeps = f", keeps {', '.join(br.symmetry)}" if br.symmetry else ""
         print(f"  branch {k} ({kind}{keeps}): {len(pts)} points, strain "
               f"{100 * min(p.strain for p in pts):.3f} -> {100 * max(p.strain for p in pts):.3f} %, "
-              f"Morse indices {idx}")
+              f"Morse indices {idx}; stopped: {stop_in_words(br.stop_reason)}")
     if res.closure is not None:
         print(f"  protocol minima on the tine: largest distance {res.closure:.1e} R")
     print(f"  {res.wall_s:.2f} s")

@@ -1,13 +1,17 @@
 """The command line: `vacfrac theory --json` and `vacfrac validate --json` print what other tools
 read, and bad input is refused with a message naming the parameter."""
+import inspect
 import json
 import math
+import re
 import subprocess
 import sys
 
 import pytest
 
+import sim.continuation.stepper as stepper
 from report.cli import main
+from report.cli.branches import stop_in_words
 
 THEORY_KEYS = ("nu", "passing_strain", "concentration_factor", "sigma_glide_xx_over_P",
                "sigma_glide_yy_over_P", "sigma_glide_xy_over_P", "resolved_shear_over_P")
@@ -140,3 +144,36 @@ def test_a_branch_stopped_at_its_cap_of_points_is_warned_about():
     assert line.startswith("warning: the symmetric branch stopped at its cap of 400 points at "
                            "strain 40.000 % before a fold")
     assert "--ds" in line
+
+
+@pytest.mark.parametrize("reason, words", [
+    ("branch point (index 0 -> 1) at p = 0.0112",
+     "a branch point at 1.1200 %: the Morse index goes from 0 to 1"),
+    ("p left [-inf, 0.076]", "the strain left the range it was continued over, [-inf, 7.6000 %]"),
+    ("step below ds_min (1e-06) at p = 0.0655987",
+     "the arclength step fell below its smallest, 1e-06, at 6.5599 % (the corrector no longer "
+     "converges there)"),
+    ("monitor x-odd changed sign at p = 0.02246", "the monitored quantity x-odd changed sign at 2.2460 %"),
+    ("max_steps (400)", "at its cap of 400 points, before a fold"),
+    ("1 fold(s) passed", "after 1 fold, as asked"),
+    ("2 fold(s) passed", "after 2 folds, as asked"),
+    ("something new", "something new"),
+])
+def test_branch_stop_reasons_in_words(reason, words):
+    """Every stop reason sim.continuation.stepper.march writes reads as words, strains in %."""
+    assert stop_in_words(reason) == words
+
+
+def test_every_stop_reason_of_the_stepper_has_its_words():
+    """The stepper's reason templates (found in its source) are each matched by a pattern, so a
+    new reason there fails here until it has words."""
+    src = inspect.getsource(stepper.march)
+    made = re.findall(r'reason = f"([^"]+)"', src)
+    assert len(made) >= 6
+    samples = {"max_steps": "max_steps (400)", "step below": "step below ds_min (1e-06) at p = 0.01",
+               "branch point": "branch point (index 0 -> 1) at p = 0.01",
+               "monitor": "monitor m changed sign at p = 0.01", "p left": "p left [0, 0.1]",
+               "fold(s)": "3 fold(s) passed"}
+    for template in made:
+        key = next(k for k in samples if k in template)
+        assert stop_in_words(samples[key]) != samples[key], template
