@@ -152,8 +152,8 @@ SLOW_SHUTDOWN = textwrap.dedent("""
         ctx = multiprocessing.get_context("fork")
         with cf.ProcessPoolExecutor(2, mp_context=ctx) as pool:
             futs = [pool.submit(task, k) for k in range(8)]
-            print("ready", flush=True)
-            try:
+            try:  # "ready" inside: a signal right after it still unwinds through the finally
+                print("ready", flush=True)
                 cf.wait(futs)
             finally:  # a shutdown that takes long: the second signal arrives here
                 print("unwinding", flush=True)
