@@ -337,6 +337,7 @@ FUNCTION_EXEMPTIONS = {
     "sim/linalg/factor.py:factorize_shifted": "contact law as a record (after issue 25)",
     "sim/linalg/factor.py:Factor.__init__": "contact law as a record (after issue 25)",
     "sim/minimizers/newton.py:_fire": "contact law as a record (after issue 25)",
+    "sim/minimizers/newton.py:newton": "9 parameters: its caller relax (issue 26) passes them",
     # issue 26 (sim/scene.py, sim/protocol.py, sim/minimizers/minimize.py, validation/paper/claims.py)
     "sim/scene.py:Scene.__post_init__": "issue 26",
     "sim/protocol.py:relax_verified": "issue 26",
@@ -345,7 +346,6 @@ FUNCTION_EXEMPTIONS = {
     # issues 28/29 (report/build.py)
     "report/build.py:_render": "issues 28/29",
     # not yet split (issue 24's remainder)
-    "sim/minimizers/newton.py:newton": "to be split into its steps (211 lines)",
     "sim/minimizers/quasi_newton.py:lbfgs_phase": "to be split into its steps (102 lines)",
     "validation/analysis/critical.py:bisect_event": "the bracket as a record",
     "validation/analysis/critical.py:_bisect": "the bracket as a record",

@@ -1,4 +1,5 @@
-"""The jitted kernels of the factorizations and of the Newton loop (sim.linalg.band, sim.minimizers.newton): the
+"""The jitted kernels of the factorizations and of the Newton loop (sim.linalg.band,
+sim.minimizers.anderson, sim.minimizers.newton): the
 blocked band Cholesky and its solve against dense linear algebra (any size, any half bandwidth,
 the failing column of an indefinite matrix), the matrix-free product of a factor, Anderson
 acceleration as GMRES on the chord iteration, and the line search's fused trial point against the
@@ -15,7 +16,8 @@ from sim.linalg.band import band_cholesky, band_order, band_solve
 from sim.contact import Law
 from sim.linalg.factor import Factor
 from sim.neighbours import cell_list_pairs
-from sim.minimizers.newton import anderson_step, step_stats, trial_point
+from sim.minimizers.anderson import anderson_step, step_stats
+from sim.minimizers.newton import trial_point
 from validation.bench.suite.scaling import compressed_start
 
 
