@@ -346,7 +346,6 @@ FUNCTION_EXEMPTIONS = {
     # issues 28/29 (report/build.py)
     "report/build.py:_render": "issues 28/29",
     # not yet split (issue 24's remainder)
-    "sim/minimizers/quasi_newton.py:lbfgs_phase": "to be split into its steps (102 lines)",
     "validation/analysis/critical.py:bisect_event": "the bracket as a record",
     "validation/analysis/critical.py:_bisect": "the bracket as a record",
     "validation/bench/suite/scaling.py:scaling_benchmark": "the large relaxation's settings as a record",

@@ -84,6 +84,64 @@ class PhaseLimits:
     max_iter: int = MAX_PHASE_ITER
 
 
+class _Pairs:
+    """The BFGS pairs (s_i, y_i, rho_i = 1 / s_i . y_i), oldest first, at most ``memory``."""
+
+    def __init__(self, memory):
+        self.memory = memory
+        self.clear()
+
+    def clear(self):
+        self.s, self.y, self.rho = [], [], []
+
+    def direction(self, g, precond_solve):
+        return two_loop(g, self.s, self.y, self.rho, precond_solve)
+
+    def add(self, s, y):
+        """Store (s, y) unless s . y <= 1e-12 |s| |y| (the update would not stay positive
+        definite), dropping the oldest beyond ``memory``."""
+        sy = float(s @ y)
+        if sy > 1e-12 * math.sqrt(float(s @ s) * float(y @ y)):
+            self.s.append(s)
+            self.y.append(y)
+            self.rho.append(1.0 / sy)
+            if len(self.s) > self.memory:
+                del self.s[0], self.y[0], self.rho[0]
+
+
+def _step(at: Iterate, pairs: _Pairs, precond_solve, trial_point, max_step):
+    """One line search from ``at`` on the L-BFGS direction, retried once on P^-1 f with the pairs
+    cleared. Returns (accepted, energy and max force at the trial point, i_p, j_p, pos_ref,
+    force evaluations, the first direction's slope f . d)."""
+    pos, e, fm, i_p, j_p, pos_ref = at.pos, at.e, at.fm, at.i_p, at.j_p, at.pos_ref
+    g = at.f.ravel()
+    n_eval = 0
+    first_slope = None
+    e_t = fm_t = None
+    for _attempt in range(2):
+        d = pairs.direction(g, precond_solve)
+        dd = d.reshape(-1, 2)
+        md = float(np.sqrt(np.max(dd[:, 0] ** 2 + dd[:, 1] ** 2))) if dd.size else 0.0
+        slope = float(g @ d)
+        if first_slope is None:
+            first_slope = slope
+        if not (slope > 0.0 and math.isfinite(md)):
+            pairs.clear()
+            continue
+        t = 1.0 if md <= max_step else max_step / md
+        for _ in range(30):
+            e_t, fm_t, rebuilt, i_p, j_p = trial_point(pos, d, t, i_p, j_p, pos_ref,
+                                                       at.trial, at.f_t)
+            if rebuilt:
+                pos_ref = at.trial.copy()
+            n_eval += 1
+            if e_t <= e - 1e-4 * t * slope or (fm_t < fm and e_t <= e + 1e-12 * abs(e)):
+                return True, e_t, fm_t, i_p, j_p, pos_ref, n_eval, first_slope
+            t *= 0.5
+        pairs.clear()  # retry on P^-1 f alone
+    return False, e_t, fm_t, i_p, j_p, pos_ref, n_eval, first_slope
+
+
 def lbfgs_phase(start: Iterate, precond_solve, trial_point, tol, max_step,
                 limits: PhaseLimits = PhaseLimits()):
     """Preconditioned L-BFGS from the :class:`Iterate` ``start`` (positions ``pos`` (N, 2) with
@@ -96,93 +154,57 @@ def lbfgs_phase(start: Iterate, precond_solve, trial_point, tol, max_step,
     ``max_step``: the largest particle move of one step (a length). The iterate's ``trial``,
     ``f_t``: work arrays (swapped with pos, f on acceptance). ``limits``: :class:`PhaseLimits`.
 
-    Steps: t = 1 on the L-BFGS direction (capped to ``max_step``), halved until the energy falls
-    (Armijo, c = 1e-4) or, once energy differences are below round-off, until the max force
-    falls; a failed search is retried once on P^-1 f with the memory cleared. Pairs with
-    s . y <= 1e-12 |s| |y| are not stored (the update would not stay positive definite).
-    The phase stops with CONVERGED (max force <= tol), SLOW (in ``window`` iterations the max
-    force has not fallen below ``gain`` times its value at the window's start, nor the energy by
-    more than twice what the quadratic model f . H_k f / 2 promised there, a slide through a
-    rearrangement; or ``max_iter`` iterations: a new factor would serve better), LINE_SEARCH (no descent step even on P^-1 f) or
-    NON_FINITE.
+    Steps (:func:`_step`): t = 1 on the L-BFGS direction (capped to ``max_step``), halved until
+    the energy falls (Armijo, c = 1e-4) or, once energy differences are below round-off, until
+    the max force falls; a failed search is retried once on P^-1 f with the memory cleared.
+    Pairs with s . y <= 1e-12 |s| |y| are not stored (the update would not stay positive
+    definite). The phase stops with CONVERGED (max force <= tol), SLOW (in ``window`` iterations
+    the max force has not fallen below ``gain`` times its value at the window's start, nor the
+    energy by more than twice what the quadratic model f . H_k f / 2 promised there, a slide
+    through a rearrangement; or ``max_iter`` iterations: a new factor would serve better),
+    LINE_SEARCH (no descent step even on P^-1 f) or NON_FINITE.
 
     Returns (the last :class:`Iterate`, n_iter, n_eval, code, residuals).
-
-    One loop of about 90 lines: the direction, the line search and the update of the BFGS pairs
-    and of the window share the iterate's state and the pair history, which helpers would have
-    to pass back and forth whole.
     """
-    pos, f, e, fm, i_p, j_p = start.pos, start.f, start.e, start.fm, start.i_p, start.j_p
-    pos_ref, trial, f_t = start.pos_ref, start.trial, start.f_t
-    memory, window, gain, max_iter = limits.memory, limits.window, limits.gain, limits.max_iter
-    s_hist, y_hist, rho_hist = [], [], []
+    at = start
+    window, gain, max_iter = limits.window, limits.gain, limits.max_iter
+    pairs = _Pairs(limits.memory)
     n_iter = n_eval = 0
     residuals = []
     code = SLOW
-    window_start = fm
-    e_window, pred_window = e, None  # the window's start energy and the model's decrease there
+    window_start = at.fm
+    e_window, pred_window = at.e, None  # the window's start energy and the model's decrease there
     since = 0
     while True:
-        if not (math.isfinite(e) and math.isfinite(fm)):
+        if not (math.isfinite(at.e) and math.isfinite(at.fm)):
             code = NON_FINITE
             break
-        if fm <= tol:
+        if at.fm <= tol:
             code = CONVERGED
             break
         if n_iter >= max_iter:
             code = SLOW
             break
-        g = f.ravel()
-        accepted = False
-        for attempt in range(2):
-            d = two_loop(g, s_hist, y_hist, rho_hist, precond_solve)
-            dd = d.reshape(-1, 2)
-            md = float(np.sqrt(np.max(dd[:, 0] ** 2 + dd[:, 1] ** 2))) if dd.size else 0.0
-            slope = float(g @ d)
-            if pred_window is None:
-                pred_window = 0.5 * slope
-            if not (slope > 0.0 and math.isfinite(md)):
-                s_hist, y_hist, rho_hist = [], [], []
-                continue
-            t = 1.0 if md <= max_step else max_step / md
-            for _ in range(30):
-                e_t, fm_t, rebuilt, i_p, j_p = trial_point(pos, d, t, i_p, j_p, pos_ref,
-                                                           trial, f_t)
-                if rebuilt:
-                    pos_ref = trial.copy()
-                n_eval += 1
-                if e_t <= e - 1e-4 * t * slope or (fm_t < fm and e_t <= e + 1e-12 * abs(e)):
-                    accepted = True
-                    break
-                t *= 0.5
-            if accepted:
-                break
-            s_hist, y_hist, rho_hist = [], [], []  # retry on P^-1 f alone
+        accepted, e_t, fm_t, i_p, j_p, pos_ref, n_ev, slope = _step(at, pairs, precond_solve,
+                                                                    trial_point, max_step)
+        n_eval += n_ev
+        if pred_window is None:
+            pred_window = 0.5 * slope
         if not accepted:
+            at = Iterate(at.pos, at.f, at.e, at.fm, i_p, j_p, pos_ref, at.trial, at.f_t)
             code = LINE_SEARCH
             break
-        s = (trial - pos).ravel()
-        y = (f - f_t).ravel()  # gradient difference: g = -f
-        sy = float(s @ y)
-        if sy > 1e-12 * math.sqrt(float(s @ s) * float(y @ y)):
-            s_hist.append(s)
-            y_hist.append(y)
-            rho_hist.append(1.0 / sy)
-            if len(s_hist) > memory:
-                del s_hist[0], y_hist[0], rho_hist[0]
-        pos, trial = trial, pos
-        f, f_t = f_t, f
-        e, fm = e_t, fm_t
+        pairs.add((at.trial - at.pos).ravel(), (at.f - at.f_t).ravel())  # y: g = -f
+        at = Iterate(at.trial, at.f_t, e_t, fm_t, i_p, j_p, pos_ref, at.pos, at.f)
         n_iter += 1
-        residuals.append(fm)
+        residuals.append(at.fm)
         since += 1
-        if fm < gain * window_start:
-            window_start, e_window, pred_window, since = fm, e, None, 0
+        if at.fm < gain * window_start:
+            window_start, e_window, pred_window, since = at.fm, at.e, None, 0
         elif since >= window:
-
-            if e_window - e > 2.0 * pred_window:  # far from the quadratic regime: a slide goes on
-                window_start, e_window, pred_window, since = fm, e, None, 0
+            if e_window - at.e > 2.0 * pred_window:  # far from the quadratic regime: a slide goes on
+                window_start, e_window, pred_window, since = at.fm, at.e, None, 0
             else:
                 code = SLOW
                 break
-    return Iterate(pos, f, e, fm, i_p, j_p, pos_ref, trial, f_t), n_iter, n_eval, code, residuals
+    return at, n_iter, n_eval, code, residuals
