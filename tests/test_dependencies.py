@@ -351,9 +351,6 @@ FUNCTION_EXEMPTIONS = {
     "validation/bench/suite/scaling.py:scaling_benchmark": "the large relaxation's settings as a record",
     "validation/bench/suite/scaling.py:_scaling": "the large relaxation's settings as a record",
     "validation/bench/suite/sweep.py:sweep_benchmark": "the minimizer settings as a record",
-    "validation/stress/anisotropic.py:_theory": "the binned hole (bins, pos, area, centre, loads) as a record",
-    "validation/stress/anisotropic.py:anisotropic_comparison": "the binned hole as a record",
-    "validation/stress/linear_regime.py:glide_stresses": "the binned hole as a record",
     # one body on purpose: the reason stands in the docstring
     "validation/bench/peers/run_jax.py:make_jax_relaxer": "docstring",
     "validation/bench/peers/run_jax.py:run_jax": "docstring",

@@ -35,7 +35,7 @@ from theory.lattice.compressed_lattice import box_lattice_state
 from theory.lattice.lattice_moduli import lattice_tangent, tangent_asymmetry
 
 from ..record import Record
-from .hole_fit import (fit_hole_radius, hole_field_n22, hole_profiles, long_range_rms, ring_residuals,
+from .hole_fit import (BinnedHole, fit_hole_radius, hole_field_n22, hole_profiles, long_range_rms, ring_residuals,
                        theory_concentration)
 from .particles import SECTOR_NAMES_DEG, contact_families, polar_frame
 from .particles import json_floats as _floats
@@ -177,7 +177,8 @@ def _sector_devs(bins, prof, P2, column):
     return tuple(out)
 
 
-def _theory(label, source, choice, polar_fn, bins, pos, area, centre, P1, P2, **extra) -> HoleTheory:
+def _theory(label, source, choice, polar_fn, hole: BinnedHole, **extra) -> HoleTheory:
+    bins, pos, area, centre, P1, P2 = hole.bins, hole.pos, hole.area, hole.centre, hole.P1, hole.P2
     fit = fit_hole_radius(bins, pos, area, centre, P1, P2, polar_fn=polar_fn)
     prof = hole_profiles(bins, pos, area, centre, fit["a"], polar_fn)
     rings = ring_residuals(bins, prof, P2)
@@ -193,15 +194,16 @@ def _theory(label, source, choice, polar_fn, bins, pos, area, centre, P1, P2, **
                       profiles=tuple(tuple(_floats(row)) for row in prof), **extra)
 
 
-def anisotropic_comparison(bins, pos_n2, area_n, centre_2, P1, P2, tangents, concentration: dict,
+def anisotropic_comparison(hole: BinnedHole, tangents, concentration: dict,
                            kirsch_fn) -> AnisotropicComparison:
     """Kirsch (``kirsch_fn`` = polar_fn of the Kirsch field) and the anisotropic hole for every
-    tangent and symmetric choice against the ring x sector ``bins`` of the vacancy lattice (far
-    loads P1, P2 > 0 compress; ``concentration``: the measured first-shell factor of
-    ``validation.stress.hole_fit.concentration_factor``). A tangent whose symmetric stiffness is not
-    positive definite gets a theory with its ``reason`` and no field."""
-    theories = [_theory("Kirsch", None, None, kirsch_fn, bins, pos_n2, area_n, centre_2, P1, P2,
-                        moduli=None, roots=None)]
+    tangent and symmetric choice against the ring x sector bins of the vacancy lattice's
+    :class:`validation.stress.hole_fit.BinnedHole` (far loads P1, P2 > 0 compress;
+    ``concentration``: the measured first-shell factor of
+    ``validation.stress.hole_fit.concentration_factor``). A tangent whose symmetric stiffness is
+    not positive definite gets a theory with its ``reason`` and no field."""
+    bins, pos_n2, centre_2, P1, P2 = hole.bins, hole.pos, hole.centre, hole.P1, hole.P2
+    theories = [_theory("Kirsch", None, None, kirsch_fn, hole, moduli=None, roots=None)]
     for tan in tangents:
         for choice in CHOICES:
             V, dropped = symmetric_stiffness(tan.C, choice)
@@ -215,8 +217,8 @@ def anisotropic_comparison(bins, pos_n2, area_n, centre_2, P1, P2, tangents, con
                                            f"not positive definite: C11 C22 - C12^2 = {det / V[1, 1] ** 2:+.3g} C22^2",
                                            dropped_shear_coupling=dropped))
                 continue
-            theories.append(_theory(label, tan.source, choice, anisotropic_field(P1, P2, V), bins, pos_n2,
-                                    area_n, centre_2, P1, P2, moduli=moduli,
+            theories.append(_theory(label, tan.source, choice, anisotropic_field(P1, P2, V), hole,
+                                    moduli=moduli,
                                     roots=(mu1.real, mu1.imag, mu2.real, mu2.imag),
                                     dropped_shear_coupling=dropped))
     preferred = "anisotropic, vacancy, symmetric"

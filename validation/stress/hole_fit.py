@@ -8,6 +8,7 @@ the residual per ring, and the concentration factor at the first shell. A theory
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -16,6 +17,22 @@ from theory.isotropic.kirsch import kirsch_polar
 
 from .particles import (CONCENTRATION_HALF_ANGLE_DEG, CORE_RADIUS, FIRST_SHELL_RADIUS, LATTICE_AREA,
                               field_profiles, polar_frame, to_polar)
+
+
+@dataclass(frozen=True, eq=False)
+class BinnedHole:
+    """The vacancy's hole as the comparisons see it, the values that travel together: the ring x
+    sector ``bins`` (:func:`validation.stress.particles.ring_profiles`), the positions ``pos``
+    (N, 2, R), virials ``virial`` (N, 2, 2) and Voronoi areas ``area`` (N,) of the particles, the
+    hole's ``centre`` (2,), and the far loads ``P1``, ``P2`` (> 0 compress, E / R)."""
+
+    bins: dict
+    pos: np.ndarray
+    virial: np.ndarray
+    area: np.ndarray
+    centre: np.ndarray
+    P1: float
+    P2: float
 
 
 def hole_field_n22(polar_fn, r_n, theta_n, a):

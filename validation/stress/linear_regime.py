@@ -34,7 +34,7 @@ from theory.isotropic.uniform import uniform_stress
 from .anisotropic import (AnisotropicPassing, anisotropic_comparison, anisotropic_passing, measured_tangents,
                                  symmetric_stiffness)
 from ..analysis.defects import find_defects
-from .hole_fit import (concentration_factor, fit_hole_radius, hole_field_n22, kirsch_field, kirsch_profiles,
+from .hole_fit import (BinnedHole, concentration_factor, fit_hole_radius, hole_field_n22, kirsch_field, kirsch_profiles,
                        ring_residuals)
 from .particles import (CORE_RADIUS, DISLOCATION_DISC, FAR_RADIUS, FIRST_SHELL_RADIUS, LATTICE_AREA,
                               RING_WIDTH, SECTOR_EDGES_DEG, SECTOR_NAMES_DEG, WALL_CLEARANCE, bin_stress,
@@ -106,20 +106,20 @@ def vacancy_centre(scene, pos_n2, H) -> np.ndarray:
 
 # ---------------------------------------------------------------- glide planes
 
-def glide_stresses(scene, pos_n2, virial_n22, area_n, H, P, sigma_far_22, nu, kirsch_args,
-                   anisotropic=None) -> tuple:
+def glide_stresses(scene, hole: BinnedHole, H, P, sigma_far_22, nu, a, anisotropic=None) -> tuple:
     """For each dislocation (5-7 pair with b != 0, ``find_defects(mapping="bond")``: the open
     hole's pairs read b = 0 with the lattice mapping): the coarse-grained stress of the particles
     within DISLOCATION_DISC of the core rotated into its glide frame (phi = angle of b), the
-    measured far field and the Kirsch field at the core (``kirsch_args`` = (centre, a, P1, P2))
-    rotated the same way, and the theory's signed sigma_x'y' of the uniform box stress at that
+    measured far field and the Kirsch field at the core (radius ``a``, the ``hole``'s centre and
+    loads: a :class:`validation.stress.hole_fit.BinnedHole`) rotated the same way, and the theory's signed sigma_x'y' of the uniform box stress at that
     phi (magnitude sqrt(3)(1 - nu) P / 4; paper, the equation for sigma_x'y'). tau_core_std is
     the spread of the particles' sigma_x'y' in the disc. With ``anisotropic`` = (C_33, a) also the
     anisotropic hole field at the core (tau_anisotropic, same loads) and the anisotropic box's
     uniform sigma_x'y' (tau_theory_anisotropic, sigma_xx / sigma_yy = C12 / C22; None without).
     Stresses in E, positions in R; one :class:`GlideStress` per dislocation."""
+    pos_n2, virial_n22, area_n = hole.pos, hole.virial, hole.area
+    centre, P1, P2 = hole.centre, hole.P1, hole.P2
     d = find_defects(pos_n2, scene.W, H, scene.R, mapping="bond")
-    centre, a, P1, P2 = kirsch_args
     out = []
     for dis in d.dislocations:
         if dis.b_magnitude <= 0:
@@ -327,11 +327,12 @@ def _vacancy_stress(vac, sv, st_perfect, law, map_strain, nu_theory, far_radius)
                     sim=_lst(bins["sim"]), std=_lst(bins["std"]), kirsch_fit=_lst(k_fit),
                     kirsch_a1=_lst(k_a1), kirsch_a2=_lst(k_a2), components=["rr", "thth", "rth_folded"])
     tangents = measured_tangents({"perfect": st_perfect, "vacancy": sv}, law, W, centre, far_radius)
-    aniso = anisotropic_comparison(bins, pos, area, centre, P1, P2, tangents, conc, kirsch_field(P1, P2))
+    hole = BinnedHole(bins, pos, vir, area, centre, P1, P2)
+    aniso = anisotropic_comparison(hole, tangents, conc, kirsch_field(P1, P2))
     pref = next((t for t in aniso.theories if t.label == aniso.preferred), None)
     an_args = None if pref is None or pref.reason is not None else (
         symmetric_stiffness(next(t for t in tangents if t.source == "vacancy").C)[0], pref.a)
-    glide = glide_stresses(vac, pos, vir, area, H, P, sigma_far, nu_theory, (centre, a_fit, P1, P2), an_args)
+    glide = glide_stresses(vac, hole, H, P, sigma_far, nu_theory, a_fit, an_args)
     return VacancyStress(strain=float(map_strain), centre=_lst(centre), P=float(P), P1=P1, P2=P2,
                          far_field=FarField(**ff), profiles=RingProfiles(**profiles), fit=HoleFit(**fit),
                          ring_residuals=tuple(ring_res), concentration=Concentration(**conc), glide=glide,
