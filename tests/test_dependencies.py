@@ -348,9 +348,6 @@ FUNCTION_EXEMPTIONS = {
     # not yet split (issue 24's remainder)
     "validation/analysis/critical.py:bisect_event": "the bracket as a record",
     "validation/analysis/critical.py:_bisect": "the bracket as a record",
-    "validation/bench/suite/scaling.py:scaling_benchmark": "the large relaxation's settings as a record",
-    "validation/bench/suite/scaling.py:_scaling": "the large relaxation's settings as a record",
-    "validation/bench/suite/sweep.py:sweep_benchmark": "the minimizer settings as a record",
     # one body on purpose: the reason stands in the docstring
     "validation/bench/peers/run_jax.py:make_jax_relaxer": "docstring",
     "validation/bench/peers/run_jax.py:run_jax": "docstring",

@@ -90,11 +90,9 @@ def _sweep(args, progress=_say):
         extra["max_iter"] = args.max_iter
     if args.allow_unconverged:
         extra["allow_unconverged"] = True
-    _scene_checked(args.scene, args.m, minimizer=args.minimizer, tol_abs=tol_abs,
-                   tol_rel=args.tol_rel, **extra)
-    return sweep_benchmark(args.scene, args.m, minimizer=args.minimizer, tol_abs=tol_abs,
-                           tol_rel=args.tol_rel, verify=not args.no_verify, repeat=args.repeat,
-                           blas=args.blas_threads, progress=progress, **extra)
+    scene = _scene_checked(args.scene, args.m, minimizer=args.minimizer, tol_abs=tol_abs,
+                           tol_rel=args.tol_rel, verify=not args.no_verify, **extra)
+    return sweep_benchmark(scene, repeat=args.repeat, blas=args.blas_threads, progress=progress)
 
 
 def cmd_sweep(args) -> int:
@@ -120,7 +118,7 @@ def _default_cache():
 def cmd_scaling(args) -> int:
     if args.cache_dir is None:
         args.cache_dir = _default_cache()
-    from validation.bench.suite.scaling import SCALING_MS, scaling_benchmark
+    from validation.bench.suite.scaling import SCALING_MS, ScalingSettings, scaling_benchmark
     ms = tuple(m for m in SCALING_MS if m <= args.max_m)
     if len(ms) < 2:
         raise InputError(f"--max-m must be >= {SCALING_MS[1]} (the series needs two sizes of "
@@ -128,9 +126,10 @@ def cmd_scaling(args) -> int:
     out = _targets(args, "scaling.json")
     writable_folder(args.cache_dir, "--cache-dir")
     _scene_checked("one-point", args.big_m, minimizer=args.big_minimizer)
-    data = scaling_benchmark(ms, big_m=args.big_m, big_minimizer=args.big_minimizer,
-                             big_max_iter=args.big_max_iter, blas=args.blas_threads,
-                             push=not args.no_push, cache_dir=args.cache_dir, progress=_say)
+    settings = ScalingSettings(ms=ms, big_m=args.big_m, big_minimizer=args.big_minimizer,
+                               big_max_iter=args.big_max_iter, blas=args.blas_threads,
+                               push=not args.no_push)
+    data = scaling_benchmark(settings, cache_dir=args.cache_dir, progress=_say)
     return _emit(args, out, "scaling.json", data, scaling_table)
 
 
@@ -179,7 +178,7 @@ def cmd_all(args) -> int:
     from validation.bench.suite.accuracy import accuracy_benchmark
     from validation.bench.records import SweepSet
     from validation.bench.suite.scaling import scaling_benchmark
-    from validation.bench.suite.sweep import sweep_benchmark
+    from validation.bench.suite.sweep import sweep_benchmark, sweep_scene
     from validation.bench.peers.benchmark import PEERS, peers_benchmark
     from validation.bench.peers.sizes import size_summary_from
     out = _targets(args, *ALL_FILES)
@@ -190,8 +189,8 @@ def cmd_all(args) -> int:
             key = f"{'verify' if verify else 'no_verify'}_blas_{blas or 'default'}"
             _say(f"== sweep: one-point m=20, newton, verify={verify}, BLAS threads "
                  f"{blas or 'as loaded'}")
-            sweeps[key] = sweep_benchmark("one-point", None, verify=verify, repeat=args.repeat,
-                                          blas=blas, progress=_say)
+            sweeps[key] = sweep_benchmark(sweep_scene("one-point", None, verify=verify),
+                                          repeat=args.repeat, blas=blas, progress=_say)
     _write(out, "sweep.json", SweepSet(sweeps))
     _say("== accuracy")
     acc = accuracy_benchmark(repeat=args.repeat, progress=_say)

@@ -13,6 +13,7 @@ import statistics
 import sys
 import time
 import tracemalloc
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -241,32 +242,54 @@ def quasi_static_push_record(m=317, strain=0.02, step=1e-3, *, cache_dir=None,
                                  all_minima=bool(all(st.is_minimum for st in prep_steps))))
 
 
-def scaling_benchmark(ms=SCALING_MS, *, strain=0.02, minimizers=("fire", "newton"),
-                      tol_abs=1e-9, relax_max_n=None, big_m=317, big_minimizer="fire",
-                      big_max_iter=20000, blas=1, push=True, cache_dir=None,
+@dataclass(frozen=True)
+class ScalingSettings:
+    """What :func:`scaling_benchmark` measures: the widths ``ms`` of the series (n = m - 1), the
+    ``strain`` of the compressed start, the ``minimizers`` timed in the series with their max
+    force ``tol_abs`` and largest N (``relax_max_n``: {minimizer: N}, over RELAX_MAX_N; None: those
+    alone), the single large relaxation (width ``big_m``, ``big_minimizer``, at most
+    ``big_max_iter`` iterations), the BLAS threads ``blas`` (None: as loaded) and whether the
+    protocol's own push (``push``) is timed."""
+
+    ms: tuple = SCALING_MS
+    strain: float = 0.02
+    minimizers: tuple = ("fire", "newton")
+    tol_abs: float = 1e-9
+    relax_max_n: dict | None = None
+    big_m: int = 317
+    big_minimizer: str = "fire"
+    big_max_iter: int = 20000
+    blas: int | None = 1
+    push: bool = True
+
+
+def scaling_benchmark(settings: ScalingSettings = ScalingSettings(), *, cache_dir=None,
                       progress=None) -> ScalingResult:
-    """Cost against N: per force evaluation, per cell-list build and per relaxation (from the
-    affinely compressed jittered lattice at ``strain``, each minimizer in ``minimizers`` up to
-    N = ``relax_max_n[minimizer]``, at most SERIES_MAX_ITER iterations), with log-log exponents
-    fitted over the measured N (converged relaxations only); peak memory. Then the single relaxation of the ``big_m`` scene (N = 100 013 for m = 317) with
-    ``big_minimizer``, capped at ``big_max_iter`` iterations (an unconverged result says so and
-    gives the max force reached). ``blas``: BLAS threads (default 1, see :func:`sim.protocol.blas_threads`).
-    ``push``: also the protocol's own relaxation at ``strain`` of the ``big_m`` scene
-    (:func:`quasi_static_push_record`, its preparation sweep cached under ``cache_dir``), as
-    "big_push". The :class:`~validation.bench.records.ScalingResult`.
+    """Cost against N (``settings``: :class:`ScalingSettings`): per force evaluation, per
+    cell-list build and per relaxation (from the affinely compressed jittered lattice at
+    ``strain``, each minimizer in ``minimizers`` up to N = ``relax_max_n[minimizer]``, at most
+    SERIES_MAX_ITER iterations), with log-log exponents fitted over the measured N (converged
+    relaxations only); peak memory. Then the single relaxation of the ``big_m`` scene (N = 100 013
+    for m = 317) with ``big_minimizer``, capped at ``big_max_iter`` iterations (an unconverged
+    result says so and gives the max force reached). ``blas``: BLAS threads (default 1, see
+    :func:`sim.protocol.blas_threads`). ``push``: also the protocol's own relaxation at ``strain``
+    of the ``big_m`` scene (:func:`quasi_static_push_record`, its preparation sweep cached under
+    ``cache_dir``), as "big_push". The :class:`~validation.bench.records.ScalingResult`.
     """
-    with blas_threads(blas):
-        out = _scaling(ms, strain, minimizers, tol_abs, relax_max_n, big_m, big_minimizer,
-                       big_max_iter, progress)
-        if push:
-            out["big_push"] = quasi_static_push_record(big_m, strain, cache_dir=cache_dir,
+    s = settings
+    with blas_threads(s.blas):
+        out = _scaling(s, progress)
+        if s.push:
+            out["big_push"] = quasi_static_push_record(s.big_m, s.strain, cache_dir=cache_dir,
                                                        progress=progress)
-        return ScalingResult.from_json(out | dict(blas_threads_requested=blas,
-                                                  blas_threads_applied=blas is not None))
+        return ScalingResult.from_json(out | dict(blas_threads_requested=s.blas,
+                                                  blas_threads_applied=s.blas is not None))
 
 
-def _scaling(ms, strain, minimizers, tol_abs, relax_max_n, big_m, big_minimizer, big_max_iter,
-             progress):
+def _scaling(settings: ScalingSettings, progress):
+    ms, strain, minimizers, tol_abs = settings.ms, settings.strain, settings.minimizers, settings.tol_abs
+    relax_max_n, big_m = settings.relax_max_n, settings.big_m
+    big_minimizer, big_max_iter = settings.big_minimizer, settings.big_max_iter
     say = progress or (lambda msg: None)
     limits = dict(RELAX_MAX_N)
     limits.update(relax_max_n or {})

@@ -142,15 +142,13 @@ def time_sweep(scene, repeat=3, warmup=True, progress=None, keep_state=False):
     return (out, states[-1]) if keep_state else out
 
 
-def sweep_benchmark(name="one-point", m=None, *, minimizer=None, tol_abs="default", tol_rel=None,
-                    verify=True, repeat=3, blas=None, progress=None, **overrides) -> SweepResult:
-    """``vacfrac bench sweep``: :func:`time_sweep` of :func:`sweep_scene` with ``blas`` BLAS
-    threads (None: as loaded), with the header, as a :class:`~validation.bench.records.SweepResult`."""
-    sc = sweep_scene(name, m, minimizer=minimizer, tol_abs=tol_abs, tol_rel=tol_rel,
-                     verify=verify, **overrides)
+def sweep_benchmark(scene, *, repeat=3, blas=None, progress=None) -> SweepResult:
+    """``vacfrac bench sweep``: :func:`time_sweep` of ``scene`` (the minimizer and its settings
+    travel in it: :func:`sweep_scene` makes the benchmark's) with ``blas`` BLAS threads (None: as
+    loaded), with the header, as a :class:`~validation.bench.records.SweepResult`."""
     with blas_threads(blas):
         head = header()
-        out = time_sweep(sc, repeat=repeat, progress=progress)
+        out = time_sweep(scene, repeat=repeat, progress=progress)
     return SweepResult.from_json(head | dict(benchmark="sweep", blas_threads_requested=blas,
                                              blas_threads_applied=blas is not None) | out)
 
