@@ -23,6 +23,7 @@ import contextlib
 import multiprocessing
 import os
 import queue
+import time
 
 from sim.version import code_version
 
@@ -30,6 +31,8 @@ from .failure import AnalysisError
 
 #: Tasks a client retries after an exception in them
 RETRIES = 2
+#: seconds an interrupted pool's workers get to end on SIGTERM before SIGKILL
+WORKER_GRACE_S = 1.0
 
 
 def _guarded(fn, args, on_step):
@@ -124,11 +127,25 @@ def forked_pool(workers: int, **kw):
     except BaseException:
         procs = list((getattr(pool, "_processes", None) or {}).values())
         pool.shutdown(wait=False, cancel_futures=True)
-        for proc in procs:
-            with contextlib.suppress(OSError, ValueError, AttributeError):  # gone already
-                proc.terminate()
+        _end_workers(procs)
         raise
     pool.shutdown(wait=True)
+
+
+def _end_workers(procs, grace: float = WORKER_GRACE_S) -> None:
+    """SIGTERM to every worker, then SIGKILL to those alive after ``grace`` seconds in all: a
+    forked worker inherits its parent's signal handlers, and where the command line turns SIGTERM
+    into an exception, the pool's worker loop catches it and waits for its next task."""
+    for proc in procs:
+        with contextlib.suppress(OSError, ValueError, AttributeError):  # gone already
+            proc.terminate()
+    deadline = time.monotonic() + grace
+    for proc in procs:
+        with contextlib.suppress(OSError, ValueError, AttributeError):
+            proc.join(max(0.0, deadline - time.monotonic()))
+            if proc.is_alive():
+                proc.kill()
+                proc.join(1.0)
 
 
 def _in_pool(fn, tasks, workers, say, finish):
