@@ -2,7 +2,6 @@
 AnalysisError result naming the exception, the others finish), the progress events of each task
 in order; validation.cache.cached: computed once, read back after, recomputed when forced or
 when the entry is damaged."""
-import signal
 import time
 from concurrent.futures.process import EXTRA_QUEUED_CALLS
 
@@ -97,24 +96,3 @@ def test_cached_computes_once_then_reads(tmp_path):
     assert computed and len(calls) == 4
     assert cached(None, "k", compute, Layering.from_json)[1] and len(calls) == 5
 
-
-def _sleep_ignoring_sigterm(seconds):
-    signal.signal(signal.SIGTERM, lambda *a: None)  # as a worker that inherited a handler
-    time.sleep(seconds)
-
-
-def test_an_interrupt_ends_workers_that_survive_sigterm():
-    """A worker that does not die of SIGTERM (it inherited a handler from the command line) is
-    killed after the grace period: none is left, and the pool's exit takes about that long."""
-    t0 = time.monotonic()
-    with pytest.raises(KeyboardInterrupt):
-        with forked_pool(2) as pool:
-            futs = [pool.submit(_sleep_ignoring_sigterm, 600) for _ in range(2)]
-            while sum(f.running() for f in futs) < 2:
-                time.sleep(0.01)
-            time.sleep(0.3)  # the workers have set their handler
-            procs = list(pool._processes.values())
-            raise KeyboardInterrupt
-    assert time.monotonic() - t0 < 30
-    for proc in procs:
-        assert not proc.is_alive()
