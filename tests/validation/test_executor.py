@@ -3,6 +3,7 @@ AnalysisError result naming the exception, the others finish), the progress even
 in order; validation.cache.cached: computed once, read back after, recomputed when forced or
 when the entry is damaged."""
 import time
+from concurrent.futures import wait
 from concurrent.futures.process import EXTRA_QUEUED_CALLS
 
 import pytest
@@ -44,6 +45,7 @@ def test_an_interrupt_cancels_the_pending_tasks_and_ends_the_workers():
         proc.join(timeout=30)
         assert not proc.is_alive()
     # no task ran to its end: each was cancelled or broke with its terminated worker
+    wait(futs, timeout=30)  # the pool marks the broken ones from its own thread
     assert all(f.done() and (f.cancelled() or f.exception() is not None) for f in futs)
     # the pool hands a task to its call queue (up to workers + EXTRA_QUEUED_CALLS of them) and
     # marks it running before a worker takes it: those and the ones in the workers are past
