@@ -45,7 +45,9 @@ def test_an_interrupt_cancels_the_pending_tasks_and_ends_the_workers():
         proc.join(timeout=30)
         assert not proc.is_alive()
     # no task ran to its end: each was cancelled or broke with its terminated worker
-    wait(futs, timeout=30)  # the pool marks the broken ones from its own thread
+    # the pool marks the broken ones from its own thread (a future cancelled before it was
+    # notified never counts as done for wait(): wait for the others only)
+    wait([f for f in futs if not f.cancelled()], timeout=30)
     assert all(f.done() and (f.cancelled() or f.exception() is not None) for f in futs)
     # the pool hands a task to its call queue (up to workers + EXTRA_QUEUED_CALLS of them) and
     # marks it running before a worker takes it: those and the ones in the workers are past
