@@ -58,6 +58,19 @@ def affine_lattice(m, n, eps=0.0, vacancies=(), first_row_long=True, R=1.0):
     pos[:, 1] *= H / H0
     return pos, site, box_width(m, R), H
 
+def jittered_start(scene, strain, amplitude, seed):
+    """The scene's lattice jittered by ``amplitude`` R (uniform per coordinate, numpy seed
+    ``seed``), then affinely compressed to ``strain``: returns ``(pos_n2, H)``, unrelaxed."""
+    import numpy as np
+    from sim.lattice import lattice_positions
+
+    pos, _ = lattice_positions(scene.m, scene.n, scene.vacancies)
+    pos = pos + amplitude * np.random.default_rng(seed).uniform(-1, 1, pos.shape)
+    H = scene.height(strain)
+    pos[:, 1] *= H / scene.H0
+    return pos, H
+
+
 # --- force-field references (tests/test_forcefield.py; usable by any test) --------------------
 def central_gradient(fun, q, h):
     """Central-difference gradient of the scalar fun at the flat vector q, step h: (len(q),)."""

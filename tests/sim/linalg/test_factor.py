@@ -14,6 +14,7 @@ from sim.lattice import lattice_positions
 from sim.minimizers.minimize import relax
 from sim.neighbours import cell_list_pairs
 from sim.scene import named_scene
+from tests.reference import jittered_start
 
 
 @pytest.fixture(scope="module")
@@ -21,10 +22,7 @@ def minimum():
     """A relaxed m = 8 one-point state at 3 %: its Hessian (rows, cols, vals), dense, positions."""
     s = named_scene("one-point", m=8)
     law = Law.from_scene(s)
-    pos, _ = lattice_positions(s.m, s.n, s.vacancies)
-    pos = pos + 1e-3 * np.random.default_rng(5).uniform(-1, 1, pos.shape)
-    H = s.height(0.03)
-    pos[:, 1] *= H / s.H0
+    pos, H = jittered_start(s, 0.03, 1e-3, seed=5)
     r = relax(pos, s.W, H, law, method="newton", tol_abs=1e-11)
     assert r.converged
     i_p, j_p = cell_list_pairs(r.pos_n2, s.W, H, 2.3)

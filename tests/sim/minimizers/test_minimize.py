@@ -11,6 +11,7 @@ from sim.contact import Law
 from sim.minimizers.minimize import relax, verify_minimum
 from sim.neighbours import cell_list_pairs
 from sim.scene import named_scene
+from tests.reference import jittered_start
 from tests import tolerances as tol
 
 
@@ -19,10 +20,7 @@ def small_start():
     """m = 8, n = 7 one-point vacancy, 2 % affine compression of the jittered lattice."""
     s = named_scene("one-point", m=8)
     law = Law.from_scene(s)
-    pos, _ = lattice_positions(s.m, s.n, s.vacancies)
-    pos = pos + 1e-3 * np.random.default_rng(3).uniform(-1, 1, pos.shape)
-    H = s.height(0.02)
-    pos[:, 1] *= H / s.H0
+    pos, H = jittered_start(s, 0.02, 1e-3, seed=3)
     # a common, gently pre-relaxed start (the affine state has an indefinite Hessian)
     start = relax(pos, s.W, H, law, method="fire", tol_abs=1e-5).pos_n2
     return s, law, start, H

@@ -14,9 +14,9 @@ import pytest
 import sim.linalg.factor as fa
 from sim.minimizers import quasi_newton as qn
 from sim.contact import Law
-from sim.lattice import lattice_positions
 from sim.minimizers.minimize import relax
 from sim.scene import named_scene
+from tests.reference import jittered_start
 
 
 def _spd(n, seed, cond=50.0):
@@ -120,10 +120,7 @@ def test_phase_stops_when_it_stops_paying():
 def packing():
     """A jittered m = 12 one-point lattice compressed to 2 %, not relaxed."""
     s = named_scene("one-point", m=12)
-    pos, _ = lattice_positions(s.m, s.n, s.vacancies)
-    pos = pos + 2e-3 * np.random.default_rng(1).uniform(-1, 1, pos.shape)
-    H = s.height(0.02)
-    pos[:, 1] *= H / s.H0
+    pos, H = jittered_start(s, 0.02, 2e-3, seed=1)
     return s, Law.from_scene(s), pos, H
 
 
